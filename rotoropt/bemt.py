@@ -1,0 +1,488 @@
+"""The BEMT equations of the seed appendix, as pure functions.
+
+Every function here works on floats, numpy arrays *and* CasADi symbols (see
+:mod:`rotoropt.symbolic`), so the float reference solver and the NLP share one
+implementation of the physics. Equation numbers (A.xx) refer to the seed
+appendix; ``bemt-equations.md`` in the project notes restates them.
+
+Sign conventions: φ is the inflow angle from the rotor plane; twist, pitch and
+elastic twist are positive toward feather; ``Vx`` is the inflow normal to the
+(coned) rotor plane and ``Vy`` the in-plane inflow seen by the blade (Ω r plus
+any in-plane wind component), both per blade station and azimuth.
+
+Closure in k-form (Ning 2014, the form CCBlade and AeroDyn solve): with the
+local solidity σ' = B c / (2 π s) and element coefficients c_n, c_t,
+
+    k  = σ' c_n / (4 F sin²φ) · κ_T ,   k' = σ' c_t / (4 F sin φ cos φ) · κ_Q
+
+where κ_T = cos δ, κ_Q = 1 / cos δ is the seed's closure with precone
+(A.51/A.54 against A.24/A.29 normalised on the rotor plane; δ the local cone
+angle) and κ_T = κ_Q = 1 CCBlade's (momentum on an annulus normal to the
+blade). The element thrust coefficient is then C_T = 4 F k (1 − a)², and the
+momentum balances A.35/A.38 (light) and A.44/A.45 (heavy loading) fix a(k).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from types import SimpleNamespace
+
+import numpy as np
+
+from .symbolic import ops, smooth_step
+
+# --------------------------------------------------------------------------
+# Tip and hub loss (A.31, A.41–A.43)
+# --------------------------------------------------------------------------
+
+
+def prandtl(B, distance, radius, phi):
+    """Prandtl's factor (2/π) acos(exp(−f)), f = B d / (2 r |sin φ|) (A.41, A.42).
+
+    ``distance`` is R − s (tip) or s − R_hub (hub), ``radius`` is s (tip) or
+    R_hub (hub). The smooth formula is used everywhere (no cut-off at f = 7):
+    the seed's jump would be visible to a gradient-based solver. |sin φ| keeps
+    f positive under negative inflow.
+    """
+    m = ops(phi)
+    f = B * distance / (2.0 * radius * m.fabs(m.sin(phi)) + 1e-300)
+    return (2.0 / np.pi) * m.arccos(m.exp(-f))
+
+
+@dataclass(frozen=True)
+class NoLoss:
+    """No tip or hub loss: F = 1."""
+
+    def factor(self, B, s, R, R_hub, phi, alpha=None, alpha_stall=None):
+        return 0.0 * phi + 1.0
+
+    def tip_factor(self, B, s, R, R_hub, phi, alpha=None, alpha_stall=None):
+        return 0.0 * phi + 1.0
+
+
+@dataclass(frozen=True)
+class Prandtl:
+    """Prandtl's tip and hub loss, F = F_tip F_hub (A.31, A.41, A.42)."""
+
+    tip: bool = True
+    hub: bool = True
+
+    def tip_factor(self, B, s, R, R_hub, phi, alpha=None, alpha_stall=None):
+        return prandtl(B, R - s, s, phi) if self.tip else 0.0 * phi + 1.0
+
+    def hub_factor(self, B, s, R, R_hub, phi):
+        return prandtl(B, s - R_hub, R_hub, phi) if (self.hub and R_hub > 0) else 0.0 * phi + 1.0
+
+    def factor(self, B, s, R, R_hub, phi, alpha=None, alpha_stall=None):
+        return self.tip_factor(B, s, R, R_hub, phi, alpha, alpha_stall) * self.hub_factor(
+            B, s, R, R_hub, phi
+        )
+
+
+@dataclass(frozen=True)
+class Xu(Prandtl):
+    """Xu's modification of the Prandtl tip factor (A.43), times Prandtl's hub factor.
+
+    Pre-stall (α < α_s): F = ½ (F_tip^0.85 + 0.5) for s/R ≥ 0.7 and a linear
+    ramp 1 − (s/R)(1 − F₀.₇)/0.7 inboard. Post-stall: F = 0.8 for s/R ≥ 0.8, 1
+    inboard.
+
+    ``published=True`` anchors the ramp on the *uncorrected* Prandtl factor at
+    0.7R, as the seed, AeroDyn's manual and its code do (F jumps at 0.7R);
+    the default anchors it on the corrected value, which is continuous. The
+    switches in α and s/R are logistic blends of width ``alpha_width`` (rad)
+    and ``span_width`` (fraction of R), so the NLP sees a smooth factor.
+    """
+
+    published: bool = False
+    alpha_width: float = np.radians(1.0)
+    span_width: float = 0.01
+
+    def tip_factor(self, B, s, R, R_hub, phi, alpha=None, alpha_stall=None):
+        if not self.tip:
+            return 0.0 * phi + 1.0
+        m = ops(phi, alpha)
+        x = s / R
+        f_tip = prandtl(B, R - s, s, phi)
+        f07 = prandtl(B, 0.3 * R, 0.7 * R, phi)
+        outer = 0.5 * (m.fmax(f_tip, 0.0) ** 0.85 + 0.5)
+        anchor = f07 if self.published else 0.5 * (m.fmax(f07, 0.0) ** 0.85 + 0.5)
+        inner = 1.0 - x * (1.0 - anchor) / 0.7
+        w07 = smooth_step(x - 0.7, self.span_width)
+        pre = w07 * outer + (1.0 - w07) * inner
+        w08 = smooth_step(x - 0.8, self.span_width)
+        post = w08 * 0.8 + (1.0 - w08) * 1.0
+        if alpha is None or alpha_stall is None:
+            return pre
+        ws = smooth_step(alpha - alpha_stall, self.alpha_width)
+        return (1.0 - ws) * pre + ws * post
+
+
+# --------------------------------------------------------------------------
+# Momentum balance with heavy loading (A.35, A.38, A.44, A.45)
+# --------------------------------------------------------------------------
+
+
+def _sqrt_pos(m, x):
+    return m.sqrt(m.fmax(x, 0.0))
+
+
+@dataclass(frozen=True)
+class WilsonWalker:
+    """The Wilson–Walker (standard/advanced) model: C_T = 4 a F (1 − a) (A.38).
+
+    Above ``a_c`` the thrust follows the A.45 quadratic, which meets the
+    momentum curve in value and slope at a_c and gives C_T(1) = 2 (C¹ by
+    construction; with a_c = 0.4 this is Buhl's correction). ``a_c=None``
+    switches the heavy-loading correction off (pure momentum).
+    """
+
+    a_c: float | None = 0.4
+
+    def heavy_coefficients(self, F):
+        ac = self.a_c
+        b0 = 2.0 / (1.0 - ac) ** 2 - 4.0 * F
+        b1 = 4.0 * F - 4.0 * ac / (1.0 - ac) ** 2
+        b2 = 2.0 * ac**2 / (1.0 - ac) ** 2
+        return b0, b1, b2
+
+    def thrust_coefficient(self, a, F):
+        """Annulus C_T(a) (A.38, A.45)."""
+        m = ops(a, F)
+        light = 4.0 * a * F * (1.0 - a)
+        if self.a_c is None:
+            return light
+        b0, b1, b2 = self.heavy_coefficients(F)
+        return m.where(a <= self.a_c, light, b0 * a**2 + b1 * a + b2)
+
+    def k_switch(self, F):
+        """k at which a reaches a_c."""
+        return self.a_c / (1.0 - self.a_c) + 0.0 * F
+
+    def axial_induction(self, k, F):
+        """a from k = σ' c_n κ_T / (4 F sin²φ) (A.75 in k-form).
+
+        Light loading: 4 a F (1 − a) = 4 F k (1 − a)², a = k / (1 + k).
+        Heavy loading: B₀a² + B₁a + B₂ = 4 F k (1 − a)², the root in [a_c, 1].
+        """
+        m = ops(k, F)
+        light = k / (1.0 + k)
+        if self.a_c is None:
+            return light
+        b0, b1, b2 = self.heavy_coefficients(F)
+        return m.where(k <= self.k_switch(F), light, _heavy_root(m, b0, b1, b2, F, k))
+
+    def one_minus_a_inverse(self, k, F):
+        """1/(1 − a): written as 1 + k in light loading, which has no pole at k = −1."""
+        m = ops(k, F)
+        light = 1.0 + k
+        if self.a_c is None:
+            return light
+        b0, b1, b2 = self.heavy_coefficients(F)
+        heavy = 1.0 / (1.0 - _heavy_root(m, b0, b1, b2, F, k))
+        return m.where(k <= self.k_switch(F), light, heavy)
+
+    def swirl_fraction(self, kp, a, F):
+        """a'/(1 + a') from the tangential balance: k' (A.39)."""
+        return kp
+
+
+@dataclass(frozen=True)
+class Classical:
+    """The classical (Wilson) model: C_T = 4 a F (1 − a F) (A.35), C_M = 4 a'(1 − aF) λ_r (A.36).
+
+    Reading used (see the notes on the seed): the blade sees the local
+    induction a (tan φ and W use 1 − a), the annulus momentum uses aF. Heavy
+    loading follows the A.44 quadratic: equal value and slope at a_c and
+    C_T(1) = 2 (C¹ by construction).
+    """
+
+    a_c: float | None = 0.4
+
+    def heavy_coefficients(self, F):
+        ac = self.a_c
+        d = (1.0 - ac) ** 2
+        a0 = (2.0 - 4.0 * F + 4.0 * F**2 * ac * (2.0 - ac)) / d
+        a1 = (-4.0 * ac + 4.0 * F * (1.0 + ac**2) - 8.0 * F**2 * ac) / d
+        a2 = 2.0 * ac**2 * (1.0 - 2.0 * F + 2.0 * F**2) / d
+        return a0, a1, a2
+
+    def thrust_coefficient(self, a, F):
+        m = ops(a, F)
+        light = 4.0 * a * F * (1.0 - a * F)
+        if self.a_c is None:
+            return light
+        a0, a1, a2 = self.heavy_coefficients(F)
+        return m.where(a <= self.a_c, light, a0 * a**2 + a1 * a + a2)
+
+    def k_switch(self, F):
+        ac = self.a_c
+        return ac * (1.0 - ac * F) / (1.0 - ac) ** 2
+
+    def _light(self, m, k, F):
+        # a (1 − aF) = k (1 − a)²  →  (k + F) a² − (2k + 1) a + k = 0, the root → 0 as k → 0
+        return 2.0 * k / ((2.0 * k + 1.0) + _sqrt_pos(m, 1.0 + 4.0 * k * (1.0 - F)))
+
+    def axial_induction(self, k, F):
+        m = ops(k, F)
+        light = self._light(m, k, F)
+        if self.a_c is None:
+            return light
+        a0, a1, a2 = self.heavy_coefficients(F)
+        return m.where(k <= self.k_switch(F), light, _heavy_root(m, a0, a1, a2, F, k))
+
+    def one_minus_a_inverse(self, k, F):
+        m = ops(k, F)
+        return 1.0 / (1.0 - self.axial_induction(k, F)) + 0.0 * m.sin(k)
+
+    def swirl_fraction(self, kp, a, F):
+        """a'/(1 + a') from C_M0 = 4 a'(1 − aF) λ_r: k' F (1 − a)/(1 − aF)."""
+        return kp * F * (1.0 - a) / (1.0 - a * F)
+
+
+def _heavy_root(m, c2h, c1h, c0h, F, k):
+    """Root in [a_c, 1] of c2h a² + c1h a + c0h = 4 F k (1 − a)², in a stable form."""
+    c2 = c2h - 4.0 * F * k
+    c1 = c1h + 8.0 * F * k
+    c0 = c0h - 4.0 * F * k
+    disc = _sqrt_pos(m, c1**2 - 4.0 * c2 * c0)
+    return 2.0 * c0 / (-c1 - disc)
+
+
+# --------------------------------------------------------------------------
+# Kinematics (A.10–A.17), extended to tilt, shear, precurve and presweep
+# --------------------------------------------------------------------------
+
+
+def curvature(span, precurve, presweep, precone):
+    """Blade reference-axis geometry in the azimuthal frame (as CCBlade models it).
+
+    Returns ``x_az`` (downwind), ``y_az`` (in-plane, sweep), ``z_az``
+    (radial in the rotor plane), the local cone angle (precone plus the local
+    slope of the precurve) and the arc length along the curved axis. With no
+    precurve: z_az = s cos δ (the rotor-plane radius r of A.13) and cone = δ.
+    """
+    s = np.asarray(span, float)
+    pc = np.asarray(precurve, float)
+    sw = np.asarray(presweep, float)
+    x_az = -s * np.sin(precone) + pc * np.cos(precone)
+    z_az = s * np.cos(precone) + pc * np.sin(precone)
+    y_az = sw
+    if s.size > 1:
+        slope = np.gradient(pc, s)
+    else:
+        slope = np.zeros_like(s)
+    cone = precone + np.arctan(slope)
+    ds = np.sqrt(np.diff(s) ** 2 + np.diff(pc) ** 2 + np.diff(sw) ** 2)
+    arc = s[0] + np.concatenate([[0.0], np.cumsum(ds)])
+    return x_az, y_az, z_az, cone, arc
+
+
+def wind_components(V, omega, azimuth, *, x_az, y_az, z_az, cone, tilt=0.0, yaw=0.0,
+                    hub_height=100.0, shear=0.0):
+    """Inflow normal (Vx) and tangential (Vy) to the blade at each station.
+
+    The exact kinematics of a coned, tilted, yawed rotor in a power-law shear,
+    ``V(z) = V_hub (z / z_hub)^shear`` (CCBlade's and AeroDyn's model). With
+    tilt = 0 and shear = 0 it reduces to the seed's A.11 (yaw) and A.16 (no yaw)
+    without its small-δ approximation: Vx = V cos γ cos δ, Vy = Ω r − V sin γ cos ψ.
+    ``azimuth`` ψ is measured from the blade pointing up.
+    """
+    m = ops(V, omega)
+    sy, cy = np.sin(yaw), np.cos(yaw)
+    st, ct = np.sin(tilt), np.cos(tilt)
+    sa, ca_ = np.sin(azimuth), np.cos(azimuth)
+    sc, cc = np.sin(cone), np.cos(cone)
+    height = (y_az * sa + z_az * ca_) * ct - x_az * st
+    if shear != 0.0:
+        # clip: a blade tip sweeping near the ground must not take a negative power of z
+        ratio = np.maximum(1.0 + height / hub_height, 1e-3)
+        Vs = V * ratio**shear
+    else:
+        Vs = V + 0.0 * height
+    vx = Vs * ((cy * st * ca_ + sy * sa) * sc + cy * ct * cc)
+    vy = Vs * (cy * st * sa - sy * ca_)
+    vx = vx - omega * y_az * sc
+    vy = vy + omega * z_az
+    del m
+    return vx, vy
+
+
+# --------------------------------------------------------------------------
+# Blade element (A.46–A.56), cascade (A.57–A.59)
+# --------------------------------------------------------------------------
+
+
+def angle_of_attack(phi, twist, pitch, elastic_twist=0.0, delta_alpha=0.0):
+    """α = φ − β₀ − β_e − θ_p + Δα (A.55), all angles in rad, twist positive toward feather."""
+    return phi - twist - elastic_twist - pitch + delta_alpha
+
+
+def cascade_correction(phi0, a, ap, lambda_r, cos_delta, *, B, r, chord, thickness):
+    """Cascade correction Δα_c = Δα₁ + Δα₂ (A.57–A.59), rad.
+
+    Δα₁ = B A_a cos φ₀ / (2 π r c), A_a ≈ 0.68 c t_max (A.58), φ₀ the inflow
+    angle with a' = 0. A.59 is unreadable in the seed's extraction; the
+    reconstruction used (consistent with its tokens and with Wilson & Walker's
+    PROP code) is
+
+        Δα₂ = ¼ [ atan((1 − a) cos δ / (λ_r (1 + 2a'))) − atan((1 − a) cos δ / λ_r) ].
+    """
+    m = ops(phi0, a, ap)
+    area = 0.68 * chord * (thickness * chord)
+    d1 = B * area * m.cos(phi0) / (2.0 * np.pi * r * chord)
+    d2 = 0.25 * (
+        m.arctan((1.0 - a) * cos_delta / (lambda_r * (1.0 + 2.0 * ap)))
+        - m.arctan((1.0 - a) * cos_delta / lambda_r)
+    )
+    return d1 + d2
+
+
+def force_coefficients(cl, cd, phi, use_drag=True):
+    """Normal and tangential coefficients c_n = C_L cos φ + C_D sin φ, c_t = C_L sin φ − C_D cos φ.
+
+    (A.46, A.53, A.79); with ``use_drag=False`` the drag-free forms of A.71/A.72.
+    """
+    m = ops(cl, cd, phi)
+    sp, cp = m.sin(phi), m.cos(phi)
+    if use_drag:
+        return cl * cp + cd * sp, cl * sp - cd * cp
+    return cl * cp, cl * sp
+
+
+def solidity(B, chord, span):
+    """σ' = B c / (2 π s) along the blade; σ_r of A.52 is σ'/cos δ."""
+    return B * chord / (2.0 * np.pi * span)
+
+
+# --------------------------------------------------------------------------
+# The BEMT closure: one station, one unknown φ (A.71–A.76 in Ning's form)
+# --------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Closure:
+    """How the element and momentum balances are equated.
+
+    momentum
+        :class:`WilsonWalker` (default) or :class:`Classical`.
+    loss
+        :class:`Prandtl` (default), :class:`Xu` or :class:`NoLoss`.
+    drag_in_induction
+        Include C_D in the induction (CCBlade's ``usecd``); the seed's default
+        neglects it (A.71/A.72), drag still enters the loads.
+    precone_closure
+        ``"seed"`` (κ_T = cos δ, κ_Q = 1/cos δ, from A.51/A.54 normalised on the
+        rotor plane) or ``"ccblade"`` (κ = 1).
+    wake_rotation
+        Include the swirl a' (default); False sets a' = 0.
+    """
+
+    momentum: WilsonWalker | Classical = WilsonWalker()
+    loss: Prandtl | Xu | NoLoss = Prandtl()
+    drag_in_induction: bool = False
+    precone_closure: str = "seed"
+    wake_rotation: bool = True
+
+    def __post_init__(self) -> None:
+        if self.precone_closure not in ("seed", "ccblade"):
+            raise ValueError("precone_closure must be 'seed' or 'ccblade'")
+
+
+def station_state(phi, *, st, polar, closure: Closure, pitch, vx, vy):
+    """Every station quantity as a function of the inflow angle φ.
+
+    Parameters
+    ----------
+    phi
+        Inflow angle (rad), one per station (array or CasADi column).
+    st
+        Station data (:class:`rotoropt.operating.Stations`-like namespace with
+        ``B, s, R, R_hub, chord, twist, elastic_twist, sigma, cone, alpha_stall``).
+    polar
+        Callable α → (C_L, C_D) on the same kind of object as φ.
+    closure
+        The model choices.
+    pitch
+        Blade pitch (rad).
+    vx, vy
+        Normal and tangential inflow (m/s) per station.
+
+    Returns
+    -------
+    SimpleNamespace
+        ``residual`` (Ning's R(φ); zero at a BEMT solution) and a, a', F, k, k',
+        α, C_L, C_D, W.
+    """
+    m = ops(phi, vx, vy, pitch)
+    alpha = angle_of_attack(phi, st.twist, pitch, st.elastic_twist)
+    cl, cd = polar(alpha)
+    sp, cp = m.sin(phi), m.cos(phi)
+    cn, ct = force_coefficients(cl, cd, phi, closure.drag_in_induction)
+    F = closure.loss.factor(st.B, st.s, st.R, st.R_hub, phi, alpha, st.alpha_stall)
+    if closure.precone_closure == "seed":
+        kt, kq = np.cos(st.cone), 1.0 / np.cos(st.cone)
+    else:
+        kt, kq = 1.0, 1.0
+    k = st.sigma * cn * kt / (4.0 * F * sp * sp)
+    kp = st.sigma * ct * kq / (4.0 * F * sp * cp)
+    mom = closure.momentum
+    a = mom.axial_induction(k, F)
+    inv_1ma = mom.one_minus_a_inverse(k, F)
+    if closure.wake_rotation:
+        frac = mom.swirl_fraction(kp, a, F)  # a'/(1 + a')
+    else:
+        frac = 0.0 * kp
+    ap = frac / (1.0 - frac)
+    lam = vy / vx
+    residual = sp * inv_1ma - cp * (1.0 - frac) / lam
+    W = m.sqrt((vx * (1.0 - a)) ** 2 + (vy * (1.0 + ap)) ** 2)
+    return SimpleNamespace(
+        residual=residual, a=a, ap=ap, F=F, k=k, kp=kp, alpha=alpha, cl=cl, cd=cd, W=W, phi=phi
+    )
+
+
+def inflow_angle(a, ap, vx, vy):
+    """tan φ = Vx (1 − a) / (Vy (1 + a')) (A.16; A.11 with the yaw terms in Vx, Vy)."""
+    m = ops(a, ap, vx, vy)
+    return m.arctan2(vx * (1.0 - a), vy * (1.0 + ap))
+
+
+# --------------------------------------------------------------------------
+# Loads and rotor integrals (A.46–A.54, A.77–A.81)
+# --------------------------------------------------------------------------
+
+
+def distributed_loads(rho, W, chord, cl, cd, phi):
+    """Normal and tangential load per unit span of one blade, N/m (A.46–A.49, A.79).
+
+    N' = ½ ρ W² c (C_L cos φ + C_D sin φ), T' = ½ ρ W² c (C_L sin φ − C_D cos φ).
+    """
+    cn, ct = force_coefficients(cl, cd, phi, True)
+    q = 0.5 * rho * W**2 * chord
+    return q * cn, q * ct
+
+
+def trapezoid_weights(x):
+    """Weights w with Σ w_i y_i = trapezoid integral of y over the nodes x."""
+    x = np.asarray(x, float)
+    dx = np.diff(x)
+    w = np.zeros_like(x)
+    w[:-1] += 0.5 * dx
+    w[1:] += 0.5 * dx
+    return w
+
+
+def flap_moment_matrix(arc):
+    """Matrix M with (M @ f)[j] = ∫_{s_j}^{R} f(η) (η − s_j) dη by the trapezoid rule (A.80).
+
+    The integrand f is given at the nodes ``arc`` (including the end nodes).
+    """
+    x = np.asarray(arc, float)
+    n = x.size
+    out = np.zeros((n, n))
+    for j in range(n):
+        xs = x[j:]
+        w = trapezoid_weights(xs)
+        out[j, j:] = w * (xs - x[j])
+    return out

@@ -1,0 +1,500 @@
+"""Operating-point analysis: the BEMT equations solved by CasADi, checked by the float solver.
+
+:class:`BEMTModel` is built once per rotor and set of options. It holds
+
+* the station data (geometry, solidity, cone, fitted polars),
+* a CasADi residual R(φ; V, Ω, θ, chord, twist) for every station and azimuth
+  sector, written with the same functions of :mod:`rotoropt.bemt` as the float
+  solver, and a Newton ``rootfinder`` on it (diagonal Jacobian: each station
+  is its own equation),
+* CasADi functions of the rotor totals whose derivatives with respect to the
+  operating point, chord and twist come from the implicit-function theorem
+  through the rootfinder.
+
+:meth:`BEMTModel.solve` warm-starts Newton from the previous solution (or from a
+coarse bracket scan), then verifies every station against the float residual
+and the physical branch (:mod:`rotoropt.reference`). A station that Newton put
+on a wrong root, or that did not converge, is re-solved by bracketing, and
+Newton is run again from there; a station with no windmill root is reported
+with its region. Nothing is silently zeroed and no NaN reaches the result.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field, replace
+from functools import cached_property
+
+import casadi as ca
+import numpy as np
+
+from . import reference
+from .bemt import (
+    Closure,
+    curvature,
+    distributed_loads,
+    flap_moment_matrix,
+    solidity,
+    station_state,
+    trapezoid_weights,
+    wind_components,
+)
+from .errors import InputError
+from .polarfit import SplineTable
+from .results import OperatingPointResult
+from .rotor import Rotor
+from .sections import PolarOptions, station_polars
+
+RPM = 2.0 * np.pi / 60.0
+#: Fractions of the way from a root to π/2 where the sign of R(φ) is checked.
+CHECK_FRACTIONS = (1e-3, 0.05, 0.15, 0.3, 0.5, 0.75, 1.0)
+
+
+@dataclass(frozen=True)
+class AnalysisOptions:
+    """Model and solver choices for an analysis.
+
+    closure
+        Momentum model, loss model, drag in the induction, precone closure.
+    yaw_deg
+        Yaw misalignment γ (deg).
+    n_sectors
+        Azimuth sectors for averaging; ``None`` means 1 for an axisymmetric
+        inflow and 4 (CCBlade's default) when yaw, tilt or shear are present.
+    tilt, shear, precurve
+        Include the rotor's shaft tilt, the environment's wind shear, the
+        blade's precurve/presweep (all default True; switch off to compare with
+        codes that omit them).
+    shear_exponent, rho
+        Override the environment's values.
+    polars
+        :class:`~rotoropt.sections.PolarOptions`.
+    verify
+        Re-check every station with the float residual (default True).
+    """
+
+    closure: Closure = field(default_factory=Closure)
+    yaw_deg: float = 0.0
+    n_sectors: int | None = None
+    tilt: bool = True
+    shear: bool = True
+    precurve: bool = True
+    shear_exponent: float | None = None
+    rho: float | None = None
+    polars: PolarOptions = field(default_factory=PolarOptions)
+    verify: bool = True
+    residual_tol: float = 1e-10
+
+
+@dataclass(frozen=True)
+class Stations:
+    """Per-point station data in the form :func:`rotoropt.bemt.station_state` reads."""
+
+    B: int
+    R: float
+    R_hub: float
+    s: np.ndarray
+    chord: np.ndarray
+    twist: np.ndarray
+    elastic_twist: np.ndarray
+    sigma: np.ndarray
+    cone: np.ndarray
+    alpha_stall: np.ndarray
+
+    def subset(self, mask) -> Stations:
+        sel = {k: getattr(self, k)[mask] for k in
+               ("s", "chord", "twist", "elastic_twist", "sigma", "cone", "alpha_stall")}
+        return replace(self, **sel)
+
+
+class _NumpyPolar:
+    """α → (C_L, C_D) for given sections of a SplineTable, numpy."""
+
+    def __init__(self, table: SplineTable, index: np.ndarray) -> None:
+        self.table = table
+        self.index = np.asarray(index, int)
+
+    def __call__(self, alpha):
+        return self.table.evaluate(alpha, sections=self.index)
+
+    def subset(self, mask):
+        return _NumpyPolar(self.table, self.index[mask])
+
+
+def _check_operating_point(wind, rpm, pitch_deg):
+    for name, v in (("wind", wind), ("rotor speed", rpm), ("pitch", pitch_deg)):
+        if not isinstance(v, (int, float, np.floating, np.integer)) or not np.isfinite(v):
+            raise InputError(f"{name} must be a finite number", field=name, value=v)
+    if wind <= 0:
+        raise InputError("wind speed must be > 0 m/s", field="wind", value=wind)
+    if rpm < 0:
+        raise InputError("rotor speed must be >= 0 rpm", field="rotor speed", value=rpm)
+    if abs(pitch_deg) > 180:
+        raise InputError("pitch must lie within ±180 deg", field="pitch", value=pitch_deg)
+
+
+class BEMTModel:
+    """A rotor ready to be analysed: build once, solve many operating points."""
+
+    def __init__(self, rotor: Rotor, options: AnalysisOptions | None = None) -> None:
+        self.rotor = rotor
+        self.options = options = options or AnalysisOptions()
+        b = rotor.blade
+        env = rotor.environment
+        self.rho = options.rho if options.rho is not None else env.rho
+        self.shear = (options.shear_exponent if options.shear_exponent is not None
+                      else env.shear_exponent) if options.shear else 0.0
+        self.tilt = rotor.tilt if options.tilt else 0.0
+        self.yaw = np.radians(options.yaw_deg)
+        axisym = self.shear == 0.0 and self.tilt == 0.0 and self.yaw == 0.0
+        n_sec = options.n_sectors or (1 if axisym else 4)
+        self.n_sectors = int(n_sec)
+        self.polars = station_polars(rotor, options.polars)
+
+        # Integration nodes: hub, stations, tip, with zero load at both ends (as CCBlade/AeroDyn).
+        tol = 1e-9 * rotor.tip_radius
+        s = b.span
+        self.interior = (s > rotor.hub_radius + tol) & (s < rotor.tip_radius - tol)
+        if not self.interior.any():
+            raise InputError("no blade station lies strictly between hub and tip",
+                             source=rotor.source, field="span")
+        pc = b.precurve if options.precurve else np.zeros_like(s)
+        sw = b.presweep if options.precurve else np.zeros_like(s)
+        nodes = s[self.interior]
+        full = np.concatenate([[rotor.hub_radius], nodes, [rotor.tip_radius]])
+        pc_full = np.interp(full, s, pc)
+        sw_full = np.interp(full, s, sw)
+        x_az, y_az, z_az, cone, arc = curvature(full, pc_full, sw_full, rotor.precone)
+        self.full_span = full
+        self.arc = arc
+        self.z_az_full = z_az
+        w = trapezoid_weights(arc)
+        ii = slice(1, -1)
+        self._geo = dict(x_az=x_az[ii], y_az=y_az[ii], z_az=z_az[ii], cone=cone[ii])
+        self.rotor_radius = float(z_az[-1])
+        self.area = np.pi * self.rotor_radius**2
+        idx = np.flatnonzero(self.interior)
+        n_int = idx.size
+        self.n_interior = n_int
+        # Flattened (sector, station) points
+        self.azimuths = 2 * np.pi * np.arange(self.n_sectors) / self.n_sectors
+        self.point_station = np.tile(idx, self.n_sectors)
+        self.point_sector = np.repeat(np.arange(self.n_sectors), n_int)
+        ps = self.point_station
+        cone_int = np.tile(cone[ii], self.n_sectors)
+        self.stations = Stations(
+            B=rotor.n_blades, R=rotor.tip_radius, R_hub=rotor.hub_radius, s=s[ps],
+            chord=b.chord[ps].copy(), twist=np.radians(b.twist_deg)[ps],
+            elastic_twist=np.radians(b.elastic_twist_deg)[ps],
+            sigma=solidity(rotor.n_blades, b.chord[ps], s[ps]), cone=cone_int,
+            alpha_stall=self.polars.alpha_stall[ps],
+        )
+        # Constant integration weights over the flattened points (per blade, sector mean).
+        w_int = w[ii]
+        self._wT = np.tile(w_int * np.cos(cone[ii]), self.n_sectors) / self.n_sectors
+        self._wQ = np.tile(w_int * z_az[ii], self.n_sectors) / self.n_sectors
+        flap = flap_moment_matrix(arc)  # rows: full nodes; columns: full nodes
+        self._flap = flap[:, ii]
+        self._np_polar = _NumpyPolar(self.polars, ps)
+        self._last_phi = None
+
+    # ------------------------------------------------------------- kinematics
+    def _vxvy(self, V, omega, chord=None):
+        g = self._geo
+        vx, vy = [], []
+        for psi in self.azimuths:
+            x, y = wind_components(V, omega, psi, x_az=g["x_az"], y_az=g["y_az"], z_az=g["z_az"],
+                                   cone=g["cone"], tilt=self.tilt, yaw=self.yaw,
+                                   hub_height=self.rotor.hub_height, shear=self.shear)
+            vx.append(x)
+            vy.append(y)
+        if isinstance(vx[0], (ca.MX, ca.SX)):
+            return ca.vertcat(*vx), ca.vertcat(*vy)
+        return np.concatenate(vx), np.concatenate(vy)
+
+    def numeric_context(self, V, omega, pitch, st=None):
+        vx, vy = self._vxvy(V, omega)
+        return dict(st=st or self.stations, polar=self._np_polar, closure=self.options.closure,
+                    pitch=pitch, vx=vx, vy=vy)
+
+    # ----------------------------------------------------------------- CasADi
+    @cached_property
+    def _symbols(self):
+        n = self.n_interior
+        m = n * self.n_sectors
+        phi = ca.MX.sym("phi", m)
+        V = ca.MX.sym("V")
+        omega = ca.MX.sym("omega")
+        pitch = ca.MX.sym("pitch")
+        chord = ca.MX.sym("chord", n)
+        twist = ca.MX.sym("twist", n)
+        p = ca.vertcat(V, omega, pitch, chord, twist)
+        rep = [chord] * self.n_sectors
+        chord_pts = ca.vertcat(*rep)
+        twist_pts = ca.vertcat(*([twist] * self.n_sectors))
+        st = self.stations
+        st_sym = _SymStations(st, chord_pts, twist_pts)
+        vx, vy = self._vxvy(V, omega)
+        polar_fn = self.polars.subset(self.point_station).casadi_function
+
+        def polar(alpha):
+            cl, cd = polar_fn(alpha)
+            return cl, cd
+
+        state = station_state(phi, st=st_sym, polar=polar, closure=self.options.closure,
+                              pitch=pitch, vx=vx, vy=vy)
+        return dict(phi=phi, p=p, state=state, vx=vx, vy=vy, chord_pts=chord_pts,
+                    twist_pts=twist_pts, pitch=pitch, omega=omega, V=V)
+
+    @cached_property
+    def residual_function(self) -> ca.Function:
+        s = self._symbols
+        return ca.Function("bemt_residual", [s["phi"], s["p"]], [s["state"].residual],
+                           ["phi", "p"], ["R"])
+
+    @cached_property
+    def rootfinder(self) -> ca.Function:
+        opts = {"abstol": 1e-13, "abstolStep": 1e-15, "max_iter": 50, "error_on_fail": False,
+                "print_iteration": False}
+        return ca.rootfinder("bemt_newton", "newton", self.residual_function, opts)
+
+    def _totals_expr(self, phi, p_syms):
+        """Thrust, torque, power and root flap moment as CasADi expressions of φ and p."""
+        s = self._symbols
+        st = s["state"]
+        Np, Tp = distributed_loads(self.rho, st.W, s["chord_pts"], st.cl, st.cd, phi)
+        B = self.rotor.n_blades
+        T = B * ca.dot(ca.DM(self._wT), Np)
+        Q = B * ca.dot(ca.DM(self._wQ), Tp)
+        P = s["omega"] * Q
+        xi = np.radians(self.rotor.blade.twist_deg[0]) + s["pitch"]
+        row = np.tile(self._flap[0], self.n_sectors) / self.n_sectors
+        Mf = ca.dot(ca.DM(row), Np * ca.cos(xi) + Tp * ca.sin(xi))
+        return T, Q, P, Mf
+
+    @cached_property
+    def totals_function(self) -> ca.Function:
+        """(φ, p) → (thrust, torque, power, root flap moment)."""
+        s = self._symbols
+        T, Q, P, Mf = self._totals_expr(s["phi"], s["p"])
+        return ca.Function("bemt_totals", [s["phi"], s["p"]], [T, Q, P, Mf],
+                           ["phi", "p"], ["thrust", "torque", "power", "root_flap_moment"])
+
+    @cached_property
+    def sensitivity_function(self) -> ca.Function:
+        """(φ guess, p) → totals and their Jacobians d(T, Q, P, M)/dp through the solve."""
+        p = ca.MX.sym("p", self._symbols["p"].shape[0])
+        g = ca.MX.sym("phi0", self._symbols["phi"].shape[0])
+        phi = self.rootfinder(g, p)
+        out = ca.vertcat(*self.totals_function(phi, p))
+        return ca.Function("bemt_sensitivity", [g, p], [out, ca.jacobian(out, p)],
+                           ["phi0", "p"], ["totals", "jacobian"])
+
+    def parameters(self, V, omega, pitch, chord=None, twist=None) -> np.ndarray:
+        b = self.rotor.blade
+        idx = np.flatnonzero(self.interior)
+        c = b.chord[idx] if chord is None else np.asarray(chord, float)
+        t = np.radians(b.twist_deg[idx]) if twist is None else np.asarray(twist, float)
+        return np.concatenate([[V, omega, pitch], c, t])
+
+    # ------------------------------------------------------------------ solve
+    def cold_guess(self, V, omega) -> np.ndarray:
+        """φ with a = 1/3, a' = 0: the optimum-rotor induction, a good windmill start."""
+        vx, vy = self._vxvy(V, omega)
+        return np.arctan2(vx * (2.0 / 3.0), vy)
+
+    def solve(self, wind: float, rotor_speed_rpm: float, pitch_deg: float, *,
+              warm_start: np.ndarray | None = None) -> OperatingPointResult:
+        """Solve one operating point (wind m/s, rotor speed rpm, pitch deg).
+
+        ``warm_start`` is the ``phi_points`` of a neighbouring result.
+        """
+        _check_operating_point(wind, rotor_speed_rpm, pitch_deg)
+        t0 = time.perf_counter()
+        V = float(wind)
+        omega = float(rotor_speed_rpm) * RPM
+        pitch = np.radians(float(pitch_deg))
+        ctx = self.numeric_context(V, omega, pitch)
+        p = self.parameters(V, omega, pitch)
+        guess = self.cold_guess(V, omega) if warm_start is None else np.asarray(warm_start, float)
+        phi = np.array(self.rootfinder(guess, p)).ravel()
+        region = np.full(phi.size, reference.WINDMILL, dtype=object)
+        fell_back = False
+        if not self._accept(phi, ctx, p):
+            phi, region, fell_back = self._bracket_and_polish(ctx, p)
+        return self._result(V, omega, pitch, phi, region, ctx, time.perf_counter() - t0,
+                            fell_back)
+
+    @cached_property
+    def check_function(self) -> ca.Function:
+        """(φ, p) → residual and a at φ, and the residual at φ + f (π/2 − φ) for a few f.
+
+        A root passes when no sign change lies between it and π/2: then it is the
+        largest-φ windmill root, the one the bracketing solver picks.
+        """
+        s = self._symbols
+        phi, p = s["phi"], s["p"]
+        cols = [self.residual_function(phi + f * (np.pi / 2 - phi), p) for f in CHECK_FRACTIONS]
+        return ca.Function("bemt_check", [phi, p], [s["state"].residual, s["state"].a,
+                                                    ca.horzcat(*cols)])
+
+    def _accept(self, phi, ctx, p) -> bool:
+        """Newton's roots are on the physical branch: finite, tiny residual, windmill, largest φ."""
+        if not np.all(np.isfinite(phi)) or np.any(phi <= 0) or np.any(phi > np.pi / 2):
+            return False
+        res, a, scan = (np.array(x) for x in self.check_function(phi, p))
+        res, a = res.ravel(), a.ravel()
+        if not (np.all(np.abs(res) < self.options.residual_tol) and np.all(a < 1.0)):
+            return False
+        sgn = np.sign(scan)
+        if np.any(sgn[:, :1] * sgn[:, 1:] < 0):
+            return False
+        if self.options.verify:
+            # the float implementation of the same residual must agree that this is a root
+            st = station_state(phi, **ctx)
+            if not np.all(np.abs(st.residual) < 10 * self.options.residual_tol):
+                return False
+        return True
+
+    def _bracket_and_polish(self, ctx, p):
+        """Float bracketing for every station, then Newton (CasADi) from the bracketed roots."""
+        ref = reference.solve_phi(ctx)
+        phi = np.array(self.rootfinder(ref.phi, p)).ravel()
+        wind = ref.region == reference.WINDMILL
+        good = np.isfinite(phi) & (np.abs(phi - ref.phi) < 1e-8)
+        polished = wind & good
+        # non-windmill stations keep the bracketed root of their own residual
+        out = np.where(polished, phi, ref.phi)
+        return out, ref.region, bool(np.any(wind & ~good))
+
+    # -------------------------------------------------------------- results
+    def _result(self, V, omega, pitch, phi, region, ctx, elapsed, fell_back):
+        st = station_state(phi, **ctx)
+        if region is None:
+            region = np.full(phi.size, reference.WINDMILL, dtype=object)
+        brake = region == reference.BRAKE
+        if brake.any():
+            # in the propeller-brake state CCBlade's induction is a = k/(k − 1)
+            st.a = np.where(brake, st.k / (st.k - 1.0), st.a)
+            st.W = np.sqrt((ctx["vx"] * (1 - st.a)) ** 2 + (ctx["vy"] * (1 + st.ap)) ** 2)
+        no_root = region == reference.NO_ROOT
+        Np, Tp = distributed_loads(self.rho, st.W, self.stations.chord, st.cl, st.cd, phi)
+        B = self.rotor.n_blades
+        T = B * float(self._wT @ Np)
+        Q = B * float(self._wQ @ Tp)
+        P = omega * Q
+        xi_full = np.radians(np.interp(self.full_span, self.rotor.blade.span,
+                                       self.rotor.blade.twist_deg)) + pitch
+        nsec = self.n_sectors
+        n = self.n_interior
+        # sector means of the station quantities
+        def mean(x):
+            return np.asarray(x, float).reshape(nsec, n).mean(axis=0)
+        Np_m, Tp_m = mean(Np), mean(Tp)
+        flap = (self._flap @ Np_m) * np.cos(xi_full) + (self._flap @ Tp_m) * np.sin(xi_full)
+        q = 0.5 * self.rho * V**2
+        A = self.area
+        converged = not no_root.any()
+        z = self._geo["z_az"]
+        local_ct = B * Np_m * np.cos(self._geo["cone"]) / (q * 2 * np.pi * z)
+        reg_m = _worst_region(region.reshape(nsec, n))
+        out = dict(
+            wind=V, rotor_speed_rpm=omega / RPM, pitch_deg=float(np.degrees(pitch)),
+            tsr=omega * self.rotor_radius / V, power=P, thrust=T, torque=Q,
+            cp=P / (q * V * A), ct=T / (q * A), cq=Q / (q * A * self.rotor_radius),
+            root_flap_moment=float(flap[0]), converged=converged,
+            windmill=bool(np.all(region == reference.WINDMILL)),
+            solve_time=elapsed, fallback=fell_back,
+        )
+        n_all = self.rotor.blade.n_stations
+        interior = self.interior
+
+        def full(x, fill=0.0):
+            arr = np.full(n_all, fill, dtype=float)
+            arr[interior] = x
+            return arr
+
+        # end nodes: zero load, no induction, geometric inflow
+        s_all = self.rotor.blade.span
+        regions_all = np.full(n_all, reference.END, dtype=object)
+        regions_all[interior] = reg_m
+        vx_m, vy_m = mean(ctx["vx"]), mean(ctx["vy"])
+        phi_end = np.arctan2(np.interp(s_all, s_all[interior], vx_m),
+                             np.interp(s_all, s_all[interior], vy_m))
+        twist_all = np.radians(self.rotor.blade.twist_deg)
+        alpha_end = phi_end - twist_all - pitch
+        cl_end, cd_end = self.polars.evaluate(alpha_end)
+        phi_all = np.where(interior, full(mean(phi)), phi_end)
+        stations = dict(
+            r=s_all, a=full(mean(st.a)), ap=full(mean(st.ap)), phi=phi_all,
+            alpha=np.where(interior, full(mean(st.alpha)), alpha_end),
+            cl=np.where(interior, full(mean(st.cl)), cl_end),
+            cd=np.where(interior, full(mean(st.cd)), cd_end),
+            F=full(mean(st.F)), W=full(mean(st.W)), Np=full(Np_m), Tp=full(Tp_m),
+            local_ct=full(local_ct), region=regions_all,
+            flap_moment=np.interp(s_all, self.full_span, flap),
+        )
+        for k, v in list(stations.items()):
+            if k != "region" and not np.all(np.isfinite(v)):
+                bad = ~np.isfinite(v)
+                stations[k] = np.where(bad, 0.0, v)
+                regions_all[bad] = reference.NO_ROOT
+                out["converged"] = False
+        return OperatingPointResult(**out, stations=stations, phi_points=np.asarray(phi))
+
+
+def _worst_region(reg2d):
+    order = [reference.NO_ROOT, reference.REVERSED, reference.BRAKE, reference.WINDMILL]
+    out = np.full(reg2d.shape[1], reference.WINDMILL, dtype=object)
+    for j in range(reg2d.shape[1]):
+        col = set(reg2d[:, j])
+        for r in order:
+            if r in col:
+                out[j] = r
+                break
+    return out
+
+
+class _SymStations:
+    """Stations with chord and twist replaced by CasADi symbols."""
+
+    def __init__(self, st: Stations, chord, twist):
+        self.B, self.R, self.R_hub = st.B, st.R, st.R_hub
+        self.s = st.s
+        self.chord = chord
+        self.twist = twist
+        self.elastic_twist = st.elastic_twist
+        self.sigma = st.B * chord / (2.0 * np.pi * st.s)
+        self.cone = st.cone
+        self.alpha_stall = st.alpha_stall
+
+
+_MODEL_CACHE: dict = {}
+
+
+def solve_operating_point(rotor: Rotor, wind: float, rotor_speed: float, pitch: float,
+                          options: AnalysisOptions | None = None) -> OperatingPointResult:
+    """Analyse one operating point.
+
+    Parameters
+    ----------
+    rotor
+        The rotor.
+    wind
+        Hub-height wind speed (m/s).
+    rotor_speed
+        Rotor speed (rpm).
+    pitch
+        Blade pitch (deg, positive toward feather).
+    options
+        :class:`AnalysisOptions`.
+
+    The model (fitted polars and CasADi functions) is cached per rotor and options.
+    """
+    key = (id(rotor), options)
+    model = _MODEL_CACHE.get(key)
+    if model is None:
+        model = BEMTModel(rotor, options)
+        _MODEL_CACHE.clear()
+        _MODEL_CACHE[key] = model
+    return model.solve(wind, rotor_speed, pitch)

@@ -1,0 +1,283 @@
+"""Smooth polar fits for the NLP: C² cubic B-splines over −180…180°.
+
+Every section of a rotor (one per blade station) is fitted on *one shared knot
+vector*, so that the whole blade's polars are a coefficient matrix
+``(n_sections, n_coef)``:
+
+* C_L(α) is a cubic B-spline; ln C_D(α) is a cubic B-spline, so C_D = exp(·)
+  stays positive for any α the solver tries;
+* the same coefficients evaluate in numpy (:meth:`SplineTable.evaluate`, used by
+  the float reference solver) and in CasADi (:meth:`SplineTable.casadi_function`,
+  one parametric ``bspline`` mapped over the stations), so both solvers see the
+  same curve to rounding error and IPOPT gets exact first and second
+  derivatives;
+* by default the spline interpolates the table at its nodes (not-a-knot end
+  conditions); ``smoothing > 0`` fits a penalised smoothing spline instead
+  (``scipy.interpolate.make_smoothing_spline``'s λ, applied to C_L and ln C_D).
+
+Angles are wrapped into [−π, π) before evaluation, so the fit is periodic
+as the data are (full-range tables have equal values at ±180°).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from functools import cached_property
+
+import casadi as ca
+import numpy as np
+from scipy.interpolate import make_interp_spline, make_smoothing_spline
+
+from .errors import InputError
+from .polar import Polar
+
+#: Floor of C_D before taking its logarithm (a table with C_D = 0 is accepted).
+CD_FLOOR = 1e-4
+#: Nodes closer than this (deg) are merged when the sections' grids are united.
+MIN_NODE_SPACING_DEG = 0.05
+#: Where to look for the stall angle (deg): the attached-flow range of any aerofoil.
+STALL_SEARCH_DEG = (-5.0, 35.0)
+DEGREE = 3
+
+
+def wrap_angle(alpha):
+    """Wrap an angle (rad) into [−π, π); works on floats, arrays and CasADi symbols."""
+    if isinstance(alpha, (ca.MX, ca.SX, ca.DM)):
+        return alpha - 2 * np.pi * ca.floor((alpha + np.pi) / (2 * np.pi))
+    return alpha - 2 * np.pi * np.floor((np.asarray(alpha) + np.pi) / (2 * np.pi))
+
+
+def union_grid(grids, min_spacing_deg: float = MIN_NODE_SPACING_DEG) -> np.ndarray:
+    """Merge several α grids (deg) into one increasing grid over −180…180°.
+
+    Nodes within ``min_spacing_deg`` of an already kept node are dropped, so that
+    near-coincident nodes of different tables do not create a badly conditioned
+    spline.
+    """
+    allnodes = np.unique(np.concatenate([np.asarray(g, float) for g in grids] + [[-180.0, 180.0]]))
+    kept = [allnodes[0]]
+    for x in allnodes[1:]:
+        if x - kept[-1] >= min_spacing_deg:
+            kept.append(x)
+    if kept[-1] != 180.0:
+        kept[-1] = 180.0
+    return np.asarray(kept)
+
+
+def resample(polar: Polar, grid_deg: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Linear resampling of a full-range table on ``grid_deg`` (cl, cd, cm)."""
+    a = polar.alpha_deg
+    if not polar.is_full_range:
+        raise InputError(
+            "the table does not cover -180..180 deg and no extrapolation was chosen "
+            f"(range {a[0]:g}..{a[-1]:g} deg); set polars.extrapolation = 'viterna' or "
+            "'flat-plate'",
+            source=polar.source, field="alpha", value=(float(a[0]), float(a[-1])),
+        )
+    # Tables that stop at ±179° (or so) are closed periodically.
+    ap = np.concatenate([[a[-1] - 360.0], a, [a[0] + 360.0]])
+
+    def col(v):
+        vp = np.concatenate([[v[-1]], v, [v[0]]])
+        return np.interp(grid_deg, ap, vp)
+
+    cm = polar.cm if polar.cm is not None else np.zeros_like(polar.cl)
+    return col(polar.cl), col(polar.cd), col(cm)
+
+
+def _fit(x: np.ndarray, y: np.ndarray, smoothing: float):
+    if smoothing > 0.0:
+        return make_smoothing_spline(x, y, lam=smoothing)
+    return make_interp_spline(x, y, k=DEGREE)
+
+
+def _basis(knots: np.ndarray, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Non-zero cubic B-spline basis values at x (The NURBS Book, A2.2), vectorised.
+
+    Returns the span index i (basis functions i−3…i are non-zero) and an array
+    ``(len(x), 4)`` of their values.
+    """
+    k = DEGREE
+    t = knots
+    n_coef = t.size - k - 1
+    i = np.clip(np.searchsorted(t, x, side="right") - 1, k, n_coef - 1)
+    m = x.size
+    N = np.zeros((m, k + 1))
+    N[:, 0] = 1.0
+    left = np.zeros((m, k + 1))
+    right = np.zeros((m, k + 1))
+    for j in range(1, k + 1):
+        left[:, j] = x - t[i + 1 - j]
+        right[:, j] = t[i + j] - x
+        saved = np.zeros(m)
+        for r in range(j):
+            denom = right[:, r + 1] + left[:, j - r]
+            temp = np.divide(N[:, r], denom, out=np.zeros(m), where=denom != 0)
+            N[:, r] = saved + right[:, r + 1] * temp
+            saved = left[:, j - r] * temp
+        N[:, j] = saved
+    return i, N
+
+
+@dataclass(frozen=True)
+class SplineTable:
+    """Spline fits of several sections (one per station) on one knot vector.
+
+    Attributes
+    ----------
+    knots
+        B-spline knots in radians (shared by all sections and coefficients).
+    cl_coef, logcd_coef, cm_coef
+        Coefficients, shape ``(n_sections, n_coef)``.
+    alpha_nodes_deg
+        The α grid the sections were tabulated on.
+    labels
+        A name per section (airfoil name or blend description).
+    alpha_stall
+        Per section, the angle (rad) of maximum C_L in the attached range
+        (``STALL_SEARCH_DEG``) of the fitted curve: the stall angle used by
+        Xu's tip loss (A.43) and by stall-margin constraints.
+    """
+
+    knots: np.ndarray
+    cl_coef: np.ndarray
+    logcd_coef: np.ndarray
+    cm_coef: np.ndarray
+    alpha_nodes_deg: np.ndarray
+    labels: tuple[str, ...]
+    alpha_stall: np.ndarray = field(default=None)
+    smoothing: float = 0.0
+
+    def __post_init__(self) -> None:
+        for name in ("knots", "cl_coef", "logcd_coef", "cm_coef", "alpha_nodes_deg"):
+            arr = np.array(getattr(self, name), dtype=float)
+            arr.setflags(write=False)
+            object.__setattr__(self, name, arr)
+        if self.alpha_stall is None:
+            object.__setattr__(self, "alpha_stall", self._find_stall())
+
+    # ----------------------------------------------------------------- build
+    @classmethod
+    def fit(
+        cls,
+        tables: list[tuple[np.ndarray, np.ndarray, np.ndarray]],
+        grid_deg: np.ndarray,
+        labels,
+        *,
+        smoothing: float = 0.0,
+    ) -> SplineTable:
+        """Fit sections tabulated on a common grid.
+
+        ``tables`` holds ``(cl, cd, cm)`` arrays on ``grid_deg`` (full range).
+        """
+        x = np.radians(np.asarray(grid_deg, dtype=float))
+        cl_c, lcd_c, cm_c = [], [], []
+        knots = None
+        for cl, cd, cm in tables:
+            sp_l = _fit(x, np.asarray(cl, float), smoothing)
+            sp_d = _fit(x, np.log(np.maximum(np.asarray(cd, float), CD_FLOOR)), smoothing)
+            sp_m = _fit(x, np.asarray(cm, float), smoothing)
+            knots = sp_l.t if knots is None else knots
+            cl_c.append(sp_l.c)
+            lcd_c.append(sp_d.c)
+            cm_c.append(sp_m.c)
+        return cls(
+            knots=knots,
+            cl_coef=np.vstack(cl_c),
+            logcd_coef=np.vstack(lcd_c),
+            cm_coef=np.vstack(cm_c),
+            alpha_nodes_deg=np.asarray(grid_deg, float),
+            labels=tuple(labels),
+            smoothing=smoothing,
+        )
+
+    @classmethod
+    def from_polar(cls, polar: Polar, *, smoothing: float = 0.0, label: str | None = None):
+        """Fit one full-range table on its own nodes."""
+        grid = union_grid([polar.alpha_deg])
+        return cls.fit([resample(polar, grid)], grid, [label or polar.source], smoothing=smoothing)
+
+    # ------------------------------------------------------------ evaluation
+    @property
+    def n_sections(self) -> int:
+        return int(self.cl_coef.shape[0])
+
+    def _eval(self, coef: np.ndarray, alpha, sections) -> np.ndarray:
+        alpha = np.asarray(alpha, dtype=float)
+        x = wrap_angle(alpha).reshape(-1)
+        sec = np.broadcast_to(np.asarray(sections), alpha.shape).reshape(-1)
+        i, N = _basis(self.knots, x)
+        cols = i[:, None] - DEGREE + np.arange(DEGREE + 1)[None, :]
+        return np.sum(N * coef[sec[:, None], cols], axis=1).reshape(alpha.shape)
+
+    def _sections(self, alpha, sections):
+        if sections is None:
+            alpha = np.asarray(alpha, dtype=float)
+            if alpha.shape[-1:] != (self.n_sections,):
+                raise ValueError(
+                    f"alpha's last axis must have one value per section ({self.n_sections})"
+                )
+            return np.arange(self.n_sections)
+        return sections
+
+    def cl(self, alpha, sections=None) -> np.ndarray:
+        """C_L at α (rad); α's last axis is the section axis unless ``sections`` is given."""
+        return self._eval(self.cl_coef, alpha, self._sections(alpha, sections))
+
+    def cd(self, alpha, sections=None) -> np.ndarray:
+        return np.exp(self._eval(self.logcd_coef, alpha, self._sections(alpha, sections)))
+
+    def cm(self, alpha, sections=None) -> np.ndarray:
+        return self._eval(self.cm_coef, alpha, self._sections(alpha, sections))
+
+    def evaluate(self, alpha, sections=None) -> tuple[np.ndarray, np.ndarray]:
+        """(C_L, C_D) at α (rad), numpy."""
+        sec = self._sections(alpha, sections)
+        return self._eval(self.cl_coef, alpha, sec), np.exp(self._eval(self.logcd_coef, alpha, sec))
+
+    def _find_stall(self) -> np.ndarray:
+        lo, hi = np.radians(STALL_SEARCH_DEG)
+        a = np.linspace(lo, hi, 401)
+        out = np.empty(self.n_sections)
+        for j in range(self.n_sections):
+            cl = self._eval(self.cl_coef, a, np.full(a.shape, j))
+            out[j] = a[int(np.argmax(cl))]
+        return out
+
+    # --------------------------------------------------------------- CasADi
+    @cached_property
+    def _section_function(self) -> ca.Function:
+        """(α, cL coefficients, ln cD coefficients) → (C_L, C_D) for one section."""
+        nc = self.cl_coef.shape[1]
+        a = ca.MX.sym("alpha")
+        cl_c = ca.MX.sym("cl_coef", nc)
+        cd_c = ca.MX.sym("logcd_coef", nc)
+        aw = wrap_angle(a)
+        kn = [list(self.knots)]
+        cl = ca.bspline(aw, cl_c, kn, [DEGREE], 1, {})
+        lcd = ca.bspline(aw, cd_c, kn, [DEGREE], 1, {})
+        return ca.Function("section_polar", [a, cl_c, cd_c], [cl, ca.exp(lcd)],
+                           ["alpha", "cl_coef", "logcd_coef"], ["cl", "cd"])
+
+    @cached_property
+    def casadi_function(self) -> ca.Function:
+        """``polars(alpha[n]) -> (cl[n], cd[n])`` for all sections, built once."""
+        n = self.n_sections
+        a = ca.MX.sym("alpha", n)
+        mapped = self._section_function.map(n)
+        cl, cd = mapped(a.T, ca.DM(self.cl_coef.T), ca.DM(self.logcd_coef.T))
+        return ca.Function("polars", [a], [cl.T, cd.T], ["alpha"], ["cl", "cd"])
+
+    def casadi(self, alpha):
+        """(C_L, C_D) for a CasADi column of α, one per section."""
+        return self.casadi_function(alpha)
+
+    def subset(self, index) -> SplineTable:
+        """The sections at ``index`` (a list of ints), same knots."""
+        idx = np.asarray(index, dtype=int)
+        return SplineTable(
+            knots=self.knots, cl_coef=self.cl_coef[idx], logcd_coef=self.logcd_coef[idx],
+            cm_coef=self.cm_coef[idx], alpha_nodes_deg=self.alpha_nodes_deg,
+            labels=tuple(self.labels[i] for i in idx), alpha_stall=self.alpha_stall[idx],
+            smoothing=self.smoothing,
+        )

@@ -1,0 +1,129 @@
+"""The float reference solver: Ning's bracketing on the φ residual, vectorised over stations.
+
+This is the independent check of every CasADi solve and its fallback. For each
+station it looks for a sign change of R(φ) (:func:`rotoropt.bemt.station_state`)
+
+1. in the windmill region 0 < φ ≤ π/2 — the physical branch; where several
+   roots exist (stalled stations can have three) the one at the *largest* φ,
+   i.e. the lowest induction, is taken, which keeps away from the spurious
+   a → 1, φ → 0 branch;
+2. failing that, in the propeller-brake region −π/4 ≤ φ < 0 (CCBlade's
+   residual sin φ (1 − k) − cos φ (1 − k')/λ_r);
+3. failing that, in the reversed-flow region π/2 < φ < π;
+
+and refines the bracket with the Anderson–Björck variant of regula falsi to a
+tolerance of 1e-13 rad. Stations where no bracket exists are reported with
+region ``"no-root"``; nothing is silently zeroed.
+"""
+
+from __future__ import annotations
+
+from types import SimpleNamespace
+
+import numpy as np
+
+from .bemt import station_state
+
+EPS = 1e-7
+#: Region codes, as stored in results.
+WINDMILL, BRAKE, REVERSED, NO_ROOT, END = "windmill", "propeller-brake", "reversed", "no-root", "end"
+
+
+def brake_residual(phi, state, vx, vy):
+    """CCBlade's propeller-brake residual: sin φ (1 − k) − cos φ (1 − k')/λ_r."""
+    frac = state.kp
+    return np.sin(phi) * (1.0 - state.k) - np.cos(phi) * (1.0 - frac) / (vy / vx)
+
+
+def _residual(region, phi, ctx):
+    stt = station_state(phi, **ctx)
+    if region == BRAKE:
+        return brake_residual(phi, stt, ctx["vx"], ctx["vy"])
+    return stt.residual
+
+
+def _scan(region, lo, hi, n, ctx, pick_largest=True):
+    """Find a bracket per station on a grid of n angles; return (found, a, b, fa, fb)."""
+    grid = np.linspace(lo, hi, n)
+    m = ctx["vx"].size
+    vals = np.empty((n, m))
+    for i, g in enumerate(grid):
+        vals[i] = _residual(region, np.full(m, g), ctx)
+    vals = np.where(np.isfinite(vals), vals, np.nan)
+    sign_change = (np.sign(vals[:-1]) * np.sign(vals[1:]) <= 0) & np.isfinite(vals[:-1]) & \
+        np.isfinite(vals[1:])
+    found = sign_change.any(axis=0)
+    if pick_largest:
+        idx = n - 2 - np.argmax(sign_change[::-1], axis=0)
+    else:
+        idx = np.argmax(sign_change, axis=0)
+    cols = np.arange(m)
+    return found, grid[idx], grid[idx + 1], vals[idx, cols], vals[idx + 1, cols]
+
+
+def _refine(region, a, b, fa, fb, ctx, tol=1e-13, maxiter=200):
+    """Anderson–Björck regula falsi, vectorised; every station keeps a valid bracket."""
+    a, b, fa, fb = a.copy(), b.copy(), fa.copy(), fb.copy()
+    x = 0.5 * (a + b)
+    for _ in range(maxiter):
+        done = (np.abs(b - a) < tol) | (fa == 0) | (fb == 0)
+        if done.all():
+            break
+        denom = fb - fa
+        x = np.where(denom != 0, b - fb * (b - a) / np.where(denom != 0, denom, 1.0), 0.5 * (a + b))
+        # guard: stay strictly inside the bracket, else bisect
+        inside = (x > np.minimum(a, b)) & (x < np.maximum(a, b))
+        x = np.where(inside, x, 0.5 * (a + b))
+        fx = _residual(region, x, ctx)
+        same = np.sign(fx) == np.sign(fb)
+        # root between a and x when f(x) has the sign of f(b)
+        m_ab = 1.0 - fx / np.where(fb != 0, fb, 1.0)
+        m_ab = np.where(m_ab > 0, m_ab, 0.5)
+        fa_new = np.where(same, fa * m_ab, fb)
+        a_new = np.where(same, a, b)
+        b_new, fb_new = x, fx
+        a = np.where(done, a, a_new)
+        fa = np.where(done, fa, fa_new)
+        b = np.where(done, b, b_new)
+        fb = np.where(done, fb, fb_new)
+    pick_a = np.abs(fa) < np.abs(fb)
+    return np.where(pick_a, a, b)
+
+
+def solve_phi(ctx, *, n_scan: int = 48) -> SimpleNamespace:
+    """Solve every station's φ by bracketing. ``ctx`` holds the station_state keywords.
+
+    Returns ``phi`` and ``region`` (one string per station).
+    """
+    m = ctx["vx"].size
+    phi = np.zeros(m)
+    region = np.full(m, NO_ROOT, dtype=object)
+    todo = np.ones(m, dtype=bool)
+    for reg, lo, hi, largest in (
+        (WINDMILL, EPS, np.pi / 2, True),
+        (BRAKE, -np.pi / 4, -EPS, True),
+        (REVERSED, np.pi / 2 + EPS, np.pi - EPS, False),
+    ):
+        if not todo.any():
+            break
+        sub = _subset(ctx, todo)
+        found, a, b, fa, fb = _scan(reg, lo, hi, n_scan, sub, pick_largest=largest)
+        if found.any():
+            sub2 = _subset(sub, found)
+            root = _refine(reg, a[found], b[found], fa[found], fb[found], sub2)
+            idx = np.flatnonzero(todo)[found]
+            phi[idx] = root
+            region[idx] = reg
+        todo[np.flatnonzero(todo)[found]] = False
+    return SimpleNamespace(phi=phi, region=region)
+
+
+def _subset(ctx, mask):
+    st = ctx["st"]
+    out = dict(ctx)
+    out["st"] = st.subset(mask)
+    out["vx"] = ctx["vx"][mask]
+    out["vy"] = ctx["vy"][mask]
+    pol = ctx["polar"]
+    out["polar"] = pol.subset(mask) if hasattr(pol, "subset") else pol
+    return out

@@ -1,0 +1,134 @@
+"""Result records and their tables: what a solve returns and what a run writes.
+
+Output names carry their units (``power_W``, ``r_m``, ``phi_deg``) so a table
+read months later still says what it holds.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+#: Station columns of a table: (result key, column name, scale).
+STATION_COLUMNS = (
+    ("r", "r_m", 1.0),
+    ("a", "a", 1.0),
+    ("ap", "a_prime", 1.0),
+    ("phi", "phi_deg", 180.0 / np.pi),
+    ("alpha", "alpha_deg", 180.0 / np.pi),
+    ("cl", "cl", 1.0),
+    ("cd", "cd", 1.0),
+    ("F", "F", 1.0),
+    ("W", "W_m_s", 1.0),
+    ("Np", "Np_N_m", 1.0),
+    ("Tp", "Tp_N_m", 1.0),
+    ("local_ct", "local_CT", 1.0),
+    ("flap_moment", "flap_moment_Nm", 1.0),
+)
+
+
+@dataclass(frozen=True)
+class OperatingPointResult:
+    """One analysed operating point.
+
+    Rotor totals are SI (W, N, N m); ``stations`` holds per-station arrays in SI
+    and radians (``r, a, ap, phi, alpha, cl, cd, F, W, Np, Tp, local_ct,
+    flap_moment``) and ``region`` (``windmill``, ``propeller-brake``,
+    ``reversed``, ``no-root``, ``end``). ``converged`` is False if any station
+    has no root; ``windmill`` is True only if every interior station is on the
+    windmill branch.
+    """
+
+    wind: float
+    rotor_speed_rpm: float
+    pitch_deg: float
+    tsr: float
+    power: float
+    thrust: float
+    torque: float
+    cp: float
+    ct: float
+    cq: float
+    root_flap_moment: float
+    converged: bool
+    windmill: bool
+    solve_time: float
+    fallback: bool
+    stations: dict = field(repr=False)
+    phi_points: np.ndarray = field(repr=False)
+
+    def failed_stations(self) -> list[tuple[float, str]]:
+        """(r, region) of every station not on the windmill branch (ends excluded)."""
+        reg = self.stations["region"]
+        return [(float(r), str(g)) for r, g in zip(self.stations["r"], reg)
+                if g not in ("windmill", "end")]
+
+    def to_dict(self) -> dict:
+        """The JSON record the CLI prints."""
+        s = self.stations
+        return {
+            "converged": bool(self.converged),
+            "windmill_state": bool(self.windmill),
+            "wind_m_s": self.wind,
+            "rotor_speed_rpm": self.rotor_speed_rpm,
+            "pitch_deg": self.pitch_deg,
+            "tsr": self.tsr,
+            "power_W": self.power,
+            "thrust_N": self.thrust,
+            "torque_Nm": self.torque,
+            "CP": self.cp,
+            "CT": self.ct,
+            "CQ": self.cq,
+            "root_flap_moment_Nm": self.root_flap_moment,
+            "solve_time_s": self.solve_time,
+            "failed_stations": [{"r_m": r, "region": g} for r, g in self.failed_stations()],
+            "stations": {
+                **{col: (np.asarray(s[key]) * scale).tolist() for key, col, scale in
+                   STATION_COLUMNS},
+                "region": [str(x) for x in s["region"]],
+            },
+        }
+
+
+def atomic_write_text(path: str | os.PathLike, text: str) -> None:
+    """Write a file so that an interrupted run never leaves half of it."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w", newline="") as f:
+            f.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def write_json(path, data) -> None:
+    atomic_write_text(path, json.dumps(data, indent=2) + "\n")
+
+
+def write_csv(path, header: list[str], rows) -> None:
+    import io
+
+    buf = io.StringIO()
+    w = csv.writer(buf)
+    w.writerow(header)
+    for row in rows:
+        w.writerow([f"{x:.10g}" if isinstance(x, (float, np.floating)) else x for x in row])
+    atomic_write_text(path, buf.getvalue())
+
+
+def stations_table(result: OperatingPointResult) -> tuple[list[str], list[list]]:
+    s = result.stations
+    header = [col for _, col, _ in STATION_COLUMNS] + ["region"]
+    cols = [np.asarray(s[k]) * sc for k, _, sc in STATION_COLUMNS]
+    rows = [[float(c[i]) for c in cols] + [str(s["region"][i])] for i in range(len(s["r"]))]
+    return header, rows

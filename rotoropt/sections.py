@@ -1,0 +1,198 @@
+"""From a rotor's airfoils to one fitted polar per blade station.
+
+The preparation chain, per station:
+
+1. pick the Reynolds table (``reynolds="nearest"``) or interpolate between the
+   two neighbouring tables linearly in ln Re (``"interpolate"``) at the
+   station's design Reynolds number (``reynolds_number`` if given, else
+   ρ W c / μ at the design tip-speed ratio and wind speed of the options);
+2. optional finite-aspect-ratio pre-stall correction (A.60–A.62);
+3. optional 3-D rotational augmentation (Snel, Du–Selig), which depends on the
+   station (c/r, r/R);
+4. extrapolation to −180…180° (Viterna–Corrigan or flat plate) unless the
+   table already covers the full range;
+5. resampling on a grid shared by all stations and blending by the blade's
+   weights (relative thickness);
+6. one C² spline fit per station on the shared knots
+   (:class:`rotoropt.polarfit.SplineTable`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from .errors import InputError
+from .polar import Airfoil, Polar
+from .polarfit import SplineTable, resample, union_grid
+from .rotor import Rotor
+
+EXTRAPOLATIONS = ("viterna", "flat-plate", "none")
+REYNOLDS_MODES = ("nearest", "interpolate")
+
+
+@dataclass(frozen=True)
+class PolarOptions:
+    """How raw tables become the smooth polars the solver uses.
+
+    extrapolation
+        ``"viterna"`` (default), ``"flat-plate"`` or ``"none"`` (tables must then
+        cover −180…180°).
+    aspect_ratio
+        Blade aspect ratio for Viterna's C_D,max (A.67) and the pre-stall
+        correction; default R / c at 0.75 R... computed from the blade.
+    cd_max
+        Override C_D,max.
+    aspect_ratio_correction
+        Apply A.60–A.62 (default False: 2-D data with a tip-loss factor, not both).
+    stall_delay
+        ``None`` or a stall-delay object (``rotoropt.stall_delay``) applied per station.
+    reynolds
+        ``"nearest"`` or ``"interpolate"`` (in ln Re) between tables.
+    reynolds_number
+        Design Reynolds number used to choose/interpolate tables (all stations);
+        ``None`` estimates it per station at ``design_tsr``/``design_wind``.
+    smoothing
+        Smoothing-spline λ (0 = interpolate the table).
+    blend
+        ``"thickness"`` (the blade's weights) or ``"nearest"`` (dominant airfoil).
+    """
+
+    extrapolation: str = "viterna"
+    aspect_ratio: float | None = None
+    cd_max: float | None = None
+    aspect_ratio_correction: bool = False
+    stall_delay: Any = None
+    reynolds: str = "nearest"
+    reynolds_number: float | None = None
+    design_tsr: float = 8.0
+    design_wind: float = 10.0
+    smoothing: float = 0.0
+    blend: str = "thickness"
+
+    def __post_init__(self) -> None:
+        if self.extrapolation not in EXTRAPOLATIONS:
+            raise InputError(f"extrapolation must be one of {', '.join(EXTRAPOLATIONS)}",
+                             field="polars.extrapolation", value=self.extrapolation)
+        if self.reynolds not in REYNOLDS_MODES:
+            raise InputError(f"reynolds must be one of {', '.join(REYNOLDS_MODES)}",
+                             field="polars.reynolds", value=self.reynolds)
+        if self.blend not in ("thickness", "nearest"):
+            raise InputError("blend must be 'thickness' or 'nearest'", field="polars.blend",
+                             value=self.blend)
+        if self.smoothing < 0:
+            raise InputError("smoothing must be >= 0", field="polars.smoothing",
+                             value=self.smoothing)
+
+
+def select_table(airfoil: Airfoil, re: float | None, mode: str) -> Polar:
+    """The table at Reynolds number ``re``: nearest, or interpolated in ln Re."""
+    polars = airfoil.polars
+    if len(polars) == 1 or re is None:
+        return polars[0] if re is None else min(polars, key=lambda p: abs(np.log(p.re / re)))
+    res = np.array([p.re for p in polars])
+    if mode == "nearest":
+        return polars[int(np.argmin(np.abs(np.log(res / re))))]
+    if re <= res[0]:
+        return polars[0]
+    if re >= res[-1]:
+        return polars[-1]
+    j = int(np.searchsorted(res, re)) - 1
+    lo, hi = polars[j], polars[j + 1]
+    w = (np.log(re) - np.log(lo.re)) / (np.log(hi.re) - np.log(lo.re))
+    grid = np.union1d(lo.alpha_deg, hi.alpha_deg)
+    grid = grid[(grid >= max(lo.alpha_deg[0], hi.alpha_deg[0]))
+                & (grid <= min(lo.alpha_deg[-1], hi.alpha_deg[-1]))]
+
+    def mix(name):
+        a = getattr(lo, name)
+        b = getattr(hi, name)
+        if a is None or b is None:
+            return None
+        return (1 - w) * np.interp(grid, lo.alpha_deg, a) + w * np.interp(grid, hi.alpha_deg, b)
+
+    return Polar(grid, mix("cl"), mix("cd"), mix("cm"), re=float(re),
+                 source=f"{airfoil.source} (Re {lo.re:.3g}..{hi.re:.3g} at {re:.3g})")
+
+
+def blade_aspect_ratio(rotor: Rotor) -> float:
+    """Blade aspect ratio (R − R_hub)² / planform area, the usual definition for Viterna."""
+    b = rotor.blade
+    area = float(np.trapezoid(b.chord, b.span)) if hasattr(np, "trapezoid") else float(
+        np.trapz(b.chord, b.span))
+    return (rotor.tip_radius - rotor.hub_radius) ** 2 / area
+
+
+def _extrapolate(polar: Polar, options: PolarOptions, aspect_ratio: float) -> Polar:
+    if polar.is_full_range or options.extrapolation == "none":
+        return polar
+    from . import poststall
+
+    if options.extrapolation == "viterna":
+        return poststall.viterna_extrapolate(polar, aspect_ratio=aspect_ratio,
+                                             cd_max=options.cd_max)
+    return poststall.flat_plate_extrapolate(polar)
+
+
+def station_polars(rotor: Rotor, options: PolarOptions | None = None) -> SplineTable:
+    """Fitted polars for every station of the rotor's blade (one section per station)."""
+    options = options or PolarOptions()
+    b = rotor.blade
+    env = rotor.environment
+    ar = options.aspect_ratio or blade_aspect_ratio(rotor)
+    omega = options.design_tsr * options.design_wind / rotor.rotor_radius
+    per_station: list[list[tuple[Polar, float]]] = []
+    labels = []
+    cache: dict[tuple, Polar] = {}
+    for i, st in enumerate(b.airfoils):
+        if options.blend == "nearest":
+            st = ((max(st, key=lambda x: x[1])[0], 1.0),)
+        re = options.reynolds_number
+        if re is None:
+            w = np.hypot(options.design_wind, omega * b.span[i])
+            re = env.rho * w * b.chord[i] / env.mu
+        parts = []
+        for name, weight in st:
+            if weight == 0.0:
+                continue
+            af = rotor.airfoils[name]
+            table = select_table(af, re, options.reynolds)
+            key = (name, id(table), table.re)
+            if options.stall_delay is None and key in cache:
+                parts.append((cache[key], weight))
+                continue
+            p = table
+            if options.aspect_ratio_correction:
+                from . import poststall
+
+                p = poststall.aspect_ratio_correction(p, ar)
+            if options.stall_delay is not None:
+                p = options.stall_delay.apply(
+                    p, r_over_R=b.span[i] / rotor.tip_radius, chord_over_r=b.chord[i] / b.span[i],
+                    tsr=options.design_tsr,
+                )
+            p = _extrapolate(p, options, ar)
+            if options.stall_delay is None:
+                cache[key] = p
+            parts.append((p, weight))
+        per_station.append(parts)
+        labels.append(" + ".join(f"{w:.2f} {n}" if w < 1 else n for n, w in st if w > 0))
+    grid = union_grid([p.alpha_deg for parts in per_station for p, _ in parts])
+    tables = []
+    resampled: dict[int, tuple] = {}
+    for parts in per_station:
+        cl = np.zeros_like(grid)
+        cd = np.zeros_like(grid)
+        cm = np.zeros_like(grid)
+        for p, w in parts:
+            key = id(p)
+            if key not in resampled:
+                resampled[key] = resample(p, grid)
+            pl, pd, pm = resampled[key]
+            cl += w * pl
+            cd += w * pd
+            cm += w * pm
+        tables.append((cl, cd, cm))
+    return SplineTable.fit(tables, grid, labels, smoothing=options.smoothing)

@@ -1,0 +1,52 @@
+"""Array math that works on numbers and on CasADi symbols alike.
+
+The physics in :mod:`rotoropt.bemt` is written once and called with numpy arrays
+(the float reference solver) and with CasADi ``MX``/``SX`` expressions (the
+NLP). :func:`ops` picks the namespace from the arguments.
+"""
+
+from __future__ import annotations
+
+from types import SimpleNamespace
+
+import casadi as ca
+import numpy as np
+
+_CASADI = (ca.MX, ca.SX, ca.DM)
+
+
+def is_symbolic(*args) -> bool:
+    return any(isinstance(x, _CASADI) for x in args)
+
+
+def _np_where(cond, a, b):
+    return np.where(cond, a, b)
+
+
+def _ca_where(cond, a, b):
+    return ca.if_else(cond, a, b)
+
+
+NUMPY = SimpleNamespace(
+    sin=np.sin, cos=np.cos, tan=np.tan, arctan=np.arctan, arctan2=np.arctan2,
+    sqrt=np.sqrt, exp=np.exp, log=np.log, arccos=np.arccos, tanh=np.tanh,
+    fabs=np.abs, fmax=np.maximum, fmin=np.minimum, where=_np_where, sign=np.sign,
+    symbolic=False,
+)
+CASADI = SimpleNamespace(
+    sin=ca.sin, cos=ca.cos, tan=ca.tan, arctan=ca.atan, arctan2=ca.atan2,
+    sqrt=ca.sqrt, exp=ca.exp, log=ca.log, arccos=ca.acos, tanh=ca.tanh,
+    fabs=ca.fabs, fmax=ca.fmax, fmin=ca.fmin, where=_ca_where, sign=ca.sign,
+    symbolic=True,
+)
+
+
+def ops(*args) -> SimpleNamespace:
+    """The math namespace for these arguments: CasADi if any is symbolic, else numpy."""
+    return CASADI if is_symbolic(*args) else NUMPY
+
+
+def smooth_step(x, width):
+    """A logistic step 0 → 1 around x = 0 with the given width (C∞)."""
+    m = ops(x)
+    return 0.5 * (1.0 + m.tanh(x / width))
