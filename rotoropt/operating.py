@@ -47,7 +47,7 @@ from .sections import PolarOptions, station_polars
 
 RPM = 2.0 * np.pi / 60.0
 #: Fractions of the way from a root to π/2 where the sign of R(φ) is checked.
-CHECK_FRACTIONS = (1e-3, 0.05, 0.15, 0.3, 0.5, 0.75, 1.0)
+CHECK_FRACTIONS = (1e-3, 0.05, 0.15, 0.3, 0.5, 0.75, 0.999)
 
 
 @dataclass(frozen=True)
@@ -255,7 +255,7 @@ class BEMTModel:
     @cached_property
     def rootfinder(self) -> ca.Function:
         opts = {"abstol": 1e-13, "abstolStep": 1e-15, "max_iter": 50, "error_on_fail": False,
-                "print_iteration": False}
+                "print_iteration": False, "show_eval_warnings": False}
         return ca.rootfinder("bemt_newton", "newton", self.residual_function, opts)
 
     def _totals_expr(self, phi, p_syms):
@@ -498,3 +498,52 @@ def solve_operating_point(rotor: Rotor, wind: float, rotor_speed: float, pitch: 
         _MODEL_CACHE.clear()
         _MODEL_CACHE[key] = model
     return model.solve(wind, rotor_speed, pitch)
+
+
+@dataclass(frozen=True)
+class Surface:
+    """C_P, C_T, C_Q over a grid of tip-speed ratio (rows) and pitch (columns) at one wind speed."""
+
+    tsr: np.ndarray
+    pitch_deg: np.ndarray
+    wind: float
+    cp: np.ndarray
+    ct: np.ndarray
+    cq: np.ndarray
+    converged: np.ndarray
+    windmill: np.ndarray
+    solve_time: float
+
+
+def surface(model: BEMTModel, tsr, pitch_deg, wind: float, *, progress=None) -> Surface:
+    """C_P/C_T/C_Q surfaces, solved in snake order with each point warm-started from its neighbour.
+
+    ``progress`` is an optional callable ``progress(done, total)``.
+    """
+    tsr = np.asarray(tsr, float)
+    pitch_deg = np.asarray(pitch_deg, float)
+    if tsr.ndim != 1 or pitch_deg.ndim != 1 or tsr.size == 0 or pitch_deg.size == 0:
+        raise InputError("tsr and pitch must be non-empty 1-D grids", field="tsr/pitch")
+    if np.any(tsr < 0) or not np.all(np.isfinite(tsr)):
+        raise InputError("tip-speed ratios must be >= 0", field="tsr", value=float(tsr.min()))
+    shape = (tsr.size, pitch_deg.size)
+    cp, ct, cq = np.zeros(shape), np.zeros(shape), np.zeros(shape)
+    conv = np.zeros(shape, bool)
+    wm = np.zeros(shape, bool)
+    t0 = time.perf_counter()
+    warm = None
+    total = tsr.size * pitch_deg.size
+    done = 0
+    for i, lam in enumerate(tsr):
+        cols = range(pitch_deg.size) if i % 2 == 0 else range(pitch_deg.size - 1, -1, -1)
+        for j in cols:
+            rpm = lam * wind / model.rotor_radius / RPM
+            r = model.solve(wind, rpm, float(pitch_deg[j]), warm_start=warm)
+            warm = r.phi_points if r.windmill else None
+            cp[i, j], ct[i, j], cq[i, j] = r.cp, r.ct, r.cq
+            conv[i, j], wm[i, j] = r.converged, r.windmill
+            done += 1
+            if progress is not None:
+                progress(done, total)
+    return Surface(tsr=tsr, pitch_deg=pitch_deg, wind=float(wind), cp=cp, ct=ct, cq=cq,
+                   converged=conv, windmill=wm, solve_time=time.perf_counter() - t0)

@@ -133,6 +133,9 @@ class SplineTable:
         The α grid the sections were tabulated on.
     labels
         A name per section (airfoil name or blend description).
+    drag_factor
+        C_D is multiplied by this; 0 gives the frictionless aerofoil of the ideal-rotor
+        checks (C_D = 0 exactly, which ln C_D cannot express).
     alpha_stall
         Per section, the angle (rad) of maximum C_L in the attached range
         (``STALL_SEARCH_DEG``) of the fitted curve: the stall angle used by
@@ -147,6 +150,7 @@ class SplineTable:
     labels: tuple[str, ...]
     alpha_stall: np.ndarray = field(default=None)
     smoothing: float = 0.0
+    drag_factor: float = 1.0
 
     def __post_init__(self) -> None:
         for name in ("knots", "cl_coef", "logcd_coef", "cm_coef", "alpha_nodes_deg"):
@@ -225,7 +229,8 @@ class SplineTable:
         return self._eval(self.cl_coef, alpha, self._sections(alpha, sections))
 
     def cd(self, alpha, sections=None) -> np.ndarray:
-        return np.exp(self._eval(self.logcd_coef, alpha, self._sections(alpha, sections)))
+        return self.drag_factor * np.exp(self._eval(self.logcd_coef, alpha,
+                                                    self._sections(alpha, sections)))
 
     def cm(self, alpha, sections=None) -> np.ndarray:
         return self._eval(self.cm_coef, alpha, self._sections(alpha, sections))
@@ -233,7 +238,8 @@ class SplineTable:
     def evaluate(self, alpha, sections=None) -> tuple[np.ndarray, np.ndarray]:
         """(C_L, C_D) at α (rad), numpy."""
         sec = self._sections(alpha, sections)
-        return self._eval(self.cl_coef, alpha, sec), np.exp(self._eval(self.logcd_coef, alpha, sec))
+        cd = self.drag_factor * np.exp(self._eval(self.logcd_coef, alpha, sec))
+        return self._eval(self.cl_coef, alpha, sec), cd
 
     def _find_stall(self) -> np.ndarray:
         lo, hi = np.radians(STALL_SEARCH_DEG)
@@ -256,7 +262,7 @@ class SplineTable:
         kn = [list(self.knots)]
         cl = ca.bspline(aw, cl_c, kn, [DEGREE], 1, {})
         lcd = ca.bspline(aw, cd_c, kn, [DEGREE], 1, {})
-        return ca.Function("section_polar", [a, cl_c, cd_c], [cl, ca.exp(lcd)],
+        return ca.Function("section_polar", [a, cl_c, cd_c], [cl, self.drag_factor * ca.exp(lcd)],
                            ["alpha", "cl_coef", "logcd_coef"], ["cl", "cd"])
 
     @cached_property
@@ -279,5 +285,5 @@ class SplineTable:
             knots=self.knots, cl_coef=self.cl_coef[idx], logcd_coef=self.logcd_coef[idx],
             cm_coef=self.cm_coef[idx], alpha_nodes_deg=self.alpha_nodes_deg,
             labels=tuple(self.labels[i] for i in idx), alpha_stall=self.alpha_stall[idx],
-            smoothing=self.smoothing,
+            smoothing=self.smoothing, drag_factor=self.drag_factor,
         )

@@ -19,6 +19,7 @@ The preparation chain, per station:
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from typing import Any
 
@@ -42,7 +43,7 @@ class PolarOptions:
         cover −180…180°).
     aspect_ratio
         Blade aspect ratio for Viterna's C_D,max (A.67) and the pre-stall
-        correction; default R / c at 0.75 R... computed from the blade.
+        correction; default (R − R_hub)² / planform area of the blade.
     cd_max
         Override C_D,max.
     aspect_ratio_correction
@@ -58,6 +59,8 @@ class PolarOptions:
         Smoothing-spline λ (0 = interpolate the table).
     blend
         ``"thickness"`` (the blade's weights) or ``"nearest"`` (dominant airfoil).
+    frictionless
+        Set C_D = 0 (ideal-rotor checks and the Glauert problem).
     """
 
     extrapolation: str = "viterna"
@@ -71,6 +74,7 @@ class PolarOptions:
     design_wind: float = 10.0
     smoothing: float = 0.0
     blend: str = "thickness"
+    frictionless: bool = False
 
     def __post_init__(self) -> None:
         if self.extrapolation not in EXTRAPOLATIONS:
@@ -195,4 +199,7 @@ def station_polars(rotor: Rotor, options: PolarOptions | None = None) -> SplineT
             cd += w * pd
             cm += w * pm
         tables.append((cl, cd, cm))
-    return SplineTable.fit(tables, grid, labels, smoothing=options.smoothing)
+    table = SplineTable.fit(tables, grid, labels, smoothing=options.smoothing)
+    if options.frictionless:
+        table = dataclasses.replace(table, drag_factor=0.0)
+    return table
