@@ -71,8 +71,9 @@ class Polar:
                     source=src,
                     field=name,
                 )
-        if n < 4:
-            raise InputError("a polar needs at least 4 rows", source=src, field="alpha", value=n)
+        # 2 rows are a valid table: AeroDyn's cylinder polars are (-180, 0, 180) with constant Cd
+        if n < 2:
+            raise InputError("a polar needs at least 2 rows", source=src, field="alpha", value=n)
         for name, col in (("alpha", alpha), ("cl", cl), ("cd", cd), ("cm", cm)):
             if col is None:
                 continue

@@ -52,16 +52,19 @@ def union_grid(grids, min_spacing_deg: float = MIN_NODE_SPACING_DEG) -> np.ndarr
 
     Nodes within ``min_spacing_deg`` of an already kept node are dropped, so that
     near-coincident nodes of different tables do not create a badly conditioned
-    spline.
+    spline. A 5° base grid fills the gaps of very short tables (AeroDyn's
+    cylinder polars have 2–3 rows) wherever no table node is near.
     """
-    allnodes = np.unique(np.concatenate([np.asarray(g, float) for g in grids] + [[-180.0, 180.0]]))
-    kept = [allnodes[0]]
-    for x in allnodes[1:]:
+    table = np.unique(np.concatenate([np.asarray(g, float) for g in grids] + [[-180.0, 180.0]]))
+    kept = [table[0]]
+    for x in table[1:]:
         if x - kept[-1] >= min_spacing_deg:
             kept.append(x)
-    if kept[-1] != 180.0:
-        kept[-1] = 180.0
-    return np.asarray(kept)
+    kept[-1] = 180.0
+    kept = np.asarray(kept)
+    base = np.arange(-175.0, 175.1, 5.0)
+    far = np.min(np.abs(base[:, None] - kept[None, :]), axis=1) >= max(min_spacing_deg, 1.0)
+    return np.union1d(kept, base[far])
 
 
 def resample(polar: Polar, grid_deg: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

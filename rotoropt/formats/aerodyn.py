@@ -1,0 +1,841 @@
+"""AeroDyn airfoil polars (v15 AirfoilInfo and the older v13 format) and blade files.
+
+AeroDyn v15 files are keyword files: each setting is a line ``VALUE  KEYWORD
+! comment`` (value first), and lines starting with ``!`` are comments. A file
+has a short header (``InterpOrd``, ``NonDimArea``, ``NumCoords``, ``BL_file``,
+``NumTabs``), then per table ``Re`` (in millions), ``Ctrl`` / ``UserProp``,
+``InclUAdata`` (and, if true, about 30 unsteady-aerodynamics keywords this
+package does not use), ``NumAlf`` and ``NumAlf`` rows ``alpha cl cd [cm ...]``.
+
+AeroDyn v13 files are positional: free-text title lines, ``N  Number of airfoil
+tables``, then per table nine numeric header lines (Re in millions, control
+setting, stall angle, zero-Cn angle, Cn slope, Cn at +stall, Cn at -stall,
+alpha at minimum Cd, minimum Cd) and rows up to a line ``EOT``.
+
+Every problem is raised as an :class:`~rotoropt.errors.InputError` naming the
+file, the 1-based line and the field; the table checks themselves (finite,
+increasing alpha, cd >= 0) are :class:`~rotoropt.polar.Polar`'s, fed with the
+line number of each row so its messages point into the file.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+from dataclasses import dataclass, field
+from decimal import Decimal
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import InputError
+from ..polar import Airfoil, Polar
+from .polarfile import (
+    TextFile,
+    detect_polar_format,
+    find_v13_table_count_line,
+    is_number,
+    load_text,
+    parse_float,
+    parse_int,
+    split_tokens,
+    unquote,
+)
+
+__all__ = [
+    "AeroDynBladeTable",
+    "read_aerodyn_blade",
+    "read_aerodyn_polar",
+    "read_aerodyn_v13",
+    "read_aerodyn_v15",
+    "write_aerodyn_v15",
+]
+
+_IDENT = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
+_COLUMNS = ("alpha", "cl", "cd", "cm")
+# Keywords that open or belong to a v15 table: meeting one while rows are still
+# expected means the table has fewer rows than its NumAlf says.
+_TABLE_KEYS = frozenset({"re", "ctrl", "userprop", "incluadata", "numalf", "numtabs"})
+_TRUE = frozenset({"true", "t", ".true."})
+_FALSE = frozenset({"false", "f", ".false."})
+
+
+def _check_duplicates(duplicates: str) -> None:
+    if duplicates not in ("drop", "error"):
+        raise InputError("duplicates must be 'drop' or 'error'", field="duplicates",
+                         value=duplicates)
+
+
+def _keyword(tokens: list[str]) -> str | None:
+    """The lower-case keyword of a ``VALUE KEYWORD ...`` line, or ``None`` for a data row."""
+    if len(tokens) >= 2 and _IDENT.fullmatch(tokens[1]) and not is_number(tokens[1]):
+        return tokens[1].lower()
+    return None
+
+
+def _reynolds(token: str, *, source: str, row: int, field: str = "Re") -> float:
+    """Absolute Re from a value in millions.
+
+    Scaled as a decimal, not as ``float * 1e6``: ``float(Decimal(t) * 10**6)`` is
+    the double nearest to the written number, which is what makes
+    :func:`write_aerodyn_v15` → reader round trips exact for any Re.
+    """
+    t = unquote(token)
+    value = parse_float(t, source=source, row=row, field=field)
+    if not (np.isfinite(value) and value > 0.0):
+        raise InputError("Reynolds number must be a positive number (in millions)",
+                         source=source, row=row, field=field, value=token)
+    return float(Decimal(t.replace("d", "e").replace("D", "e")).scaleb(6))
+
+
+def _millions_text(re_abs: float) -> str:
+    """Re / 1e6 as an exact decimal string (the inverse of :func:`_reynolds`)."""
+    d = Decimal(repr(float(re_abs))).scaleb(-6).normalize()
+    return format(d, "f")
+
+
+class _Lines:
+    """Walks a file's content lines (not blank, not a comment), keeping line numbers."""
+
+    def __init__(self, text: TextFile, start: int = 0, comment: str | None = "!") -> None:
+        self.text = text
+        self.pos = start
+        self.comment = comment
+
+    def next(self) -> tuple[int, str] | None:
+        """The next content line as ``(line_number, stripped_text)``, or ``None`` at EOF."""
+        lines = self.text.lines
+        while self.pos < len(lines):
+            i = self.pos
+            self.pos += 1
+            s = lines[i].strip()
+            if not s or (self.comment and s.startswith(self.comment)):
+                continue
+            return i + 1, s
+        return None
+
+    def peek(self) -> tuple[int, str] | None:
+        pos = self.pos
+        item = self.next()
+        self.pos = pos
+        return item
+
+    def rest(self) -> list[int]:
+        """Line numbers of the content lines left (read to the end)."""
+        out = []
+        while (item := self.next()) is not None:
+            out.append(item[0])
+        return out
+
+
+def _data_row(
+    tokens: list[str],
+    *,
+    lineno: int,
+    source: str,
+    width: int | None,
+    hint: str = "",
+) -> list[float]:
+    """Parse ``alpha cl cd [cm]`` from one row; extra columns are checked for count only.
+
+    ``width`` is the column count of the table's first row (``None`` for the
+    first row itself): a row with a different count is refused, since a short
+    row usually means a value went missing and silently dropping ``cm`` for
+    the whole table would hide that.
+    """
+    n = len(tokens)
+    if n < 3:
+        raise InputError(f"a data row needs at least 3 columns (alpha cl cd), found {n}{hint}",
+                         source=source, row=lineno, field="columns", value=n)
+    values = []
+    for tok, col in zip(tokens[:4], _COLUMNS):
+        # Numbers first: a stray keyword or header line is better named by its
+        # text than by its column count.
+        if not is_number(tok):
+            raise InputError(f"not a number{hint}", source=source, row=lineno, field=col,
+                             value=tok)
+        values.append(parse_float(tok, source=source, row=lineno, field=col))
+    if width is not None and n != width:
+        raise InputError(f"row has {n} columns but the table's first row has {width}{hint}",
+                         source=source, row=lineno, field="columns", value=n)
+    return values
+
+
+def _build_polar(
+    rows: list[list[float]],
+    lines: list[int],
+    *,
+    re_abs: float | None,
+    source: str,
+    duplicates: str,
+) -> tuple[Polar, list[str]]:
+    data = np.array(rows, dtype=float)[:, :4]
+    cm = data[:, 3] if data.shape[1] >= 4 else None
+    polar, pnotes = Polar.from_rows(data[:, 0], data[:, 1], data[:, 2], cm, re=re_abs,
+                                    source=source, rows=tuple(lines), duplicates=duplicates)
+    return polar, pnotes
+
+
+def _check_reynolds_unique(re_rows: list[tuple[float, int, str | None]], source: str) -> None:
+    seen: dict[float, tuple[int, str | None]] = {}
+    for re_abs, row, ctrl in re_rows:
+        if re_abs in seen:
+            first_row, first_ctrl = seen[re_abs]
+            why = "two tables have the same Reynolds number"
+            if ctrl != first_ctrl:
+                why += (" (tables that differ only by Ctrl / UserProp are not supported: "
+                        "rotoropt interpolates polars in Re only)")
+            raise InputError(f"{why}; the other one is at line {first_row}", source=source,
+                             row=row, field="Re", value=re_abs)
+        seen[re_abs] = (row, ctrl)
+
+
+# --------------------------------------------------------------------------- v15 polars
+
+
+def read_aerodyn_v15(
+    path: str | os.PathLike[str],
+    *,
+    name: str | None = None,
+    duplicates: str = "drop",
+) -> Airfoil:
+    """Read an AeroDyn v15 AirfoilInfo polar file.
+
+    Parameters
+    ----------
+    path
+        The ``.dat`` file.
+    name
+        Airfoil name; default the file stem.
+    duplicates
+        ``"drop"`` removes rows that exactly repeat the previous row (with a
+        note in :attr:`Airfoil.notes`); ``"error"`` refuses them.
+
+    Returns
+    -------
+    Airfoil
+        One :class:`Polar` per table, Re absolute (the file's value × 1e6).
+        ``relative_thickness`` comes from an optional ``RelThickness`` keyword,
+        else ``None``. ``cm`` is ``None`` for a table with only 3 columns.
+
+    Notes
+    -----
+    A ``NumCoords`` value ``@"file"`` refers to a coordinates file, which is not
+    read; an integer N > 0 means N coordinate rows follow, which are skipped.
+    The unsteady-aerodynamics keywords after ``InclUAdata = True`` are skipped.
+    """
+    _check_duplicates(duplicates)
+    return _read_v15_text(load_text(path), name=name, duplicates=duplicates)
+
+
+def _read_v15_text(text: TextFile, *, name: str | None, duplicates: str) -> Airfoil:
+    _check_duplicates(duplicates)
+    src = text.source
+    cur = _Lines(text)
+    notes: list[str] = list(text.notes)
+
+    # Header: keyword lines up to NumTabs.
+    header: dict[str, tuple[str, int]] = {}
+    while True:
+        item = cur.next()
+        if item is None:
+            raise InputError("missing keyword NumTabs (the number of tables)", source=src,
+                             field="NumTabs")
+        lineno, s = item
+        toks = split_tokens(s)
+        key = _keyword(toks)
+        if key is None or key in _TABLE_KEYS - {"numtabs"}:
+            raise InputError(
+                "missing keyword NumTabs: expected the header keywords (InterpOrd, NonDimArea, "
+                "NumCoords, BL_file, NumTabs) before the tables",
+                source=src, row=lineno, field="NumTabs", value=s[:60],
+            )
+        if key in header:
+            raise InputError(f"keyword {toks[1]} given twice (first at line {header[key][1]})",
+                             source=src, row=lineno, field=toks[1])
+        header[key] = (toks[0], lineno)
+        if key == "numcoords":
+            _skip_coordinates(cur, toks[0], lineno, src)
+        if key == "numtabs":
+            break
+    n_tabs = parse_int(header["numtabs"][0], source=src, row=header["numtabs"][1],
+                       field="NumTabs", minimum=1)
+    rel_thickness = _relative_thickness(header.get("relthickness"), src)
+
+    polars: list[Polar] = []
+    re_rows: list[tuple[float, int, str | None]] = []
+    for k in range(1, n_tabs + 1):
+        tsrc = src if n_tabs == 1 else f"{src} [table {k}]"
+        keys: dict[str, tuple[str, int]] = {}
+        while True:
+            item = cur.next()
+            if item is None:
+                raise InputError(f"missing keyword NumAlf in table {k} of {n_tabs}",
+                                 source=src, field="NumAlf")
+            lineno, s = item
+            toks = split_tokens(s)
+            key = _keyword(toks)
+            if key is None:
+                if k > 1 and not keys:
+                    raise InputError(
+                        f"more data rows than NumAlf in table {k - 1} (expected the keywords "
+                        f"of table {k} here)",
+                        source=src, row=lineno, field="NumAlf", value=s[:60],
+                    )
+                raise InputError(f"missing keyword NumAlf before the data rows of table {k}",
+                                 source=src, row=lineno, field="NumAlf", value=s[:60])
+            if key == "numalf":
+                keys[key] = (toks[0], lineno)
+                break
+            if key == "re" and "re" in keys:
+                raise InputError(
+                    f"missing keyword NumAlf in table {k}: a new table starts at this line",
+                    source=src, row=lineno, field="NumAlf",
+                )
+            if key in _TABLE_KEYS and key in keys:
+                raise InputError(f"keyword {toks[1]} given twice in table {k}", source=src,
+                                 row=lineno, field=toks[1])
+            # Unsteady-aero keywords (alpha0 ... filtCutOff) are stored but not used.
+            keys.setdefault(key, (toks[0], lineno))
+
+        if "re" not in keys:
+            raise InputError(f"missing keyword Re in table {k}", source=src,
+                             row=keys["numalf"][1], field="Re")
+        re_tok, re_line = keys["re"]
+        re_abs = _reynolds(re_tok, source=src, row=re_line)
+        if "incluadata" in keys:
+            ua_tok, ua_line = keys["incluadata"]
+            if unquote(ua_tok).lower() not in _TRUE | _FALSE:
+                raise InputError("InclUAdata must be True or False", source=src, row=ua_line,
+                                 field="InclUAdata", value=ua_tok)
+        ctrl = keys.get("userprop", keys.get("ctrl", ("0", 0)))
+        if ctrl[1]:
+            parse_float(ctrl[0], source=src, row=ctrl[1], field="UserProp")
+        re_rows.append((re_abs, re_line, unquote(ctrl[0])))
+
+        n_alf_tok, n_alf_line = keys["numalf"]
+        n_alf = parse_int(n_alf_tok, source=src, row=n_alf_line, field="NumAlf", minimum=1)
+        rows, lines = _read_v15_rows(cur, n_alf, n_alf_line, k, src)
+        polar, pnotes = _build_polar(rows, lines, re_abs=re_abs, source=tsrc,
+                                     duplicates=duplicates)
+        polars.append(polar)
+        notes.extend(pnotes)
+
+    left = cur.rest()
+    if left:
+        # AeroDyn stops reading after the last table, so do we; but say so, since
+        # rows here usually mean NumAlf is smaller than the table.
+        notes.append(f"{src}: {len(left)} line(s) after the last table ignored "
+                     f"(from line {left[0]})")
+    _check_reynolds_unique(re_rows, src)
+    return Airfoil(
+        name=name if name is not None else text.path.stem,
+        polars=tuple(polars),
+        relative_thickness=rel_thickness,
+        source=src,
+        notes=tuple(notes),
+    )
+
+
+def _skip_coordinates(cur: _Lines, token: str, lineno: int, src: str) -> None:
+    """Skip inline coordinates after ``NumCoords``; an ``@file`` reference is not followed."""
+    if token.startswith("@"):
+        return
+    n = parse_int(token, source=src, row=lineno, field="NumCoords", minimum=0)
+    for j in range(n):
+        item = cur.next()
+        toks = [] if item is None else item[1].split("!", 1)[0].split()
+        if item is None or len(toks) < 2 or not all(is_number(t) for t in toks[:2]):
+            raise InputError(
+                f"NumCoords = {n} but only {j} coordinate rows (x/c y/c) follow",
+                source=src, row=lineno if item is None else item[0], field="NumCoords",
+                value=n if item is None else (item[1][:60]),
+            )
+
+
+def _relative_thickness(entry: tuple[str, int] | None, src: str) -> float | None:
+    if entry is None or unquote(entry[0]).lower() == "default":
+        return None
+    tc = parse_float(entry[0], source=src, row=entry[1], field="RelThickness")
+    if not (np.isfinite(tc) and 0.0 < tc <= 1.0):
+        raise InputError("RelThickness must be a fraction in (0, 1]", source=src, row=entry[1],
+                         field="RelThickness", value=entry[0])
+    return tc
+
+
+def _read_v15_rows(
+    cur: _Lines, n_alf: int, n_alf_line: int, k: int, src: str
+) -> tuple[list[list[float]], list[int]]:
+    rows: list[list[float]] = []
+    lines: list[int] = []
+    width: int | None = None
+    while len(rows) < n_alf:
+        item = cur.next()
+        if item is None or _keyword(item[1].split()) in _TABLE_KEYS:
+            where = "the file ends" if item is None else f"line {item[0]} starts new keywords"
+            raise InputError(
+                f"too few rows in table {k}: NumAlf = {n_alf} but {where} after {len(rows)}",
+                source=src, row=n_alf_line, field="NumAlf", value=n_alf,
+            )
+        lineno, s = item
+        toks = s.split("!", 1)[0].split()
+        # A column-title line without "!" ("Alpha Cl Cd Cm", "(deg) (-) (-)") may
+        # precede the rows; a line with any number in it is a row and is checked.
+        if not rows and not any(is_number(t) for t in toks):
+            continue
+        values = _data_row(toks, lineno=lineno, source=src, width=width)
+        width = len(toks)
+        rows.append(values)
+        lines.append(lineno)
+    return rows, lines
+
+
+# --------------------------------------------------------------------------- v13 polars
+
+_V13_HEADER = (
+    "Re (millions)",
+    "control setting",
+    "stall angle",
+    "zero-Cn angle",
+    "Cn slope",
+    "Cn at +stall",
+    "Cn at -stall",
+    "alpha at minimum Cd",
+    "minimum Cd",
+)
+
+
+def read_aerodyn_v13(
+    path: str | os.PathLike[str],
+    *,
+    name: str | None = None,
+    duplicates: str = "drop",
+) -> Airfoil:
+    """Read an AeroDyn v13 polar file (the NREL 5-MW ``5MW_AFFiles`` format).
+
+    Parameters
+    ----------
+    path
+        The ``.dat`` file.
+    name
+        Airfoil name; default the file stem.
+    duplicates
+        ``"drop"`` removes rows that exactly repeat the previous row (with a
+        note); ``"error"`` refuses them.
+
+    Returns
+    -------
+    Airfoil
+        One :class:`Polar` per table, Re absolute; relative thickness ``None``.
+
+    Notes
+    -----
+    The "Number of airfoil tables" line is found by content among lines 3-6
+    (the NREL 5-MW files have three title lines, not the two of the v13 guide).
+    Each table is its nine numeric header lines, then rows up to ``EOT`` (or the
+    end of the file for the last table).
+    """
+    _check_duplicates(duplicates)
+    return _read_v13_text(load_text(path), name=name, duplicates=duplicates)
+
+
+def _read_v13_text(text: TextFile, *, name: str | None, duplicates: str) -> Airfoil:
+    _check_duplicates(duplicates)
+    src = text.source
+    idx = find_v13_table_count_line(text.lines)
+    if idx is None:
+        raise InputError(
+            "not an AeroDyn v13 polar: no 'N  Number of airfoil tables' line in lines 3-6",
+            source=src, field="Number of airfoil tables",
+        )
+    ntab_line = idx + 1
+    n_tabs = parse_int(text.lines[idx].split()[0], source=src, row=ntab_line,
+                       field="Number of airfoil tables", minimum=1)
+    # v13 has no comment syntax; only blank lines are skipped.
+    cur = _Lines(text, start=idx + 1, comment=None)
+    notes: list[str] = list(text.notes)
+    polars: list[Polar] = []
+    re_rows: list[tuple[float, int, str | None]] = []
+    hint = "; a v13 row is 'alpha cl cd [cm]' and each table ends with a line EOT"
+    for k in range(1, n_tabs + 1):
+        tsrc = src if n_tabs == 1 else f"{src} [table {k}]"
+        head: list[tuple[str, int]] = []
+        for label in _V13_HEADER:
+            item = cur.next()
+            if item is None:
+                raise InputError(
+                    f"file ends in the header of table {k} of {n_tabs} "
+                    f"(expected the '{label}' line)",
+                    source=src, row=ntab_line, field=label, value=n_tabs,
+                )
+            lineno, s = item
+            toks = s.split()
+            tok = toks[0]
+            if len(toks) >= 3 and all(is_number(t) for t in toks[:3]):
+                # v13 is positional: a missing header line would silently shift
+                # every value and swallow the first row, so refuse it.
+                raise InputError(
+                    f"table {k}: expected the '{label}' line, found a data row "
+                    "(is a header line missing?)",
+                    source=src, row=lineno, field=label, value=s[:60],
+                )
+            if not is_number(tok):
+                raise InputError(f"table {k}: expected the '{label}' line (a number first)",
+                                 source=src, row=lineno, field=label, value=s[:60])
+            parse_float(tok, source=src, row=lineno, field=label)
+            head.append((tok, lineno))
+        re_abs = _reynolds(head[0][0], source=src, row=head[0][1], field="Re")
+        re_rows.append((re_abs, head[0][1], unquote(head[1][0])))
+
+        rows: list[list[float]] = []
+        lines: list[int] = []
+        width: int | None = None
+        ended = False
+        while (item := cur.next()) is not None:
+            lineno, s = item
+            toks = s.split()
+            if toks[0].upper().startswith("EOT"):
+                ended = True
+                break
+            rows.append(_data_row(toks, lineno=lineno, source=src, width=width, hint=hint))
+            lines.append(lineno)
+            width = len(toks)
+        if not ended and k < n_tabs:
+            raise InputError(
+                f"file ends in table {k}, but 'Number of airfoil tables' is {n_tabs} "
+                "(does a table lack its EOT line?)",
+                source=src, row=ntab_line, field="Number of airfoil tables", value=n_tabs,
+            )
+        if not rows:
+            raise InputError(f"table {k} has no data rows", source=src,
+                             row=head[-1][1] + 1, field="alpha")
+        polar, pnotes = _build_polar(rows, lines, re_abs=re_abs, source=tsrc,
+                                     duplicates=duplicates)
+        polars.append(polar)
+        notes.extend(pnotes)
+
+    left = cur.rest()
+    if left:
+        notes.append(f"{src}: {len(left)} line(s) after the last table ignored "
+                     f"(from line {left[0]})")
+    _check_reynolds_unique(re_rows, src)
+    return Airfoil(
+        name=name if name is not None else text.path.stem,
+        polars=tuple(polars),
+        relative_thickness=None,
+        source=src,
+        notes=tuple(notes),
+    )
+
+
+def read_aerodyn_polar(
+    path: str | os.PathLike[str],
+    *,
+    name: str | None = None,
+    duplicates: str = "drop",
+) -> Airfoil:
+    """Read an AeroDyn polar, v15 or v13, recognised by content.
+
+    A file with a ``NumTabs`` or ``NumAlf`` keyword line is v15; one with a
+    "Number of airfoil tables" line or an ``EOT`` line is v13.
+
+    Raises
+    ------
+    InputError
+        If the file is neither (or anything the two readers refuse).
+    """
+    _check_duplicates(duplicates)
+    text = load_text(path)
+    fmt = detect_polar_format(text)
+    if fmt == "aerodyn15":
+        return _read_v15_text(text, name=name, duplicates=duplicates)
+    if fmt == "aerodyn13":
+        return _read_v13_text(text, name=name, duplicates=duplicates)
+    raise InputError(
+        "not an AeroDyn polar: found neither v15 keywords (NumTabs, NumAlf) nor a v13 "
+        "'Number of airfoil tables' line",
+        source=text.source,
+    )
+
+
+# --------------------------------------------------------------------------- v15 writer
+
+
+def write_aerodyn_v15(
+    airfoil: Airfoil,
+    path: str | os.PathLike[str],
+    *,
+    comment: str = "",
+) -> Path:
+    """Write an airfoil as an AeroDyn v15 AirfoilInfo file.
+
+    Numbers are written with 17 significant digits and Re as an exact decimal
+    in millions, so :func:`read_aerodyn_v15` gives back the same arrays and Re
+    bit for bit. A table without ``cm`` is written with three columns.
+
+    Parameters
+    ----------
+    airfoil
+        The airfoil; every table needs a Reynolds number (AeroDyn requires one).
+    path
+        Output file (overwritten).
+    comment
+        Extra text for the comment lines at the top (may span several lines).
+
+    Returns
+    -------
+    Path
+        The file written.
+
+    Raises
+    ------
+    InputError
+        If a table has no Reynolds number or the file cannot be written.
+    """
+    if not isinstance(airfoil, Airfoil):
+        raise InputError("write_aerodyn_v15 needs an Airfoil", field="airfoil",
+                         value=type(airfoil).__name__)
+    out = Path(path)
+    for k, polar in enumerate(airfoil.polars, 1):
+        if polar.re is None:
+            raise InputError(
+                f"table {k} has no Reynolds number; AeroDyn needs one (give re= when reading "
+                "a CSV polar)",
+                source=airfoil.source, field="Re",
+            )
+
+    def kw(value: str, key: str, text: str) -> str:
+        return f"{value:<24s} {key:<11s} ! {text}"
+
+    lines = [
+        "! ------------ AirfoilInfo v1.01.x Input File ----------------------------------",
+        f"! {airfoil.name} (written by rotoropt)",
+    ]
+    lines += [f"! {c}" for c in comment.splitlines()] if comment else []
+    lines += [
+        "! ------------------------------------------------------------------------------",
+        kw('"DEFAULT"', "InterpOrd", "Interpolation order for table lookup {1=linear; "
+           '3=cubic spline; "default"} [default=3]'),
+        kw("1", "NonDimArea", "The non-dimensional area of the airfoil (area/chord^2)"),
+        kw("0", "NumCoords", "The number of coordinates in the airfoil shape file"),
+        kw('"unused"', "BL_file", "The file name with the boundary-layer characteristics"),
+        kw(str(len(airfoil.polars)), "NumTabs", "Number of airfoil tables in this file"),
+    ]
+    for k, polar in enumerate(airfoil.polars, 1):
+        has_cm = polar.cm is not None
+        lines += [
+            "! ------------------------------------------------------------------------------",
+            f"! data for table {k}",
+            "! ------------------------------------------------------------------------------",
+            kw(_millions_text(polar.re), "Re", "Reynolds number in millions"),
+            kw("0", "UserProp", "User property (control) setting"),
+            kw("False", "InclUAdata", "Is unsteady aerodynamics data included in this table?"),
+            "!........................................",
+            "! Table of aerodynamics coefficients",
+            kw(str(polar.alpha_deg.size), "NumAlf", "Number of data lines in the following table"),
+            "!    Alpha      Cl      Cd" + ("        Cm" if has_cm else ""),
+            "!    (deg)      (-)     (-)" + ("       (-)" if has_cm else ""),
+        ]
+        cols = [polar.alpha_deg, polar.cl, polar.cd] + ([polar.cm] if has_cm else [])
+        # %.16e is 17 significant digits: enough to give back every double exactly.
+        for row in zip(*cols):
+            lines.append(" ".join(f"{float(v):24.16e}" for v in row))
+    try:
+        out.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    except OSError as exc:
+        raise InputError(f"cannot write the file ({exc.strerror or exc})",
+                         source=os.fspath(path)) from exc
+    return out
+
+
+# --------------------------------------------------------------------------- blade files
+
+_BLADE_COLUMNS = {
+    "blspn": "BlSpn",
+    "blcrvac": "BlCrvAC",
+    "blswpac": "BlSwpAC",
+    "blcrvang": "BlCrvAng",
+    "bltwist": "BlTwist",
+    "blchord": "BlChord",
+    "blafid": "BlAFID",
+}
+
+
+@dataclass(frozen=True)
+class AeroDynBladeTable:
+    """The node table of an AeroDyn v15 blade file.
+
+    Parameters
+    ----------
+    span
+        BlSpn (m), measured along the blade from its root, i.e. from the hub:
+        add the hub radius to get rotoropt's span from the rotor centre.
+    curve_ac, sweep_ac
+        BlCrvAC and BlSwpAC (m): out-of-plane and in-plane offsets of the
+        aerodynamic centre.
+    curve_angle_deg
+        BlCrvAng (deg).
+    twist_deg
+        BlTwist (deg, positive toward feather).
+    chord
+        BlChord (m), > 0.
+    af_id
+        BlAFID: 1-based index into AeroDyn's list of airfoil files (int).
+    source
+        The file read.
+    notes
+        What the reader noticed (e.g. ignored lines after the node table).
+    """
+
+    span: np.ndarray
+    curve_ac: np.ndarray
+    sweep_ac: np.ndarray
+    curve_angle_deg: np.ndarray
+    twist_deg: np.ndarray
+    chord: np.ndarray
+    af_id: np.ndarray
+    source: str = "<blade file>"
+    notes: tuple[str, ...] = field(default=(), compare=False)
+
+    @property
+    def n_nodes(self) -> int:
+        return int(self.span.size)
+
+
+def read_aerodyn_blade(path: str | os.PathLike[str]) -> AeroDynBladeTable:
+    """Read an AeroDyn v15 blade definition file.
+
+    ``NumBlNds`` gives the number of node rows; the columns are found by their
+    header names (case-insensitive), so extra columns (BlCb, BlCenBn, BlCax ...)
+    are tolerated. The line after the names holds the units.
+
+    Parameters
+    ----------
+    path
+        The blade ``.dat`` file.
+
+    Returns
+    -------
+    AeroDynBladeTable
+
+    Raises
+    ------
+    InputError
+        For a missing ``NumBlNds`` or column, too few or malformed rows, a
+        non-finite value, span not increasing, chord <= 0 or BlAFID < 1.
+    """
+    text = load_text(path)
+    src = text.source
+    cur = _Lines(text)
+    notes: list[str] = list(text.notes)
+
+    # Free-text title lines come first, so look for the keyword rather than
+    # reading positionally; the column names must not come before it.
+    n_nodes = None
+    n_line = 0
+    while (item := cur.next()) is not None:
+        lineno, s = item
+        toks = split_tokens(s)
+        if len(toks) >= 2 and toks[1].lower() == "numblnds":
+            n_nodes = parse_int(toks[0], source=src, row=lineno, field="NumBlNds", minimum=2)
+            n_line = lineno
+            break
+        if any(t.lower() == "blspn" for t in toks):
+            raise InputError("missing keyword NumBlNds before the column names", source=src,
+                             row=lineno, field="NumBlNds")
+    if n_nodes is None:
+        raise InputError("missing keyword NumBlNds (the number of blade nodes)", source=src,
+                         field="NumBlNds")
+
+    item = cur.next()
+    if item is None:
+        raise InputError("the file ends before the column names (BlSpn BlCrvAC ...)",
+                         source=src, row=n_line, field="BlSpn")
+    names_line, s = item
+    names = [t.lower() for t in s.split("!", 1)[0].split()]
+    if len(set(names)) != len(names):
+        dup = next(nm for nm in names if names.count(nm) > 1)
+        raise InputError("column name given twice", source=src, row=names_line, field=dup)
+    col: dict[str, int] = {}
+    for key, label in _BLADE_COLUMNS.items():
+        if key not in names:
+            raise InputError(f"missing column {label} in the column names", source=src,
+                             row=names_line, field=label, value=s[:80])
+        col[key] = names.index(key)
+    width = len(names)
+
+    # The units line; AeroDyn reads it positionally, so a missing one would make
+    # it eat the first node. Accept a numeric line as data but say so.
+    item = cur.peek()
+    if item is not None:
+        units_toks = item[1].split()
+        if units_toks and all(is_number(t) for t in units_toks):
+            notes.append(f"{src}: no units line after the column names (line {item[0]} "
+                         "is read as the first node)")
+        else:
+            cur.next()
+
+    data: dict[str, list[float]] = {key: [] for key in _BLADE_COLUMNS}
+    rows: list[int] = []
+    while len(rows) < n_nodes:
+        item = cur.next()
+        if item is None:
+            raise InputError(
+                f"too few node rows: NumBlNds = {n_nodes} but the file has {len(rows)}",
+                source=src, row=n_line, field="NumBlNds", value=n_nodes,
+            )
+        lineno, s = item
+        toks = s.split("!", 1)[0].split()
+        if len(toks) < width:
+            raise InputError(f"row has {len(toks)} columns, the header names {width}",
+                             source=src, row=lineno, field="columns", value=len(toks))
+        for key, label in _BLADE_COLUMNS.items():
+            tok = toks[col[key]]
+            if key == "blafid":
+                v = float(parse_int(tok, source=src, row=lineno, field=label))
+            else:
+                v = parse_float(tok, source=src, row=lineno, field=label)
+            if not np.isfinite(v):
+                raise InputError("not a finite number", source=src, row=lineno, field=label,
+                                 value=tok)
+            data[key].append(v)
+        rows.append(lineno)
+
+    left = cur.rest()
+    if left:
+        # The NREL 5-MW file has a commented-out alternative tip node after its
+        # 19 rows; AeroDyn reads NumBlNds rows and stops, and so does this reader.
+        notes.append(f"{src}: {len(left)} line(s) after the NumBlNds = {n_nodes} node rows "
+                     f"ignored (from line {left[0]})")
+
+    arrays = {key: np.asarray(vals, dtype=float) for key, vals in data.items()}
+    span = arrays["blspn"]
+    steps = np.diff(span)
+    if np.any(steps <= 0.0):
+        i = int(np.flatnonzero(steps <= 0.0)[0]) + 1
+        raise InputError(f"BlSpn must increase from node to node (node {i + 1})", source=src,
+                         row=rows[i], field="BlSpn", value=float(span[i]))
+    chord = arrays["blchord"]
+    if np.any(chord <= 0.0):
+        i = int(np.flatnonzero(chord <= 0.0)[0])
+        raise InputError(f"chord must be > 0 (node {i + 1})", source=src, row=rows[i],
+                         field="BlChord", value=float(chord[i]))
+    af_id = arrays["blafid"].astype(int)
+    if np.any(af_id < 1):
+        i = int(np.flatnonzero(af_id < 1)[0])
+        raise InputError(f"BlAFID must be >= 1, it is a 1-based airfoil index (node {i + 1})",
+                         source=src, row=rows[i], field="BlAFID", value=int(af_id[i]))
+    arrays["blafid"] = af_id
+    for arr in arrays.values():
+        arr.setflags(write=False)
+    return AeroDynBladeTable(
+        span=arrays["blspn"],
+        curve_ac=arrays["blcrvac"],
+        sweep_ac=arrays["blswpac"],
+        curve_angle_deg=arrays["blcrvang"],
+        twist_deg=arrays["bltwist"],
+        chord=arrays["blchord"],
+        af_id=arrays["blafid"],
+        source=src,
+        notes=tuple(notes),
+    )
