@@ -135,8 +135,10 @@ def _extrapolate(polar: Polar, options: PolarOptions, aspect_ratio: float) -> Po
     from . import poststall
 
     if options.extrapolation == "viterna":
+        # as CCBlade and AirfoilPrep: keep every data row and start Viterna at the last one
         return poststall.viterna_extrapolate(polar, aspect_ratio=aspect_ratio,
-                                             cd_max=options.cd_max)
+                                             cd_max=options.cd_max,
+                                             alpha_stall_deg=float(polar.alpha_deg[-1]))
     return poststall.flat_plate_extrapolate(polar)
 
 
