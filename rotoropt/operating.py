@@ -316,10 +316,15 @@ class BEMTModel:
         pitch = np.radians(float(pitch_deg))
         ctx = self.numeric_context(V, omega, pitch)
         p = self.parameters(V, omega, pitch)
+        fell_back = False
+        if omega == 0.0:
+            # parked: a' = ∞·0 is undefined; the rotor induces nothing, the blade sees V
+            phi = np.arctan2(ctx["vx"], ctx["vy"])
+            region = np.full(phi.size, reference.PARKED, dtype=object)
+            return self._result(V, omega, pitch, phi, region, ctx, time.perf_counter() - t0, False)
         guess = self.cold_guess(V, omega) if warm_start is None else np.asarray(warm_start, float)
         phi = np.array(self.rootfinder(guess, p)).ravel()
         region = np.full(phi.size, reference.WINDMILL, dtype=object)
-        fell_back = False
         if not self._accept(phi, ctx, p):
             phi, region, fell_back = self._bracket_and_polish(ctx, p)
         return self._result(V, omega, pitch, phi, region, ctx, time.perf_counter() - t0,
@@ -369,7 +374,9 @@ class BEMTModel:
 
     # -------------------------------------------------------------- results
     def _result(self, V, omega, pitch, phi, region, ctx, elapsed, fell_back):
-        st = station_state(phi, **ctx)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            # parked stations divide by λ_r = 0 here; their values are replaced below
+            st = station_state(phi, **ctx)
         if region is None:
             region = np.full(phi.size, reference.WINDMILL, dtype=object)
         brake = region == reference.BRAKE
@@ -377,6 +384,12 @@ class BEMTModel:
             # in the propeller-brake state CCBlade's induction is a = k/(k − 1)
             st.a = np.where(brake, st.k / (st.k - 1.0), st.a)
             st.W = np.sqrt((ctx["vx"] * (1 - st.a)) ** 2 + (ctx["vy"] * (1 + st.ap)) ** 2)
+        parked = region == reference.PARKED
+        if parked.any():
+            st.a = np.where(parked, 0.0, st.a)
+            st.ap = np.where(parked, 0.0, st.ap)
+            st.F = np.where(parked, 1.0, st.F)
+            st.W = np.where(parked, np.hypot(ctx["vx"], ctx["vy"]), st.W)
         no_root = region == reference.NO_ROOT
         Np, Tp = distributed_loads(self.rho, st.W, self.stations.chord, st.cl, st.cd, phi)
         B = self.rotor.n_blades
@@ -404,6 +417,7 @@ class BEMTModel:
             cp=P / (q * V * A), ct=T / (q * A), cq=Q / (q * A * self.rotor_radius),
             root_flap_moment=float(flap[0]), converged=converged,
             windmill=bool(np.all(region == reference.WINDMILL)),
+            parked=bool(np.all(parked)),
             solve_time=elapsed, fallback=fell_back,
         )
         n_all = self.rotor.blade.n_stations
@@ -444,7 +458,8 @@ class BEMTModel:
 
 
 def _worst_region(reg2d):
-    order = [reference.NO_ROOT, reference.REVERSED, reference.BRAKE, reference.WINDMILL]
+    order = [reference.NO_ROOT, reference.REVERSED, reference.BRAKE, reference.PARKED,
+             reference.WINDMILL]
     out = np.full(reg2d.shape[1], reference.WINDMILL, dtype=object)
     for j in range(reg2d.shape[1]):
         col = set(reg2d[:, j])

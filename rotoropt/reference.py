@@ -27,6 +27,8 @@ from .bemt import station_state
 EPS = 1e-7
 #: Region codes, as stored in results.
 WINDMILL, BRAKE, REVERSED, NO_ROOT, END = "windmill", "propeller-brake", "reversed", "no-root", "end"
+#: A parked (Ω = 0) rotor: no induction, geometric inflow.
+PARKED = "parked"
 
 
 def brake_residual(phi, state, vx, vy):
@@ -36,10 +38,12 @@ def brake_residual(phi, state, vx, vy):
 
 
 def _residual(region, phi, ctx):
-    stt = station_state(phi, **ctx)
-    if region == BRAKE:
-        return brake_residual(phi, stt, ctx["vx"], ctx["vy"])
-    return stt.residual
+    with np.errstate(all="ignore"):
+        # scans cross poles of R(φ) (cos φ → 0, F → 0); non-finite values are discarded
+        stt = station_state(phi, **ctx)
+        if region == BRAKE:
+            return brake_residual(phi, stt, ctx["vx"], ctx["vy"])
+        return stt.residual
 
 
 def _scan(region, lo, hi, n, ctx, pick_largest=True):

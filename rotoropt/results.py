@@ -40,7 +40,7 @@ class OperatingPointResult:
     Rotor totals are SI (W, N, N m); ``stations`` holds per-station arrays in SI
     and radians (``r, a, ap, phi, alpha, cl, cd, F, W, Np, Tp, local_ct,
     flap_moment``) and ``region`` (``windmill``, ``propeller-brake``,
-    ``reversed``, ``no-root``, ``end``). ``converged`` is False if any station
+    ``reversed``, ``no-root``, ``parked``, ``end``). ``converged`` is False if any station
     has no root; ``windmill`` is True only if every interior station is on the
     windmill branch.
     """
@@ -58,6 +58,7 @@ class OperatingPointResult:
     root_flap_moment: float
     converged: bool
     windmill: bool
+    parked: bool
     solve_time: float
     fallback: bool
     stations: dict = field(repr=False)
@@ -67,7 +68,7 @@ class OperatingPointResult:
         """(r, region) of every station not on the windmill branch (ends excluded)."""
         reg = self.stations["region"]
         return [(float(r), str(g)) for r, g in zip(self.stations["r"], reg)
-                if g not in ("windmill", "end")]
+                if g not in ("windmill", "end", "parked")]
 
     def to_dict(self) -> dict:
         """The JSON record the CLI prints."""
@@ -75,6 +76,7 @@ class OperatingPointResult:
         return {
             "converged": bool(self.converged),
             "windmill_state": bool(self.windmill),
+        "parked": bool(self.parked),
             "wind_m_s": self.wind,
             "rotor_speed_rpm": self.rotor_speed_rpm,
             "pitch_deg": self.pitch_deg,
