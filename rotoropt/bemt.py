@@ -376,6 +376,11 @@ class Closure:
         rotor plane) or ``"ccblade"`` (κ = 1).
     wake_rotation
         Include the swirl a' (default); False sets a' = 0.
+    cascade
+        Add the cascade correction Δα_c (A.57–A.59) to the angle of attack
+        (default off). Δα depends on a and a'; they are taken from a first
+        evaluation at the uncorrected α, so α stays an explicit function of φ
+        and both solvers see the same equations.
     """
 
     momentum: WilsonWalker | Classical = WilsonWalker()
@@ -383,6 +388,7 @@ class Closure:
     drag_in_induction: bool = False
     precone_closure: str = "seed"
     wake_rotation: bool = True
+    cascade: bool = False
 
     def __post_init__(self) -> None:
         if self.precone_closure not in ("seed", "ccblade"):
@@ -398,7 +404,8 @@ def station_state(phi, *, st, polar, closure: Closure, pitch, vx, vy):
         Inflow angle (rad), one per station (array or CasADi column).
     st
         Station data (:class:`rotoropt.operating.Stations`-like namespace with
-        ``B, s, R, R_hub, chord, twist, elastic_twist, sigma, cone, alpha_stall``).
+        ``B, s, R, R_hub, chord, twist, elastic_twist, sigma, cone, alpha_stall,
+        thickness``).
     polar
         Callable α → (C_L, C_D) on the same kind of object as φ.
     closure
@@ -415,7 +422,18 @@ def station_state(phi, *, st, polar, closure: Closure, pitch, vx, vy):
         α, C_L, C_D, W.
     """
     m = ops(phi, vx, vy, pitch)
-    alpha = angle_of_attack(phi, st.twist, pitch, st.elastic_twist)
+    state = _state(m, phi, st, polar, closure, pitch, vx, vy, 0.0)
+    if closure.cascade:
+        lam = vy / vx
+        phi0 = m.arctan(m.tan(phi) * (1.0 + state.ap))
+        d_alpha = cascade_correction(phi0, state.a, state.ap, lam, 1.0, B=st.B, r=st.s,
+                                     chord=st.chord, thickness=st.thickness)
+        state = _state(m, phi, st, polar, closure, pitch, vx, vy, d_alpha)
+    return state
+
+
+def _state(m, phi, st, polar, closure, pitch, vx, vy, delta_alpha):
+    alpha = angle_of_attack(phi, st.twist, pitch, st.elastic_twist, delta_alpha)
     cl, cd = polar(alpha)
     sp, cp = m.sin(phi), m.cos(phi)
     cn, ct = force_coefficients(cl, cd, phi, closure.drag_in_induction)

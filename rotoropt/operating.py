@@ -100,10 +100,12 @@ class Stations:
     sigma: np.ndarray
     cone: np.ndarray
     alpha_stall: np.ndarray
+    thickness: np.ndarray
 
     def subset(self, mask) -> Stations:
         sel = {k: getattr(self, k)[mask] for k in
-               ("s", "chord", "twist", "elastic_twist", "sigma", "cone", "alpha_stall")}
+               ("s", "chord", "twist", "elastic_twist", "sigma", "cone", "alpha_stall",
+                "thickness")}
         return replace(self, **sel)
 
 
@@ -188,6 +190,9 @@ class BEMTModel:
             elastic_twist=np.radians(b.elastic_twist_deg)[ps],
             sigma=solidity(rotor.n_blades, b.chord[ps], s[ps]), cone=cone_int,
             alpha_stall=self.polars.alpha_stall[ps],
+            # t/c for the cascade correction's thickness term; 0 where the blade gives none
+            thickness=(b.relative_thickness[ps] if b.relative_thickness is not None
+                       else np.zeros(ps.size)),
         )
         # Constant integration weights over the flattened points (per blade, sector mean).
         w_int = w[ii]
@@ -482,6 +487,7 @@ class _SymStations:
         self.sigma = st.B * chord / (2.0 * np.pi * st.s)
         self.cone = st.cone
         self.alpha_stall = st.alpha_stall
+        self.thickness = st.thickness
 
 
 _MODEL_CACHE: dict = {}
