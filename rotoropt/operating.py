@@ -24,6 +24,7 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass, field, replace
 from functools import cached_property
+from types import SimpleNamespace
 
 import casadi as ca
 import numpy as np
@@ -258,6 +259,15 @@ class BEMTModel:
                            ["phi", "p"], ["R"])
 
     @cached_property
+    def outputs_function(self) -> ca.Function:
+        """(φ, p) → every station quantity the result reports, in one call."""
+        s = self._symbols
+        st = s["state"]
+        names = ["residual", "a", "ap", "F", "k", "alpha", "cl", "cd", "W"]
+        return ca.Function("bemt_outputs", [s["phi"], s["p"]], [getattr(st, n) for n in names],
+                           ["phi", "p"], names)
+
+    @cached_property
     def rootfinder(self) -> ca.Function:
         opts = {"abstol": 1e-13, "abstolStep": 1e-15, "max_iter": 50, "error_on_fail": False,
                 "print_iteration": False, "show_eval_warnings": False}
@@ -326,14 +336,15 @@ class BEMTModel:
             # parked: a' = ∞·0 is undefined; the rotor induces nothing, the blade sees V
             phi = np.arctan2(ctx["vx"], ctx["vy"])
             region = np.full(phi.size, reference.PARKED, dtype=object)
-            return self._result(V, omega, pitch, phi, region, ctx, time.perf_counter() - t0, False)
+            return self._result(V, omega, pitch, phi, region, ctx, time.perf_counter() - t0, False,
+                                p)
         guess = self.cold_guess(V, omega) if warm_start is None else np.asarray(warm_start, float)
         phi = np.array(self.rootfinder(guess, p)).ravel()
         region = np.full(phi.size, reference.WINDMILL, dtype=object)
         if not self._accept(phi, ctx, p):
             phi, region, fell_back = self._bracket_and_polish(ctx, p)
         return self._result(V, omega, pitch, phi, region, ctx, time.perf_counter() - t0,
-                            fell_back)
+                            fell_back, p)
 
     @cached_property
     def check_function(self) -> ca.Function:
@@ -378,10 +389,9 @@ class BEMTModel:
         return out, ref.region, bool(np.any(wind & ~good))
 
     # -------------------------------------------------------------- results
-    def _result(self, V, omega, pitch, phi, region, ctx, elapsed, fell_back):
-        with np.errstate(divide="ignore", invalid="ignore"):
-            # parked stations divide by λ_r = 0 here; their values are replaced below
-            st = station_state(phi, **ctx)
+    def _result(self, V, omega, pitch, phi, region, ctx, elapsed, fell_back, p):
+        outs = self.outputs_function.call({"phi": phi, "p": p})
+        st = SimpleNamespace(**{k: np.array(v).ravel() for k, v in outs.items()})
         if region is None:
             region = np.full(phi.size, reference.WINDMILL, dtype=object)
         brake = region == reference.BRAKE

@@ -209,13 +209,16 @@ class SplineTable:
     def n_sections(self) -> int:
         return int(self.cl_coef.shape[0])
 
-    def _eval(self, coef: np.ndarray, alpha, sections) -> np.ndarray:
+    def _eval(self, coef: np.ndarray, alpha, sections, *more: np.ndarray):
+        """Evaluate one or more coefficient sets at α, sharing the basis evaluation."""
         alpha = np.asarray(alpha, dtype=float)
         x = wrap_angle(alpha).reshape(-1)
         sec = np.broadcast_to(np.asarray(sections), alpha.shape).reshape(-1)
         i, N = _basis(self.knots, x)
         cols = i[:, None] - DEGREE + np.arange(DEGREE + 1)[None, :]
-        return np.sum(N * coef[sec[:, None], cols], axis=1).reshape(alpha.shape)
+        rows = sec[:, None]
+        out = [np.sum(N * c[rows, cols], axis=1).reshape(alpha.shape) for c in (coef,) + more]
+        return out[0] if not more else out
 
     def _sections(self, alpha, sections):
         if sections is None:
@@ -241,8 +244,8 @@ class SplineTable:
     def evaluate(self, alpha, sections=None) -> tuple[np.ndarray, np.ndarray]:
         """(C_L, C_D) at α (rad), numpy."""
         sec = self._sections(alpha, sections)
-        cd = self.drag_factor * np.exp(self._eval(self.logcd_coef, alpha, sec))
-        return self._eval(self.cl_coef, alpha, sec), cd
+        cl, lcd = self._eval(self.cl_coef, alpha, sec, self.logcd_coef)
+        return cl, self.drag_factor * np.exp(lcd)
 
     def _find_stall(self) -> np.ndarray:
         lo, hi = np.radians(STALL_SEARCH_DEG)

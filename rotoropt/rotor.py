@@ -6,8 +6,10 @@ Conventions (the ones CCBlade and AeroDyn use):
   radius ``hub_radius`` and tip radius ``tip_radius`` are span values too. With
   precone δ the rotor-plane radius is s cos δ.
 * Twist and pitch are positive toward feather (nose into the wind, lower α).
-* Precone is positive when the blades cone *downwind* (CCBlade's sign; AeroDyn
-  writes the opposite sign, readers convert). Shaft tilt is positive nose-up.
+* Precone is CCBlade's: positive moves the blade tips *upwind* (away from the
+  tower of an upwind rotor; x_az = −s sin δ + precurve cos δ). AeroDyn writes
+  the opposite sign (NREL 5-MW: CCBlade +2.5°, AeroDyn −2.5°); readers convert.
+  Shaft tilt is positive nose-up.
 * Precurve is the out-of-plane offset of the blade reference axis (positive
   downwind, as windIO's reference axis ``x`` and AeroDyn's ``BlCrvAC``);
   presweep is in-plane (AeroDyn's ``BlSwpAC``).
@@ -183,7 +185,7 @@ class Rotor:
         Mapping name → :class:`~rotoropt.polar.Airfoil` for every name the
         blade uses.
     precone_deg
-        Precone δ (deg, positive downwind / CCBlade's sign).
+        Precone δ (deg, CCBlade's sign: positive tips upwind).
     tilt_deg
         Shaft tilt (deg, positive nose up).
     hub_height
