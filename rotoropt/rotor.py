@@ -86,8 +86,6 @@ class Blade:
         Elastic twist β_e (deg, same sign as twist), default zero.
     precurve, presweep
         Reference-axis offsets (m), default zero.
-    pitch_axis
-        Chordwise position of the pitch axis (fraction of chord), for plots.
     """
 
     span: np.ndarray
