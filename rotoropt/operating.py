@@ -69,7 +69,8 @@ class AnalysisOptions:
     shear_exponent, rho
         Override the environment's values.
     polars
-        :class:`~rotoropt.sections.PolarOptions`.
+        :class:`~rotoropt.sections.PolarOptions`; ``None`` takes the turbine file's
+        ``[polars]`` table if it has one, else the defaults.
     verify
         Re-check every station with the float residual (default True).
     """
@@ -82,7 +83,7 @@ class AnalysisOptions:
     precurve: bool = True
     shear_exponent: float | None = None
     rho: float | None = None
-    polars: PolarOptions = field(default_factory=PolarOptions)
+    polars: PolarOptions | None = None
     verify: bool = True
     residual_tol: float = 1e-10
 
@@ -152,7 +153,9 @@ class BEMTModel:
         axisym = self.shear == 0.0 and self.tilt == 0.0 and self.yaw == 0.0
         n_sec = options.n_sectors or (1 if axisym else 4)
         self.n_sectors = int(n_sec)
-        self.polars = station_polars(rotor, options.polars)
+        polar_options = options.polars or rotor.info.get("polar_options") or PolarOptions()
+        self.polar_options = polar_options
+        self.polars = station_polars(rotor, polar_options)
 
         # Integration nodes: hub, stations, tip, with zero load at both ends (as CCBlade/AeroDyn).
         tol = 1e-9 * rotor.tip_radius

@@ -205,3 +205,47 @@ def station_polars(rotor: Rotor, options: PolarOptions | None = None) -> SplineT
     if options.frictionless:
         table = dataclasses.replace(table, drag_factor=0.0)
     return table
+
+
+_OPTION_TYPES = {
+    "extrapolation": str, "aspect_ratio": float, "cd_max": float,
+    "aspect_ratio_correction": bool, "stall_delay": str, "reynolds": str,
+    "reynolds_number": float, "design_tsr": float, "design_wind": float, "smoothing": float,
+    "blend": str, "frictionless": bool,
+}
+STALL_DELAYS = ("none", "snel", "du-selig")
+
+
+def polar_options_from_table(table: dict, *, source: str | None = None,
+                             prefix: str = "polars") -> PolarOptions:
+    """A ``[polars]`` table of a turbine or problem file → :class:`PolarOptions`.
+
+    Keys are the field names of :class:`PolarOptions`; ``stall_delay`` is one of
+    ``none``, ``snel``, ``du-selig``. Unknown keys and wrong types are rejected with
+    the file and key named.
+    """
+    from . import stall_delay as sd
+
+    kw = {}
+    for key, value in table.items():
+        where = f"{prefix}.{key}"
+        if key not in _OPTION_TYPES:
+            raise InputError(f"unknown key '{where}'; known: {', '.join(_OPTION_TYPES)}",
+                             source=source, field=where)
+        want = _OPTION_TYPES[key]
+        if want is float:
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                raise InputError("must be a number", source=source, field=where, value=value)
+            value = float(value)
+        elif not isinstance(value, want):
+            raise InputError(f"must be a {want.__name__}", source=source, field=where, value=value)
+        kw[key] = value
+    delay = kw.pop("stall_delay", "none")
+    if delay not in STALL_DELAYS:
+        raise InputError(f"must be one of {', '.join(STALL_DELAYS)}", source=source,
+                         field=f"{prefix}.stall_delay", value=delay)
+    kw["stall_delay"] = {"none": None, "snel": sd.Snel(), "du-selig": sd.DuSelig()}[delay]
+    try:
+        return PolarOptions(**kw)
+    except InputError as exc:
+        raise InputError(exc.message, source=source, field=exc.field, value=exc.value) from None

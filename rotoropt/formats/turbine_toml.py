@@ -50,6 +50,13 @@ Format (``format_version = 1``)
     file = "../../airfoils/IEA-15-240-RWT/SNL-FFA-W3-500.dat"  # AeroDyn v15/v13 or CSV
     relative_thickness = 0.5      # optional
 
+    [polars]                      # optional: how the tables become the solver's polars
+    extrapolation = "viterna"     # "viterna" | "flat-plate" | "none" (tables already ±180°)
+    stall_delay = "none"          # "none" | "snel" | "du-selig" (per station, 3-D rotation)
+    reynolds = "nearest"          # "nearest" | "interpolate" (in ln Re) between tables
+    # aspect_ratio, cd_max, aspect_ratio_correction, reynolds_number, design_tsr,
+    # design_wind, smoothing, blend: see rotoropt.sections.PolarOptions
+
     [info]                        # optional, free-form: copied into Rotor.info
 
 **Per-station airfoils** (``blade.airfoil``): each entry is either a name
@@ -87,6 +94,7 @@ import numpy as np
 from ..errors import InputError
 from ..polar import Airfoil
 from ..rotor import Blade, Environment, Rotor, StationAirfoils
+from ..sections import polar_options_from_table
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -102,7 +110,7 @@ __all__ = [
 FORMAT_VERSION = 1
 
 _TOP_KEYS = ("format_version", "name", "description", "rotor", "environment", "blade",
-             "airfoils", "info")
+             "airfoils", "polars", "info")
 _ROTOR_KEYS = ("blades", "hub_radius", "tip_radius", "precone_deg", "tilt_deg",
                "openfast_precone_deg", "openfast_shaft_tilt_deg", "hub_height")
 _ENV_KEYS = ("rho", "mu", "shear_exponent")
@@ -524,6 +532,9 @@ def read_turbine_toml(
                  "file": p.name, "source": src, "notes": notes})
     if airfoil_blend is not None:
         info["airfoil_blend"] = airfoil_blend
+    polars = rd.table(doc, "polars", "", required=False)
+    if polars is not None:
+        info["polar_options"] = polar_options_from_table(polars, source=src)
 
     bl = Blade(
         span=geo["span"], chord=geo["chord"], twist_deg=geo["twist_deg"], airfoils=stations,
