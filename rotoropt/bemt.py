@@ -246,7 +246,9 @@ def _heavy_root(m, c2h, c1h, c0h, F, k):
     c1 = c1h + 8.0 * F * k
     c0 = c0h - 4.0 * F * k
     disc = _sqrt_pos(m, c1**2 - 4.0 * c2 * c0)
-    return 2.0 * c0 / (-c1 - disc)
+    denom = -c1 - disc
+    # the heavy branch is also evaluated (and discarded) in light loading, where denom may vanish
+    return 2.0 * c0 / m.where(m.fabs(denom) > 1e-300, denom, -1e-300)
 
 
 # --------------------------------------------------------------------------

@@ -253,7 +253,7 @@ class BEMTModel:
         state = station_state(phi, st=st_sym, polar=polar, closure=self.options.closure,
                               pitch=pitch, vx=vx, vy=vy)
         return dict(phi=phi, p=p, state=state, vx=vx, vy=vy, chord_pts=chord_pts,
-                    twist_pts=twist_pts, pitch=pitch, omega=omega, V=V)
+                    twist_pts=twist_pts, twist=twist, pitch=pitch, omega=omega, V=V)
 
     @cached_property
     def residual_function(self) -> ca.Function:
@@ -285,7 +285,11 @@ class BEMTModel:
         T = B * ca.dot(ca.DM(self._wT), Np)
         Q = B * ca.dot(ca.DM(self._wQ), Tp)
         P = s["omega"] * Q
-        xi = np.radians(self.rotor.blade.twist_deg[0]) + s["pitch"]
+        b = self.rotor.blade
+        # ξ = φ − α = β₀ + β_e + θ at the root node (A.81); the hub node takes the first
+        # station's twist, a design variable when that station is interior
+        root_twist = s["twist"][0] if self.interior[0] else np.radians(b.twist_deg[0])
+        xi = root_twist + np.radians(b.elastic_twist_deg[0]) + s["pitch"]
         row = np.tile(self._flap[0], self.n_sectors) / self.n_sectors
         Mf = ca.dot(ca.DM(row), Np * ca.cos(xi) + Tp * ca.sin(xi))
         return T, Q, P, Mf
@@ -414,8 +418,9 @@ class BEMTModel:
         T = B * float(self._wT @ Np)
         Q = B * float(self._wQ @ Tp)
         P = omega * Q
-        xi_full = np.radians(np.interp(self.full_span, self.rotor.blade.span,
-                                       self.rotor.blade.twist_deg)) + pitch
+        b = self.rotor.blade
+        xi_full = np.radians(np.interp(self.full_span, b.span, b.twist_deg + b.elastic_twist_deg)) \
+            + pitch
         nsec = self.n_sectors
         n = self.n_interior
         # sector means of the station quantities
@@ -453,7 +458,7 @@ class BEMTModel:
         vx_m, vy_m = mean(ctx["vx"]), mean(ctx["vy"])
         phi_end = np.arctan2(np.interp(s_all, s_all[interior], vx_m),
                              np.interp(s_all, s_all[interior], vy_m))
-        twist_all = np.radians(self.rotor.blade.twist_deg)
+        twist_all = np.radians(self.rotor.blade.twist_deg + self.rotor.blade.elastic_twist_deg)
         alpha_end = phi_end - twist_all - pitch
         cl_end, cd_end = self.polars.evaluate(alpha_end)
         phi_all = np.where(interior, full(mean(phi)), phi_end)

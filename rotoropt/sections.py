@@ -95,7 +95,8 @@ def select_table(airfoil: Airfoil, re: float | None, mode: str) -> Polar:
     """The table at Reynolds number ``re``: nearest, or interpolated in ln Re."""
     polars = airfoil.polars
     if len(polars) == 1 or re is None:
-        return polars[0] if re is None else min(polars, key=lambda p: abs(np.log(p.re / re)))
+        # one table (its Re may be unknown), or no Reynolds number to choose by
+        return polars[0]
     res = np.array([p.re for p in polars])
     if mode == "nearest":
         return polars[int(np.argmin(np.abs(np.log(res / re))))]

@@ -1,0 +1,848 @@
+"""The ``rotoropt`` command line.
+
+Subcommands (each has ``--help``)::
+
+    rotoropt polar FILE      read a polar file, extrapolate, fit, summarise, plot
+    rotoropt show TURBINE    print (and plot) a rotor: radii, stations, airfoils
+    rotoropt analyze TURBINE one operating point (summary, station table or JSON, plot)
+    rotoropt surface TURBINE C_P/C_T/C_Q over tip-speed ratio x pitch (CSV tables, plot)
+
+TURBINE is a bundled name (``IEA-15-240-RWT``) or a path to a windIO
+``.yaml``/``.yml`` or rotoropt ``.toml`` file
+(:func:`rotoropt.formats.turbine.load_turbine`).
+
+Every problem with the input (an :class:`~rotoropt.errors.InputError`, a bad
+option) ends the run with one line ``rotoropt: error: ...`` on stderr and exit
+status 2; a solver failure with status 1. An unexpected exception also prints
+one line (``--debug`` shows the traceback). Progress of long sweeps goes to
+stderr, results to stdout.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import math
+import os
+import re
+import sys
+import time
+import traceback
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+from . import __version__
+from .errors import InputError, RotoroptError, SolverError
+
+PROG = "rotoropt"
+EXIT_OK = 0
+EXIT_FAILURE = 1  # solver failures, unexpected errors
+EXIT_USAGE = 2  # bad options and bad input data
+
+MOMENTUM_MODELS = ("wilson-walker", "classical")
+TIP_LOSSES = ("prandtl", "xu", "none")
+EXTRAPOLATIONS = ("viterna", "flat-plate", "none")
+#: A grid larger than this is refused (a typo such as a step of 0.001).
+MAX_GRID_POINTS = 200_000
+
+
+class UsageError(Exception):
+    """A bad command line (raised by the parser instead of exiting)."""
+
+
+class _Parser(argparse.ArgumentParser):
+    """An ArgumentParser whose errors are one line and never exit the interpreter."""
+
+    def error(self, message: str):  # noqa: D401 - argparse API
+        sub = self.prog.split(" ", 1)[1] if " " in self.prog else ""
+        where = f"{sub}: " if sub else ""
+        raise UsageError(f"{where}{message} (see '{self.prog} --help')")
+
+
+# --------------------------------------------------------------------------- argument types
+
+
+def _number(text: str, what: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{what} must be a number, got {text!r}") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"{what} must be a finite number, got {text!r}")
+    return value
+
+
+def wind_speed(text: str) -> float:
+    """Wind speed (m/s), finite and > 0."""
+    v = _number(text, "wind speed")
+    if v <= 0.0:
+        raise argparse.ArgumentTypeError(f"wind speed must be > 0 m/s, got {text!r}")
+    return v
+
+
+def rotor_speed(text: str) -> float:
+    """Rotor speed (rpm), finite and >= 0."""
+    v = _number(text, "rotor speed")
+    if v < 0.0:
+        raise argparse.ArgumentTypeError(f"rotor speed must be >= 0 rpm, got {text!r}")
+    return v
+
+
+def pitch_angle(text: str) -> float:
+    """Blade pitch (deg), finite, within ±180."""
+    v = _number(text, "pitch")
+    if abs(v) > 180.0:
+        raise argparse.ArgumentTypeError(f"pitch must lie within ±180 deg, got {text!r}")
+    return v
+
+
+def yaw_angle(text: str) -> float:
+    v = _number(text, "yaw")
+    if abs(v) >= 90.0:
+        raise argparse.ArgumentTypeError(f"yaw must lie within ±90 deg, got {text!r}")
+    return v
+
+
+def positive_number(text: str) -> float:
+    v = _number(text, "value")
+    if v <= 0.0:
+        raise argparse.ArgumentTypeError(f"must be > 0, got {text!r}")
+    return v
+
+
+def nonnegative_number(text: str) -> float:
+    v = _number(text, "value")
+    if v < 0.0:
+        raise argparse.ArgumentTypeError(f"must be >= 0, got {text!r}")
+    return v
+
+
+def positive_int(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a whole number, got {text!r}") from None
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"must be >= 1, got {text!r}")
+    return v
+
+
+def parse_range(text: str) -> np.ndarray:
+    """``start:stop:step`` (stop included when it lies on the grid), ``a,b,c`` or one number.
+
+    ``start:stop`` uses a step of 1. The step must be > 0 and stop >= start.
+    Values are rounded to 12 significant decimals so that ``0:1:0.1`` gives 0.3,
+    not 0.30000000000000004.
+    """
+    s = text.strip()
+    if not s:
+        raise argparse.ArgumentTypeError("empty range")
+    if ":" in s:
+        parts = s.split(":")
+        if len(parts) not in (2, 3):
+            raise argparse.ArgumentTypeError(f"expected start:stop:step, got {text!r}")
+        try:
+            nums = [float(p) for p in parts]
+        except ValueError:
+            raise argparse.ArgumentTypeError(
+                f"expected start:stop:step with numbers, got {text!r}") from None
+        start, stop = nums[0], nums[1]
+        step = nums[2] if len(nums) == 3 else 1.0
+        if not all(math.isfinite(x) for x in (start, stop, step)):
+            raise argparse.ArgumentTypeError(f"range values must be finite, got {text!r}")
+        if step <= 0.0:
+            raise argparse.ArgumentTypeError(f"step must be > 0, got {text!r}")
+        if stop < start:
+            raise argparse.ArgumentTypeError(f"stop must be >= start, got {text!r}")
+        count = math.floor((stop - start) / step * (1.0 + 1e-12) + 1e-9) + 1
+        if count > MAX_GRID_POINTS:
+            raise argparse.ArgumentTypeError(f"range {text!r} has {count} points (too many)")
+        values = start + step * np.arange(count)
+        return np.round(values, 12)
+    try:
+        values = np.array([float(p) for p in s.split(",") if p.strip()], dtype=float)
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"expected start:stop:step, a comma list or a number, got {text!r}") from None
+    if values.size == 0 or not np.all(np.isfinite(values)):
+        raise argparse.ArgumentTypeError(f"range values must be finite numbers, got {text!r}")
+    if np.any(np.diff(values) <= 0):
+        raise argparse.ArgumentTypeError(f"values must be increasing, got {text!r}")
+    return values
+
+
+# --------------------------------------------------------------------------- progress
+
+
+class Progress:
+    """A progress line on stderr: redrawn in place on a terminal, a few plain lines otherwise."""
+
+    def __init__(self, label: str, total: int, *, stream=None, enabled: bool = True) -> None:
+        self.label = label
+        self.total = max(int(total), 1)
+        self.stream = sys.stderr if stream is None else stream
+        self.enabled = enabled
+        self.tty = bool(getattr(self.stream, "isatty", lambda: False)())
+        self.t0 = time.perf_counter()
+        self._last_draw = 0.0
+        self._next_quarter = 1
+        self._drawn = False
+
+    def _line(self, done: int) -> str:
+        frac = done / self.total
+        width = 28
+        fill = int(round(width * frac))
+        bar = "#" * fill + "-" * (width - fill)
+        elapsed = time.perf_counter() - self.t0
+        left = elapsed / done * (self.total - done) if done else float("nan")
+        eta = f", ~{left:.0f} s left" if done < self.total and math.isfinite(left) else ""
+        return (f"{self.label} [{bar}] {100 * frac:3.0f}% {done}/{self.total} "
+                f"{elapsed:.1f} s{eta}")
+
+    def __call__(self, done: int, total: int | None = None) -> None:
+        if not self.enabled:
+            return
+        if total is not None:
+            self.total = max(int(total), 1)
+        now = time.perf_counter()
+        if self.tty:
+            if done < self.total and now - self._last_draw < 0.1:
+                return
+            self._last_draw = now
+            self.stream.write("\r" + self._line(done) + "\x1b[K")
+            self._drawn = True
+            if done >= self.total:
+                self.stream.write("\n")
+                self._drawn = False
+            self.stream.flush()
+        else:
+            while self._next_quarter <= 4 and done >= self._next_quarter * self.total / 4:
+                self._next_quarter += 1
+                if done >= self.total and self._next_quarter <= 4:
+                    continue
+                self.stream.write(self._line(done) + "\n")
+                self.stream.flush()
+
+    def close(self) -> None:
+        if self.enabled and self.tty and self._drawn:
+            self.stream.write("\n")
+            self.stream.flush()
+            self._drawn = False
+
+
+# --------------------------------------------------------------------------- shared pieces
+
+
+def _info(msg: str) -> None:
+    print(msg, file=sys.stderr)
+
+
+def _check_plot(path) -> None:
+    if path:
+        from .plots import check_image_path
+
+        check_image_path(path)
+
+
+def _load_rotor(args):
+    from .formats.turbine import load_turbine
+
+    return load_turbine(args.turbine, n_stations=getattr(args, "stations", None))
+
+
+def _closure(args):
+    from .bemt import Classical, Closure, NoLoss, Prandtl, WilsonWalker, Xu
+
+    momentum = Classical() if args.momentum == "classical" else WilsonWalker()
+    hub = not args.no_hub_loss
+    if args.tip_loss == "prandtl":
+        loss = Prandtl(tip=True, hub=hub)
+    elif args.tip_loss == "xu":
+        loss = Xu(tip=True, hub=hub)
+    else:
+        loss = Prandtl(tip=False, hub=True) if hub else NoLoss()
+    drag = bool(args.drag_in_induction or args.ccblade_compatible)
+    precone = "ccblade" if args.ccblade_compatible else "seed"
+    return Closure(momentum=momentum, loss=loss, drag_in_induction=drag, precone_closure=precone)
+
+
+def _analysis_options(args, rotor):
+    """The model options of the command line.
+
+    Polar options not given on the command line are left to the model, which
+    takes the turbine file's own ``[polars]`` table if it has one.
+    """
+    from .operating import AnalysisOptions
+    from .sections import PolarOptions
+
+    changes = {k: v for k, v in (("extrapolation", args.extrapolation),
+                                 ("aspect_ratio", args.aspect_ratio),
+                                 ("smoothing", args.smoothing)) if v is not None}
+    polars = None
+    if changes:
+        base = rotor.info.get("polar_options") if isinstance(rotor.info, dict) else None
+        polars = dataclasses.replace(base if isinstance(base, PolarOptions) else PolarOptions(),
+                                     **changes)
+    return AnalysisOptions(closure=_closure(args), yaw_deg=args.yaw, n_sectors=args.sectors,
+                           tilt=not args.no_tilt, shear=not args.no_shear,
+                           precurve=not args.no_precurve, polars=polars)
+
+
+def _describe_model(args, model) -> str:
+    loss = {"prandtl": "Prandtl", "xu": "Xu", "none": "no"}[args.tip_loss] + " tip loss"
+    hub = "no hub loss" if args.no_hub_loss else "hub loss"
+    mom = "Wilson-Walker" if args.momentum == "wilson-walker" else "classical"
+    cl = model.options.closure
+    return (f"{mom} momentum, {loss}, {hub}, drag in induction {'yes' if cl.drag_in_induction else 'no'}, "
+            f"precone closure '{cl.precone_closure}', tilt {'on' if model.tilt else 'off'} "
+            f"({np.degrees(model.tilt):g} deg), shear exponent {model.shear:g}, "
+            f"precurve {'on' if model.options.precurve else 'off'}, yaw {model.options.yaw_deg:g} deg, "
+            f"{model.n_sectors} azimuth sector{'s' if model.n_sectors > 1 else ''}, "
+            f"polars: {_polar_options(model).extrapolation} extrapolation")
+
+
+def _polar_options(model):
+    """The polar options the model used (its own choice when the CLI gave none)."""
+    from .sections import PolarOptions
+
+    return (getattr(model, "polar_options", None) or model.options.polars or PolarOptions())
+
+
+def _model_options_dict(args, model) -> dict:
+    cl = model.options.closure
+    return {
+        "momentum": args.momentum,
+        "tip_loss": args.tip_loss,
+        "hub_loss": not args.no_hub_loss,
+        "drag_in_induction": bool(cl.drag_in_induction),
+        "precone_closure": cl.precone_closure,
+        "yaw_deg": float(model.options.yaw_deg),
+        "tilt_deg": float(np.degrees(model.tilt)),
+        "shear_exponent": float(model.shear),
+        "precurve": bool(model.options.precurve),
+        "n_sectors": int(model.n_sectors),
+        "extrapolation": _polar_options(model).extrapolation,
+    }
+
+
+def _finite_json(obj):
+    """Replace non-finite floats by ``None`` (JSON has no NaN) and numpy scalars by Python ones."""
+    if isinstance(obj, dict):
+        return {k: _finite_json(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_finite_json(v) for v in obj]
+    if isinstance(obj, (np.floating, float)):
+        v = float(obj)
+        return v if math.isfinite(v) else None
+    if isinstance(obj, np.integer):
+        return int(obj)
+    if isinstance(obj, np.bool_):
+        return bool(obj)
+    return obj
+
+
+def _si(value: float, unit: str, digits: int = 4) -> str:
+    for factor, prefix in ((1e-9, "G"), (1e-6, "M"), (1e-3, "k")):
+        if abs(value) * factor >= 1.0:
+            return f"{value * factor:.{digits}g} {prefix}{unit}"
+    return f"{value:.{digits}g} {unit}"
+
+
+def _table(header: Sequence[str], rows: Sequence[Sequence], formats: Sequence[str]) -> str:
+    def cell(v, f):
+        if not f:
+            return str(v)
+        if isinstance(v, float) and not math.isfinite(v):
+            return "-"
+        return format(v, f)
+
+    cells = [[cell(v, f) for v, f in zip(row, formats)] for row in rows]
+    widths = [max([len(h)] + [len(r[i]) for r in cells]) for i, h in enumerate(header)]
+    lines = ["  ".join(h.rjust(w) if f else h.ljust(w)
+                       for h, w, f in zip(header, widths, formats)).rstrip()]
+    for r in cells:
+        lines.append("  ".join(c.rjust(w) if f else c.ljust(w)
+                               for c, w, f in zip(r, widths, formats)).rstrip())
+    return "\n".join(lines)
+
+
+def _blend_text(station) -> str:
+    if len(station) == 1:
+        return station[0][0]
+    return " + ".join(f"{w:.3f} {n}" for n, w in station)
+
+
+# --------------------------------------------------------------------------- polar
+
+
+def cmd_polar(args) -> int:
+    _check_plot(args.plot)
+    from . import poststall
+    from .formats.polarfile import detect_polar_format, load_text, read_polar_file
+    from .polarfit import STALL_SEARCH_DEG, SplineTable
+
+    airfoil = read_polar_file(args.file)
+    fmt = {"aerodyn15": "AeroDyn v15", "aerodyn13": "AeroDyn v13", "csv": "CSV"}.get(
+        "csv" if Path(args.file).suffix.lower() == ".csv" else
+        detect_polar_format(load_text(args.file)) or "", "unknown")
+    raws, exts, fits, lines = [], [], [], []
+    tc = (f", t/c {100 * airfoil.relative_thickness:.1f} %"
+          if airfoil.relative_thickness else "")
+    lines.append(f"{airfoil.name}  ({fmt}, {len(airfoil.polars)} table"
+                 f"{'s' if len(airfoil.polars) > 1 else ''}{tc})")
+    lines.append(f"  file: {args.file}")
+    for k, p in enumerate(airfoil.polars, 1):
+        a = p.alpha_deg
+        re_text = f"Re = {p.re:.4g}" if p.re else "Re not given"
+        lines.append(f"  table {k}: {re_text}, {a.size} rows, alpha {a[0]:g} .. {a[-1]:g} deg"
+                     f"{', with cm' if p.cm is not None else ''}")
+        if p.is_full_range:
+            ext = p
+            lines.append("    covers -180..180 deg: no extrapolation needed")
+        elif args.extrapolation == "none":
+            raise InputError(
+                f"table {k} covers only {a[0]:g}..{a[-1]:g} deg and --extrapolation none was "
+                "given; the fit needs -180..180 deg (use --extrapolation viterna or flat-plate)",
+                source=args.file, field="alpha", value=(float(a[0]), float(a[-1])))
+        elif args.extrapolation == "viterna":
+            ext = poststall.viterna_extrapolate(p, aspect_ratio=args.aspect_ratio)
+            cdmax = poststall.viterna_cd_max(args.aspect_ratio)
+            ar = f"aspect ratio {args.aspect_ratio:g}" if args.aspect_ratio else "2-D (no AR)"
+            lines.append(f"    extended to -180..180 deg by Viterna-Corrigan, {ar}, "
+                         f"C_D,max = {cdmax:.3f}; {ext.alpha_deg.size} rows")
+        else:
+            if args.aspect_ratio is not None:
+                _info("rotoropt: note: --aspect-ratio is used by Viterna only; ignored")
+            ext = poststall.flat_plate_extrapolate(p)
+            lines.append(f"    extended to -180..180 deg by flat-plate theory; "
+                         f"{ext.alpha_deg.size} rows")
+        fit = SplineTable.from_polar(ext, smoothing=args.smoothing, label=f"table {k}")
+        a_s = float(np.degrees(fit.alpha_stall[0]))
+        cl_max = float(fit.cl(np.radians([a_s]), np.array([0]))[0])
+        lo, hi = STALL_SEARCH_DEG
+        win = (a >= -30.0) & (a <= 30.0)
+        if win.any():
+            i = int(np.flatnonzero(win)[np.argmin(p.cd[win])])
+        else:
+            i = int(np.argmin(p.cd))
+        lines.append(f"    stall angle {a_s:.2f} deg, C_L,max = {cl_max:.4f} "
+                     f"(fitted spline, searched {lo:g}..{hi:g} deg)")
+        lines.append(f"    C_D,min = {p.cd[i]:.5f} at {a[i]:g} deg (table"
+                     f"{', -30..30 deg' if win.any() else ''})")
+        fit_txt = f"smoothing spline, lambda = {args.smoothing:g}" if args.smoothing > 0 else \
+            "interpolating spline"
+        lines.append(f"    fit: cubic B-spline of C_L and ln C_D ({fit_txt}), "
+                     f"{fit.alpha_nodes_deg.size} nodes")
+        raws.append(p)
+        exts.append(None if ext is p else ext)
+        fits.append(fit)
+    if airfoil.notes:
+        lines.append("  notes from the reader:")
+        lines.extend(f"    - {n}" for n in airfoil.notes)
+    print("\n".join(lines))
+    if args.plot:
+        from .plots import plot_polar
+
+        path = plot_polar(raws, args.plot, extended=exts, fit=fits,
+                          title=f"{airfoil.name}: data, "
+                                + ("extrapolation " if any(e is not None for e in exts) else "")
+                                + "and spline fit")
+        _info(f"wrote {path}")
+    return EXIT_OK
+
+
+# --------------------------------------------------------------------------- show
+
+
+def cmd_show(args) -> int:
+    _check_plot(args.plot)
+    rotor = _load_rotor(args)
+    b = rotor.blade
+    env = rotor.environment
+    out = [rotor.name]
+    rows = [
+        ("source", rotor.source),
+        ("blades", f"{rotor.n_blades}"),
+        ("hub radius", f"{rotor.hub_radius:.3f} m"),
+        ("tip radius", f"{rotor.tip_radius:.3f} m (in the rotor plane {rotor.rotor_radius:.3f} m)"),
+        ("precone", f"{rotor.precone_deg:g} deg (positive downwind, CCBlade's sign)"),
+        ("tilt", f"{rotor.tilt_deg:g} deg (positive nose up)"),
+        ("hub height", f"{rotor.hub_height:g} m"),
+        ("air", f"rho {env.rho:g} kg/m^3, mu {env.mu:.4g} kg/(m s), "
+                f"shear exponent {env.shear_exponent:g}"),
+        ("swept area", f"{rotor.swept_area:.5g} m^2"),
+        ("stations", f"{b.n_stations}"),
+    ]
+    w = max(len(k) for k, _ in rows)
+    out += [f"  {k.ljust(w)}  {v}" for k, v in rows]
+    out.append(f"  {'airfoils'.ljust(w)}  {len(rotor.airfoils)}")
+    for nm in list(b.airfoil_names) + [n for n in rotor.airfoils if n not in b.airfoil_names]:
+        af = rotor.airfoils[nm]
+        tcs = f"t/c {100 * af.relative_thickness:.1f} %" if af.relative_thickness else "t/c ?"
+        res = ", ".join(f"{p.re:.3g}" if p.re else "?" for p in af.polars)
+        n_rows = "/".join(str(p.alpha_deg.size) for p in af.polars)
+        rng = af.polars[0].alpha_deg
+        out.append(f"    {nm}: {tcs}, Re {res}, {n_rows} rows, alpha {rng[0]:g}..{rng[-1]:g} deg")
+    header = ["#", "span_m", "r/R", "chord_m", "twist_deg", "t/c", "precurve_m", "airfoils"]
+    fmts = ["d", ".3f", ".4f", ".4f", ".3f", ".4f", ".4f", ""]
+    from .plots import station_thickness
+
+    tc = station_thickness(rotor)
+    tc = np.full(b.n_stations, np.nan) if tc is None else tc
+    trows = [[i + 1, b.span[i], b.span[i] / rotor.tip_radius, b.chord[i], b.twist_deg[i], tc[i],
+              b.precurve[i], _blend_text(b.airfoils[i])] for i in range(b.n_stations)]
+    out.append("")
+    out.append(_table(header, trows, fmts))
+    print("\n".join(out))
+    if args.plot:
+        from .plots import plot_rotor
+
+        path = plot_rotor(rotor, args.plot)
+        _info(f"wrote {path}")
+    return EXIT_OK
+
+
+# --------------------------------------------------------------------------- analyze
+
+
+def cmd_analyze(args) -> int:
+    _check_plot(args.plot)
+    from .operating import BEMTModel
+    from .results import stations_table
+
+    rotor = _load_rotor(args)
+    model = BEMTModel(rotor, _analysis_options(args, rotor))
+    result = model.solve(args.wind, args.rpm, args.pitch)
+    if args.json:
+        record = {"turbine": rotor.name, **result.to_dict(),
+                  "model": _model_options_dict(args, model)}
+        print(json.dumps(_finite_json(record), indent=2, allow_nan=False))
+    else:
+        conv = "yes" if result.converged else "NO"
+        state = "windmill state at every station"
+        if not result.windmill:
+            counts: dict[str, int] = {}
+            for _, g in result.failed_stations():
+                counts[g] = counts.get(g, 0) + 1
+            state = "stations not in the windmill state: " + ", ".join(
+                f"{n} {g}" for g, n in counts.items())
+        lines = [
+            f"{rotor.name}: V = {result.wind:g} m/s, {result.rotor_speed_rpm:g} rpm, "
+            f"pitch {result.pitch_deg:g} deg, tip-speed ratio {result.tsr:.3f}",
+            f"  power             {_si(result.power, 'W', 5)}",
+            f"  thrust            {_si(result.thrust, 'N', 5)}",
+            f"  torque            {_si(result.torque, 'N m', 5)}",
+            f"  root flap moment  {_si(result.root_flap_moment, 'N m', 5)}",
+            f"  CP {result.cp:.5f}   CT {result.ct:.5f}   CQ {result.cq:.5f}",
+            f"  converged {conv}, {state}, solved in {result.solve_time:.3f} s"
+            + (" (bracketing fallback used)" if result.fallback else ""),
+            f"  model: {_describe_model(args, model)}",
+            "",
+        ]
+        header, rows = stations_table(result)
+        keep = ["r_m", "a", "a_prime", "phi_deg", "alpha_deg", "cl", "cd", "F", "W_m_s",
+                "Np_N_m", "Tp_N_m", "region"]
+        idx = [header.index(k) for k in keep]
+        fmt = {"r_m": ".3f", "a": ".4f", "a_prime": ".4f", "phi_deg": ".3f", "alpha_deg": ".3f",
+               "cl": ".4f", "cd": ".5f", "F": ".4f", "W_m_s": ".2f", "Np_N_m": ".1f",
+               "Tp_N_m": ".1f", "region": ""}
+        lines.append(_table(keep, [[r[i] for i in idx] for r in rows], [fmt[k] for k in keep]))
+        print("\n".join(lines))
+    if args.plot:
+        from .plots import plot_operating_point
+
+        path = plot_operating_point(result, args.plot, title=rotor.name, rotor=rotor)
+        _info(f"wrote {path}")
+    if not result.converged:
+        failed = [f"{r:.2f}" for r, g in result.failed_stations() if g == "no-root"]
+        _info(f"{PROG}: error: no BEMT solution at {len(failed)} station(s) "
+              f"(r = {', '.join(failed)} m); results there are not valid")
+        return EXIT_FAILURE
+    return EXIT_OK
+
+
+# --------------------------------------------------------------------------- surface
+
+
+def _write_grid(path: Path, tsr, pitch, values) -> None:
+    from .results import write_csv
+
+    header = ["tsr\\pitch_deg"] + [f"{p:g}" for p in pitch]
+    rows = [[float(t)] + [float(v) for v in row] for t, row in zip(tsr, values)]
+    write_csv(path, header, rows)
+
+
+def cmd_surface(args) -> int:
+    from .operating import BEMTModel, surface
+    from .plots import plot_surface, surface_maximum
+
+    out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        raise InputError("is a file; --out needs a folder", source=args.out, field="--out")
+    rotor = _load_rotor(args)
+    model = BEMTModel(rotor, _analysis_options(args, rotor))
+    tsr, pitch = args.tsr, args.pitch
+    if np.any(tsr < 0):
+        raise InputError("tip-speed ratios must be >= 0", field="--tsr", value=float(tsr.min()))
+    if np.any(np.abs(pitch) > 180):
+        raise InputError("pitch must lie within ±180 deg", field="--pitch",
+                         value=float(np.max(np.abs(pitch))))
+    total = tsr.size * pitch.size
+    if total > MAX_GRID_POINTS:
+        raise InputError(f"the grid has {total} points (at most {MAX_GRID_POINTS})",
+                         field="--tsr/--pitch", value=total)
+    progress = Progress(f"surface {tsr.size}x{pitch.size}", total, enabled=not args.quiet)
+    try:
+        surf = surface(model, tsr, pitch, args.wind, progress=progress)
+    finally:
+        progress.close()
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise InputError(f"cannot create the folder ({exc.strerror or exc})", source=args.out,
+                         field="--out") from exc
+    written = []
+    for name, values in (("cp", surf.cp), ("ct", surf.ct), ("cq", surf.cq)):
+        path = out / f"{name}.csv"
+        _write_grid(path, surf.tsr, surf.pitch_deg, values)
+        written.append(path)
+    if not args.no_plot:
+        written.append(plot_surface(surf, out / "surface.png", title=rotor.name))
+    best = surface_maximum(surf)
+    n_bad = int(np.count_nonzero(~surf.converged))
+    n_brake = int(np.count_nonzero(surf.converged & ~surf.windmill))
+    print(f"{rotor.name}: C_P/C_T/C_Q surface at V = {surf.wind:g} m/s, "
+          f"{tsr.size} tip-speed ratios x {pitch.size} pitch angles, {surf.solve_time:.1f} s")
+    print(f"  model: {_describe_model(args, model)}")
+    if best is None:
+        print("  no converged point")
+    else:
+        i, j = best
+        rpm = surf.tsr[i] * surf.wind / model.rotor_radius * 60.0 / (2.0 * np.pi)
+        print(f"  max C_P = {surf.cp[i, j]:.5f} at tip-speed ratio {surf.tsr[i]:g}, pitch "
+              f"{surf.pitch_deg[j]:g} deg ({rpm:.3f} rpm; C_T {surf.ct[i, j]:.4f})")
+    if n_brake:
+        print(f"  {n_brake} point(s) have stations outside the windmill state")
+    if n_bad:
+        print(f"  {n_bad} point(s) without a BEMT solution at some station (crossed out in the plot)")
+    for p in written:
+        print(f"  wrote {p}")
+    if best is None:
+        raise SolverError("no point of the surface converged")
+    return EXIT_OK
+
+
+# --------------------------------------------------------------------------- parser
+
+
+def _add_turbine(p) -> None:
+    p.add_argument("turbine", metavar="TURBINE",
+                   help="bundled name (e.g. IEA-15-240-RWT) or a windIO .yaml / rotoropt .toml file")
+    p.add_argument("--stations", type=positive_int, metavar="N",
+                   help="resample a windIO blade at N stations (default: the file's grid)")
+
+
+def _add_model_options(p) -> None:
+    g = p.add_argument_group("model options")
+    g.add_argument("--loss-model", "--momentum", dest="momentum", choices=MOMENTUM_MODELS,
+                   default="wilson-walker",
+                   help="momentum balance: wilson-walker, C_T = 4aF(1-a) (A.38; default) or "
+                        "classical, C_T = 4aF(1-aF) (A.35); both with the heavy-loading "
+                        "quadratic above a = 0.4 (Buhl's for wilson-walker)")
+    g.add_argument("--tip-loss", choices=TIP_LOSSES, default="prandtl",
+                   help="tip-loss factor (default prandtl)")
+    g.add_argument("--no-hub-loss", action="store_true", help="no Prandtl hub loss")
+    g.add_argument("--drag-in-induction", action="store_true",
+                   help="include C_D in the induction equations (CCBlade's usecd)")
+    g.add_argument("--ccblade-compatible", action="store_true",
+                   help="the closure CCBlade/AeroDyn use: drag in induction and momentum on the "
+                        "annulus normal to the blade (precone closure 'ccblade')")
+    g.add_argument("--yaw", type=yaw_angle, default=0.0, metavar="DEG",
+                   help="yaw misalignment (deg, default 0)")
+    g.add_argument("--no-tilt", action="store_true", help="ignore the shaft tilt")
+    g.add_argument("--no-shear", action="store_true", help="ignore the wind shear")
+    g.add_argument("--no-precurve", action="store_true", help="ignore blade precurve/presweep")
+    g.add_argument("--sectors", type=positive_int, metavar="N",
+                   help="azimuth sectors (default 1 for axisymmetric inflow, else 4)")
+    g.add_argument("--extrapolation", choices=EXTRAPOLATIONS,
+                   help="extension of tables that do not cover ±180 deg (default: the turbine "
+                        "file's [polars] table, else viterna)")
+    g.add_argument("--aspect-ratio", type=positive_number, metavar="AR",
+                   help="aspect ratio for Viterna's C_D,max (default: the blade's, "
+                        "(R - R_hub)^2 / planform area)")
+    g.add_argument("--smoothing", type=nonnegative_number, metavar="LAM",
+                   help="smoothing-spline lambda of the polar fit (default 0: interpolate)")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    common = _Parser(add_help=False)
+    common.add_argument("--debug", action="store_true", default=argparse.SUPPRESS,
+                        help="show the traceback of unexpected errors")
+    parser = _Parser(
+        prog=PROG,
+        description="Wind-turbine rotor analysis by blade element momentum theory (BEMT) in CasADi.",
+        epilog="Run 'rotoropt COMMAND --help' for the options of a command.",
+        parents=[common],
+    )
+    parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+
+    p = sub.add_parser("polar", parents=[common], help="read, extrapolate, fit and plot a polar file",
+                       description="Read a polar file (AeroDyn v15/v13 or CSV), extend it to "
+                                   "-180..180 deg if needed, fit the spline the solver uses and "
+                                   "print a summary.")
+    p.add_argument("file", metavar="FILE", help="polar file (AeroDyn v15, AeroDyn v13 or CSV)")
+    p.add_argument("--extrapolation", choices=EXTRAPOLATIONS, default="viterna",
+                   help="extension of tables that do not cover ±180 deg (default viterna)")
+    p.add_argument("--aspect-ratio", type=positive_number, metavar="AR",
+                   help="aspect ratio for Viterna's C_D,max = 1.11 + 0.018 AR (default: 2-D, 2.01)")
+    p.add_argument("--smoothing", type=nonnegative_number, default=0.0, metavar="LAM",
+                   help="smoothing-spline lambda (default 0: interpolate the table)")
+    p.add_argument("--plot", metavar="FILE", help="write a figure (PNG) of data, table and fit")
+    p.set_defaults(func=cmd_polar)
+
+    p = sub.add_parser("show", parents=[common], help="print (and plot) a rotor",
+                       description="Print a rotor's data and stations; --plot draws the planform "
+                                   "and the airfoil polars.")
+    _add_turbine(p)
+    p.add_argument("--plot", metavar="FILE", help="write a figure (PNG) of planform and polars")
+    p.set_defaults(func=cmd_show)
+
+    p = sub.add_parser("analyze", parents=[common], help="analyse one operating point",
+                       description="Solve the BEMT equations at one operating point and print "
+                                   "the rotor totals and the station table (or JSON).")
+    _add_turbine(p)
+    g = p.add_argument_group("operating point")
+    g.add_argument("--wind", type=wind_speed, required=True, metavar="M_S",
+                   help="hub-height wind speed (m/s, > 0)")
+    g.add_argument("--rpm", type=rotor_speed, required=True, metavar="RPM",
+                   help="rotor speed (rpm, >= 0)")
+    g.add_argument("--pitch", type=pitch_angle, required=True, metavar="DEG",
+                   help="blade pitch (deg, positive toward feather)")
+    _add_model_options(p)
+    p.add_argument("--json", action="store_true",
+                   help="print one JSON object (totals and stations) instead of tables")
+    p.add_argument("--plot", metavar="FILE", help="write a figure (PNG) of the spanwise results")
+    p.set_defaults(func=cmd_analyze)
+
+    p = sub.add_parser("surface", parents=[common], help="C_P/C_T/C_Q over tip-speed ratio and pitch",
+                       description="Solve a grid of tip-speed ratio x pitch at one wind speed; "
+                                   "write cp.csv, ct.csv, cq.csv (rows: TSR, columns: pitch) "
+                                   "and surface.png.")
+    _add_turbine(p)
+    g = p.add_argument_group("grid")
+    g.add_argument("--tsr", type=parse_range, required=True, metavar="START:STOP:STEP",
+                   help="tip-speed ratios (stop included when on the grid; or a,b,c or one value)")
+    g.add_argument("--pitch", type=parse_range, required=True, metavar="START:STOP:STEP",
+                   help="pitch angles (deg), same syntax")
+    g.add_argument("--wind", type=wind_speed, default=10.0, metavar="M_S",
+                   help="hub-height wind speed (m/s, default 10)")
+    _add_model_options(p)
+    p.add_argument("--out", default=os.path.join("results", "surface"), metavar="DIR",
+                   help="output folder (default results/surface)")
+    p.add_argument("--no-plot", action="store_true", help="do not write surface.png")
+    p.add_argument("--quiet", action="store_true", help="no progress line on stderr")
+    p.set_defaults(func=cmd_surface)
+    return parser
+
+
+_NEGATIVE_VALUE = re.compile(r"^-(\d|\.\d)")
+
+
+def _join_negative_values(parser: argparse.ArgumentParser, argv: list[str]) -> list[str]:
+    """``--pitch -5:30:1`` → ``--pitch=-5:30:1``.
+
+    argparse takes a value that starts with '-' for an option unless it is a
+    plain negative number, so ranges such as ``-5:30:1`` would be refused.
+    """
+    takes_value = set()
+
+    def collect(p):
+        for action in p._actions:  # argparse keeps no public list of actions
+            if action.option_strings and action.nargs != 0:
+                takes_value.update(action.option_strings)
+            if isinstance(action, argparse._SubParsersAction):
+                for child in action.choices.values():
+                    collect(child)
+
+    collect(parser)
+    out: list[str] = []
+    i = 0
+    while i < len(argv):
+        tok = argv[i]
+        if (tok in takes_value and i + 1 < len(argv) and _NEGATIVE_VALUE.match(argv[i + 1])):
+            out.append(f"{tok}={argv[i + 1]}")
+            i += 2
+            continue
+        out.append(tok)
+        i += 1
+    return out
+
+
+def _one_line(text: str) -> str:
+    return " ".join(str(text).split())
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command line; returns the exit status (0 ok, 1 solver/unexpected, 2 input)."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    debug = "--debug" in argv
+    parser = build_parser()
+    try:
+        args, extra = parser.parse_known_args(_join_negative_values(parser, argv))
+        if extra:
+            cmd = getattr(args, "command", None)
+            prog = f"{PROG} {cmd}" if cmd else PROG
+            raise UsageError(f"{cmd + ': ' if cmd else ''}unrecognized arguments: "
+                             f"{' '.join(extra)} (see '{prog} --help')")
+    except UsageError as exc:
+        print(f"{PROG}: error: {_one_line(exc)}", file=sys.stderr)
+        return EXIT_USAGE
+    except SystemExit as exc:  # --help, --version
+        return int(exc.code or 0) if not isinstance(exc.code, str) else EXIT_USAGE
+    debug = debug or getattr(args, "debug", False)
+    if getattr(args, "func", None) is None:
+        print(f"{PROG}: error: choose a command: polar, show, analyze or surface "
+              f"(see '{PROG} --help')", file=sys.stderr)
+        return EXIT_USAGE
+    try:
+        return int(args.func(args))
+    except InputError as exc:
+        _fail(exc, debug)
+        return EXIT_USAGE
+    except SolverError as exc:
+        _fail(exc, debug)
+        return EXIT_FAILURE
+    except RotoroptError as exc:
+        _fail(exc, debug)
+        return EXIT_FAILURE
+    except KeyboardInterrupt:
+        print(f"\n{PROG}: interrupted", file=sys.stderr)
+        return 130
+    except BrokenPipeError:
+        # stdout closed early (piped into head): not an error of the run
+        try:
+            sys.stdout = open(os.devnull, "w")  # noqa: SIM115 - silence the final flush
+        except OSError:
+            pass
+        return EXIT_OK
+    except Exception as exc:  # noqa: BLE001 - the one place that turns bugs into one line
+        if debug:
+            traceback.print_exc()
+        hint = "" if debug else " (run with --debug to see the traceback)"
+        print(f"{PROG}: error: unexpected {type(exc).__name__}: {_one_line(exc)}{hint}",
+              file=sys.stderr)
+        return EXIT_FAILURE
+
+
+def _fail(exc: Exception, debug: bool) -> None:
+    if debug:
+        traceback.print_exc()
+    print(f"{PROG}: error: {_one_line(exc)}", file=sys.stderr)
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
