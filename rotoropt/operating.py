@@ -303,6 +303,20 @@ class BEMTModel:
                            ["phi", "p"], ["thrust", "torque", "power", "root_flap_moment"])
 
     @cached_property
+    def point_function(self) -> ca.Function:
+        """(φ, p) → residual, totals and the station quantities design constraints need.
+
+        The building block of the SAND problem (:mod:`rotoropt.nlp`): the same
+        equations as the analysis, with φ a variable of the optimiser.
+        """
+        s = self._symbols
+        st = s["state"]
+        T, Q, P, Mf = self._totals_expr(s["phi"], s["p"])
+        names = ["residual", "thrust", "torque", "power", "root_flap_moment", "alpha", "a", "cl"]
+        outs = [st.residual, T, Q, P, Mf, st.alpha, st.a, st.cl]
+        return ca.Function("bemt_point", [s["phi"], s["p"]], outs, ["phi", "p"], names)
+
+    @cached_property
     def sensitivity_function(self) -> ca.Function:
         """(φ guess, p) → totals and their Jacobians d(T, Q, P, M)/dp through the solve."""
         p = ca.MX.sym("p", self._symbols["p"].shape[0])

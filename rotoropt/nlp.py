@@ -1,0 +1,483 @@
+"""The simultaneous-analysis-and-design (SAND) problem, assembled in one place.
+
+One CasADi ``Opti`` problem holds, for every operating point k, the inflow
+angles φ_k of every station (and azimuth sector) as variables, and the BEMT
+residual R(φ_k; V_k, Ω_k, θ_k, c, β) = 0 (:mod:`rotoropt.bemt`, the same
+equations the analysis solves) as equality constraints. Chord and twist are
+cubic B-splines along the span whose control points are variables; pitch and
+rotor speed of each point may be variables too. IPOPT then moves induction and
+design together, with exact first and second derivatives.
+
+Every named constraint keeps its CasADi handle so that its multiplier can be
+read after the solve and converted into a shadow price in physical units:
+with the objective f = −J / J_ref (J the quantity maximised) and a constraint
+g = G / G_ref ≤ b / G_ref, IPOPT's multiplier λ ≥ 0 gives
+dJ*/db = λ J_ref / G_ref.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import casadi as ca
+import numpy as np
+from scipy.interpolate import BSpline
+
+from .errors import InputError
+from .operating import RPM, BEMTModel
+
+#: IPOPT statuses that mean "optimal": anything else is reported as not optimal.
+OPTIMAL = ("Solve_Succeeded",)
+ACCEPTABLE = ("Solved_To_Acceptable_Level",)
+INFEASIBLE = ("Infeasible_Problem_Detected", "Restoration_Failed",
+              "Local_Infeasibility", "Error_In_Step_Computation")
+
+OBJECTIVES = ("max_cp", "max_power", "min_thrust", "min_root_flap_moment")
+CONSTRAINT_KINDS = ("thrust", "ct", "root_flap_moment", "power_min", "max_chord", "min_chord",
+                    "chord_monotonic", "chord_slope", "twist_slope", "stall_margin",
+                    "max_induction", "tip_speed", "solidity_max", "solidity_min")
+
+
+@dataclass(frozen=True)
+class OperatingSpec:
+    """One design operating point.
+
+    ``tsr`` or ``rpm`` fixes the rotor speed; ``tsr_bounds`` frees it.
+    ``pitch_bounds`` frees the pitch (deg). ``weight`` weights the point in a
+    multi-point objective.
+    """
+
+    wind: float = 10.0
+    tsr: float | None = None
+    rpm: float | None = None
+    pitch_deg: float = 0.0
+    tsr_bounds: tuple[float, float] | None = None
+    pitch_bounds: tuple[float, float] | None = None
+    weight: float = 1.0
+
+    def __post_init__(self) -> None:
+        if not (np.isfinite(self.wind) and self.wind > 0):
+            raise InputError("wind speed must be > 0 m/s", field="wind", value=self.wind)
+        if self.tsr is None and self.rpm is None and self.tsr_bounds is None:
+            raise InputError("an operating point needs tsr, rpm or tsr_bounds", field="tsr")
+        if self.tsr is not None and self.rpm is not None:
+            raise InputError("give tsr or rpm, not both", field="tsr/rpm",
+                             value=(self.tsr, self.rpm))
+        for nm in ("tsr_bounds", "pitch_bounds"):
+            b = getattr(self, nm)
+            if b is not None and not (len(b) == 2 and b[0] <= b[1]):
+                raise InputError("bounds must be [low, high] with low <= high", field=nm, value=b)
+        if self.weight < 0:
+            raise InputError("weight must be >= 0", field="weight", value=self.weight)
+
+
+@dataclass(frozen=True)
+class DesignVariables:
+    """Chord and twist as B-spline control points along the span.
+
+    ``chord_points``/``twist_points``: number of control points (0 freezes the
+    distribution; a value ≥ the station count puts one per station).
+    Bounds are in m and deg. ``freeze_root_chord``/``freeze_root_twist`` hold the
+    innermost control point at its reference value.
+    """
+
+    chord_points: int = 8
+    twist_points: int = 8
+    chord_bounds: tuple[float, float] = (0.05, 20.0)
+    twist_bounds_deg: tuple[float, float] = (-20.0, 45.0)
+    freeze_root_chord: bool = True
+    freeze_root_twist: bool = False
+
+    def __post_init__(self) -> None:
+        for nm in ("chord_points", "twist_points"):
+            v = getattr(self, nm)
+            if not isinstance(v, (int, np.integer)) or v < 0 or v in (1, 2, 3):
+                raise InputError("control points must be 0 (frozen) or >= 4", field=nm, value=v)
+        if not (0 < self.chord_bounds[0] < self.chord_bounds[1]):
+            raise InputError("chord bounds must satisfy 0 < low < high", field="chord_bounds",
+                             value=self.chord_bounds)
+
+
+@dataclass(frozen=True)
+class Constraint:
+    """A named design constraint.
+
+    kind
+        One of :data:`CONSTRAINT_KINDS`. Caps are upper bounds (thrust N, ct,
+        root_flap_moment N m, max_chord m, chord_slope and twist_slope per m of
+        span (twist in deg/m), max_induction, tip_speed m/s, solidity_max);
+        ``power_min`` (W), ``min_chord`` (m) and ``solidity_min`` are lower
+        bounds; ``stall_margin`` (deg) requires α ≤ α_stall − margin at every
+        station; ``chord_monotonic`` needs no bound.
+    point
+        The operating point (index) a load constraint applies to; ``None`` = all.
+    """
+
+    kind: str
+    bound: float = 0.0
+    point: int | None = None
+    name: str = ""
+
+    def __post_init__(self) -> None:
+        if self.kind not in CONSTRAINT_KINDS:
+            raise InputError(f"unknown constraint kind; known: {', '.join(CONSTRAINT_KINDS)}",
+                             field="constraints.kind", value=self.kind)
+        if not np.isfinite(self.bound):
+            raise InputError("bound must be finite", field=f"constraints.{self.kind}",
+                             value=self.bound)
+        if not self.name:
+            object.__setattr__(self, "name", self.kind.replace("_", " "))
+
+
+@dataclass(frozen=True)
+class SolverSettings:
+    max_iter: int = 500
+    tol: float = 1e-9
+    print_level: int = 0
+    a_max: float | None = 0.5
+
+
+@dataclass
+class ConstraintReport:
+    name: str
+    kind: str
+    value: float
+    bound: float
+    active: bool
+    shadow_price: float
+    unit: str
+    shadow_price_power: float | None = None
+    power_unit: str | None = None
+
+    def as_dict(self) -> dict:
+        d = {"name": self.name, "kind": self.kind, "value": self.value, "bound": self.bound,
+             "active": self.active, "shadow_price": self.shadow_price,
+             "shadow_price_unit": self.unit}
+        if self.shadow_price_power is not None:
+            d["shadow_price_power"] = self.shadow_price_power
+            d["shadow_price_power_unit"] = self.power_unit
+        return d
+
+    def describe(self) -> str:
+        """'thrust: 0.83 W of power per N' style, for summaries."""
+        if self.shadow_price_power is not None:
+            return f"{self.name}: {self.shadow_price_power:.4g} {self.power_unit}"
+        return f"{self.name}: {self.shadow_price:.4g} {self.unit}"
+
+
+@dataclass
+class DesignResult:
+    """What a SAND solve returns. ``status`` is ``optimal`` only if IPOPT said so."""
+
+    status: str
+    solver_status: str
+    iterations: int
+    solve_time: float
+    objective: float
+    chord: np.ndarray
+    twist_deg: np.ndarray
+    pitch_deg: np.ndarray
+    rpm: np.ndarray
+    phi: list
+    cp: np.ndarray
+    ct: np.ndarray
+    power: np.ndarray
+    thrust: np.ndarray
+    root_flap_moment: np.ndarray
+    constraints: list = field(default_factory=list)
+    message: str = ""
+
+    @property
+    def optimal(self) -> bool:
+        return self.status == "optimal"
+
+
+def bspline_basis(x: np.ndarray, n_points: int, degree: int = 3) -> np.ndarray:
+    """Matrix A with A @ c = the clamped cubic B-spline with n control points at x."""
+    x = np.asarray(x, float)
+    lo, hi = x[0], x[-1]
+    n_inner = n_points - degree - 1
+    inner = np.linspace(lo, hi, n_inner + 2)[1:-1] if n_inner > 0 else np.array([])
+    t = np.concatenate([[lo] * (degree + 1), inner, [hi] * (degree + 1)])
+    A = np.zeros((x.size, n_points))
+    for j in range(n_points):
+        c = np.zeros(n_points)
+        c[j] = 1.0
+        A[:, j] = BSpline(t, c, degree, extrapolate=False)(x)
+    A[-1] = 0.0
+    A[-1, -1] = 1.0  # the clamped spline ends exactly at the last control point
+    return np.nan_to_num(A)
+
+
+class _Distribution:
+    """A design distribution along the interior stations: control points or frozen values."""
+
+    def __init__(self, opti, name, x, ref, n_points, bounds, freeze_root):
+        self.ref = np.asarray(ref, float)
+        self.n = n_points
+        if n_points == 0:
+            self.values = ca.DM(self.ref)
+            self.var = None
+            self.basis = None
+            return
+        if n_points >= x.size:
+            self.basis = np.eye(x.size)
+        else:
+            self.basis = bspline_basis(x, n_points)
+        ctrl0, *_ = np.linalg.lstsq(self.basis, self.ref, rcond=None)
+        self.scale = float(np.max(np.abs(self.ref))) or 1.0
+        self.var = opti.variable(self.basis.shape[1])
+        self.ctrl0 = ctrl0
+        opti.set_initial(self.var, ctrl0 / self.scale)
+        lo, hi = bounds
+        opti.subject_to(opti.bounded(lo / self.scale, self.var, hi / self.scale))
+        if freeze_root:
+            opti.subject_to(self.var[0] == ctrl0[0] / self.scale)
+        self.values = ca.mtimes(ca.DM(self.basis), self.var * self.scale)
+
+
+class SANDProblem:
+    """Build and solve a design NLP on a :class:`~rotoropt.operating.BEMTModel`."""
+
+    def __init__(self, model: BEMTModel, points: list[OperatingSpec], variables: DesignVariables,
+                 objective: str = "max_cp", constraints: list[Constraint] = (),
+                 settings: SolverSettings | None = None) -> None:
+        if objective not in OBJECTIVES:
+            raise InputError(f"unknown objective; known: {', '.join(OBJECTIVES)}",
+                             field="objective", value=objective)
+        if not points:
+            raise InputError("a design problem needs at least one operating point", field="points")
+        for c in constraints:
+            if c.point is not None and not 0 <= c.point < len(points):
+                raise InputError(f"constraint '{c.name}' names operating point {c.point}, but "
+                                 f"there are {len(points)}", field="constraints.point",
+                                 value=c.point)
+        self.model = model
+        self.points = list(points)
+        self.variables = variables
+        self.objective_kind = objective
+        self.constraints = list(constraints)
+        self.settings = settings or SolverSettings()
+
+    # -------------------------------------------------------------- assembly
+    def _build(self):
+        m = self.model
+        rotor = m.rotor
+        opti = ca.Opti()
+        idx = np.flatnonzero(m.interior)
+        x = rotor.blade.span[idx]
+        v = self.variables
+        chord = _Distribution(opti, "chord", x, rotor.blade.chord[idx], min(v.chord_points, x.size),
+                              v.chord_bounds, v.freeze_root_chord)
+        twist = _Distribution(opti, "twist", x, np.radians(rotor.blade.twist_deg[idx]),
+                              min(v.twist_points, x.size), np.radians(v.twist_bounds_deg),
+                              v.freeze_root_twist)
+        R = m.rotor_radius
+        q_area = 0.5 * m.rho * m.area
+        pts = []
+        for sp in self.points:
+            V = sp.wind
+            if sp.tsr_bounds is not None:
+                lam = opti.variable()
+                opti.subject_to(opti.bounded(sp.tsr_bounds[0], lam, sp.tsr_bounds[1]))
+                lam0 = sp.tsr if sp.tsr is not None else 0.5 * sum(sp.tsr_bounds)
+                opti.set_initial(lam, lam0)
+                omega = lam * V / R
+            else:
+                lam0 = sp.tsr if sp.tsr is not None else sp.rpm * RPM * R / V
+                omega = lam0 * V / R
+            if sp.pitch_bounds is not None:
+                th = opti.variable()
+                opti.subject_to(opti.bounded(np.radians(sp.pitch_bounds[0]), th,
+                                             np.radians(sp.pitch_bounds[1])))
+                opti.set_initial(th, np.radians(sp.pitch_deg))
+                pitch = th
+            else:
+                pitch = np.radians(sp.pitch_deg)
+            # start from the analysis of the reference blade at this point
+            ref = m.solve(V, lam0 * V / R / RPM, sp.pitch_deg)
+            phi = opti.variable(m.stations.s.size)
+            opti.set_initial(phi, ref.phi_points)
+            opti.subject_to(opti.bounded(1e-4, phi, np.pi / 2))
+            p = ca.vertcat(V, omega, pitch, chord.values, twist.values)
+            out = m.point_function(phi, p)
+            res, T, Q, P, Mf, alpha, a, _cl = out
+            opti.subject_to(res == 0)
+            pts.append(dict(spec=sp, V=V, omega=omega, pitch=pitch, phi=phi, T=T, Q=Q, P=P,
+                            Mf=Mf, alpha=alpha, a=a, ref=ref, q=q_area * V**2))
+        # reference values for scaling
+        P_ref = max(abs(p["ref"].power) for p in pts) or 1.0
+        T_ref = max(abs(p["ref"].thrust) for p in pts) or 1.0
+        M_ref = max(abs(p["ref"].root_flap_moment) for p in pts) or 1.0
+        weights = np.array([p["spec"].weight for p in pts], float)
+        if weights.sum() <= 0:
+            raise InputError("operating-point weights sum to zero", field="weight")
+        weights = weights / weights.sum()
+        kind = self.objective_kind
+        if kind == "max_cp":
+            J = sum(w * p["P"] / (p["q"] * p["V"]) for w, p in zip(weights, pts))
+            J_ref, J_unit = 1.0, "CP"
+            # a CP price times the weighted ½ρV³A is a price in watts of (weighted) power
+            self._cp_to_power = float(sum(w * p["q"] * p["V"] for w, p in zip(weights, pts)))
+        elif kind == "max_power":
+            J = sum(w * p["P"] for w, p in zip(weights, pts)) / P_ref
+            J_ref, J_unit = P_ref, "W"
+        elif kind == "min_thrust":
+            J = -sum(w * p["T"] for w, p in zip(weights, pts)) / T_ref
+            J_ref, J_unit = -T_ref, "N"
+        else:
+            J = -sum(w * p["Mf"] for w, p in zip(weights, pts)) / M_ref
+            J_ref, J_unit = -M_ref, "N m"
+        opti.minimize(-J)
+        if self.settings.a_max is not None:
+            for p in pts:
+                opti.subject_to(p["a"] <= self.settings.a_max)
+        handles = []
+        for c in self.constraints:
+            handles.extend(self._add_constraint(opti, c, pts, chord, twist, x, dict(
+                P=P_ref, T=T_ref, M=M_ref, R=R)))
+        opti.solver("ipopt", {"print_time": False, "error_on_fail": False},
+                    {"max_iter": self.settings.max_iter, "tol": self.settings.tol,
+                     "print_level": self.settings.print_level, "sb": "yes",
+                     "mu_strategy": "adaptive"})
+        return opti, pts, chord, twist, handles, (J, J_ref, J_unit)
+
+    def _add_constraint(self, opti, c: Constraint, pts, chord, twist, x, ref):
+        """Add constraint c; return [(constraint, handle expression, g, scale, sign, unit)]."""
+        out = []
+        sel = pts if c.point is None else [pts[c.point]]
+
+        def add(expr, bound, scale, unit, upper=True, label=None):
+            g = expr / scale
+            b = bound / scale
+            h = g <= b if upper else g >= b
+            opti.subject_to(h)
+            out.append(dict(constraint=c, label=label or c.name, g=g, expr=expr, bound=bound,
+                            scale=scale, upper=upper, unit=unit, handle=h))
+
+        k0 = pts.index(sel[0]) if sel else 0
+        for j, p in enumerate(sel):
+            lab = c.name if len(sel) == 1 else f"{c.name} [point {k0 + j}]"
+            if c.kind == "thrust":
+                add(p["T"], c.bound, ref["T"], "N", label=lab)
+            elif c.kind == "ct":
+                add(p["T"] / p["q"], c.bound, 1.0, "-", label=lab)
+            elif c.kind == "root_flap_moment":
+                add(p["Mf"], c.bound, ref["M"], "N m", label=lab)
+            elif c.kind == "power_min":
+                add(p["P"], c.bound, ref["P"], "W", upper=False, label=lab)
+            elif c.kind == "tip_speed":
+                add(p["omega"] * ref["R"], c.bound, 100.0, "m/s", label=lab)
+            elif c.kind == "stall_margin":
+                st = self.model.stations
+                limit = st.alpha_stall - np.radians(c.bound)
+                add(p["alpha"] - limit, 0.0, 1.0, "rad", label=lab)
+            elif c.kind == "max_induction":
+                add(p["a"], c.bound, 1.0, "-", label=lab)
+        if c.kind in ("thrust", "ct", "root_flap_moment", "power_min", "tip_speed",
+                      "stall_margin", "max_induction"):
+            return out
+        cv = chord.values
+        tv = twist.values
+        B = self.model.rotor.n_blades
+        if c.kind == "max_chord":
+            add(cv, c.bound, chord_scale(chord), "m")
+        elif c.kind == "min_chord":
+            add(cv, c.bound, chord_scale(chord), "m", upper=False)
+        elif c.kind == "chord_monotonic":
+            i_max = int(np.argmax(chord.ref))
+            if i_max < x.size - 1:
+                d = cv[i_max + 1:] - cv[i_max:-1]
+                add(d, 0.0, chord_scale(chord), "m")
+        elif c.kind == "chord_slope":
+            ds = np.diff(x)
+            slope = (cv[1:] - cv[:-1]) / ds
+            add(slope, c.bound, 1.0, "m/m")
+            add(slope, -c.bound, 1.0, "m/m", upper=False, label=f"{c.name} (negative)")
+        elif c.kind == "twist_slope":
+            ds = np.diff(x)
+            slope = (tv[1:] - tv[:-1]) / ds * 180.0 / np.pi
+            add(slope, c.bound, 1.0, "deg/m")
+            add(slope, -c.bound, 1.0, "deg/m", upper=False, label=f"{c.name} (negative)")
+        elif c.kind in ("solidity_max", "solidity_min"):
+            sig = B * cv / (2 * np.pi * x)
+            add(sig, c.bound, 1.0, "-", upper=c.kind == "solidity_max")
+        return out
+
+    # ----------------------------------------------------------------- solve
+    def solve(self) -> DesignResult:
+        t0 = time.perf_counter()
+        opti, pts, chord, twist, handles, (J, J_ref, J_unit) = self._build()
+        try:
+            sol = opti.solve_limited()
+            val = sol.value
+            stats = sol.stats()
+        except RuntimeError as exc:  # raised only for evaluation errors
+            return self._failed(f"IPOPT stopped: {exc}", t0)
+        status = str(stats.get("return_status", "unknown"))
+        iters = int(stats.get("iter_count", -1))
+        if status in OPTIMAL:
+            verdict = "optimal"
+        elif status in ACCEPTABLE:
+            verdict = "acceptable"
+        elif status in INFEASIBLE:
+            verdict = "infeasible"
+        else:
+            verdict = "failed"
+        chord_v = np.array(val(chord.values)).ravel()
+        twist_v = np.degrees(np.array(val(twist.values)).ravel())
+        reports = []
+        for h in handles:
+            g = np.atleast_1d(np.array(val(h["g"])).ravel())
+            lam = np.atleast_1d(np.array(val(opti.dual(h["handle"]))).ravel())
+            expr = np.atleast_1d(np.array(val(h["expr"])).ravel())
+            gb = h["bound"] / h["scale"]
+            # the binding row: the one with the largest multiplier (or nearest its bound)
+            slack = (gb - g) if h["upper"] else (g - gb)
+            i = int(np.argmax(np.abs(lam))) if np.any(np.abs(lam) > 1e-12) else int(np.argmin(slack))
+            active = bool(slack[i] < 1e-6 * max(1.0, abs(gb)) or abs(lam[i]) > 1e-8)
+            # dJ*/d(bound) = ±λ J_ref / scale; for a lower bound the multiplier's sign flips
+            price = float(abs(lam[i]) * J_ref / h["scale"]) * (1.0 if h["upper"] else -1.0)
+            if not active:
+                price = 0.0
+            rep = ConstraintReport(
+                name=h["label"], kind=h["constraint"].kind, value=float(expr[i]),
+                bound=float(h["bound"]), active=active, shadow_price=price,
+                unit=f"{J_unit} per {h['unit']}")
+            if J_unit == "CP":
+                rep.shadow_price_power = price * self._cp_to_power
+                rep.power_unit = f"W of power per {h['unit']}"
+            reports.append(rep)
+        res = DesignResult(
+            status=verdict, solver_status=status, iterations=iters,
+            solve_time=time.perf_counter() - t0, objective=float(val(J)) * (J_ref if J_unit != "CP" else 1.0),
+            chord=chord_v, twist_deg=twist_v,
+            pitch_deg=np.array([float(np.degrees(val(p["pitch"]))) for p in pts]),
+            rpm=np.array([float(val(p["omega"])) / RPM for p in pts]),
+            phi=[np.array(val(p["phi"])).ravel() for p in pts],
+            cp=np.array([float(val(p["P"])) / (p["q"] * p["V"]) for p in pts]),
+            ct=np.array([float(val(p["T"])) / p["q"] for p in pts]),
+            power=np.array([float(val(p["P"])) for p in pts]),
+            thrust=np.array([float(val(p["T"])) for p in pts]),
+            root_flap_moment=np.array([float(val(p["Mf"])) for p in pts]),
+            constraints=reports,
+        )
+        if verdict == "infeasible":
+            active = [r.name for r in reports if r.active] or [r.name for r in reports]
+            res.message = ("infeasible: IPOPT found no design satisfying the constraints; "
+                           f"involved: {', '.join(active) if active else 'the BEMT equations'}")
+        return res
+
+    def _failed(self, message, t0):
+        n = len(self.points)
+        z = np.full(n, np.nan)
+        return DesignResult(status="failed", solver_status="error", iterations=-1,
+                            solve_time=time.perf_counter() - t0, objective=float("nan"),
+                            chord=np.array([]), twist_deg=np.array([]), pitch_deg=z, rpm=z,
+                            phi=[], cp=z, ct=z, power=z, thrust=z, root_flap_moment=z,
+                            message=message)
+
+
+def chord_scale(chord: _Distribution) -> float:
+    return float(np.max(chord.ref))
