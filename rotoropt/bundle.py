@@ -31,6 +31,7 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
+from .errors import RotoroptError
 from .formats.aerodyn import write_aerodyn_v15
 from .formats.turbine import WINDIO_EXAMPLES, windio_example_path
 from .formats.turbine_toml import write_turbine_toml
@@ -133,13 +134,24 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     Optional arguments are turbine names to restrict the run to.
     """
-    args = list(sys.argv[1:] if argv is None else argv)
-    names = args or list(BUNDLED_TURBINES)
+    import argparse
+
+    parser = argparse.ArgumentParser(
+        prog="python -m rotoropt.bundle",
+        description="Regenerate the bundled airfoil files (airfoils/) and turbine files "
+                    "(problems/turbines/) from the windio package's reference turbines.")
+    parser.add_argument("names", nargs="*", metavar="TURBINE",
+                        help=f"turbines to regenerate (default: {', '.join(BUNDLED_TURBINES)})")
+    args = parser.parse_args(list(sys.argv[1:] if argv is None else argv))
     root = repository_root()
-    for name in names:
-        paths = write_bundled_turbine(name, root / "airfoils", root / "problems" / "turbines")
-        for p in paths:
-            print(f"wrote {p.relative_to(root).as_posix()}")
+    try:
+        for name in args.names or list(BUNDLED_TURBINES):
+            paths = write_bundled_turbine(name, root / "airfoils", root / "problems" / "turbines")
+            for p in paths:
+                print(f"wrote {p.relative_to(root).as_posix()}")
+    except RotoroptError as exc:
+        print(f"rotoropt.bundle: error: {exc}", file=sys.stderr)
+        return 2
     return 0
 
 

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import io
 import json
 import math
 import os
@@ -240,6 +241,21 @@ def _info(msg: str) -> None:
     print(msg, file=sys.stderr)
 
 
+def _out(text: str = "") -> None:
+    """Print a result to stdout; a closed pipe (``| head``) silences stdout, not the run.
+
+    The command goes on (figures and tables are still written) and exits 0.
+    """
+    try:
+        print(text, flush=True)
+    except BrokenPipeError:
+        try:
+            devnull = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(devnull, sys.stdout.fileno())
+        except (OSError, ValueError, AttributeError, io.UnsupportedOperation):
+            sys.stdout = open(os.devnull, "w")  # noqa: SIM115 - lives until exit
+
+
 def _check_plot(path) -> None:
     if path:
         from .plots import check_image_path
@@ -442,7 +458,7 @@ def cmd_polar(args) -> int:
     if airfoil.notes:
         lines.append("  notes from the reader:")
         lines.extend(f"    - {n}" for n in airfoil.notes)
-    print("\n".join(lines))
+    _out("\n".join(lines))
     if args.plot:
         from .plots import plot_polar
 
@@ -496,7 +512,7 @@ def cmd_show(args) -> int:
               b.precurve[i], _blend_text(b.airfoils[i])] for i in range(b.n_stations)]
     out.append("")
     out.append(_table(header, trows, fmts))
-    print("\n".join(out))
+    _out("\n".join(out))
     if args.plot:
         from .plots import plot_rotor
 
@@ -519,7 +535,7 @@ def cmd_analyze(args) -> int:
     if args.json:
         record = {"turbine": rotor.name, **result.to_dict(),
                   "model": _model_options_dict(args, model)}
-        print(json.dumps(_finite_json(record), indent=2, allow_nan=False))
+        _out(json.dumps(_finite_json(record), indent=2, allow_nan=False))
     else:
         conv = "yes" if result.converged else "NO"
         state = "windmill state at every station"
@@ -550,7 +566,7 @@ def cmd_analyze(args) -> int:
                "cl": ".4f", "cd": ".5f", "F": ".4f", "W_m_s": ".2f", "Np_N_m": ".1f",
                "Tp_N_m": ".1f", "region": ""}
         lines.append(_table(keep, [[r[i] for i in idx] for r in rows], [fmt[k] for k in keep]))
-        print("\n".join(lines))
+        _out("\n".join(lines))
     if args.plot:
         from .plots import plot_operating_point
 
@@ -573,6 +589,10 @@ def _write_grid(path: Path, tsr, pitch, values) -> None:
     header = ["tsr\\pitch_deg"] + [f"{p:g}" for p in pitch]
     rows = [[float(t)] + [float(v) for v in row] for t, row in zip(tsr, values)]
     write_csv(path, header, rows)
+    # results.atomic_write_text keeps mkstemp's private mode 0600; give the usual one
+    mask = os.umask(0o022)
+    os.umask(mask)
+    os.chmod(path, 0o666 & ~mask)
 
 
 def cmd_surface(args) -> int:
@@ -614,22 +634,22 @@ def cmd_surface(args) -> int:
     best = surface_maximum(surf)
     n_bad = int(np.count_nonzero(~surf.converged))
     n_brake = int(np.count_nonzero(surf.converged & ~surf.windmill))
-    print(f"{rotor.name}: C_P/C_T/C_Q surface at V = {surf.wind:g} m/s, "
+    _out(f"{rotor.name}: C_P/C_T/C_Q surface at V = {surf.wind:g} m/s, "
           f"{tsr.size} tip-speed ratios x {pitch.size} pitch angles, {surf.solve_time:.1f} s")
-    print(f"  model: {_describe_model(args, model)}")
+    _out(f"  model: {_describe_model(args, model)}")
     if best is None:
-        print("  no converged point")
+        _out("  no converged point")
     else:
         i, j = best
         rpm = surf.tsr[i] * surf.wind / model.rotor_radius * 60.0 / (2.0 * np.pi)
-        print(f"  max C_P = {surf.cp[i, j]:.5f} at tip-speed ratio {surf.tsr[i]:g}, pitch "
+        _out(f"  max C_P = {surf.cp[i, j]:.5f} at tip-speed ratio {surf.tsr[i]:g}, pitch "
               f"{surf.pitch_deg[j]:g} deg ({rpm:.3f} rpm; C_T {surf.ct[i, j]:.4f})")
     if n_brake:
-        print(f"  {n_brake} point(s) have stations outside the windmill state")
+        _out(f"  {n_brake} point(s) have stations outside the windmill state")
     if n_bad:
-        print(f"  {n_bad} point(s) without a BEMT solution at some station (crossed out in the plot)")
+        _out(f"  {n_bad} point(s) without a BEMT solution at some station (crossed out in the plot)")
     for p in written:
-        print(f"  wrote {p}")
+        _out(f"  wrote {p}")
     if best is None:
         raise SolverError("no point of the surface converged")
     return EXIT_OK
@@ -822,13 +842,6 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"\n{PROG}: interrupted", file=sys.stderr)
         return 130
-    except BrokenPipeError:
-        # stdout closed early (piped into head): not an error of the run
-        try:
-            sys.stdout = open(os.devnull, "w")  # noqa: SIM115 - silence the final flush
-        except OSError:
-            pass
-        return EXIT_OK
     except Exception as exc:  # noqa: BLE001 - the one place that turns bugs into one line
         if debug:
             traceback.print_exc()

@@ -33,10 +33,12 @@ ACCEPTABLE = ("Solved_To_Acceptable_Level",)
 INFEASIBLE = ("Infeasible_Problem_Detected", "Restoration_Failed",
               "Local_Infeasibility", "Error_In_Step_Computation")
 
-OBJECTIVES = ("max_cp", "max_power", "min_thrust", "min_root_flap_moment")
-CONSTRAINT_KINDS = ("thrust", "ct", "root_flap_moment", "power_min", "max_chord", "min_chord",
+OBJECTIVES = ("max_cp", "max_power", "max_energy", "min_thrust", "min_root_flap_moment")
+CONSTRAINT_KINDS = ("thrust", "ct", "root_flap_moment", "power_min", "power_max", "max_chord",
+                    "min_chord",
                     "chord_monotonic", "chord_slope", "twist_slope", "stall_margin",
-                    "max_induction", "tip_speed", "solidity_max", "solidity_min")
+                    "max_induction", "tip_speed", "solidity_max", "solidity_min",
+                    "pitch_monotonic")
 
 
 @dataclass(frozen=True)
@@ -107,6 +109,9 @@ class Constraint:
         One of :data:`CONSTRAINT_KINDS`. Caps are upper bounds (thrust N, ct,
         root_flap_moment N m, max_chord m, chord_slope and twist_slope per m of
         span (twist in deg/m), max_induction, tip_speed m/s, solidity_max);
+        ``power_max`` (W, e.g. rated power) is an upper bound too;
+        ``pitch_monotonic`` requires θ_{k+1} ≥ θ_k for the points from ``point`` on
+        (the feather branch of a schedule);
         ``power_min`` (W), ``min_chord`` (m) and ``solidity_min`` are lower
         bounds; ``stall_margin`` (deg) requires α ≤ α_stall − margin at every
         station; ``chord_monotonic`` needs no bound.
@@ -132,10 +137,19 @@ class Constraint:
 
 @dataclass(frozen=True)
 class SolverSettings:
+    """IPOPT settings and model safeguards.
+
+    ``a_max`` bounds the axial induction at every station (the optimiser would
+    otherwise farm the empirical heavy-loading law); ``tie_break`` adds
+    ε Σ λ_k/λ_max,k to the objective so that degenerate optima (rated power)
+    prefer the highest rotor speed, as in :mod:`rotoropt.schedule`.
+    """
+
     max_iter: int = 500
     tol: float = 1e-9
     print_level: int = 0
     a_max: float | None = 0.5
+    tie_break: float = 0.0
 
 
 @dataclass
@@ -284,9 +298,11 @@ class SANDProblem:
                 lam0 = sp.tsr if sp.tsr is not None else 0.5 * sum(sp.tsr_bounds)
                 opti.set_initial(lam, lam0)
                 omega = lam * V / R
+                tie = lam / sp.tsr_bounds[1]
             else:
                 lam0 = sp.tsr if sp.tsr is not None else sp.rpm * RPM * R / V
                 omega = lam0 * V / R
+                tie = 0.0
             if sp.pitch_bounds is not None:
                 th = opti.variable()
                 opti.subject_to(opti.bounded(np.radians(sp.pitch_bounds[0]), th,
@@ -305,7 +321,7 @@ class SANDProblem:
             res, T, Q, P, Mf, alpha, a, _cl = out
             opti.subject_to(res == 0)
             pts.append(dict(spec=sp, V=V, omega=omega, pitch=pitch, phi=phi, T=T, Q=Q, P=P,
-                            Mf=Mf, alpha=alpha, a=a, ref=ref, q=q_area * V**2))
+                            Mf=Mf, alpha=alpha, a=a, ref=ref, q=q_area * V**2, tie=tie))
         # reference values for scaling
         P_ref = max(abs(p["ref"].power) for p in pts) or 1.0
         T_ref = max(abs(p["ref"].thrust) for p in pts) or 1.0
@@ -313,13 +329,19 @@ class SANDProblem:
         weights = np.array([p["spec"].weight for p in pts], float)
         if weights.sum() <= 0:
             raise InputError("operating-point weights sum to zero", field="weight")
-        weights = weights / weights.sum()
         kind = self.objective_kind
+        if kind != "max_energy":
+            weights = weights / weights.sum()
         if kind == "max_cp":
             J = sum(w * p["P"] / (p["q"] * p["V"]) for w, p in zip(weights, pts))
             J_ref, J_unit = 1.0, "CP"
             # a CP price times the weighted ½ρV³A is a price in watts of (weighted) power
             self._cp_to_power = float(sum(w * p["q"] * p["V"] for w, p in zip(weights, pts)))
+        elif kind == "max_energy":
+            # Σ w_i P_i with w_i in hours (e.g. AEP weights): the objective is energy in Wh
+            E_ref = float(sum(w * abs(p["ref"].power) for w, p in zip(weights, pts))) or 1.0
+            J = sum(w * p["P"] for w, p in zip(weights, pts)) / E_ref
+            J_ref, J_unit = E_ref, "Wh"
         elif kind == "max_power":
             J = sum(w * p["P"] for w, p in zip(weights, pts)) / P_ref
             J_ref, J_unit = P_ref, "W"
@@ -329,7 +351,8 @@ class SANDProblem:
         else:
             J = -sum(w * p["Mf"] for w, p in zip(weights, pts)) / M_ref
             J_ref, J_unit = -M_ref, "N m"
-        opti.minimize(-J)
+        tie = self.settings.tie_break * sum(p["tie"] for p in pts)
+        opti.minimize(-J - tie)
         if self.settings.a_max is not None:
             for p in pts:
                 opti.subject_to(p["a"] <= self.settings.a_max)
@@ -346,7 +369,9 @@ class SANDProblem:
     def _add_constraint(self, opti, c: Constraint, pts, chord, twist, x, ref):
         """Add constraint c; return [(constraint, handle expression, g, scale, sign, unit)]."""
         out = []
-        sel = pts if c.point is None else [pts[c.point]]
+        sel = pts if (c.point is None or c.kind == "pitch_monotonic") else [pts[c.point]]
+        if c.kind == "pitch_monotonic":
+            sel = []
 
         def add(expr, bound, scale, unit, upper=True, label=None):
             g = expr / scale
@@ -367,6 +392,8 @@ class SANDProblem:
                 add(p["Mf"], c.bound, ref["M"], "N m", label=lab)
             elif c.kind == "power_min":
                 add(p["P"], c.bound, ref["P"], "W", upper=False, label=lab)
+            elif c.kind == "power_max":
+                add(p["P"], c.bound, ref["P"], "W", label=lab)
             elif c.kind == "tip_speed":
                 add(p["omega"] * ref["R"], c.bound, 100.0, "m/s", label=lab)
             elif c.kind == "stall_margin":
@@ -375,8 +402,15 @@ class SANDProblem:
                 add(p["alpha"] - limit, 0.0, 1.0, "rad", label=lab)
             elif c.kind == "max_induction":
                 add(p["a"], c.bound, 1.0, "-", label=lab)
-        if c.kind in ("thrust", "ct", "root_flap_moment", "power_min", "tip_speed",
+        if c.kind in ("thrust", "ct", "root_flap_moment", "power_min", "power_max", "tip_speed",
                       "stall_margin", "max_induction"):
+            return out
+        if c.kind == "pitch_monotonic":
+            start = c.point or 0
+            for k in range(start, len(pts) - 1):
+                d = pts[k + 1]["pitch"] - pts[k]["pitch"]
+                if isinstance(d, ca.MX):
+                    add(d, 0.0, 1.0, "rad", upper=False, label=f"{c.name} [{k}→{k + 1}]")
             return out
         cv = chord.values
         tv = twist.values

@@ -68,12 +68,19 @@ def _save(fig: Figure, path) -> Path:
     os.close(fd)
     try:
         fig.savefig(tmp, format=fmt, dpi=_DPI)
+        os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes 0600; give the usual file mode
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):
             os.unlink(tmp)
         raise
     return path
+
+
+def _umask() -> int:
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
 
 
 def _figure(width: float, height: float) -> Figure:
@@ -192,7 +199,7 @@ def plot_polar(raw, path, *, extended=None, fit=None, labels: Sequence[str] | No
             zoom_cl.append(zl)
         if zd:
             zoom_cd.append(zd)
-        if ft is not None:
+        if ft is not None and zoom_deg[0] < np.degrees(ft[0].alpha_stall[ft[1]]) < zoom_deg[1]:
             table, k = ft
             a_s = float(np.degrees(table.alpha_stall[k]))
             cl_s = float(table.cl(np.radians([a_s]), np.array([k]))[0])
@@ -222,7 +229,10 @@ def plot_polar(raw, path, *, extended=None, fit=None, labels: Sequence[str] | No
            f"drag, {zoom_deg[0]:g}…{zoom_deg[1]:g}°")
     for ax in axes.ravel():
         ax.axhline(0.0, color="0.6", lw=0.6)
-    ax_cl.legend(fontsize="small", loc="lower left" if not multi else "best")
+    if multi:
+        ax_clz.legend(fontsize="small", loc="lower right")
+    else:
+        ax_cl.legend(fontsize="small", loc="lower left")
     if title:
         fig.suptitle(title)
     return _save(fig, path)

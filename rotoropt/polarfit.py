@@ -73,8 +73,9 @@ def resample(polar: Polar, grid_deg: np.ndarray) -> tuple[np.ndarray, np.ndarray
     if not polar.is_full_range:
         raise InputError(
             "the table does not cover -180..180 deg and no extrapolation was chosen "
-            f"(range {a[0]:g}..{a[-1]:g} deg); set polars.extrapolation = 'viterna' or "
-            "'flat-plate'",
+            f"(range {a[0]:g}..{a[-1]:g} deg); choose 'viterna' or 'flat-plate' "
+            "(polars.extrapolation in a turbine or problem file, --extrapolation on the "
+            "command line)",
             source=polar.source, field="alpha", value=(float(a[0]), float(a[-1])),
         )
     # Tables that stop at ±179° (or so) are closed periodically.
@@ -248,12 +249,18 @@ class SplineTable:
         return cl, self.drag_factor * np.exp(lcd)
 
     def _find_stall(self) -> np.ndarray:
+        """The first local maximum of C_L in the search window (else the window's maximum).
+
+        A polar whose lift rises again in deep stall (flat-plate lift peaks near 45°)
+        must not move the stall angle to the window's edge.
+        """
         lo, hi = np.radians(STALL_SEARCH_DEG)
         a = np.linspace(lo, hi, 401)
         out = np.empty(self.n_sections)
         for j in range(self.n_sections):
             cl = self._eval(self.cl_coef, a, np.full(a.shape, j))
-            out[j] = a[int(np.argmax(cl))]
+            peaks = np.flatnonzero((cl[1:-1] >= cl[:-2]) & (cl[1:-1] > cl[2:]) & (a[1:-1] > 0))
+            out[j] = a[peaks[0] + 1] if peaks.size else a[int(np.argmax(cl))]
         return out
 
     # --------------------------------------------------------------- CasADi
