@@ -200,6 +200,9 @@ class DesignResult:
     thrust: np.ndarray
     root_flap_moment: np.ndarray
     constraints: list = field(default_factory=list)
+    chord_ctrl: np.ndarray | None = None
+    twist_ctrl: np.ndarray | None = None
+    tsr: np.ndarray | None = None
     message: str = ""
 
     @property
@@ -275,7 +278,7 @@ class SANDProblem:
         self.settings = settings or SolverSettings()
 
     # -------------------------------------------------------------- assembly
-    def _build(self):
+    def _build(self, initial: DesignResult | None = None):
         m = self.model
         rotor = m.rotor
         opti = ca.Opti()
@@ -364,7 +367,23 @@ class SANDProblem:
                     {"max_iter": self.settings.max_iter, "tol": self.settings.tol,
                      "print_level": self.settings.print_level, "sb": "yes",
                      "mu_strategy": "adaptive"})
+        if initial is not None:
+            self._warm_start(opti, pts, chord, twist, initial)
         return opti, pts, chord, twist, handles, (J, J_ref, J_unit)
+
+    def _warm_start(self, opti, pts, chord, twist, initial: DesignResult) -> None:
+        """Start from a neighbouring solution (continuation along a sweep)."""
+        for dist, ctrl in ((chord, initial.chord_ctrl), (twist, initial.twist_ctrl)):
+            if dist.var is not None and ctrl is not None and ctrl.size == dist.var.shape[0]:
+                opti.set_initial(dist.var, ctrl)
+        if len(initial.phi) == len(pts):
+            for k, p in enumerate(pts):
+                if initial.phi[k].size == p["phi"].shape[0]:
+                    opti.set_initial(p["phi"], initial.phi[k])
+                if isinstance(p["pitch"], ca.MX):
+                    opti.set_initial(p["pitch"], np.radians(initial.pitch_deg[k]))
+                if p["spec"].tsr_bounds is not None and initial.tsr is not None:
+                    opti.set_initial(p["tie"] * p["spec"].tsr_bounds[1], initial.tsr[k])
 
     def _add_constraint(self, opti, c: Constraint, pts, chord, twist, x, ref):
         """Add constraint c; return [(constraint, handle expression, g, scale, sign, unit)]."""
@@ -440,9 +459,10 @@ class SANDProblem:
         return out
 
     # ----------------------------------------------------------------- solve
-    def solve(self) -> DesignResult:
+    def solve(self, initial: DesignResult | None = None) -> DesignResult:
+        """Solve; ``initial`` warm-starts from a neighbouring solution of the same problem."""
         t0 = time.perf_counter()
-        opti, pts, chord, twist, handles, (J, J_ref, J_unit) = self._build()
+        opti, pts, chord, twist, handles, (J, J_ref, J_unit) = self._build(initial)
         try:
             sol = opti.solve_limited()
             val = sol.value
@@ -487,6 +507,9 @@ class SANDProblem:
             status=verdict, solver_status=status, iterations=iters,
             solve_time=time.perf_counter() - t0, objective=float(val(J)) * (J_ref if J_unit != "CP" else 1.0),
             chord=chord_v, twist_deg=twist_v,
+            chord_ctrl=None if chord.var is None else np.array(val(chord.var)).ravel(),
+            twist_ctrl=None if twist.var is None else np.array(val(twist.var)).ravel(),
+            tsr=np.array([float(val(p["omega"])) * self.model.rotor_radius / p["V"] for p in pts]),
             pitch_deg=np.array([float(np.degrees(val(p["pitch"]))) for p in pts]),
             rpm=np.array([float(val(p["omega"])) / RPM for p in pts]),
             phi=[np.array(val(p["phi"])).ravel() for p in pts],

@@ -167,3 +167,29 @@ def test_distribution_parameters_are_checked():
         Rayleigh(-1.0)
     with pytest.raises(InputError, match="cdf"):
         annual_energy([3.0, 10.0], [1.0, 1.0], object())
+
+
+def test_matches_wisdem_aep_component():
+    """Against WISDEM's own OpenMDAO components, where WISDEM is installed (extra 'compare')."""
+    pytest.importorskip("wisdem")
+    om = pytest.importorskip("openmdao.api")
+    from wisdem.commonse.distribution import WeibullWithMeanCDF
+    from wisdem.rotorse.rotor_power import AEP
+
+    n = 60
+    V = np.linspace(3.0, 25.0, n)
+    P = np.minimum(0.5 * 1.225 * math.pi * 120.0**2 * 0.47 * V**3, 15e6)
+    prob = om.Problem(reports=False)
+    prob.model.add_subsystem("cdf", WeibullWithMeanCDF(nspline=n))
+    prob.model.add_subsystem("aep", AEP(nspline=n))
+    prob.model.connect("cdf.F", "aep.CDF_V")
+    prob.setup()
+    prob.set_val("cdf.x", V)
+    prob.set_val("cdf.k", 2.2)
+    prob.set_val("cdf.xbar", 8.5)
+    prob.set_val("aep.P", P)
+    prob.set_val("aep.lossFactor", 0.9)
+    prob.run_model()
+    wisdem_kwh = float(prob.get_val("aep.AEP")[0])
+    ours = annual_energy(V, P, Weibull.from_mean(2.2, 8.5), availability=0.9)
+    assert energy_in(ours, "kWh") == pytest.approx(wisdem_kwh, rel=1e-12)
