@@ -203,6 +203,7 @@ class DesignResult:
     chord_ctrl: np.ndarray | None = None
     twist_ctrl: np.ndarray | None = None
     tsr: np.ndarray | None = None
+    build_time: float = 0.0
     message: str = ""
 
     @property
@@ -230,7 +231,7 @@ def bspline_basis(x: np.ndarray, n_points: int, degree: int = 3) -> np.ndarray:
 class _Distribution:
     """A design distribution along the interior stations: control points or frozen values."""
 
-    def __init__(self, opti, name, x, ref, n_points, bounds, freeze_root):
+    def __init__(self, opti, x, ref, n_points, bounds, freeze_root):
         self.ref = np.asarray(ref, float)
         self.n = n_points
         if n_points == 0:
@@ -285,9 +286,9 @@ class SANDProblem:
         idx = np.flatnonzero(m.interior)
         x = rotor.blade.span[idx]
         v = self.variables
-        chord = _Distribution(opti, "chord", x, rotor.blade.chord[idx], min(v.chord_points, x.size),
+        chord = _Distribution(opti, x, rotor.blade.chord[idx], min(v.chord_points, x.size),
                               v.chord_bounds, v.freeze_root_chord)
-        twist = _Distribution(opti, "twist", x, np.radians(rotor.blade.twist_deg[idx]),
+        twist = _Distribution(opti, x, np.radians(rotor.blade.twist_deg[idx]),
                               min(v.twist_points, x.size), np.radians(v.twist_bounds_deg),
                               v.freeze_root_twist)
         R = m.rotor_radius
@@ -356,10 +357,12 @@ class SANDProblem:
             J_ref, J_unit = -M_ref, "N m"
         tie = self.settings.tie_break * sum(p["tie"] for p in pts)
         opti.minimize(-J - tie)
-        if self.settings.a_max is not None:
-            for p in pts:
-                opti.subject_to(p["a"] <= self.settings.a_max)
         handles = []
+        if self.settings.a_max is not None:
+            # the safeguard is a constraint like any other: reported, with its shadow price
+            guard = Constraint("max_induction", self.settings.a_max,
+                               name="induction safeguard a <= a_max")
+            handles.extend(self._add_constraint(opti, guard, pts, chord, twist, x, {}))
         for c in self.constraints:
             handles.extend(self._add_constraint(opti, c, pts, chord, twist, x, dict(
                 P=P_ref, T=T_ref, M=M_ref, R=R)))
@@ -460,9 +463,14 @@ class SANDProblem:
 
     # ----------------------------------------------------------------- solve
     def solve(self, initial: DesignResult | None = None) -> DesignResult:
-        """Solve; ``initial`` warm-starts from a neighbouring solution of the same problem."""
+        """Solve; ``initial`` warm-starts from a neighbouring solution of the same problem.
+
+        ``solve_time`` covers assembly and solve; ``build_time`` the assembly (NLP,
+        reference analyses, derivative generation) alone.
+        """
         t0 = time.perf_counter()
         opti, pts, chord, twist, handles, (J, J_ref, J_unit) = self._build(initial)
+        t_build = time.perf_counter() - t0
         try:
             sol = opti.solve_limited()
             val = sol.value
@@ -510,6 +518,7 @@ class SANDProblem:
             chord_ctrl=None if chord.var is None else np.array(val(chord.var)).ravel(),
             twist_ctrl=None if twist.var is None else np.array(val(twist.var)).ravel(),
             tsr=np.array([float(val(p["omega"])) * self.model.rotor_radius / p["V"] for p in pts]),
+            build_time=t_build,
             pitch_deg=np.array([float(np.degrees(val(p["pitch"]))) for p in pts]),
             rpm=np.array([float(val(p["omega"])) / RPM for p in pts]),
             phi=[np.array(val(p["phi"])).ravel() for p in pts],
