@@ -33,6 +33,17 @@ ACCEPTABLE = ("Solved_To_Acceptable_Level",)
 INFEASIBLE = ("Infeasible_Problem_Detected", "Restoration_Failed",
               "Local_Infeasibility", "Error_In_Step_Computation")
 
+def ipopt_verdict(status: str) -> str:
+    """rotoropt's verdict on an IPOPT return status: optimal only if IPOPT says so."""
+    if status in OPTIMAL:
+        return "optimal"
+    if status in ACCEPTABLE:
+        return "acceptable"
+    if status in INFEASIBLE:
+        return "infeasible"
+    return "failed"
+
+
 OBJECTIVES = ("max_cp", "max_power", "max_energy", "min_thrust", "min_root_flap_moment")
 CONSTRAINT_KINDS = ("thrust", "ct", "root_flap_moment", "power_min", "power_max", "max_chord",
                     "min_chord",
@@ -479,14 +490,7 @@ class SANDProblem:
             return self._failed(f"IPOPT stopped: {exc}", t0)
         status = str(stats.get("return_status", "unknown"))
         iters = int(stats.get("iter_count", -1))
-        if status in OPTIMAL:
-            verdict = "optimal"
-        elif status in ACCEPTABLE:
-            verdict = "acceptable"
-        elif status in INFEASIBLE:
-            verdict = "infeasible"
-        else:
-            verdict = "failed"
+        verdict = ipopt_verdict(status)
         chord_v = np.array(val(chord.values)).ravel()
         twist_v = np.degrees(np.array(val(twist.values)).ravel())
         reports = []

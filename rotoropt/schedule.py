@@ -37,7 +37,7 @@ import numpy as np
 
 from . import reference
 from .errors import InputError
-from .nlp import ACCEPTABLE, INFEASIBLE, OPTIMAL
+from .nlp import ipopt_verdict
 from .operating import RPM, BEMTModel, surface
 
 TIE_BREAK = 1e-6
@@ -257,14 +257,7 @@ class ScheduleOptimizer:
         m = self.model
         lbx, ubx, p_cap, t_cap = bounds
         status_raw = str(st.get("return_status", "unknown"))
-        if status_raw in OPTIMAL:
-            status = "optimal"
-        elif status_raw in ACCEPTABLE:
-            status = "acceptable"
-        elif status_raw in INFEASIBLE:
-            status = "infeasible"
-        else:
-            status = "failed"
+        status = ipopt_verdict(status_raw)
         T, Q, P, Mf = (float(v) for v in outs(x, [V, 0.0]))
         om, th = x[n], x[n + 1]
         R = m.rotor_radius
