@@ -33,6 +33,10 @@ ACCEPTABLE = ("Solved_To_Acceptable_Level",)
 INFEASIBLE = ("Infeasible_Problem_Detected", "Restoration_Failed",
               "Local_Infeasibility", "Error_In_Step_Computation")
 
+#: Primal infeasibility of a stopped solve above which no feasible design was found.
+INFEASIBLE_TOL = 1e-4
+
+
 def ipopt_verdict(status: str) -> str:
     """rotoropt's verdict on an IPOPT return status: optimal only if IPOPT says so."""
     if status in OPTIMAL:
@@ -174,11 +178,12 @@ class ConstraintReport:
     unit: str
     shadow_price_power: float | None = None
     power_unit: str | None = None
+    violation: float = 0.0
 
     def as_dict(self) -> dict:
         d = {"name": self.name, "kind": self.kind, "value": self.value, "bound": self.bound,
-             "active": self.active, "shadow_price": self.shadow_price,
-             "shadow_price_unit": self.unit}
+             "active": self.active, "violation": self.violation,
+             "shadow_price": self.shadow_price, "shadow_price_unit": self.unit}
         if self.shadow_price_power is not None:
             d["shadow_price_power"] = self.shadow_price_power
             d["shadow_price_power_unit"] = self.power_unit
@@ -263,7 +268,8 @@ class _Distribution:
         opti.subject_to(opti.bounded(lo / self.scale, self.var, hi / self.scale))
         if freeze_root:
             opti.subject_to(self.var[0] == ctrl0[0] / self.scale)
-        self.values = ca.mtimes(ca.DM(self.basis), self.var * self.scale)
+        # a dense DM would make every station depend on every control point structurally
+        self.values = ca.mtimes(ca.sparsify(ca.DM(self.basis)), self.var * self.scale)
 
 
 class SANDProblem:
@@ -409,6 +415,19 @@ class SANDProblem:
         def add(expr, bound, scale, unit, upper=True, label=None):
             g = expr / scale
             b = bound / scale
+            if not isinstance(g, ca.MX) or not ca.depends_on(g, opti.x):
+                # a constraint on a quantity the problem does not vary: check it once
+                val = np.atleast_1d(np.array(ca.evalf(g) if isinstance(g, ca.MX) else g,
+                                             float)).ravel()
+                ok = np.all(val <= b + 1e-12) if upper else np.all(val >= b - 1e-12)
+                if not ok:
+                    raise InputError(f"constraint '{label or c.name}' acts on a fixed quantity "
+                                     "and is violated; free the variable or change the bound",
+                                     field=f"constraints.{c.kind}", value=c.bound)
+                out.append(dict(constraint=c, label=label or c.name, g=None, expr=expr,
+                                bound=bound, scale=scale, upper=upper, unit=unit, handle=None,
+                                fixed=val * scale))
+                return
             h = g <= b if upper else g >= b
             opti.subject_to(h)
             out.append(dict(constraint=c, label=label or c.name, g=g, expr=expr, bound=bound,
@@ -430,9 +449,12 @@ class SANDProblem:
             elif c.kind == "tip_speed":
                 add(p["omega"] * ref["R"], c.bound, 100.0, "m/s", label=lab)
             elif c.kind == "stall_margin":
+                # margin = α_stall − α (deg) ≥ bound, at the lifting sections only
                 st = self.model.stations
-                limit = st.alpha_stall - np.radians(c.bound)
-                add(p["alpha"] - limit, 0.0, 1.0, "rad", label=lab)
+                lifting = np.flatnonzero(self.model.polars.lifting[self.model.point_station])
+                if lifting.size:
+                    margin = (ca.DM(st.alpha_stall[lifting]) - p["alpha"][lifting]) * 180 / np.pi
+                    add(margin, c.bound, 1.0, "deg", upper=False, label=lab)
             elif c.kind == "max_induction":
                 add(p["a"], c.bound, 1.0, "-", label=lab)
         if c.kind in ("thrust", "ct", "root_flap_moment", "power_min", "power_max", "tip_speed",
@@ -486,35 +508,26 @@ class SANDProblem:
             sol = opti.solve_limited()
             val = sol.value
             stats = sol.stats()
-        except RuntimeError as exc:  # raised only for evaluation errors
-            return self._failed(f"IPOPT stopped: {exc}", t0)
+        except RuntimeError as exc:
+            # Opti raises for some IPOPT exits (infeasibility among them): read its status
+            try:
+                stats = opti.stats()
+                val = opti.debug.value
+            except RuntimeError:
+                return self._failed(f"IPOPT stopped: {exc}", t0)
         status = str(stats.get("return_status", "unknown"))
         iters = int(stats.get("iter_count", -1))
         verdict = ipopt_verdict(status)
+        inf_pr = stats.get("iterations", {}).get("inf_pr", [0.0])
+        if verdict == "failed" and inf_pr and inf_pr[-1] > INFEASIBLE_TOL:
+            # IPOPT gave up while still far from every constraint being met (e.g. at the
+            # iteration limit): no feasible design was found
+            verdict = "infeasible"
         chord_v = np.array(val(chord.values)).ravel()
         twist_v = np.degrees(np.array(val(twist.values)).ravel())
         reports = []
         for h in handles:
-            g = np.atleast_1d(np.array(val(h["g"])).ravel())
-            lam = np.atleast_1d(np.array(val(opti.dual(h["handle"]))).ravel())
-            expr = np.atleast_1d(np.array(val(h["expr"])).ravel())
-            gb = h["bound"] / h["scale"]
-            # the binding row: the one with the largest multiplier (or nearest its bound)
-            slack = (gb - g) if h["upper"] else (g - gb)
-            i = int(np.argmax(np.abs(lam))) if np.any(np.abs(lam) > 1e-12) else int(np.argmin(slack))
-            active = bool(slack[i] < 1e-6 * max(1.0, abs(gb)) or abs(lam[i]) > 1e-8)
-            # dJ*/d(bound) = ±λ J_ref / scale; for a lower bound the multiplier's sign flips
-            price = float(abs(lam[i]) * J_ref / h["scale"]) * (1.0 if h["upper"] else -1.0)
-            if not active:
-                price = 0.0
-            rep = ConstraintReport(
-                name=h["label"], kind=h["constraint"].kind, value=float(expr[i]),
-                bound=float(h["bound"]), active=active, shadow_price=price,
-                unit=f"{J_unit} per {h['unit']}")
-            if J_unit == "CP":
-                rep.shadow_price_power = price * self._cp_to_power
-                rep.power_unit = f"W of power per {h['unit']}"
-            reports.append(rep)
+            reports.append(self._report(h, val, opti, J_ref, J_unit, verdict == "optimal"))
         res = DesignResult(
             status=verdict, solver_status=status, iterations=iters,
             solve_time=time.perf_counter() - t0, objective=float(val(J)) * (J_ref if J_unit != "CP" else 1.0),
@@ -533,16 +546,48 @@ class SANDProblem:
             root_flap_moment=np.array([float(val(p["Mf"])) for p in pts]),
             constraints=reports,
         )
-        if verdict == "infeasible":
-            active = [r.name for r in reports if r.active] or [r.name for r in reports]
-            res.message = ("infeasible: IPOPT found no design satisfying the constraints; "
-                           f"involved: {', '.join(active) if active else 'the BEMT equations'}")
+        if verdict != "optimal":
+            involved = [r.name for r in reports if r.violation > 1e-6 or r.active]
+            what = ("infeasible: IPOPT found no design satisfying the constraints"
+                    if verdict == "infeasible" else
+                    f"not optimal: IPOPT stopped with {status}; the last iterate is not a result")
+            res.message = (f"{what}; constraints involved: "
+                           f"{', '.join(involved) if involved else 'the BEMT equations'}")
         return res
+
+    def _report(self, h, val, opti, J_ref, J_unit, optimal: bool) -> ConstraintReport:
+        """Value, activity and shadow price of one named constraint (possibly many rows)."""
+        if h["handle"] is None:
+            expr = np.atleast_1d(h["fixed"])
+            lam = np.zeros_like(expr)
+            g = expr / h["scale"]
+        else:
+            g = np.atleast_1d(np.array(val(h["g"])).ravel())
+            lam = np.atleast_1d(np.array(val(opti.dual(h["handle"]))).ravel())
+            expr = np.atleast_1d(np.array(val(h["expr"])).ravel())
+        gb = h["bound"] / h["scale"]
+        slack = (gb - g) if h["upper"] else (g - gb)
+        i = int(np.argmin(slack))  # the row nearest (or furthest past) its bound
+        tol = 1e-6 * max(1.0, abs(gb))
+        active = bool(slack[i] < tol or np.any(np.abs(lam) > 1e-8))
+        # moving the bound moves every row: dJ*/d(bound) = Σ λ_i J_ref / scale (sign flips
+        # for a lower bound); prices mean nothing unless IPOPT converged
+        price = float(np.sum(np.abs(lam)) * J_ref / h["scale"]) * (1.0 if h["upper"] else -1.0)
+        if not active or not optimal:
+            price = 0.0
+        rep = ConstraintReport(
+            name=h["label"], kind=h["constraint"].kind, value=float(expr[i]),
+            bound=float(h["bound"]), active=active, shadow_price=price,
+            unit=f"{J_unit} per {h['unit']}", violation=float(max(0.0, -slack[i]) * h["scale"]))
+        if J_unit == "CP":
+            rep.shadow_price_power = price * self._cp_to_power
+            rep.power_unit = f"W of power per {h['unit']}"
+        return rep
 
     def _failed(self, message, t0):
         n = len(self.points)
         z = np.full(n, np.nan)
-        return DesignResult(status="failed", solver_status="error", iterations=-1,
+        return DesignResult(status="failed", solver_status="evaluation error", iterations=-1,
                             solve_time=time.perf_counter() - t0, objective=float("nan"),
                             chord=np.array([]), twist_deg=np.array([]), pitch_deg=z, rpm=z,
                             phi=[], cp=z, ct=z, power=z, thrust=z, root_flap_moment=z,

@@ -248,6 +248,14 @@ class SplineTable:
         cl, lcd = self._eval(self.cl_coef, alpha, sec, self.logcd_coef)
         return cl, self.drag_factor * np.exp(lcd)
 
+    @cached_property
+    def lifting(self) -> np.ndarray:
+        """True for sections whose C_L reaches 0.2 in the attached range (not cylinders)."""
+        lo, hi = np.radians(STALL_SEARCH_DEG)
+        a = np.linspace(lo, hi, 401)
+        return np.array([self._eval(self.cl_coef, a, np.full(a.shape, j)).max() > 0.2
+                         for j in range(self.n_sections)])
+
     def _find_stall(self) -> np.ndarray:
         """The first local maximum of C_L in the search window (else the window's maximum).
 
@@ -261,6 +269,10 @@ class SplineTable:
             cl = self._eval(self.cl_coef, a, np.full(a.shape, j))
             peaks = np.flatnonzero((cl[1:-1] >= cl[:-2]) & (cl[1:-1] > cl[2:]) & (a[1:-1] > 0))
             out[j] = a[peaks[0] + 1] if peaks.size else a[int(np.argmax(cl))]
+            if cl.max() <= 0.2:
+                # a section without lift (a cylinder) does not stall: π/2 keeps Xu's
+                # pre-stall branch and any stall-margin test out of its way
+                out[j] = np.pi / 2
         return out
 
     # --------------------------------------------------------------- CasADi
