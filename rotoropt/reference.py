@@ -131,3 +131,22 @@ def _subset(ctx, mask):
     pol = ctx["polar"]
     out["polar"] = pol.subset(mask) if hasattr(pol, "subset") else pol
     return out
+
+
+def is_windmill_root(ctx, phi, *, tol: float = 1e-9, n_check: int = 8) -> np.ndarray:
+    """Per station: φ is a root of the float residual on the windmill branch, the largest one.
+
+    The cheap check of a solution found elsewhere (a CasADi solve): |R(φ)| < tol,
+    0 < φ ≤ π/2, a < 1, and no sign change of R between φ and π/2 on ``n_check``
+    angles. Stations that fail it need the full bracketing of :func:`solve_phi`.
+    """
+    phi = np.asarray(phi, float)
+    with np.errstate(all="ignore"):
+        st = station_state(phi, **ctx)
+        ok = (np.abs(st.residual) < tol) & (phi > 0) & (phi <= np.pi / 2) & (st.a < 1.0)
+        gap = np.pi / 2 - phi
+        base = np.sign(station_state(phi + 1e-3 * gap + 1e-9, **ctx).residual)
+        for f in np.linspace(0.05, 0.999, n_check):
+            r = station_state(phi + f * gap, **ctx).residual
+            ok &= ~(np.sign(r) * base < 0)
+    return ok

@@ -265,9 +265,11 @@ class ScheduleOptimizer:
         active = []
         tol = 1e-7
         lam_x, lam_g = lam
-        if om <= lbx[n] + tol:
+        # the 1e-6 tie-break holds Ω ~1e-5 (relative) inside its bound under IPOPT's barrier
+        om_tol = 1e-4 * ubx[n]
+        if om <= lbx[n] + om_tol:
             active.append("min rotor speed")
-        if om >= ubx[n] - tol:
+        if om >= ubx[n] - om_tol:
             limit_is_tip = (self.spec.max_tip_speed is not None
                             and self.omega_bounds[1] < self.spec.rpm_max * RPM - 1e-12)
             active.append("tip speed" if limit_is_tip else "max rotor speed")
@@ -277,6 +279,8 @@ class ScheduleOptimizer:
             active.append("max pitch")
         if P / self.P_scale >= p_cap - 1e-7:
             active.append("rated power")
+        if self.spec.a_max is not None and np.any(np.abs(lam_g[n + 2:]) > 1e-9):
+            active.append("induction bound")
         thrust_price = 0.0
         if np.isfinite(t_cap) and T / self.T_scale >= t_cap - 1e-7:
             active.append("thrust cap")
@@ -306,18 +310,37 @@ class ScheduleOptimizer:
         return pt
 
     def verify(self, pt: SchedulePoint, tol: float = 1e-6) -> None:
-        """Re-analyse the point with the float bracketing solver; a mismatch fails it."""
+        """Re-analyse the point with the float solver; a mismatch fails it.
+
+        The NLP's φ is checked against the float residual and the windmill branch
+        (:func:`rotoropt.reference.is_windmill_root`); stations that fail are solved
+        again by bracketing and the point's C_P recomputed from the float roots.
+        """
         m = self.model
-        ctx = m.numeric_context(pt.wind, pt.rpm * RPM, np.radians(pt.pitch_deg))
-        ref = reference.solve_phi(ctx)
-        p = m.parameters(pt.wind, pt.rpm * RPM, np.radians(pt.pitch_deg))
-        P_ref = float(m.totals_function(ref.phi, p)[2])
+        omega, pitch = pt.rpm * RPM, np.radians(pt.pitch_deg)
+        ctx = m.numeric_context(pt.wind, omega, pitch)
+        phi = pt.phi
+        good = reference.is_windmill_root(ctx, phi)
+        if not good.all():
+            ref = reference.solve_phi(ctx)
+            if not np.all(ref.region == reference.WINDMILL):
+                self._fail(pt, "re-analysis: a station has no windmill root")
+                return
+            phi = ref.phi
+        p = m.parameters(pt.wind, omega, pitch)
+        P_ref = float(m.totals_function(phi, p)[2])
         q = 0.5 * m.rho * pt.wind**3 * m.area
-        ok = bool(np.all(ref.region == reference.WINDMILL)) and abs(P_ref / q - pt.cp) <= tol
-        pt.verified = ok
-        if not ok and pt.status == "optimal":
+        dcp = abs(P_ref / q - pt.cp)
+        pt.verified = dcp <= tol
+        if not pt.verified:
+            self._fail(pt, f"re-analysis mismatch dCP={dcp:.2e}")
+
+    @staticmethod
+    def _fail(pt: SchedulePoint, why: str) -> None:
+        pt.verified = False
+        if pt.status == "optimal":
             pt.status = "failed"
-            pt.active.append(f"re-analysis mismatch dCP={abs(P_ref / q - pt.cp):.2e}")
+        pt.active.append(why)
 
     def _start(self, winds):
         """(index, x0) of a region-2 start from the maximum of a coarse C_P surface."""
@@ -340,6 +363,15 @@ class ScheduleOptimizer:
         r = m.solve(V0, om0 / RPM, th)
         return k0, np.concatenate([r.phi_points, [om0, np.radians(th)]])
 
+    def _branch_bounds(self, theta_ref):
+        """Pitch bounds (rad) that keep a solve on the chosen regulation branch."""
+        lo, hi = np.radians(self.spec.pitch_min_deg), np.radians(self.spec.pitch_max_deg)
+        if theta_ref is None:
+            return None
+        if self.spec.branch == "feather":
+            return (max(lo, theta_ref - 1e-9), hi)
+        return (lo, min(hi, theta_ref + 1e-9))
+
     def run(self, winds, *, progress=None, thrust_cap=None) -> Schedule:
         """Solve every wind speed by continuation outward from a region-2 start."""
         t0 = time.perf_counter()
@@ -354,17 +386,13 @@ class ScheduleOptimizer:
         for direction in (1, -1):
             x0 = x_start
             lam0 = None
-            prev_pitch = None
+            # the branch reference: the pitch of the last optimal point below rated; above it
+            # the feather branch may not pitch below it, the stall branch not above it
+            theta_ref = None
             ks = range(k0, winds.size) if direction == 1 else range(k0 - 1, -1, -1)
             for k in ks:
                 V = float(winds[k])
-                pb = None
-                if direction == 1 and prev_pitch is not None and self.spec.branch == "feather":
-                    pb = (max(prev_pitch - 1e-9, np.radians(self.spec.pitch_min_deg)),
-                          np.radians(self.spec.pitch_max_deg))
-                elif direction == 1 and prev_pitch is not None and self.spec.branch == "stall":
-                    pb = (np.radians(self.spec.pitch_min_deg),
-                          min(prev_pitch + 1e-9, np.radians(self.spec.pitch_max_deg)))
+                pb = self._branch_bounds(theta_ref) if direction == 1 else None
                 x, lam, st, outs, n, bounds = self.solve_point(V, x0, lam0, pb, thrust_cap)
                 pt = self._point(V, x, lam, st, outs, n, bounds, thrust_cap)
                 if pt.status != "optimal" and lam0 is not None:
@@ -378,8 +406,8 @@ class ScheduleOptimizer:
                     progress(done, winds.size)
                 if pt.status == "optimal":
                     x0, lam0 = x, lam
-                    if "rated power" in pt.active:
-                        prev_pitch = x[n + 1]
+                    if "rated power" not in pt.active:
+                        theta_ref = x[n + 1]
         ordered = [pts[k] for k in range(winds.size)]
         return Schedule(points=ordered, spec=self.spec, thrust_cap=thrust_cap,
                         solve_time=time.perf_counter() - t0)
