@@ -270,11 +270,16 @@ def curvature(span, precurve, presweep, precone):
     x_az = -s * np.sin(precone) + pc * np.cos(precone)
     z_az = s * np.cos(precone) + pc * np.sin(precone)
     y_az = sw
+    # local cone: the angle of the reference axis from the rotor plane, averaged over the two
+    # segments at each node (CCBlade's rule); a downwind precurve slope *reduces* the cone,
+    # since precone is positive upwind: cone = δ − atan(d precurve / ds) for small slopes
     if s.size > 1:
-        slope = np.gradient(pc, s)
+        seg = np.arctan2(-np.diff(x_az), np.diff(z_az))
+        cone = np.empty_like(s)
+        cone[0], cone[-1] = seg[0], seg[-1]
+        cone[1:-1] = 0.5 * (seg[:-1] + seg[1:])
     else:
-        slope = np.zeros_like(s)
-    cone = precone + np.arctan(slope)
+        cone = np.full_like(s, precone)
     ds = np.sqrt(np.diff(s) ** 2 + np.diff(pc) ** 2 + np.diff(sw) ** 2)
     arc = s[0] + np.concatenate([[0.0], np.cumsum(ds)])
     return x_az, y_az, z_az, cone, arc
