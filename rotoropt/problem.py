@@ -1,0 +1,768 @@
+"""Design problem files: a TOML file that states one chord/twist design run.
+
+:func:`load_problem` reads and checks the whole file before anything is solved:
+an unknown key (at any level), a value of the wrong type or unit, or an
+impossible combination is an :class:`~rotoropt.errors.InputError` naming the
+problem file and the key (``constraints[1].bound``). :func:`run_problem
+<rotoropt.design.run_problem>` then builds the rotor and solves.
+
+Format
+------
+.. code-block:: toml
+
+    name = "iea15_max_cp"           # optional, default the file stem; names results/<name>
+    description = "..."             # optional
+    turbine = "IEA-15-240-RWT"      # bundled name, or a windIO .yaml / rotoropt .toml file
+                                    # (a path is relative to this problem file)
+    n_stations = 53                 # optional, windIO turbines only: resample the blade
+
+    [model]                         # analysis options, all optional
+    loss = "prandtl"                # prandtl | xu | none (tip loss)
+    hub_loss = true
+    momentum = "wilson-walker"      # wilson-walker | classical
+    heavy_loading = true            # false: pure momentum (no a_c correction)
+    a_c = 0.4                       # onset of the heavy-loading correction
+    drag_in_induction = false
+    precone_closure = "seed"        # seed | ccblade
+    wake_rotation = true
+    cascade = false
+    tilt = true                     # shaft tilt of the turbine file
+    shear = true                    # the turbine's shear exponent
+    precurve = true                 # prebend / presweep
+    n_sectors = 4                   # azimuth sectors (default 1 axisymmetric, 4 otherwise)
+    yaw_deg = 0.0
+    shear_exponent = 0.14           # overrides the turbine's
+    rho = 1.225                     # overrides the turbine's
+
+    [polars]                        # optional: keys of a turbine file's [polars], applied on
+    frictionless = false            # top of the turbine's own [polars] table
+
+    [[points]]                      # one table per operating point, at least one
+    wind = 10.0                     # m/s, > 0
+    tsr = 9.0                       # or rpm = 7.5; tsr_bounds = [lo, hi] frees the rotor speed
+    pitch_deg = 0.0                 # pitch_bounds = [lo, hi] (deg) frees the pitch
+    weight = 1.0                    # weight in a multi-point objective
+    name = "design point"           # optional label
+
+    [design]                        # optional
+    chord_points = 8                # B-spline control points: 0 frozen, >= 4, or "per-station"
+    twist_points = 8
+    chord_bounds = [0.3, 10.0]      # m, 0 < lo < hi
+    twist_bounds_deg = [-10.0, 30.0]
+    freeze_root_chord = true
+    freeze_root_twist = false
+
+    [objective]
+    kind = "max_cp"                 # max_cp | max_power | max_energy | min_thrust |
+                                    # min_root_flap_moment (max_energy: weights in hours)
+    each_point = false              # true: one design per operating point (a sweep) instead of
+                                    # one blade for the weighted sum over the points
+
+    [[constraints]]                 # zero or more
+    kind = "thrust"                 # see rotoropt.nlp.CONSTRAINT_KINDS
+    bound = 2.0e6                   # in the kind's unit (N, m, deg, ...), or instead:
+    # bound_fraction_of_reference = 0.9    × the reference blade's value at the point
+    # bound_fraction_of_unconstrained = 0.9  × the value of the design solved without
+    #                                        this constraint (two solves)
+    point = 0                       # the operating point a load constraint applies to
+    name = "thrust cap"             # optional, default the kind (+ the point)
+
+    [solver]                        # optional
+    max_iter = 500
+    tol = 1e-9
+    a_max = 0.5                     # a <= a_max at every station (reported as the constraint
+                                    # "induction safeguard"); false switches it off
+    print_level = 0
+    tie_break = 0.0                 # see rotoropt.nlp.SolverSettings
+
+    [output]                        # optional
+    figures = true
+
+**Units of the bounds**: thrust N, ct -, root_flap_moment N m, power_min W (a lower
+bound), power_max W, max_chord / min_chord m, chord_slope m per m of span, twist_slope
+deg per m, stall_margin deg (α ≤ α_stall − margin at the lifting stations),
+max_induction -, tip_speed m/s, solidity_max / solidity_min -. ``chord_monotonic`` and
+``pitch_monotonic`` (θ non-decreasing from operating point ``point`` on) take no bound.
+
+**Reference fractions** (``bound_fraction_of_reference``): thrust, ct and
+root_flap_moment take the reference blade's value at the constraint's point (its
+given tsr/rpm and pitch), power_min / power_max its power there, tip_speed its tip
+speed;
+max_chord / min_chord the largest / smallest chord of the reference blade.
+
+**Fractions of the unconstrained optimum** (``bound_fraction_of_unconstrained``,
+thrust, ct and root_flap_moment only): the problem is first solved without every
+such constraint (the other constraints kept), then again with the cap set to the
+fraction times the unconstrained optimum's value at the constraint's point. Both
+solves are reported.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import sys
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .bemt import Classical, Closure, NoLoss, Prandtl, WilsonWalker, Xu
+from .errors import InputError
+from .nlp import (
+    CONSTRAINT_KINDS,
+    OBJECTIVES,
+    Constraint,
+    DesignVariables,
+    OperatingSpec,
+    SolverSettings,
+)
+from .operating import AnalysisOptions
+from .sections import PolarOptions, polar_options_from_table
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover - Python 3.10 uses the tomli backport (pyproject dependency)
+    import tomli as tomllib
+
+__all__ = [
+    "PER_STATION",
+    "ConstraintSpec",
+    "ModelSpec",
+    "Problem",
+    "load_problem",
+    "problem_from_dict",
+]
+
+#: ``chord_points = "per-station"``: more control points than any blade has stations,
+#: which :class:`~rotoropt.nlp.DesignVariables` turns into one variable per station.
+PER_STATION = 1_000_000
+
+_TOP_KEYS = ("name", "description", "turbine", "n_stations", "model", "polars", "points",
+             "design", "objective", "constraints", "solver", "output")
+_MODEL_KEYS = ("loss", "hub_loss", "momentum", "heavy_loading", "a_c", "drag_in_induction",
+               "precone_closure", "wake_rotation", "cascade", "tilt", "shear", "precurve",
+               "n_sectors", "yaw_deg", "shear_exponent", "rho")
+_POINT_KEYS = ("wind", "tsr", "rpm", "tsr_bounds", "pitch_deg", "pitch_bounds", "weight", "name")
+_DESIGN_KEYS = ("chord_points", "twist_points", "chord_bounds", "twist_bounds_deg",
+                "freeze_root_chord", "freeze_root_twist")
+_OBJECTIVE_KEYS = ("kind", "each_point")
+_CONSTRAINT_KEYS = ("kind", "bound", "bound_fraction_of_reference",
+                    "bound_fraction_of_unconstrained", "point", "name")
+_SOLVER_KEYS = ("max_iter", "tol", "a_max", "print_level", "tie_break")
+_OUTPUT_KEYS = ("figures",)
+
+LOSSES = ("prandtl", "xu", "none")
+MOMENTUM = ("wilson-walker", "classical")
+PRECONE_CLOSURES = ("seed", "ccblade")
+
+#: Constraints that act on an operating point (may name one with ``point``).
+POINT_KINDS = ("thrust", "ct", "root_flap_moment", "power_min", "power_max", "tip_speed",
+               "stall_margin", "max_induction", "pitch_monotonic")
+#: Constraints without a bound.
+UNBOUNDED_KINDS = ("chord_monotonic", "pitch_monotonic")
+#: Kinds that accept ``bound_fraction_of_reference`` / ``bound_fraction_of_unconstrained``.
+REFERENCE_KINDS = ("thrust", "ct", "root_flap_moment", "power_min", "power_max", "tip_speed",
+                   "max_chord", "min_chord")
+UNCONSTRAINED_KINDS = ("thrust", "ct", "root_flap_moment")
+#: Unit of each kind's bound, for messages and reports.
+BOUND_UNITS = {"thrust": "N", "ct": "-", "root_flap_moment": "N m", "power_min": "W",
+               "power_max": "W", "pitch_monotonic": "-",
+               "max_chord": "m", "min_chord": "m", "chord_monotonic": "-",
+               "chord_slope": "m/m", "twist_slope": "deg/m", "stall_margin": "deg",
+               "max_induction": "-", "tip_speed": "m/s", "solidity_max": "-",
+               "solidity_min": "-"}
+_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]*")
+
+
+# --------------------------------------------------------------------------- records
+
+
+@dataclass(frozen=True)
+class ModelSpec:
+    """The ``[model]`` table: closure and analysis options (see :mod:`rotoropt.bemt`)."""
+
+    loss: str = "prandtl"
+    hub_loss: bool = True
+    momentum: str = "wilson-walker"
+    heavy_loading: bool = True
+    a_c: float = 0.4
+    drag_in_induction: bool = False
+    precone_closure: str = "seed"
+    wake_rotation: bool = True
+    cascade: bool = False
+    tilt: bool = True
+    shear: bool = True
+    precurve: bool = True
+    n_sectors: int | None = None
+    yaw_deg: float = 0.0
+    shear_exponent: float | None = None
+    rho: float | None = None
+
+    def closure(self) -> Closure:
+        a_c = self.a_c if self.heavy_loading else None
+        momentum = Classical(a_c=a_c) if self.momentum == "classical" else WilsonWalker(a_c=a_c)
+        if self.loss == "prandtl":
+            loss = Prandtl(tip=True, hub=self.hub_loss)
+        elif self.loss == "xu":
+            loss = Xu(tip=True, hub=self.hub_loss)
+        else:
+            loss = Prandtl(tip=False, hub=True) if self.hub_loss else NoLoss()
+        return Closure(momentum=momentum, loss=loss, drag_in_induction=self.drag_in_induction,
+                       precone_closure=self.precone_closure, wake_rotation=self.wake_rotation,
+                       cascade=self.cascade)
+
+    def analysis_options(self, polars: PolarOptions | None = None) -> AnalysisOptions:
+        return AnalysisOptions(closure=self.closure(), yaw_deg=self.yaw_deg,
+                               n_sectors=self.n_sectors, tilt=self.tilt, shear=self.shear,
+                               precurve=self.precurve, shear_exponent=self.shear_exponent,
+                               rho=self.rho, polars=polars)
+
+    def describe(self) -> str:
+        loss = {"prandtl": "Prandtl", "xu": "Xu", "none": "no"}[self.loss] + " tip loss"
+        heavy = f"heavy loading a_c = {self.a_c:g}" if self.heavy_loading else "no heavy loading"
+        return (f"{self.momentum} momentum, {loss}, {'hub loss' if self.hub_loss else 'no hub loss'}"
+                f", {heavy}, drag in induction {'on' if self.drag_in_induction else 'off'}, "
+                f"tilt {'on' if self.tilt else 'off'}, shear {'on' if self.shear else 'off'}, "
+                f"precurve {'on' if self.precurve else 'off'}")
+
+
+@dataclass(frozen=True)
+class ConstraintSpec:
+    """One ``[[constraints]]`` table, before its bound is resolved.
+
+    ``bound_from`` is ``"value"`` (``bound`` given), ``"reference"`` or
+    ``"unconstrained"`` (``fraction`` times the reference blade's value or the
+    unconstrained optimum's). ``key`` is the table's place in the file
+    (``constraints[1]``), used in messages.
+    """
+
+    kind: str
+    name: str
+    bound: float | None = None
+    bound_from: str = "value"
+    fraction: float | None = None
+    point: int | None = None
+    key: str = ""
+
+    def constraint(self, bound: float | None = None, *, point: int | None | str = "same"
+                   ) -> Constraint:
+        """The :class:`~rotoropt.nlp.Constraint` with a resolved bound (and point)."""
+        b = self.bound if bound is None else bound
+        if b is None:
+            b = 0.0
+        return Constraint(kind=self.kind, bound=float(b), name=self.name,
+                          point=self.point if point == "same" else point)
+
+    def describe_bound(self) -> str:
+        if self.bound_from == "value":
+            return "given"
+        what = "the reference blade" if self.bound_from == "reference" else \
+            "the unconstrained optimum"
+        return f"{self.fraction:g} x the value of {what}"
+
+
+@dataclass(frozen=True)
+class Problem:
+    """A checked design problem (see the module docstring for the file format)."""
+
+    name: str
+    source: str
+    turbine: str
+    points: tuple[OperatingSpec, ...]
+    objective: str
+    design: DesignVariables = field(default_factory=DesignVariables)
+    constraints: tuple[ConstraintSpec, ...] = ()
+    solver: SolverSettings = field(default_factory=SolverSettings)
+    model: ModelSpec = field(default_factory=ModelSpec)
+    polars: tuple[tuple[str, Any], ...] = ()
+    each_point: bool = False
+    figures: bool = True
+    description: str = ""
+    n_stations: int | None = None
+    turbine_path: str | None = None
+    point_names: tuple[str, ...] = ()
+
+    # ------------------------------------------------------------------ helpers
+    @property
+    def turbine_spec(self) -> str:
+        """What :func:`~rotoropt.formats.turbine.load_turbine` is given."""
+        return self.turbine_path or self.turbine
+
+    def polar_options(self, base: PolarOptions | None) -> PolarOptions | None:
+        """The turbine's polar options with this problem's ``[polars]`` keys applied on top."""
+        if not self.polars:
+            return base
+        table = dict(self.polars)
+        parsed = polar_options_from_table(table, source=self.source, prefix="polars")
+        return replace(base or PolarOptions(), **{k: getattr(parsed, k) for k in table})
+
+    def design_points(self) -> list[list[int]]:
+        """The operating points of each design: all together, or one design per point."""
+        n = len(self.points)
+        return [[k] for k in range(n)] if self.each_point else [list(range(n))]
+
+
+# --------------------------------------------------------------------------- reader
+
+
+class _Reader:
+    """Typed access to the parsed TOML; every error names the file and the key path."""
+
+    def __init__(self, source: str) -> None:
+        self.source = source
+
+    def error(self, message: str, key: str, value: Any = None) -> InputError:
+        return InputError(message, source=self.source, field=key, value=value)
+
+    @staticmethod
+    def where(prefix: str, key: str) -> str:
+        return f"{prefix}.{key}" if prefix else key
+
+    def check_keys(self, table: Mapping, known: Sequence[str], prefix: str) -> None:
+        for key in table:
+            if key not in known:
+                where = self.where(prefix, key)
+                raise self.error(f"unknown key '{where}'; known: {', '.join(known)}", where)
+
+    def table(self, doc: Mapping, key: str) -> dict:
+        if key not in doc:
+            return {}
+        value = doc[key]
+        if not isinstance(value, dict):
+            raise self.error(f"[{key}] must be a table", key, value)
+        return value
+
+    def tables(self, doc: Mapping, key: str) -> list[dict]:
+        if key not in doc:
+            return []
+        value = doc[key]
+        if not isinstance(value, list) or not all(isinstance(t, dict) for t in value):
+            raise self.error(f"must be an array of tables [[{key}]]", key, value)
+        return value
+
+    def number(self, table: Mapping, key: str, prefix: str, default: float | None = None
+               ) -> float | None:
+        if key not in table:
+            return default
+        value = table[key]
+        where = self.where(prefix, key)
+        # TOML gives int or float; a bool or a quoted "1.5" is a mistake worth naming.
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise self.error("must be a number", where, value)
+        out = float(value)
+        if not np.isfinite(out):
+            raise self.error("must be a finite number", where, value)
+        return out
+
+    def integer(self, table: Mapping, key: str, prefix: str, default: int | None = None
+                ) -> int | None:
+        if key not in table:
+            return default
+        value = table[key]
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise self.error("must be a whole number", self.where(prefix, key), value)
+        return int(value)
+
+    def boolean(self, table: Mapping, key: str, prefix: str, default: bool) -> bool:
+        if key not in table:
+            return default
+        value = table[key]
+        if not isinstance(value, bool):
+            raise self.error("must be true or false", self.where(prefix, key), value)
+        return value
+
+    def string(self, table: Mapping, key: str, prefix: str, default: str | None = None,
+               choices: Sequence[str] | None = None) -> str | None:
+        if key not in table:
+            return default
+        value = table[key]
+        where = self.where(prefix, key)
+        if not isinstance(value, str):
+            raise self.error("must be a string", where, value)
+        if choices is not None and value not in choices:
+            raise self.error(f"must be one of {', '.join(choices)}", where, value)
+        return value
+
+    def pair(self, table: Mapping, key: str, prefix: str, *, strict: bool = True
+             ) -> tuple[float, float] | None:
+        """[lo, hi] with lo < hi (``strict``) or lo <= hi."""
+        if key not in table:
+            return None
+        value = table[key]
+        where = self.where(prefix, key)
+        if not isinstance(value, list) or len(value) != 2 or any(
+                isinstance(v, bool) or not isinstance(v, (int, float)) for v in value):
+            raise self.error("must be two numbers [low, high]", where, value)
+        lo, hi = float(value[0]), float(value[1])
+        if not (np.isfinite(lo) and np.isfinite(hi)):
+            raise self.error("must be finite numbers", where, value)
+        if lo > hi or (strict and lo == hi):
+            raise self.error("bounds are reversed: need [low, high] with low < high", where,
+                             value)
+        return lo, hi
+
+    def positive(self, value: float | None, where: str, what: str = "must be > 0") -> None:
+        if value is not None and not value > 0:
+            raise self.error(what, where, value)
+
+
+def _read_points(rd: _Reader, doc: Mapping) -> tuple[list[OperatingSpec], list[str]]:
+    if "points" not in doc:
+        raise rd.error("missing [[points]]: a design needs at least one operating point",
+                       "points")
+    tables = rd.tables(doc, "points")
+    if not tables:
+        raise rd.error("needs at least one [[points]] table", "points")
+    points, names = [], []
+    for i, t in enumerate(tables):
+        pre = f"points[{i}]"
+        rd.check_keys(t, _POINT_KEYS, pre)
+        if "wind" not in t:
+            raise rd.error("missing key (the hub-height wind speed, m/s)", f"{pre}.wind")
+        wind = rd.number(t, "wind", pre)
+        rd.positive(wind, f"{pre}.wind", "wind speed must be > 0 m/s")
+        tsr = rd.number(t, "tsr", pre)
+        rpm = rd.number(t, "rpm", pre)
+        tsr_bounds = rd.pair(t, "tsr_bounds", pre)
+        if tsr is not None and rpm is not None:
+            raise rd.error("give tsr or rpm, not both", f"{pre}.rpm", rpm)
+        if tsr is None and rpm is None and tsr_bounds is None:
+            raise rd.error("an operating point needs tsr, rpm or tsr_bounds", f"{pre}.tsr")
+        rd.positive(tsr, f"{pre}.tsr", "tip-speed ratio must be > 0")
+        rd.positive(rpm, f"{pre}.rpm", "rotor speed must be > 0 rpm")
+        if tsr_bounds is not None:
+            if tsr_bounds[0] <= 0:
+                raise rd.error("tip-speed ratio bounds must be > 0", f"{pre}.tsr_bounds",
+                               list(tsr_bounds))
+            if tsr is not None and not tsr_bounds[0] <= tsr <= tsr_bounds[1]:
+                raise rd.error("the starting tsr lies outside tsr_bounds", f"{pre}.tsr", tsr)
+        pitch = rd.number(t, "pitch_deg", pre, 0.0)
+        if abs(pitch) > 90.0:
+            raise rd.error("pitch must lie within ±90 deg", f"{pre}.pitch_deg", pitch)
+        pitch_bounds = rd.pair(t, "pitch_bounds", pre)
+        if pitch_bounds is not None:
+            if pitch_bounds[0] < -90.0 or pitch_bounds[1] > 90.0:
+                raise rd.error("pitch bounds must lie within ±90 deg", f"{pre}.pitch_bounds",
+                               list(pitch_bounds))
+            if not pitch_bounds[0] <= pitch <= pitch_bounds[1]:
+                raise rd.error("the starting pitch_deg lies outside pitch_bounds",
+                               f"{pre}.pitch_deg", pitch)
+        weight = rd.number(t, "weight", pre, 1.0)
+        if weight < 0:
+            raise rd.error("weight must be >= 0", f"{pre}.weight", weight)
+        names.append(rd.string(t, "name", pre, f"point {i}"))
+        try:
+            points.append(OperatingSpec(wind=wind, tsr=tsr, rpm=rpm, pitch_deg=pitch,
+                                        tsr_bounds=tsr_bounds, pitch_bounds=pitch_bounds,
+                                        weight=weight))
+        except InputError as exc:  # pragma: no cover - the checks above come first
+            raise rd.error(exc.message, f"{pre}.{exc.field}", exc.value) from None
+    return points, names
+
+
+def _control_points(rd: _Reader, table: Mapping, key: str, default: int) -> int:
+    where = f"design.{key}"
+    if key not in table:
+        return default
+    value = table[key]
+    if value == "per-station":
+        return PER_STATION
+    if isinstance(value, bool) or not isinstance(value, int):
+        raise rd.error('must be a whole number (0 frozen, >= 4) or "per-station"', where, value)
+    if value < 0 or value in (1, 2, 3):
+        raise rd.error("control points must be 0 (frozen) or >= 4 (a cubic B-spline)", where,
+                       value)
+    return value
+
+
+def _read_design(rd: _Reader, doc: Mapping) -> DesignVariables:
+    t = rd.table(doc, "design")
+    rd.check_keys(t, _DESIGN_KEYS, "design")
+    d = DesignVariables()
+    chord_bounds = rd.pair(t, "chord_bounds", "design") or d.chord_bounds
+    if chord_bounds[0] <= 0:
+        raise rd.error("chord bounds must be > 0 m", "design.chord_bounds", list(chord_bounds))
+    twist_bounds = rd.pair(t, "twist_bounds_deg", "design") or d.twist_bounds_deg
+    if twist_bounds[0] < -90.0 or twist_bounds[1] > 90.0:
+        raise rd.error("twist bounds must lie within ±90 deg", "design.twist_bounds_deg",
+                       list(twist_bounds))
+    return DesignVariables(
+        chord_points=_control_points(rd, t, "chord_points", d.chord_points),
+        twist_points=_control_points(rd, t, "twist_points", d.twist_points),
+        chord_bounds=chord_bounds, twist_bounds_deg=twist_bounds,
+        freeze_root_chord=rd.boolean(t, "freeze_root_chord", "design", d.freeze_root_chord),
+        freeze_root_twist=rd.boolean(t, "freeze_root_twist", "design", d.freeze_root_twist),
+    )
+
+
+def _read_model(rd: _Reader, doc: Mapping) -> ModelSpec:
+    t = rd.table(doc, "model")
+    rd.check_keys(t, _MODEL_KEYS, "model")
+    d = ModelSpec()
+    a_c = rd.number(t, "a_c", "model", d.a_c)
+    if not 0.0 < a_c < 1.0:
+        raise rd.error("a_c must lie in (0, 1)", "model.a_c", a_c)
+    heavy = rd.boolean(t, "heavy_loading", "model", d.heavy_loading)
+    if "a_c" in t and not heavy:
+        raise rd.error("a_c has no effect with heavy_loading = false", "model.a_c", a_c)
+    n_sec = rd.integer(t, "n_sectors", "model")
+    if n_sec is not None and not 1 <= n_sec <= 360:
+        raise rd.error("n_sectors must be a whole number in 1..360", "model.n_sectors", n_sec)
+    yaw = rd.number(t, "yaw_deg", "model", 0.0)
+    if abs(yaw) >= 90.0:
+        raise rd.error("yaw must lie within ±90 deg", "model.yaw_deg", yaw)
+    shear = rd.number(t, "shear_exponent", "model")
+    if shear is not None and not -1.0 < shear < 1.0:
+        raise rd.error("shear exponent must lie in (-1, 1)", "model.shear_exponent", shear)
+    rho = rd.number(t, "rho", "model")
+    rd.positive(rho, "model.rho", "air density must be > 0 kg/m^3")
+    return ModelSpec(
+        loss=rd.string(t, "loss", "model", d.loss, LOSSES),
+        hub_loss=rd.boolean(t, "hub_loss", "model", d.hub_loss),
+        momentum=rd.string(t, "momentum", "model", d.momentum, MOMENTUM),
+        heavy_loading=heavy, a_c=a_c,
+        drag_in_induction=rd.boolean(t, "drag_in_induction", "model", d.drag_in_induction),
+        precone_closure=rd.string(t, "precone_closure", "model", d.precone_closure,
+                                  PRECONE_CLOSURES),
+        wake_rotation=rd.boolean(t, "wake_rotation", "model", d.wake_rotation),
+        cascade=rd.boolean(t, "cascade", "model", d.cascade),
+        tilt=rd.boolean(t, "tilt", "model", d.tilt),
+        shear=rd.boolean(t, "shear", "model", d.shear),
+        precurve=rd.boolean(t, "precurve", "model", d.precurve),
+        n_sectors=n_sec, yaw_deg=yaw, shear_exponent=shear, rho=rho,
+    )
+
+
+def _check_bound(rd: _Reader, kind: str, bound: float, where: str,
+                 design: DesignVariables) -> None:
+    unit = BOUND_UNITS.get(kind, "-")
+    if kind in ("thrust", "root_flap_moment", "ct", "tip_speed", "max_chord", "min_chord",
+                "chord_slope", "twist_slope", "solidity_max", "power_max") and not bound > 0:
+        raise rd.error(f"a {kind} bound must be > 0 ({unit})", where, bound)
+    if kind in ("power_min", "solidity_min") and not bound >= 0:
+        raise rd.error(f"a {kind} bound must be >= 0 ({unit})", where, bound)
+    if kind == "max_induction" and not 0.0 < bound < 1.0:
+        raise rd.error("a max_induction bound must lie in (0, 1)", where, bound)
+    if kind in ("solidity_max", "solidity_min") and bound > 1.0:
+        raise rd.error("a solidity bound must be <= 1", where, bound)
+    if kind == "stall_margin" and not -30.0 <= bound <= 30.0:
+        raise rd.error("a stall margin must lie within ±30 deg", where, bound)
+    lo, hi = design.chord_bounds
+    if kind == "max_chord" and bound <= lo:
+        raise rd.error(f"max_chord {bound:g} m is not above the lower chord bound {lo:g} m "
+                       "(design.chord_bounds): no blade satisfies both", where, bound)
+    if kind == "min_chord" and bound >= hi:
+        raise rd.error(f"min_chord {bound:g} m is not below the upper chord bound {hi:g} m "
+                       "(design.chord_bounds): no blade satisfies both", where, bound)
+
+
+def _read_constraints(rd: _Reader, doc: Mapping, n_points: int, design: DesignVariables,
+                      each_point: bool) -> list[ConstraintSpec]:
+    out: list[ConstraintSpec] = []
+    names: dict[str, str] = {}
+    for i, t in enumerate(rd.tables(doc, "constraints")):
+        pre = f"constraints[{i}]"
+        rd.check_keys(t, _CONSTRAINT_KEYS, pre)
+        if "kind" not in t:
+            raise rd.error("missing key", f"{pre}.kind")
+        kind = rd.string(t, "kind", pre, choices=CONSTRAINT_KINDS)
+        point = rd.integer(t, "point", pre)
+        if point is not None:
+            if kind not in POINT_KINDS:
+                raise rd.error(f"a {kind} constraint is a blade property and applies to no "
+                               "operating point: remove 'point'", f"{pre}.point", point)
+            if not 0 <= point < n_points:
+                raise rd.error(f"names operating point {point}, but the problem has "
+                               f"{n_points} (points[0]..points[{n_points - 1}])",
+                               f"{pre}.point", point)
+        given = [k for k in ("bound", "bound_fraction_of_reference",
+                             "bound_fraction_of_unconstrained") if k in t]
+        if kind == "pitch_monotonic" and each_point:
+            raise rd.error("pitch_monotonic links several operating points; with "
+                           "objective.each_point every design has one", f"{pre}.kind", kind)
+        if kind in UNBOUNDED_KINDS:
+            if given:
+                raise rd.error(f"{kind} takes no bound", f"{pre}.{given[0]}")
+        elif not given:
+            raise rd.error("missing key: give bound, bound_fraction_of_reference or "
+                           "bound_fraction_of_unconstrained", f"{pre}.bound")
+        elif len(given) > 1:
+            raise rd.error(f"give one of bound, bound_fraction_of_reference, "
+                           f"bound_fraction_of_unconstrained (got {', '.join(given)})",
+                           f"{pre}.{given[1]}")
+        bound = fraction = None
+        bound_from = "value"
+        if given:
+            key = given[0]
+            where = f"{pre}.{key}"
+            value = rd.number(t, key, pre)
+            if key == "bound":
+                _check_bound(rd, kind, value, where, design)
+                bound = value
+            else:
+                bound_from = "reference" if key.endswith("reference") else "unconstrained"
+                allowed = REFERENCE_KINDS if bound_from == "reference" else UNCONSTRAINED_KINDS
+                if kind not in allowed:
+                    raise rd.error(f"{key} is available for {', '.join(allowed)}, not {kind}",
+                                   where, value)
+                if not value > 0:
+                    raise rd.error("the fraction must be > 0", where, value)
+                fraction = value
+                if kind in POINT_KINDS and point is None and n_points > 1 and not each_point:
+                    raise rd.error(f"{key} of a load needs the operating point it is taken "
+                                   "at: add 'point'", f"{pre}.point")
+        default = kind.replace("_", " ")
+        if point is not None and n_points > 1:
+            default += f" (point {point})"
+        name = rd.string(t, "name", pre, default)
+        if not name.strip():
+            raise rd.error("must not be empty", f"{pre}.name", name)
+        if name in names:
+            raise rd.error(f"two constraints are named '{name}' ({names[name]} and {pre}); "
+                           "give each a distinct name", f"{pre}.name", name)
+        names[name] = pre
+        out.append(ConstraintSpec(kind=kind, name=name, bound=bound, bound_from=bound_from,
+                                  fraction=fraction, point=point, key=pre))
+    return out
+
+
+def _resolve_turbine(rd: _Reader, spec: str, folder: Path) -> str | None:
+    """A path for a file spec (relative to the problem file); None for a bundled name."""
+    from .formats.turbine import resolve_turbine
+
+    looks_like_file = (Path(spec).suffix.lower() in (".yaml", ".yml", ".toml")
+                       or "/" in spec or os.sep in spec)
+    if looks_like_file:
+        p = Path(spec)
+        if not p.is_absolute():
+            p = folder / p
+        if not p.is_file():
+            raise rd.error("turbine file not found (a path is relative to the problem file)",
+                           "turbine", spec)
+        return os.fspath(p)
+    try:
+        resolve_turbine(spec)
+    except InputError as exc:
+        raise rd.error(exc.message, "turbine", spec) from None
+    return None
+
+
+def problem_from_dict(doc: Mapping, *, source: str = "<problem>", folder: str | os.PathLike = ".",
+                      default_name: str = "problem") -> Problem:
+    """Check a parsed problem table (as :func:`load_problem` does for a file)."""
+    rd = _Reader(source)
+    if not isinstance(doc, Mapping):
+        raise rd.error("a problem must be a table", "", doc)
+    rd.check_keys(doc, _TOP_KEYS, "")
+    name = rd.string(doc, "name", "", default_name)
+    if not _NAME.fullmatch(name):
+        raise rd.error("a problem name may hold letters, digits, '_', '-' and '.' only (it "
+                       "names the results folder)", "name", name)
+    description = rd.string(doc, "description", "", "")
+    if "turbine" not in doc:
+        raise rd.error("missing key (a bundled turbine name or a turbine file)", "turbine")
+    turbine = rd.string(doc, "turbine", "")
+    n_stations = rd.integer(doc, "n_stations", "")
+    if n_stations is not None and n_stations < 3:
+        raise rd.error("n_stations must be >= 3", "n_stations", n_stations)
+
+    model = _read_model(rd, doc)
+    polars = rd.table(doc, "polars")
+    if polars:
+        polar_options_from_table(polars, source=source, prefix="polars")  # check it now
+    points, point_names = _read_points(rd, doc)
+    design = _read_design(rd, doc)
+
+    obj = rd.table(doc, "objective")
+    if "objective" not in doc:
+        raise rd.error(f"missing table [objective] (kind = {' | '.join(OBJECTIVES)})",
+                       "objective")
+    rd.check_keys(obj, _OBJECTIVE_KEYS, "objective")
+    if "kind" not in obj:
+        raise rd.error("missing key", "objective.kind")
+    kind = rd.string(obj, "kind", "objective", choices=OBJECTIVES)
+    each_point = rd.boolean(obj, "each_point", "objective", False)
+    if not each_point and sum(p.weight for p in points) <= 0:
+        raise rd.error("the operating-point weights sum to zero", "points[0].weight", 0.0)
+
+    constraints = _read_constraints(rd, doc, len(points), design, each_point)
+    if kind in ("min_thrust", "min_root_flap_moment"):
+        designs = [[k] for k in range(len(points))] if each_point else [list(range(len(points)))]
+        for pts in designs:
+            has = any(c.kind == "power_min" and (c.point is None or c.point in pts)
+                      for c in constraints)
+            if not has:
+                where = "" if len(designs) == 1 else f" (operating point {pts[0]})"
+                raise rd.error(f"{kind} needs a power_min constraint{where}: without a required "
+                               "power the least thrust is no power at all", "objective.kind",
+                               kind)
+    s = rd.table(doc, "solver")
+    rd.check_keys(s, _SOLVER_KEYS, "solver")
+    d = SolverSettings()
+    max_iter = rd.integer(s, "max_iter", "solver", d.max_iter)
+    if max_iter < 1:
+        raise rd.error("max_iter must be >= 1", "solver.max_iter", max_iter)
+    tol = rd.number(s, "tol", "solver", d.tol)
+    rd.positive(tol, "solver.tol", "tol must be > 0")
+    print_level = rd.integer(s, "print_level", "solver", d.print_level)
+    if not 0 <= print_level <= 12:
+        raise rd.error("print_level must lie in 0..12", "solver.print_level", print_level)
+    tie_break = rd.number(s, "tie_break", "solver", d.tie_break)
+    if tie_break < 0:
+        raise rd.error("tie_break must be >= 0", "solver.tie_break", tie_break)
+    a_max: float | None = d.a_max
+    if "a_max" in s:
+        if s["a_max"] is False:
+            a_max = None
+        else:
+            a_max = rd.number(s, "a_max", "solver")
+            if not 0.0 < a_max <= 1.0:
+                raise rd.error("a_max must lie in (0, 1] (or false to switch it off)",
+                               "solver.a_max", a_max)
+    out = rd.table(doc, "output")
+    rd.check_keys(out, _OUTPUT_KEYS, "output")
+    figures = rd.boolean(out, "figures", "output", True)
+
+    turbine_path = _resolve_turbine(rd, turbine, Path(folder))
+    return Problem(
+        name=name, source=source, turbine=turbine, points=tuple(points), objective=kind,
+        design=design, constraints=tuple(constraints),
+        solver=SolverSettings(max_iter=max_iter, tol=tol, print_level=print_level, a_max=a_max,
+                              tie_break=tie_break),
+        model=model, polars=tuple(polars.items()), each_point=each_point, figures=figures,
+        description=description, n_stations=n_stations, turbine_path=turbine_path,
+        point_names=tuple(point_names),
+    )
+
+
+def load_problem(path: str | os.PathLike[str]) -> Problem:
+    """Read and check a problem file (format in the module docstring).
+
+    Raises
+    ------
+    InputError
+        Naming the file and the key, for an unreadable file, invalid TOML, an
+        unknown key, a wrong type or unit, or an impossible combination.
+    """
+    p = Path(path)
+    src = os.fspath(path)
+    try:
+        raw = p.read_bytes()
+    except FileNotFoundError as exc:
+        raise InputError("problem file not found", source=src) from exc
+    except IsADirectoryError as exc:
+        raise InputError("is a directory, not a problem file", source=src) from exc
+    except OSError as exc:
+        raise InputError(f"cannot read the file ({exc.strerror or exc})", source=src) from exc
+    try:
+        doc = tomllib.loads(raw.decode("utf-8"))
+    except UnicodeDecodeError as exc:
+        raise InputError("not a UTF-8 text file", source=src) from exc
+    except tomllib.TOMLDecodeError as exc:
+        m = re.search(r"line (\d+)", str(exc))
+        raise InputError(f"not valid TOML: {exc}", source=src,
+                         row=int(m.group(1)) if m else None) from exc
+    return problem_from_dict(doc, source=src, folder=p.resolve().parent, default_name=p.stem)
