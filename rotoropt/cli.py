@@ -655,6 +655,15 @@ def cmd_surface(args) -> int:
     return EXIT_OK
 
 
+def cmd_run(args) -> int:
+    """Run a problem file: a chord/twist design (more kinds plug in by the file's contents)."""
+    from .design import run_problem
+
+    outcome = run_problem(args.problem, args.out, progress=None if args.quiet else _info)
+    _out(outcome.describe())
+    return outcome.exit_code
+
+
 # --------------------------------------------------------------------------- parser
 
 
@@ -766,6 +775,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-plot", action="store_true", help="do not write surface.png")
     p.add_argument("--quiet", action="store_true", help="no progress line on stderr")
     p.set_defaults(func=cmd_surface)
+
+    p = sub.add_parser("run", parents=[common], help="run a problem file (design runs)",
+                       description="Solve the problem a TOML file states (turbine, operating "
+                                   "points, design variables, objective, constraints) and write "
+                                   "summary.json, tables, blade files and figures to --out "
+                                   "(default results/NAME). Exit 0 only if the result is optimal "
+                                   "and its re-analysis by the float solver agrees.")
+    p.add_argument("problem", metavar="PROBLEM", help="problem file (.toml)")
+    p.add_argument("--out", metavar="DIR", help="output folder (default results/NAME)")
+    p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
+    p.set_defaults(func=cmd_run)
     return parser
 
 
@@ -825,7 +845,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         return int(exc.code or 0) if not isinstance(exc.code, str) else EXIT_USAGE
     debug = debug or getattr(args, "debug", False)
     if getattr(args, "func", None) is None:
-        print(f"{PROG}: error: choose a command: polar, show, analyze or surface "
+        print(f"{PROG}: error: choose a command: polar, show, analyze, surface or run "
               f"(see '{PROG} --help')", file=sys.stderr)
         return EXIT_USAGE
     try:
