@@ -87,6 +87,17 @@ class OperatingSpec:
                 raise InputError("bounds must be [low, high] with low <= high", field=nm, value=b)
         if self.weight < 0:
             raise InputError("weight must be >= 0", field="weight", value=self.weight)
+        for nm in ("tsr", "rpm"):
+            v = getattr(self, nm)
+            if v is not None and not (np.isfinite(v) and v > 0):
+                raise InputError(f"{nm} must be > 0", field=nm, value=v)
+        if self.tsr is not None and self.tsr_bounds is not None and not (
+                self.tsr_bounds[0] <= self.tsr <= self.tsr_bounds[1]):
+            raise InputError("tsr must lie within tsr_bounds", field="tsr", value=self.tsr)
+        if self.pitch_bounds is not None and not (
+                self.pitch_bounds[0] <= self.pitch_deg <= self.pitch_bounds[1]):
+            raise InputError("pitch_deg must lie within pitch_bounds", field="pitch_deg",
+                             value=self.pitch_deg)
 
 
 @dataclass(frozen=True)
@@ -114,6 +125,9 @@ class DesignVariables:
         if not (0 < self.chord_bounds[0] < self.chord_bounds[1]):
             raise InputError("chord bounds must satisfy 0 < low < high", field="chord_bounds",
                              value=self.chord_bounds)
+        if not (self.twist_bounds_deg[0] < self.twist_bounds_deg[1]):
+            raise InputError("twist bounds must satisfy low < high", field="twist_bounds_deg",
+                             value=self.twist_bounds_deg)
 
 
 @dataclass(frozen=True)
@@ -333,14 +347,20 @@ class SANDProblem:
             else:
                 pitch = np.radians(sp.pitch_deg)
             # start from the analysis of the reference blade at this point
-            ref = m.solve(V, lam0 * V / R / RPM, sp.pitch_deg)
+            omega0 = lam0 * V / R
+            ref = m.solve(V, omega0 / RPM, sp.pitch_deg)
             phi = opti.variable(m.stations.s.size)
-            opti.set_initial(phi, ref.phi_points)
+            opti.set_initial(phi, self._consistent_start(ref, V, omega0, sp.pitch_deg,
+                                                         chord, twist))
             opti.subject_to(opti.bounded(1e-4, phi, np.pi / 2))
             p = ca.vertcat(V, omega, pitch, chord.values, twist.values)
             out = m.point_function(phi, p)
             res, T, Q, P, Mf, alpha, a, _cl = out
-            opti.subject_to(res == 0)
+            # Ning's residual grows like 1/λ_r near the hub; rows scaled by λ_r/(1 + λ_r)
+            # (at the start) weigh every station alike in IPOPT's feasibility measure
+            ctx = m.numeric_context(V, omega0, np.radians(sp.pitch_deg))
+            lam_r = np.abs(ctx["vy"] / ctx["vx"])
+            opti.subject_to(res * ca.DM(lam_r / (1.0 + lam_r)) == 0)
             pts.append(dict(spec=sp, V=V, omega=omega, pitch=pitch, phi=phi, T=T, Q=Q, P=P,
                             Mf=Mf, alpha=alpha, a=a, ref=ref, q=q_area * V**2, tie=tie))
         # reference values for scaling
@@ -390,6 +410,25 @@ class SANDProblem:
         if initial is not None:
             self._warm_start(opti, pts, chord, twist, initial)
         return opti, pts, chord, twist, handles, (J, J_ref, J_unit)
+
+    def _consistent_start(self, ref, V, omega, pitch_deg, chord, twist) -> np.ndarray:
+        """φ that solves the BEMT equations for the *spline-fitted* start blade.
+
+        The control points start from a least-squares fit of the reference blade; the
+        reference analysis solves the unfitted blade. A Newton solve from the reference
+        φ on the fitted blade gives IPOPT a start that satisfies the equalities.
+        """
+        m = self.model
+        c0 = np.array(ca.evalf(ca.substitute(chord.values, chord.var, chord.ctrl0 / chord.scale))
+                      if chord.var is not None else chord.values).ravel()
+        t0 = np.array(ca.evalf(ca.substitute(twist.values, twist.var, twist.ctrl0 / twist.scale))
+                      if twist.var is not None else twist.values).ravel()
+        p = m.parameters(V, omega, np.radians(pitch_deg), c0, t0)
+        phi = np.array(m.rootfinder(ref.phi_points, p)).ravel()
+        res = np.array(m.residual_function(phi, p)).ravel()
+        ok = (np.all(np.isfinite(phi)) and np.all(np.abs(res) < 1e-8)
+              and np.all((phi > 0) & (phi <= np.pi / 2)))
+        return phi if ok else ref.phi_points
 
     def _warm_start(self, opti, pts, chord, twist, initial: DesignResult) -> None:
         """Start from a neighbouring solution (continuation along a sweep)."""
@@ -528,6 +567,7 @@ class SANDProblem:
         reports = []
         for h in handles:
             reports.append(self._report(h, val, opti, J_ref, J_unit, verdict == "optimal"))
+        phis, totals = self._polish(pts, val, chord, twist, verdict)
         res = DesignResult(
             status=verdict, solver_status=status, iterations=iters,
             solve_time=time.perf_counter() - t0, objective=float(val(J)) * (J_ref if J_unit != "CP" else 1.0),
@@ -538,12 +578,12 @@ class SANDProblem:
             build_time=t_build,
             pitch_deg=np.array([float(np.degrees(val(p["pitch"]))) for p in pts]),
             rpm=np.array([float(val(p["omega"])) / RPM for p in pts]),
-            phi=[np.array(val(p["phi"])).ravel() for p in pts],
-            cp=np.array([float(val(p["P"])) / (p["q"] * p["V"]) for p in pts]),
-            ct=np.array([float(val(p["T"])) / p["q"] for p in pts]),
-            power=np.array([float(val(p["P"])) for p in pts]),
-            thrust=np.array([float(val(p["T"])) for p in pts]),
-            root_flap_moment=np.array([float(val(p["Mf"])) for p in pts]),
+            phi=phis,
+            cp=np.array([t[2] / (p["q"] * p["V"]) for t, p in zip(totals, pts)]),
+            ct=np.array([t[0] / p["q"] for t, p in zip(totals, pts)]),
+            power=np.array([t[2] for t in totals]),
+            thrust=np.array([t[0] for t in totals]),
+            root_flap_moment=np.array([t[3] for t in totals]),
             constraints=reports,
         )
         if verdict != "optimal":
@@ -554,6 +594,29 @@ class SANDProblem:
             res.message = (f"{what}; constraints involved: "
                            f"{', '.join(involved) if involved else 'the BEMT equations'}")
         return res
+
+    def _polish(self, pts, val, chord, twist, verdict):
+        """φ and totals of the returned design, polished by Newton at fixed design.
+
+        IPOPT meets the (scaled) BEMT rows to its tolerance; one Newton solve of the
+        analysis at the optimal chord, twist, Ω and θ makes the reported φ and loads the
+        exact analysis of the reported design. Where Newton moves φ by more than 1e-6
+        (it should not, at a converged optimum), IPOPT's values are kept.
+        """
+        m = self.model
+        c = np.array(val(chord.values)).ravel()
+        t = np.array(val(twist.values)).ravel()
+        phis, totals = [], []
+        for p in pts:
+            phi = np.array(val(p["phi"])).ravel()
+            par = m.parameters(p["V"], float(val(p["omega"])), float(val(p["pitch"])), c, t)
+            if verdict in ("optimal", "acceptable"):
+                new = np.array(m.rootfinder(phi, par)).ravel()
+                if np.all(np.isfinite(new)) and np.max(np.abs(new - phi)) < 1e-6:
+                    phi = new
+            phis.append(phi)
+            totals.append([float(v) for v in m.totals_function(phi, par)])
+        return phis, totals
 
     def _report(self, h, val, opti, J_ref, J_unit, optimal: bool) -> ConstraintReport:
         """Value, activity and shadow price of one named constraint (possibly many rows)."""

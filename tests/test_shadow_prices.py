@@ -91,7 +91,7 @@ def _check_price(model, d, lo, mid, hi):
 def test_active_load_cap_price_matches_central_difference(model, caps, kind):
     d, (lo, mid, hi) = caps[kind]
     assert _report(mid, "cap").value == pytest.approx(mid.thrust[0] if kind == "thrust"
-                                                      else mid.root_flap_moment[0], rel=1e-12)
+                                                      else mid.root_flap_moment[0], rel=1e-8)
     _check_price(model, d, lo, mid, hi)
 
 
@@ -117,7 +117,7 @@ def test_max_power_objective_prices_in_watts(model, unconstrained):
     d, (lo, mid, hi) = _three(model, "thrust", bound, objective="max_power")
     rep = _report(mid, "cap")
     assert rep.active and rep.unit == "W per N" and rep.shadow_price_power is None
-    assert mid.objective == pytest.approx(mid.power[0], rel=1e-12)
+    assert mid.objective == pytest.approx(mid.power[0], rel=1e-8)
     assert rep.shadow_price == pytest.approx((hi.power[0] - lo.power[0]) / (2 * d), rel=TOL)
 
 
@@ -128,7 +128,7 @@ def test_lower_bound_price_of_a_min_thrust_design(model, unconstrained):
     d, (lo, mid, hi) = _three(model, "power_min", bound, objective="min_thrust")
     rep = _report(mid, "cap")
     assert rep.active and rep.unit == "N per W"
-    assert mid.objective == pytest.approx(mid.thrust[0], rel=1e-12)
+    assert mid.objective == pytest.approx(mid.thrust[0], rel=1e-8)
     assert lo.thrust[0] <= mid.thrust[0] <= hi.thrust[0]
     fd = (hi.thrust[0] - lo.thrust[0]) / (2 * d)
     assert fd > 0
@@ -141,5 +141,5 @@ def test_inactive_constraint_reports_zero(model, unconstrained):
     rep = _report(res, "loose thrust cap")
     assert not rep.active
     assert rep.shadow_price == 0.0 and rep.shadow_price_power == 0.0
-    assert rep.value == pytest.approx(res.thrust[0], rel=1e-12) and rep.value < cap
+    assert rep.value == pytest.approx(res.thrust[0], rel=1e-8) and rep.value < cap
     assert res.cp[0] == pytest.approx(unconstrained.cp[0], abs=1e-8)
