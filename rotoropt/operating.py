@@ -272,7 +272,9 @@ class BEMTModel:
 
     @cached_property
     def rootfinder(self) -> ca.Function:
-        opts = {"abstol": 1e-13, "abstolStep": 1e-15, "max_iter": 50, "error_on_fail": False,
+        # Newton converges in 4–8 steps from a fair start; a solve that has not by 20 is
+        # bracketed instead (fast failure matters in batches)
+        opts = {"abstol": 1e-13, "abstolStep": 1e-15, "max_iter": 20, "error_on_fail": False,
                 "print_iteration": False, "show_eval_warnings": False}
         return ca.rootfinder("bemt_newton", "newton", self.residual_function, opts)
 
@@ -340,10 +342,11 @@ class BEMTModel:
         return np.arctan2(vx * (2.0 / 3.0), vy)
 
     def solve(self, wind: float, rotor_speed_rpm: float, pitch_deg: float, *,
-              warm_start: np.ndarray | None = None) -> OperatingPointResult:
+              warm_start: np.ndarray | None = None, bracket: bool = False) -> OperatingPointResult:
         """Solve one operating point (wind m/s, rotor speed rpm, pitch deg).
 
-        ``warm_start`` is the ``phi_points`` of a neighbouring result.
+        ``warm_start`` is the ``phi_points`` of a neighbouring result; ``bracket=True``
+        skips the first Newton attempt and brackets every station (then polishes).
         """
         _check_operating_point(wind, rotor_speed_rpm, pitch_deg)
         t0 = time.perf_counter()
@@ -359,11 +362,15 @@ class BEMTModel:
             region = np.full(phi.size, reference.PARKED, dtype=object)
             return self._result(V, omega, pitch, phi, region, ctx, time.perf_counter() - t0, False,
                                 p)
-        guess = self.cold_guess(V, omega) if warm_start is None else np.asarray(warm_start, float)
-        phi = np.array(self.rootfinder(guess, p)).ravel()
-        region = np.full(phi.size, reference.WINDMILL, dtype=object)
-        if not self._accept(phi, ctx, p):
+        if bracket:
             phi, region, fell_back = self._bracket_and_polish(ctx, p)
+        else:
+            guess = (self.cold_guess(V, omega) if warm_start is None
+                     else np.asarray(warm_start, float))
+            phi = np.array(self.rootfinder(guess, p)).ravel()
+            region = np.full(phi.size, reference.WINDMILL, dtype=object)
+            if not self._accept(phi, ctx, p):
+                phi, region, fell_back = self._bracket_and_polish(ctx, p)
         return self._result(V, omega, pitch, phi, region, ctx, time.perf_counter() - t0,
                             fell_back, p)
 
@@ -408,6 +415,103 @@ class BEMTModel:
         # non-windmill stations keep the bracketed root of their own residual
         out = np.where(polished, phi, ref.phi)
         return out, ref.region, bool(np.any(wind & ~good))
+
+    # ---------------------------------------------------------------- batches
+    @cached_property
+    def _mapped(self):
+        return {}
+
+    def _map(self, name: str, k: int) -> ca.Function:
+        key = (name, k)
+        if key not in self._mapped:
+            self._mapped[key] = getattr(self, name).map(k)
+        return self._mapped[key]
+
+    def solve_many(self, wind, rpm, pitch_deg, *, chunk: int = 128, progress=None) -> BatchResult:
+        """Many operating points: one mapped Newton call per chunk, every point verified.
+
+        Each point is checked as :meth:`solve` checks it (CasADi residual and
+        largest-root scan, then the float residual); points that fail are re-solved
+        by :meth:`solve`, which brackets. The result has no per-station detail: use
+        :meth:`solve` for that.
+        """
+        wind = np.asarray(wind, float).ravel()
+        rpm = np.asarray(rpm, float).ravel()
+        pitch_deg = np.asarray(pitch_deg, float).ravel()
+        if not (wind.size == rpm.size == pitch_deg.size):
+            raise InputError("wind, rpm and pitch need one value per point", field="points")
+        for v, r, p in zip(wind, rpm, pitch_deg):
+            _check_operating_point(float(v), float(r), float(p))
+        n = wind.size
+        T, Q, P, M = (np.zeros(n) for _ in range(4))
+        conv = np.zeros(n, bool)
+        wm = np.zeros(n, bool)
+        rechecked = 0
+        m = self.stations.s.size
+        phis = np.zeros((m, n))
+        for start in range(0, n, chunk):
+            idx = np.arange(start, min(n, start + chunk))
+            guess = np.stack([self.cold_guess(wind[i], rpm[i] * RPM) for i in idx], 1)
+            ok, phi, tot = self._batch(idx, guess, wind, rpm, pitch_deg)
+            phis[:, idx] = phi
+            T[idx], Q[idx], P[idx], M[idx] = tot
+            conv[idx] = wm[idx] = ok
+            if progress is not None:
+                progress(int(idx[-1]) + 1, n)
+        # second pass: start the rejected points from their nearest accepted neighbour
+        bad = np.flatnonzero(~conv & (rpm > 0))
+        good = np.flatnonzero(conv)
+        if bad.size and good.size:
+            near = good[np.argmin(np.abs(bad[:, None] - good[None, :]), axis=1)]
+            ok, phi, tot = self._batch(bad, phis[:, near], wind, rpm, pitch_deg)
+            T[bad], Q[bad], P[bad], M[bad] = tot
+            conv[bad] = wm[bad] = ok
+        # last resort, one by one with bracketing (this also reports the branch of each station)
+        for i in np.flatnonzero(~conv):
+            r = self.solve(wind[i], rpm[i], pitch_deg[i], bracket=rpm[i] > 0)
+            T[i], Q[i], P[i], M[i] = r.thrust, r.torque, r.power, r.root_flap_moment
+            conv[i], wm[i] = r.converged, r.windmill
+            rechecked += 1
+        q = 0.5 * self.rho * wind**2 * self.area
+        return BatchResult(wind=wind, rpm=rpm, pitch_deg=pitch_deg, power=P, thrust=T, torque=Q,
+                           root_flap_moment=M, cp=P / (q * wind), ct=T / q,
+                           cq=Q / (q * self.rotor_radius), converged=conv, windmill=wm,
+                           rechecked=rechecked)
+
+    def _batch(self, idx, guess, wind, rpm, pitch_deg):
+        """Mapped Newton from ``guess`` for the points ``idx``: (accepted, φ, totals)."""
+        k = idx.size
+        m = self.stations.s.size
+        om = rpm[idx] * RPM
+        th = np.radians(pitch_deg[idx])
+        par = np.stack([self.parameters(wind[i], om[j], th[j]) for j, i in enumerate(idx)], 1)
+        phi = np.array(self._map("rootfinder", k)(guess, par))
+        res, a, scan = (np.array(x) for x in self._map("check_function", k)(phi, par))
+        # mapped horzcat: the columns of point j are j·n_f … j·n_f + n_f − 1
+        sgn = np.sign(scan.reshape(m, k, len(CHECK_FRACTIONS)))
+        ok = (np.all(np.isfinite(phi), 0) & np.all(np.abs(res) < self.options.residual_tol, 0)
+              & np.all(a < 1.0, 0) & np.all((phi > 0) & (phi <= np.pi / 2), 0) & (om > 0)
+              & ~np.any(sgn[:, :, :1] * sgn[:, :, 1:] < 0, axis=(0, 2)))
+        if self.options.verify and ok.any():
+            ok &= self._float_check(phi, wind[idx], om, th, ok)
+        tot = np.array(self._map("totals_function", k)(phi, par))
+        return ok, phi, tot
+
+    def _float_check(self, phi, wind, omega, pitch, ok) -> np.ndarray:
+        """The float residual at the batch's roots, all points in one numpy evaluation."""
+        m, k = phi.shape
+        cols = np.flatnonzero(ok)
+        vx, vy = zip(*(self._vxvy(wind[j], omega[j]) for j in cols))
+        ps = np.tile(np.arange(m), cols.size)
+        st = self.stations.subset(ps)
+        ctx = dict(st=st, polar=_NumpyPolar(self.polars, self.point_station[ps]),
+                   closure=self.options.closure, pitch=np.repeat(pitch[cols], m),
+                   vx=np.concatenate(vx), vy=np.concatenate(vy))
+        with np.errstate(all="ignore"):
+            r = station_state(phi[:, cols].T.ravel(), **ctx).residual.reshape(cols.size, m)
+        out = np.zeros(k, bool)
+        out[cols] = np.all(np.abs(r) < 10 * self.options.residual_tol, axis=1)
+        return out
 
     # -------------------------------------------------------------- results
     def _result(self, V, omega, pitch, phi, region, ctx, elapsed, fell_back, p):
@@ -569,9 +673,11 @@ class Surface:
 
 
 def surface(model: BEMTModel, tsr, pitch_deg, wind: float, *, progress=None) -> Surface:
-    """C_P/C_T/C_Q surfaces, solved in snake order with each point warm-started from its neighbour.
+    """C_P/C_T/C_Q surfaces over a tip-speed-ratio × pitch grid at one wind speed.
 
-    ``progress`` is an optional callable ``progress(done, total)``.
+    The grid is solved by :meth:`BEMTModel.solve_many` (mapped Newton solves, every
+    point verified; points that fail the check are re-solved one by one with
+    bracketing). ``progress`` is an optional callable ``progress(done, total)``.
     """
     tsr = np.asarray(tsr, float)
     pitch_deg = np.asarray(pitch_deg, float)
@@ -579,24 +685,31 @@ def surface(model: BEMTModel, tsr, pitch_deg, wind: float, *, progress=None) -> 
         raise InputError("tsr and pitch must be non-empty 1-D grids", field="tsr/pitch")
     if np.any(tsr < 0) or not np.all(np.isfinite(tsr)):
         raise InputError("tip-speed ratios must be >= 0", field="tsr", value=float(tsr.min()))
-    shape = (tsr.size, pitch_deg.size)
-    cp, ct, cq = np.zeros(shape), np.zeros(shape), np.zeros(shape)
-    conv = np.zeros(shape, bool)
-    wm = np.zeros(shape, bool)
     t0 = time.perf_counter()
-    warm = None
-    total = tsr.size * pitch_deg.size
-    done = 0
-    for i, lam in enumerate(tsr):
-        cols = range(pitch_deg.size) if i % 2 == 0 else range(pitch_deg.size - 1, -1, -1)
-        for j in cols:
-            rpm = lam * wind / model.rotor_radius / RPM
-            r = model.solve(wind, rpm, float(pitch_deg[j]), warm_start=warm)
-            warm = r.phi_points if r.windmill else None
-            cp[i, j], ct[i, j], cq[i, j] = r.cp, r.ct, r.cq
-            conv[i, j], wm[i, j] = r.converged, r.windmill
-            done += 1
-            if progress is not None:
-                progress(done, total)
-    return Surface(tsr=tsr, pitch_deg=pitch_deg, wind=float(wind), cp=cp, ct=ct, cq=cq,
-                   converged=conv, windmill=wm, solve_time=time.perf_counter() - t0)
+    lam, th = np.meshgrid(tsr, pitch_deg, indexing="ij")
+    rpm = lam.ravel() * wind / model.rotor_radius / RPM
+    out = model.solve_many(np.full(rpm.size, float(wind)), rpm, th.ravel(), progress=progress)
+    shape = (tsr.size, pitch_deg.size)
+    return Surface(tsr=tsr, pitch_deg=pitch_deg, wind=float(wind), cp=out.cp.reshape(shape),
+                   ct=out.ct.reshape(shape), cq=out.cq.reshape(shape),
+                   converged=out.converged.reshape(shape), windmill=out.windmill.reshape(shape),
+                   solve_time=time.perf_counter() - t0)
+
+
+@dataclass(frozen=True)
+class BatchResult:
+    """Rotor totals of many operating points (arrays, one entry per point)."""
+
+    wind: np.ndarray
+    rpm: np.ndarray
+    pitch_deg: np.ndarray
+    power: np.ndarray
+    thrust: np.ndarray
+    torque: np.ndarray
+    root_flap_moment: np.ndarray
+    cp: np.ndarray
+    ct: np.ndarray
+    cq: np.ndarray
+    converged: np.ndarray
+    windmill: np.ndarray
+    rechecked: int  # points that failed the batch check and were re-solved one by one

@@ -1,0 +1,291 @@
+"""rotoropt alone: time one operating point, a C_P surface and the float reference solve.
+
+Needs no CCBlade. Run ``python benchmarks/bench_operating_point.py`` (``--help`` for the
+options; ``--profile`` adds a cProfile breakdown of one operating point and of a small
+surface). The functions here are reused by ``bench_vs_ccblade.py``.
+
+Times are wall-clock medians in one process; on a shared 2-core machine the same run
+varies by up to 2x minutes apart, so compare only ratios measured in one run. These
+are benchmarks, not tests: nothing here asserts a time.
+"""
+
+from __future__ import annotations
+
+import argparse
+import cProfile
+import io
+import pstats
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+import common  # noqa: E402
+
+#: ROSCO's C_P-surface grid: TSR 2…14.5 step 0.5 (26) × pitch −5…30 step 1 (36), at 10 m/s.
+ROSCO_TSR = np.arange(2.0, 14.5 + 1e-9, 0.5)
+ROSCO_PITCH = np.arange(-5.0, 30.0 + 1e-9, 1.0)
+SURFACE_WIND = 10.0
+#: The single operating point: CCBlade's example (10 m/s, TSR 7.55, pitch 0).
+POINT = dict(U=10.0, tsr=7.55, pitch=0.0)
+
+
+def point_rpm(model_radius: float, U: float = POINT["U"], tsr: float = POINT["tsr"]) -> float:
+    return tsr * U / model_radius / common.RPM
+
+
+def nrel5mw_model(n: int, *, example: bool = True, airfoils=None, smoothing: float = 0.0):
+    """A rotoropt BEMTModel of the NREL 5-MW blade on n stations (build time returned too).
+
+    ``example=True``: CCBlade's example settings (precone 2.5, tilt 5, shear 0.2, hub
+    height 90, 4 azimuth sectors); ``False``: flat (no precone, tilt or shear, 1 sector).
+    """
+    from rotoropt.operating import BEMTModel
+
+    st0 = common.nrel5mw_stations()
+    st = common.resample(st0, n)
+    if airfoils is None:
+        airfoils = common.rotoropt_airfoils(st0.files)
+    kw = settings(example)
+    rotor = common.rotoropt_rotor(st, airfoils=airfoils, name=f"NREL 5-MW, {n} stations", **kw)
+    t0 = time.perf_counter()
+    model = BEMTModel(rotor, common.ccblade_compatible_options(n_sectors=4 if example else None,
+                                                               smoothing=smoothing))
+    return model, time.perf_counter() - t0
+
+
+def settings(example: bool) -> dict:
+    d = dict(common.NREL5MW)
+    if not example:
+        d.update(precone=0.0, tilt=0.0, shear=0.0)
+    return d
+
+
+# ------------------------------------------------------------------------- timing
+
+
+def time_point(model, *, repeats: int, U: float = POINT["U"], pitch: float = POINT["pitch"],
+               extra: dict | None = None):
+    """Timings (s) of one point: first call (builds the CasADi functions), cold, warm, reference.
+
+    *cold* starts Newton from rotoropt's a = 1/3 guess; *warm* from the solution of the
+    neighbouring point of the ROSCO grid (pitch + 1°), as ``surface`` does; *reference*
+    is the float bracketing solve ``rotoropt.reference.solve_phi`` alone (no result).
+    ``extra`` callables (e.g. CCBlade's evaluate) are timed in the same rounds.
+    """
+    from rotoropt import reference
+
+    rpm = point_rpm(model.rotor_radius, U)
+    t0 = time.perf_counter()
+    res = model.solve(U, rpm, pitch)
+    first = time.perf_counter() - t0
+    neighbour = model.solve(U, rpm, pitch + 1.0)
+    ctx = model.numeric_context(U, rpm * common.RPM, np.radians(pitch))
+    fns = dict(cold=lambda: model.solve(U, rpm, pitch),
+               warm=lambda: model.solve(U, rpm, pitch, warm_start=neighbour.phi_points),
+               reference=lambda: reference.solve_phi(ctx))
+    fns.update(extra or {})
+    for fn in fns.values():  # warm-up
+        fn()
+    return dict(first=first, result=res, **common.interleaved_medians(fns, repeats))
+
+
+class SolveRecorder:
+    """Wraps ``model.solve`` (and, if present, the private ``model._accept``) on one instance.
+
+    Records every operating point ``surface`` solves and whether the float check accepted
+    Newton's roots; the wrappers cost a few µs per point.
+    """
+
+    def __init__(self, model) -> None:
+        self.model = model
+        self.records: list[tuple[float, float, float, np.ndarray, bool, bool, bool]] = []
+        self.accept_calls = 0
+        self.accept_rejected = 0
+        self._solve = model.solve
+        model.solve = self._wrapped_solve
+        self._accept = getattr(model, "_accept", None)
+        if self._accept is not None:
+            model._accept = self._wrapped_accept
+
+    def _wrapped_solve(self, wind, rpm, pitch, **kw):
+        r = self._solve(wind, rpm, pitch, **kw)
+        self.records.append((wind, rpm, pitch, np.array(r.phi_points), bool(r.fallback),
+                             bool(r.windmill), bool(r.converged)))
+        return r
+
+    def _wrapped_accept(self, *args, **kw):
+        ok = self._accept(*args, **kw)
+        self.accept_calls += 1
+        self.accept_rejected += not ok
+        return ok
+
+    def restore(self) -> None:
+        del self.model.solve
+        if self._accept is not None:
+            del self.model._accept
+
+
+def time_surface(model, *, tsr=ROSCO_TSR, pitch=ROSCO_PITCH, wind: float = SURFACE_WIND):
+    """Solve the surface once (warm-started snake order, ``rotoropt.operating.surface``)."""
+    from rotoropt.operating import surface
+
+    rec = SolveRecorder(model)
+    try:
+        t0 = time.perf_counter()
+        surf = surface(model, tsr, pitch, wind)
+        elapsed = time.perf_counter() - t0
+    finally:
+        rec.restore()
+    fallback = sum(r[4] for r in rec.records)
+    return dict(time=elapsed, surface=surf, recorder=rec, n=len(rec.records),
+                accept_calls=rec.accept_calls, rejected=rec.accept_rejected, fallback=fallback,
+                not_windmill=int((~surf.windmill).sum()), not_converged=int((~surf.converged).sum()))
+
+
+def recheck(model, records, k: int, seed: int = 1):
+    """Re-solve ``k`` random surface points with the full float bracketing; max |Δφ| (rad)."""
+    from rotoropt import reference
+
+    rng = np.random.default_rng(seed)
+    pick = rng.choice(len(records), size=min(k, len(records)), replace=False)
+    worst = 0.0
+    region_mismatch = 0
+    for i in pick:
+        U, rpm, pitch, phi, _fb, windmill, _conv = records[i]
+        ref = reference.solve_phi(model.numeric_context(U, rpm * common.RPM, np.radians(pitch)))
+        worst = max(worst, float(np.max(np.abs(ref.phi - phi))))
+        region_mismatch += windmill != bool(np.all(ref.region == reference.WINDMILL))
+    return dict(k=len(pick), max_dphi=worst, region_mismatch=region_mismatch)
+
+
+# ---------------------------------------------------------------------- profiling
+
+
+def profile(fn, *, top: int = 12, label: str = "") -> str:
+    """cProfile ``fn()``; return the functions with the largest own time and their share."""
+    pr = cProfile.Profile()
+    pr.enable()
+    fn()
+    pr.disable()
+    st = pstats.Stats(pr)
+    total = sum(v[2] for v in st.stats.values())  # own time summed = profiled total
+    rows = sorted(st.stats.items(), key=lambda kv: kv[1][2], reverse=True)[:top]
+    out = io.StringIO()
+    out.write(f"  cProfile {label}: {total:.3f} s profiled (own time, share of total)\n")
+    for (file, line, func), (_cc, nc, tt, ct, _callers) in rows:
+        where = f"{Path(file).name}:{line}" if line else file
+        out.write(f"    {100 * tt / total:5.1f} %  {tt:7.3f} s  {nc:7d} calls  "
+                  f"{func} ({where}); cumulative {ct:.3f} s\n")
+    inner = [(k, v) for k, v in st.stats.items()
+             if "rotoropt" in k[0] and not k[2].startswith("<")]
+    inner.sort(key=lambda kv: kv[1][3], reverse=True)
+    out.write("  rotoropt functions by cumulative time (share of the profiled total):\n")
+    for (file, line, func), (_cc, nc, _tt, ct, _callers) in inner[:top]:
+        out.write(f"    {100 * ct / total:5.1f} %  {ct:7.3f} s  {nc:7d} calls  "
+                  f"{func} ({Path(file).name}:{line})\n")
+    return out.getvalue()
+
+
+def casadi_breakdown(model, *, repeats: int = 30, U: float = POINT["U"],
+                     pitch: float = POINT["pitch"]) -> dict:
+    """Median time (s) of each CasADi call one ``solve`` makes, called directly.
+
+    Uses the model's public CasADi functions (``rootfinder``, ``residual_function``,
+    ``check_function`` and, if present, ``outputs_function``); ``solve`` = the whole call.
+    """
+    from rotoropt.bemt import station_state
+
+    rpm = point_rpm(model.rotor_radius, U)
+    om, th = rpm * common.RPM, np.radians(pitch)
+    p = model.parameters(U, om, th)
+    g = model.cold_guess(U, om)
+    phi = np.array(model.rootfinder(g, p)).ravel()
+    iters = model.rootfinder.stats().get("iter_count")
+    neighbour = model.solve(U, rpm, pitch + 1.0).phi_points
+    model.rootfinder(neighbour, p)
+    warm_iters = model.rootfinder.stats().get("iter_count")
+    ctx = model.numeric_context(U, om, th)
+    out = dict(
+        solve=common.median_time(lambda: model.solve(U, rpm, pitch), repeats),
+        newton_cold=common.median_time(lambda: model.rootfinder(g, p), repeats),
+        newton_iters=iters,
+        newton_warm_iters=warm_iters,
+        residual=common.median_time(lambda: model.residual_function(phi, p), repeats),
+        check=common.median_time(lambda: model.check_function(phi, p), repeats),
+        float_state=common.median_time(lambda: station_state(phi, **ctx), repeats),
+    )
+    if hasattr(model, "outputs_function"):
+        out["outputs"] = common.median_time(lambda: model.outputs_function(phi, p), repeats)
+    return out
+
+
+def print_breakdown(n: int, b: dict) -> None:
+    parts = [f"Newton (cold, {b['newton_iters']} it; {b['newton_warm_iters']} it warm) "
+             f"{1e3 * b['newton_cold']:.2f}",
+             f"check_function {1e3 * b['check']:.2f}",
+             f"float residual check {1e3 * b['float_state']:.2f}"]
+    if "outputs" in b:
+        parts.append(f"outputs_function {1e3 * b['outputs']:.2f}")
+    known = b["newton_cold"] + b["check"] + b["float_state"] + b.get("outputs", 0.0)
+    parts.append(f"rest (Python, result assembly) {1e3 * max(b['solve'] - known, 0.0):.2f}")
+    print(f"  N={n:3d}: solve {1e3 * b['solve']:.2f} ms = " + " + ".join(parts)
+          + f" ms; one residual evaluation {1e3 * b['residual']:.3f} ms")
+
+
+# --------------------------------------------------------------------------- main
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--sizes", type=int, nargs="+", default=[17, 50, 100, 200])
+    ap.add_argument("--repeats", type=int, default=15)
+    ap.add_argument("--flat", action="store_true",
+                    help="flat rotor (no precone/tilt/shear, 1 sector) instead of CCBlade's example")
+    ap.add_argument("--no-surface", action="store_true", help="skip the 26 x 36 surfaces")
+    ap.add_argument("--recheck", type=int, default=40,
+                    help="surface points re-solved by float bracketing (default 40)")
+    ap.add_argument("--profile", action="store_true", help="cProfile one point and a small surface")
+    args = ap.parse_args(argv)
+    common.shared("nrel5mw", "blade.csv")
+    example = not args.flat
+    print(f"rotoropt alone, NREL 5-MW, {'CCBlade example settings (4 sectors)' if example else 'flat'}; "
+          f"point U = {POINT['U']} m/s, TSR {POINT['tsr']}, pitch {POINT['pitch']}; "
+          f"surface {ROSCO_TSR.size} x {ROSCO_PITCH.size} at {SURFACE_WIND} m/s")
+    print(f"{'N':>4} {'build s':>8} {'1st ms':>8} {'cold ms':>8} {'warm ms':>8} {'ref ms':>8} "
+          f"{'surface s':>10} {'checked':>8} {'fallback':>8} {'max|dphi|':>10}")
+    for n in args.sizes:
+        model, build = nrel5mw_model(n, example=example)
+        t = time_point(model, repeats=args.repeats)
+        line = (f"{n:4d} {build:8.3f} {1e3 * t['first']:8.1f} {1e3 * t['cold']:8.2f} "
+                f"{1e3 * t['warm']:8.2f} {1e3 * t['reference']:8.2f}")
+        if not args.no_surface:
+            s = time_surface(model)
+            chk = recheck(model, s["recorder"].records, args.recheck)
+            line += (f" {s['time']:10.2f} {s['accept_calls']:4d}/{s['n']:<3d} {s['fallback']:8d} "
+                     f"{chk['max_dphi']:10.1e}")
+        print(line, flush=True)
+    if args.profile:
+        print("\nWhere one operating point's time goes (CasADi calls timed directly):")
+        for n in args.sizes:
+            model, _ = nrel5mw_model(n, example=example)
+            model.solve(POINT["U"], point_rpm(model.rotor_radius), POINT["pitch"])
+            print_breakdown(n, casadi_breakdown(model))
+        n = args.sizes[0]
+        model, _ = nrel5mw_model(n, example=example)
+        rpm = point_rpm(model.rotor_radius)
+        model.solve(POINT["U"], rpm, 0.0)
+        print(profile(lambda: [model.solve(POINT["U"], rpm, 0.0) for _ in range(100)],
+                      label=f"100 cold solves, N={n}"))
+        from rotoropt.operating import surface
+
+        print(profile(lambda: surface(model, ROSCO_TSR[::3], ROSCO_PITCH[::3], SURFACE_WIND),
+                      label=f"surface {ROSCO_TSR[::3].size} x {ROSCO_PITCH[::3].size}, N={n}"))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
