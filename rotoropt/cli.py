@@ -656,7 +656,7 @@ def cmd_surface(args) -> int:
 
 
 def cmd_run(args) -> int:
-    """Run a problem file: a chord/twist design (more kinds plug in by the file's contents)."""
+    """Run a problem file: a design, a schedule or a design+schedule (its ``kind``)."""
     from .design import run_problem
 
     outcome = run_problem(args.problem, args.out, progress=None if args.quiet else _info)
@@ -776,12 +776,18 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--quiet", action="store_true", help="no progress line on stderr")
     p.set_defaults(func=cmd_surface)
 
-    p = sub.add_parser("run", parents=[common], help="run a problem file (design runs)",
-                       description="Solve the problem a TOML file states (turbine, operating "
-                                   "points, design variables, objective, constraints) and write "
-                                   "summary.json, tables, blade files and figures to --out "
-                                   "(default results/NAME). Exit 0 only if the result is optimal "
-                                   "and its re-analysis by the float solver agrees.")
+    p = sub.add_parser("run", parents=[common],
+                       help="run a problem file (design, schedule or design+schedule)",
+                       description="Solve the problem a TOML file states and write summary.json, "
+                                   "tables, blade or schedule files and figures to --out "
+                                   "(default results/NAME). kind = \"design\" (the default): "
+                                   "chord/twist at operating points; kind = \"schedule\": the "
+                                   "optimal rotor-speed and pitch schedule from cut-in to "
+                                   "cut-out with AEP, shadow prices and a ROSCO Cp_Ct_Cq.txt; "
+                                   "kind = \"design+schedule\": chord, twist and schedule for "
+                                   "maximum AEP. Exit 0 only if the result is optimal and its "
+                                   "re-analysis by the float solver agrees (for a schedule: at "
+                                   "every wind speed).")
     p.add_argument("problem", metavar="PROBLEM", help="problem file (.toml)")
     p.add_argument("--out", metavar="DIR", help="output folder (default results/NAME)")
     p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")

@@ -80,9 +80,12 @@ def design_with_schedule(model: BEMTModel, spec: ControlSpec, winds, distributio
     points = []
     for p, w in zip(ref.points, weights):
         V = p.wind
+        lo, hi = om_lo * R / V, om_hi * R / V
+        # IPOPT returns the reference schedule up to its bound tolerance (1e-8) outside them
         points.append(OperatingSpec(
-            wind=V, tsr=p.tsr, pitch_deg=p.pitch_deg, weight=float(w),
-            tsr_bounds=(om_lo * R / V, om_hi * R / V),
+            wind=V, tsr=float(np.clip(p.tsr, lo, hi)),
+            pitch_deg=float(np.clip(p.pitch_deg, spec.pitch_min_deg, spec.pitch_max_deg)),
+            weight=float(w), tsr_bounds=(lo, hi),
             pitch_bounds=(spec.pitch_min_deg, spec.pitch_max_deg)))
     cons = [Constraint("power_max", spec.rated_power / spec.efficiency, name="rated power")]
     if spec.thrust_cap is not None:

@@ -734,7 +734,13 @@ def describe_summary(summary: dict) -> str:
 def run_problem(path_or_problem: str | os.PathLike[str] | Problem,
                 out_dir: str | os.PathLike[str] | None = None, *,
                 progress: Callable[[str], None] | None = None) -> DesignOutcome:
-    """Run a design problem end to end and write its results.
+    """Run a problem end to end and write its results.
+
+    A ``kind = "schedule"`` or ``"design+schedule"`` problem goes to
+    :func:`rotoropt.schedule_run.run_schedule_problem` (which returns a
+    :class:`~rotoropt.schedule_run.ScheduleOutcome` with the same ``status``,
+    ``summary``, ``describe()`` and ``exit_code``); the rest of this docstring is
+    about design problems.
 
     Parameters
     ----------
@@ -762,6 +768,11 @@ def run_problem(path_or_problem: str | os.PathLike[str] | Problem,
     t0 = time.perf_counter()
     problem = path_or_problem if isinstance(path_or_problem, Problem) else \
         load_problem(path_or_problem)
+    if problem.kind != "design":
+        # schedule and design+schedule problems (rotoropt.schedule_run)
+        from .schedule_run import run_schedule_problem
+
+        return run_schedule_problem(problem, out_dir, progress=progress)
     _progress(progress, f"{problem.name}: loading {problem.turbine}")
     rotor, model, refs = _prepare(problem)
     ref_bounds = _resolve_reference_bounds(problem, model, refs)

@@ -193,6 +193,7 @@ class ConstraintReport:
     shadow_price_power: float | None = None
     power_unit: str | None = None
     violation: float = 0.0
+    multiplier: float = 0.0
 
     def as_dict(self) -> dict:
         d = {"name": self.name, "kind": self.kind, "value": self.value, "bound": self.bound,
@@ -587,7 +588,10 @@ class SANDProblem:
             constraints=reports,
         )
         if verdict != "optimal":
-            involved = [r.name for r in reports if r.violation > 1e-6 or r.active]
+            # at, past, or pulling on their bounds (in an infeasible iterate the multipliers
+            # point at the constraints that conflict)
+            involved = [r.name for r in reports
+                        if r.violation > 1e-6 or r.active or r.multiplier > 1e-6]
             what = ("infeasible: IPOPT found no design satisfying the constraints"
                     if verdict == "infeasible" else
                     f"not optimal: IPOPT stopped with {status}; the last iterate is not a result")
@@ -632,16 +636,19 @@ class SANDProblem:
         slack = (gb - g) if h["upper"] else (g - gb)
         i = int(np.argmin(slack))  # the row nearest (or furthest past) its bound
         tol = 1e-6 * max(1.0, abs(gb))
-        active = bool(slack[i] < tol or np.any(np.abs(lam) > 1e-8))
+        # active means at its bound: interior-point multipliers of slack rows are not zero
+        active = bool(slack[i] < tol)
         # moving the bound moves every row: dJ*/d(bound) = Σ λ_i J_ref / scale (sign flips
         # for a lower bound); prices mean nothing unless IPOPT converged
-        price = float(np.sum(np.abs(lam)) * J_ref / h["scale"]) * (1.0 if h["upper"] else -1.0)
+        near = slack < tol
+        price = float(np.sum(np.abs(lam[near])) * J_ref / h["scale"]) * (1.0 if h["upper"] else -1.0)
         if not active or not optimal:
             price = 0.0
         rep = ConstraintReport(
             name=h["label"], kind=h["constraint"].kind, value=float(expr[i]),
             bound=float(h["bound"]), active=active, shadow_price=price,
-            unit=f"{J_unit} per {h['unit']}", violation=float(max(0.0, -slack[i]) * h["scale"]))
+            unit=f"{J_unit} per {h['unit']}", violation=float(max(0.0, -slack[i]) * h["scale"]),
+            multiplier=float(np.max(np.abs(lam))) if lam.size else 0.0)
         if J_unit == "CP":
             rep.shadow_price_power = price * self._cp_to_power
             rep.power_unit = f"W of power per {h['unit']}"

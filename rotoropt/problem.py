@@ -1,4 +1,4 @@
-"""Design problem files: a TOML file that states one chord/twist design run.
+"""Problem files: a TOML file that states one design, schedule or design+schedule run.
 
 :func:`load_problem` reads and checks the whole file before anything is solved:
 an unknown key (at any level), a value of the wrong type or unit, or an
@@ -78,6 +78,78 @@ Format
     [output]                        # optional
     figures = true
 
+Schedule problems
+-----------------
+``kind = "schedule"`` states an operating schedule of the turbine's blade (rotor speed
+and pitch at every wind speed, :mod:`rotoropt.schedule`), ``kind = "design+schedule"``
+chord/twist and that schedule in one NLP maximising the AEP (:mod:`rotoropt.codesign`).
+Both are run by :mod:`rotoropt.schedule_run`. ``name``, ``description``, ``turbine``,
+``n_stations``, ``[model]``, ``[polars]`` and ``[output]`` are as above; ``[[points]]``
+and ``[objective]`` are refused (the objective is the AEP), ``[design]`` and
+``[[constraints]]`` belong to design+schedule only.
+
+.. code-block:: toml
+
+    kind = "schedule"               # or "design+schedule"
+
+    [control]                       # required
+    from_turbine = true             # rated power, rotor-speed limits (min_rotor_speed,
+                                    # rated_rotor_speed), fine pitch and max_pitch_limit of
+                                    # the windIO control section, cut-in/out of the assembly;
+                                    # keys given here win over the file's
+    rated_power = 15.0e6            # W (required without from_turbine); electrical if
+    efficiency = 1.0                # efficiency < 1: P_aero x efficiency <= rated_power
+    rpm_min = 5.0                   # rpm (required without from_turbine)
+    rpm_max = 7.56                  # rpm (required without from_turbine)
+    max_tip_speed = 95.0            # m/s, optional
+    cut_in = 3.0                    # m/s (default 3, or the turbine file's)
+    cut_out = 25.0                  # m/s (default 25, or the turbine file's)
+    pitch_min_deg = 0.0             # deg (default -5, or the fine pitch)
+    pitch_max_deg = 45.0            # deg (default 45, or max_pitch_limit)
+    branch = "feather"              # feather | stall (stall: continuation mode only)
+    thrust_cap = 1.6e6              # N, or instead:
+    # peak_shaving = 0.8            # cap = fraction x the unconstrained schedule's peak
+                                    # thrust (design+schedule: the reference blade's)
+    a_max = 0.5                     # a <= a_max at every station; false: no bound
+
+    [wind]                          # optional: start..stop by step (default cut-in to
+    start = 3.0                     # cut-out by 0.5 m/s; stop - start a whole number of
+    stop = 25.0                     # steps), or a list:
+    step = 0.5
+    # speeds = [3.0, 4.0, 6.0, ...] # m/s, strictly increasing, within cut-in..cut-out
+
+    [energy]                        # the AEP's wind-speed distribution; default: the IEC
+    distribution = "weibull"        # class of the turbine file. weibull (k, and A or mean)
+    k = 2.0                         # | rayleigh (mean), or instead
+    mean = 9.0                      # m/s
+    # iec_class = "I"               # I | II | III | IV (Rayleigh, mean 0.2 V_ref)
+    availability = 1.0              # in [0, 1]
+    losses = 0.0                    # in [0, 1)
+
+    [schedule]                      # kind = "schedule" only
+    mode = "continuation"           # continuation: one NLP per wind speed, warm-started
+                                    # | joint: one NLP over all wind speeds
+
+    [surface]                       # the C_P/C_T/C_Q grid of Cp_Ct_Cq.txt and cp_surface.png
+    enabled = true
+    wind = 8.0                      # m/s
+    tsr_range = [2.0, 14.5, 0.5]    # [start, stop, step] (default), or tsr = [list]
+    pitch_range = [-5.0, 30.0, 1.0] # deg (default), or pitch_deg = [list]
+
+    [solver]                        # optional: max_iter, tol (schedule: 300, 1e-10;
+    max_iter = 300                  # design+schedule: 500, 1e-9 and print_level)
+
+A design+schedule problem's ``[design]`` is that of a design problem, except that the
+root twist is held by default (pitch and twist share a gauge) and a free twist with
+``freeze_root_twist = false`` is refused. Its ``[[constraints]]`` take no ``point``
+(load constraints hold at every wind speed) and are of the kinds
+:data:`CODESIGN_CONSTRAINT_KINDS`; ``bound_fraction_of_reference`` works for
+max_chord, min_chord (the reference blade's chord) and root_flap_moment (the
+reference blade's largest root flap moment on its own optimal schedule).
+
+Limits that depend on the turbine file (``from_turbine``) are checked when the run
+loads it, still before any solve, with errors naming the problem file and the key.
+
 **Units of the bounds**: thrust N, ct -, root_flap_moment N m, power_min W (a lower
 bound), power_max W, max_chord / min_chord m, chord_slope m per m of span, twist_slope
 deg per m, stall_margin deg (α ≤ α_stall − margin at the lifting stations),
@@ -128,7 +200,12 @@ else:  # pragma: no cover - Python 3.10 uses the tomli backport (pyproject depen
     import tomli as tomllib
 
 __all__ = [
+    "KINDS",
     "PER_STATION",
+    "ControlInput",
+    "EnergySpec",
+    "SurfaceSpec",
+    "WindSpec",
     "ConstraintSpec",
     "ModelSpec",
     "Problem",
@@ -140,8 +217,41 @@ __all__ = [
 #: which :class:`~rotoropt.nlp.DesignVariables` turns into one variable per station.
 PER_STATION = 1_000_000
 
-_TOP_KEYS = ("name", "description", "turbine", "n_stations", "model", "polars", "points",
-             "design", "objective", "constraints", "solver", "output")
+KINDS = ("design", "schedule", "design+schedule")
+_COMMON_KEYS = ("name", "description", "kind", "turbine", "n_stations", "model", "polars",
+                "solver", "output")
+_TOP_KEYS = _COMMON_KEYS + ("points", "design", "objective", "constraints")
+_SCHEDULE_TOP_KEYS = _COMMON_KEYS + ("control", "wind", "energy", "schedule", "surface")
+_CODESIGN_TOP_KEYS = _COMMON_KEYS + ("control", "wind", "energy", "surface", "design",
+                                     "constraints")
+#: The top-level keys of each problem kind.
+KIND_KEYS = {"design": _TOP_KEYS, "schedule": _SCHEDULE_TOP_KEYS,
+             "design+schedule": _CODESIGN_TOP_KEYS}
+_CONTROL_KEYS = ("from_turbine", "rated_power", "efficiency", "rpm_min", "rpm_max",
+                 "max_tip_speed", "cut_in", "cut_out", "pitch_min_deg", "pitch_max_deg",
+                 "branch", "thrust_cap", "peak_shaving", "a_max")
+_WIND_KEYS = ("start", "stop", "step", "speeds")
+_ENERGY_KEYS = ("distribution", "k", "A", "mean", "iec_class", "availability", "losses")
+_SCHEDULE_KEYS = ("mode",)
+_SURFACE_KEYS = ("enabled", "wind", "tsr", "tsr_range", "pitch_deg", "pitch_range")
+_SCHEDULE_SOLVER_KEYS = ("max_iter", "tol")
+_CODESIGN_SOLVER_KEYS = ("max_iter", "tol", "print_level")
+SCHEDULE_MODES = ("continuation", "joint")
+DISTRIBUTIONS = ("weibull", "rayleigh")
+BRANCHES = ("feather", "stall")
+#: Constraint kinds a design+schedule problem accepts; each applies at every wind speed
+#: (loads) or to the blade.
+CODESIGN_CONSTRAINT_KINDS = ("max_chord", "min_chord", "chord_monotonic", "chord_slope",
+                             "twist_slope", "solidity_max", "solidity_min", "stall_margin",
+                             "max_induction", "root_flap_moment")
+#: ... and those of them that take ``bound_fraction_of_reference`` (root_flap_moment: of the
+#: reference blade's largest root flap moment on its own optimal schedule).
+CODESIGN_REFERENCE_KINDS = ("max_chord", "min_chord", "root_flap_moment")
+#: Defaults of the schedule tables (the surface: TSR 2..14.5 step 0.5, pitch -5..30 step 1).
+DEFAULT_WIND_STEP = 0.5
+DEFAULT_SURFACE_WIND = 8.0
+DEFAULT_TSR_RANGE = (2.0, 14.5, 0.5)
+DEFAULT_PITCH_RANGE = (-5.0, 30.0, 1.0)
 _MODEL_KEYS = ("loss", "hub_loss", "momentum", "heavy_loading", "a_c", "drag_in_induction",
                "precone_closure", "wake_rotation", "cascade", "tilt", "shear", "precurve",
                "n_sectors", "yaw_deg", "shear_exponent", "rho")
@@ -284,6 +394,15 @@ class Problem:
     n_stations: int | None = None
     turbine_path: str | None = None
     point_names: tuple[str, ...] = ()
+    #: ``design`` (chord/twist at operating points), ``schedule`` (Ω(V), θ(V) of the
+    #: given blade) or ``design+schedule`` (chord/twist and the schedule, maximum AEP).
+    kind: str = "design"
+    control: ControlInput | None = None
+    wind: WindSpec | None = None
+    energy: EnergySpec | None = None
+    #: ``continuation`` (one NLP per wind speed, warm-started) or ``joint`` (one NLP).
+    schedule_mode: str = "continuation"
+    surface: SurfaceSpec | None = None
 
     # ------------------------------------------------------------------ helpers
     @property
@@ -303,6 +422,196 @@ class Problem:
         """The operating points of each design: all together, or one design per point."""
         n = len(self.points)
         return [[k] for k in range(n)] if self.each_point else [list(range(n))]
+
+
+def _grid(start: float, stop: float, step: float) -> np.ndarray:
+    """start, start + step, ..., stop; None if (stop - start) is not a whole number of steps."""
+    n = (stop - start) / step
+    k = round(n)
+    if abs(n - k) > 1e-9 * max(1.0, abs(n)):
+        return None
+    return start + step * np.arange(k + 1)
+
+
+@dataclass(frozen=True)
+class ControlInput:
+    """The ``[control]`` table as given: ``from_turbine`` and the keys the file sets.
+
+    :meth:`spec` resolves it against the turbine file (its windIO ``control``
+    section and the assembly's cut-in and cut-out) into a
+    :class:`~rotoropt.schedule.ControlSpec`; keys given in the problem file win over
+    the turbine file's values. ``a_max = false`` is stored as ``None``.
+    """
+
+    from_turbine: bool = False
+    values: tuple[tuple[str, Any], ...] = ()
+
+    def given(self) -> dict:
+        return dict(self.values)
+
+    def turbine_values(self, info: Mapping | None, source: str) -> dict:
+        """rated_power, rpm_min, rpm_max, pitch limits, cut_in, cut_out of the turbine file."""
+        info = info if isinstance(info, Mapping) else {}
+        control = info.get("control")
+        if not isinstance(control, Mapping):
+            raise InputError("from_turbine = true, but the turbine file has no windIO control "
+                             "section; give rated_power, rpm_min and rpm_max", source=source,
+                             field="control.from_turbine", value=True)
+        out = {}
+        for key, name in (("rated_power", "rated_power"), ("rpm_min", "min_rotor_speed"),
+                          ("rpm_max", "rated_rotor_speed"), ("pitch_min_deg", "fine_pitch"),
+                          ("pitch_max_deg", "max_pitch_limit")):
+            if name in control:
+                out[key] = float(control[name])
+        for key, name in (("cut_in", "cut_in_wind_speed"), ("cut_out", "cut_out_wind_speed")):
+            if info.get(name) is not None:
+                out[key] = float(info[name])
+        missing = [k for k in ("rated_power", "rpm_min", "rpm_max") if k not in out
+                   and k not in self.given()]
+        if missing:
+            raise InputError(f"from_turbine = true, but the turbine file's control section "
+                             f"lacks {', '.join(missing)}; give them in [control]",
+                             source=source, field=f"control.{missing[0]}")
+        return out
+
+    def resolve(self, info: Mapping | None, source: str) -> tuple[dict, dict]:
+        """(ControlSpec keywords, where each came from: problem file, turbine file, default)."""
+        base = self.turbine_values(info, source) if self.from_turbine else {}
+        kw = dict(base)
+        origin = {k: "turbine file" for k in base}
+        for k, v in self.values:
+            kw[k] = v
+            origin[k] = "problem file"
+        for k in ("rated_power", "rpm_min", "rpm_max"):
+            if k not in kw:  # pragma: no cover - the reader requires them without from_turbine
+                raise InputError("missing key", source=source, field=f"control.{k}")
+        return kw, origin
+
+    def spec(self, info: Mapping | None, source: str):
+        """The :class:`~rotoropt.schedule.ControlSpec`; errors name the problem file."""
+        from .schedule import ControlSpec
+
+        kw, _ = self.resolve(info, source)
+        try:
+            return ControlSpec(**kw)
+        except InputError as exc:
+            field_ = exc.field or "control"
+            # ControlSpec names pairs ('control.rpm_min/rpm_max'): name the one key of the
+            # pair the problem file set, else the first
+            if "/" in field_:
+                head, pair = field_.rsplit(".", 1)
+                keys = pair.split("/")
+                given = [k for k in keys if k in self.given()]
+                field_ = f"{head}.{given[0] if len(given) == 1 else keys[0]}"
+            where = " (values from the turbine file and the problem file)" \
+                if self.from_turbine else ""
+            raise InputError(exc.message + where, source=source, field=field_,
+                             value=exc.value) from None
+
+
+@dataclass(frozen=True)
+class WindSpec:
+    """The ``[wind]`` table: ``speeds``, or ``start``/``stop``/``step`` (default cut-in to
+    cut-out by 0.5 m/s)."""
+
+    start: float | None = None
+    stop: float | None = None
+    step: float = DEFAULT_WIND_STEP
+    speeds: tuple[float, ...] | None = None
+
+    def grid(self, cut_in: float, cut_out: float, source: str) -> np.ndarray:
+        """The wind speeds (m/s); every one within [cut_in, cut_out]."""
+        if self.speeds is not None:
+            V = np.array(self.speeds, float)
+            key = "wind.speeds"
+            lo_key = hi_key = key
+        else:
+            start = cut_in if self.start is None else self.start
+            stop = cut_out if self.stop is None else self.stop
+            lo_key, hi_key = "wind.start", "wind.stop"
+            if not start < stop:
+                raise InputError(f"start ({start:g} m/s) must be below stop ({stop:g} m/s)"
+                                 + ("" if self.start is not None and self.stop is not None
+                                    else " (a missing start/stop is the cut-in/cut-out)"),
+                                 source=source, field="wind.stop" if self.stop is not None
+                                 else "wind.start", value=stop)
+            V = _grid(start, stop, self.step)
+            if V is None:
+                raise InputError(f"stop - start = {stop - start:g} m/s is not a whole number of "
+                                 f"steps of {self.step:g} m/s", source=source, field="wind.step",
+                                 value=self.step)
+        tol = 1e-9
+        if V[0] < cut_in - tol:
+            raise InputError(f"wind speed {V[0]:g} m/s is below the cut-in {cut_in:g} m/s",
+                             source=source, field=lo_key, value=float(V[0]))
+        if V[-1] > cut_out + tol:
+            raise InputError(f"wind speed {V[-1]:g} m/s is above the cut-out {cut_out:g} m/s",
+                             source=source, field=hi_key, value=float(V[-1]))
+        return V
+
+
+@dataclass(frozen=True)
+class EnergySpec:
+    """The ``[energy]`` table: the wind-speed distribution of the AEP and the loss factors.
+
+    ``distribution`` is ``weibull`` (``k`` and ``A`` or ``mean``), ``rayleigh``
+    (``mean``), ``iec`` (``iec_class``) or ``turbine`` (the IEC class of the turbine
+    file, the default when the table names none).
+    """
+
+    distribution: str = "turbine"
+    k: float | None = None
+    A: float | None = None
+    mean: float | None = None
+    iec_class: str | None = None
+    availability: float = 1.0
+    losses: float = 0.0
+
+    def build(self, info: Mapping | None = None, source: str = "<problem>"):
+        """The distribution object of :mod:`rotoropt.aep`."""
+        from . import aep
+
+        if self.distribution == "weibull":
+            return (aep.Weibull(self.k, self.A) if self.A is not None
+                    else aep.Weibull.from_mean(self.k, self.mean))
+        if self.distribution == "rayleigh":
+            return aep.Rayleigh(self.mean)
+        if self.distribution == "iec":
+            return aep.iec_class(self.iec_class, self.mean)
+        cls = info.get("turbine_class") if isinstance(info, Mapping) else None
+        if not cls:
+            raise InputError("no wind-speed distribution: give [energy] distribution or "
+                             "iec_class (the turbine file has no IEC class to default to)",
+                             source=source, field="energy.distribution")
+        try:
+            return aep.iec_class(str(cls))
+        except InputError as exc:
+            raise InputError(f"the turbine file's IEC class: {exc.message}", source=source,
+                             field="energy.iec_class", value=cls) from None
+
+    def describe(self, info: Mapping | None = None) -> dict:
+        d = self.build(info)
+        out = {"kind": self.distribution, "shape_k": d.k, "scale_A_m_s": d.A,
+               "mean_m_s": d.mean, "availability": self.availability, "losses": self.losses}
+        if self.distribution in ("iec", "turbine"):
+            out["iec_class"] = self.iec_class if self.distribution == "iec" else \
+                str(info.get("turbine_class"))
+            out["text"] = f"IEC class {out['iec_class']}: Rayleigh, mean {d.mean:g} m/s"
+        elif self.distribution == "rayleigh":
+            out["text"] = f"Rayleigh, mean {d.mean:g} m/s"
+        else:
+            out["text"] = f"Weibull k = {d.k:g}, A = {d.A:.4g} m/s (mean {d.mean:.4g} m/s)"
+        return out
+
+
+@dataclass(frozen=True)
+class SurfaceSpec:
+    """The ``[surface]`` table: the C_P/C_T/C_Q grid of ``Cp_Ct_Cq.txt`` and the contour."""
+
+    enabled: bool = True
+    wind: float = DEFAULT_SURFACE_WIND
+    tsr: tuple[float, ...] = tuple(_grid(*DEFAULT_TSR_RANGE).tolist())
+    pitch_deg: tuple[float, ...] = tuple(_grid(*DEFAULT_PITCH_RANGE).tolist())
 
 
 # --------------------------------------------------------------------------- reader
@@ -476,6 +785,283 @@ def _control_points(rd: _Reader, table: Mapping, key: str, default: int) -> int:
         raise rd.error("control points must be 0 (frozen) or >= 4 (a cubic B-spline)", where,
                        value)
     return value
+
+
+def _read_control(rd: _Reader, doc: Mapping) -> ControlInput:
+    if "control" not in doc:
+        raise rd.error("missing table [control] (from_turbine = true, or rated_power, rpm_min "
+                       "and rpm_max)", "control")
+    t = rd.table(doc, "control")
+    rd.check_keys(t, _CONTROL_KEYS, "control")
+    pre = "control"
+    from_turbine = rd.boolean(t, "from_turbine", pre, False)
+    values: dict[str, Any] = {}
+    checks = {
+        "rated_power": (lambda v: v > 0, "rated power must be > 0 W"),
+        "efficiency": (lambda v: 0 < v <= 1, "efficiency must lie in (0, 1]"),
+        "rpm_min": (lambda v: v >= 0, "rotor speed must be >= 0 rpm"),
+        "rpm_max": (lambda v: v > 0, "rotor speed must be > 0 rpm"),
+        "max_tip_speed": (lambda v: v > 0, "tip speed must be > 0 m/s"),
+        "cut_in": (lambda v: v > 0, "cut-in must be > 0 m/s"),
+        "cut_out": (lambda v: v > 0, "cut-out must be > 0 m/s"),
+        "pitch_min_deg": (lambda v: abs(v) <= 90, "pitch must lie within ±90 deg"),
+        "pitch_max_deg": (lambda v: abs(v) <= 90, "pitch must lie within ±90 deg"),
+        "thrust_cap": (lambda v: v > 0, "thrust cap must be > 0 N"),
+        "peak_shaving": (lambda v: 0 < v <= 1,
+                         "peak_shaving is the cap as a fraction of the unconstrained peak "
+                         "thrust, in (0, 1]"),
+    }
+    for key, (ok, msg) in checks.items():
+        v = rd.number(t, key, pre)
+        if v is not None:
+            if not ok(v):
+                raise rd.error(msg, f"{pre}.{key}", v)
+            values[key] = v
+    if "branch" in t:
+        values["branch"] = rd.string(t, "branch", pre, choices=BRANCHES)
+    if "a_max" in t:
+        if t["a_max"] is False:
+            values["a_max"] = None
+        else:
+            a_max = rd.number(t, "a_max", pre)
+            if not 0.0 < a_max <= 1.0:
+                raise rd.error("a_max must lie in (0, 1] (or false to switch it off)",
+                               f"{pre}.a_max", a_max)
+            values["a_max"] = a_max
+    if not from_turbine:
+        for key in ("rated_power", "rpm_min", "rpm_max"):
+            if key not in values:
+                raise rd.error("missing key (or from_turbine = true to take the turbine "
+                               "file's control section)", f"{pre}.{key}")
+    for lo, hi, strict in (("rpm_min", "rpm_max", False), ("cut_in", "cut_out", True),
+                           ("pitch_min_deg", "pitch_max_deg", True)):
+        if lo in values and hi in values:
+            bad = values[lo] >= values[hi] if strict else values[lo] > values[hi]
+            if bad:
+                raise rd.error(f"{lo} = {values[lo]:g} must be {'below' if strict else 'at most'}"
+                               f" {hi} = {values[hi]:g}", f"{pre}.{hi}", values[hi])
+    if "thrust_cap" in values and "peak_shaving" in values:
+        raise rd.error("give thrust_cap (N) or peak_shaving (a fraction of the unconstrained "
+                       "peak thrust), not both", f"{pre}.peak_shaving", values["peak_shaving"])
+    ctl = ControlInput(from_turbine=from_turbine, values=tuple(values.items()))
+    if not from_turbine:
+        ctl.spec(None, rd.source)  # every combination with the defaults, checked now
+    return ctl
+
+
+def _read_numbers(rd: _Reader, table: Mapping, key: str, prefix: str) -> tuple[float, ...]:
+    where = rd.where(prefix, key)
+    value = table[key]
+    if not isinstance(value, list) or any(isinstance(v, bool) or not isinstance(v, (int, float))
+                                          for v in value):
+        raise rd.error("must be a list of numbers", where, value)
+    out = np.array(value, float)
+    if not np.all(np.isfinite(out)):
+        raise rd.error("must be finite numbers", where, value)
+    if out.size < 2:
+        raise rd.error("needs at least two values", where, value)
+    bad = np.flatnonzero(np.diff(out) <= 0)
+    if bad.size:
+        i = int(bad[0])
+        raise rd.error(f"must be strictly increasing (entries {i} and {i + 1}: {out[i]:g}, "
+                       f"{out[i + 1]:g})", where, value)
+    return tuple(out.tolist())
+
+
+def _read_range(rd: _Reader, table: Mapping, key: str, prefix: str) -> tuple[float, ...]:
+    """``[start, stop, step]`` → the grid start..stop (both included)."""
+    where = rd.where(prefix, key)
+    value = table[key]
+    if not isinstance(value, list) or len(value) != 3 or any(
+            isinstance(v, bool) or not isinstance(v, (int, float)) for v in value):
+        raise rd.error("must be [start, stop, step]", where, value)
+    start, stop, step = (float(v) for v in value)
+    if not all(np.isfinite((start, stop, step))):
+        raise rd.error("must be finite numbers", where, value)
+    if not step > 0:
+        raise rd.error("the step must be > 0", where, value)
+    if not start < stop:
+        raise rd.error("need start < stop", where, value)
+    g = _grid(start, stop, step)
+    if g is None:
+        raise rd.error("stop - start is not a whole number of steps", where, value)
+    return tuple(g.tolist())
+
+
+def _read_wind(rd: _Reader, doc: Mapping, control: ControlInput) -> WindSpec:
+    t = rd.table(doc, "wind")
+    rd.check_keys(t, _WIND_KEYS, "wind")
+    if "speeds" in t:
+        other = [k for k in ("start", "stop", "step") if k in t]
+        if other:
+            raise rd.error("give speeds or start/stop/step, not both", f"wind.{other[0]}")
+        speeds = _read_numbers(rd, t, "speeds", "wind")
+        if speeds[0] <= 0:
+            raise rd.error("wind speeds must be > 0 m/s", "wind.speeds", speeds[0])
+        w = WindSpec(speeds=speeds)
+    else:
+        start = rd.number(t, "start", "wind")
+        stop = rd.number(t, "stop", "wind")
+        step = rd.number(t, "step", "wind", DEFAULT_WIND_STEP)
+        rd.positive(start, "wind.start", "wind speed must be > 0 m/s")
+        rd.positive(stop, "wind.stop", "wind speed must be > 0 m/s")
+        rd.positive(step, "wind.step", "the step must be > 0 m/s")
+        if start is not None and stop is not None and not start < stop:
+            raise rd.error(f"stop must be above start ({start:g} m/s)", "wind.stop", stop)
+        w = WindSpec(start=start, stop=stop, step=step)
+    if not control.from_turbine:
+        spec = control.spec(None, rd.source)
+        w.grid(spec.cut_in, spec.cut_out, rd.source)
+    return w
+
+
+def _read_energy(rd: _Reader, doc: Mapping) -> EnergySpec:
+    from . import aep
+
+    t = rd.table(doc, "energy")
+    rd.check_keys(t, _ENERGY_KEYS, "energy")
+    pre = "energy"
+    dist = rd.string(t, "distribution", pre, None, DISTRIBUTIONS)
+    iec = rd.string(t, "iec_class", pre)
+    k = rd.number(t, "k", pre)
+    A = rd.number(t, "A", pre)
+    mean = rd.number(t, "mean", pre)
+    for key, v in (("k", k), ("A", A), ("mean", mean)):
+        rd.positive(v, f"{pre}.{key}", f"{key} must be > 0")
+    availability = rd.number(t, "availability", pre, 1.0)
+    if not 0.0 <= availability <= 1.0:
+        raise rd.error("availability must lie in [0, 1]", f"{pre}.availability", availability)
+    losses = rd.number(t, "losses", pre, 0.0)
+    if not 0.0 <= losses < 1.0:
+        raise rd.error("losses must lie in [0, 1)", f"{pre}.losses", losses)
+    if dist is not None and iec is not None:
+        raise rd.error("give distribution or iec_class, not both", f"{pre}.iec_class", iec)
+    if dist == "weibull":
+        if k is None:
+            raise rd.error("a Weibull distribution needs the shape factor k", f"{pre}.k")
+        if (A is None) == (mean is None):
+            raise rd.error("a Weibull distribution needs the scale factor A or the mean wind "
+                           "speed (one of them)", f"{pre}.mean" if A is not None else f"{pre}.A")
+        kind = "weibull"
+    elif dist == "rayleigh":
+        for key, v in (("k", k), ("A", A)):
+            if v is not None:
+                raise rd.error("a Rayleigh distribution takes the mean only (it is the Weibull "
+                               "with k = 2)", f"{pre}.{key}", v)
+        if mean is None:
+            raise rd.error("a Rayleigh distribution needs the mean wind speed", f"{pre}.mean")
+        kind = "rayleigh"
+    elif iec is not None:
+        for key, v in (("k", k), ("A", A)):
+            if v is not None:
+                raise rd.error("an IEC class fixes the distribution (Rayleigh)", f"{pre}.{key}", v)
+        try:
+            aep.iec_class(iec, mean)
+        except InputError as exc:
+            key = "mean" if exc.field == "mean" else "iec_class"
+            raise rd.error(exc.message, f"{pre}.{key}", exc.value) from None
+        kind = "iec"
+    else:
+        given = [key for key, v in (("k", k), ("A", A), ("mean", mean)) if v is not None]
+        if given:
+            raise rd.error("name the distribution (weibull or rayleigh) these parameters "
+                           "belong to", f"{pre}.distribution")
+        kind = "turbine"
+    e = EnergySpec(distribution=kind, k=k, A=A, mean=mean, iec_class=iec,
+                   availability=availability, losses=losses)
+    if kind != "turbine":
+        try:
+            e.build()
+        except InputError as exc:
+            raise rd.error(exc.message, f"{pre}.{exc.field or 'distribution'}",
+                           exc.value) from None
+    return e
+
+
+def _read_surface(rd: _Reader, doc: Mapping) -> SurfaceSpec:
+    t = rd.table(doc, "surface")
+    rd.check_keys(t, _SURFACE_KEYS, "surface")
+    d = SurfaceSpec()
+    enabled = rd.boolean(t, "enabled", "surface", True)
+    wind = rd.number(t, "wind", "surface", d.wind)
+    rd.positive(wind, "surface.wind", "wind speed must be > 0 m/s")
+    grids = {}
+    for list_key, range_key, default in (("tsr", "tsr_range", d.tsr),
+                                         ("pitch_deg", "pitch_range", d.pitch_deg)):
+        if list_key in t and range_key in t:
+            raise rd.error(f"give {list_key} or {range_key}, not both", f"surface.{range_key}")
+        if list_key in t:
+            g, key = _read_numbers(rd, t, list_key, "surface"), list_key
+        elif range_key in t:
+            g, key = _read_range(rd, t, range_key, "surface"), range_key
+        else:
+            g, key = default, list_key
+        where = f"surface.{key}"
+        if list_key == "tsr" and g[0] <= 0:
+            raise rd.error("tip-speed ratios must be > 0", where, g[0])
+        if list_key == "pitch_deg" and (g[0] < -90 or g[-1] > 90):
+            raise rd.error("pitch must lie within ±90 deg", where, [g[0], g[-1]])
+        # the ROSCO file keeps four significant digits of each grid value
+        written = [float(f"{v:0.4}") for v in g]
+        if np.any(np.diff(written) <= 0):
+            raise rd.error("values that agree to four significant digits (the ROSCO file "
+                           "keeps four)", where, list(g))
+        grids[list_key] = tuple(g)
+    return SurfaceSpec(enabled=enabled, wind=wind, tsr=grids["tsr"], pitch_deg=grids["pitch_deg"])
+
+
+def _read_schedule_solver(rd: _Reader, doc: Mapping, kind: str) -> SolverSettings:
+    s = rd.table(doc, "solver")
+    keys = _SCHEDULE_SOLVER_KEYS if kind == "schedule" else _CODESIGN_SOLVER_KEYS
+    for key in s:
+        if key in ("a_max", "tie_break"):
+            why = ("a_max is a control limit here: [control] a_max" if key == "a_max" else
+                   "the schedule's tie-break is fixed (rotoropt.schedule.TIE_BREAK)")
+            raise rd.error(f"not a [solver] key of a {kind} problem: {why}", f"solver.{key}")
+    rd.check_keys(s, keys, "solver")
+    # the schedule optimiser's defaults (rotoropt.schedule.ScheduleOptimizer) or the
+    # design NLP's
+    d = SolverSettings(max_iter=300, tol=1e-10) if kind == "schedule" else SolverSettings()
+    max_iter = rd.integer(s, "max_iter", "solver", d.max_iter)
+    if max_iter < 1:
+        raise rd.error("max_iter must be >= 1", "solver.max_iter", max_iter)
+    tol = rd.number(s, "tol", "solver", d.tol)
+    rd.positive(tol, "solver.tol", "tol must be > 0")
+    print_level = rd.integer(s, "print_level", "solver", d.print_level)
+    if not 0 <= print_level <= 12:
+        raise rd.error("print_level must lie in 0..12", "solver.print_level", print_level)
+    return SolverSettings(max_iter=max_iter, tol=tol, print_level=print_level)
+
+
+def _read_codesign_constraints(rd: _Reader, doc: Mapping,
+                               design: DesignVariables) -> list[ConstraintSpec]:
+    """[[constraints]] of a design+schedule problem: blade properties and loads at every
+    wind speed."""
+    for i, t in enumerate(rd.tables(doc, "constraints")):
+        pre = f"constraints[{i}]"
+        if "point" in t:
+            raise rd.error("a design+schedule problem has no operating points: its load "
+                           "constraints hold at every wind speed; remove 'point'",
+                           f"{pre}.point", t["point"])
+        kind = t.get("kind")
+        if isinstance(kind, str) and kind in CONSTRAINT_KINDS and \
+                kind not in CODESIGN_CONSTRAINT_KINDS:
+            hint = {"thrust": "use [control] thrust_cap or peak_shaving",
+                    "tip_speed": "use [control] max_tip_speed",
+                    "power_max": "the rated power is [control] rated_power",
+                    "pitch_monotonic": "the regulation branch is [control] branch"}.get(
+                        kind, "the schedule sets it")
+            raise rd.error(f"not a constraint of a design+schedule problem ({hint}); known: "
+                           f"{', '.join(CODESIGN_CONSTRAINT_KINDS)}", f"{pre}.kind", kind)
+        if "bound_fraction_of_unconstrained" in t:
+            raise rd.error("bound_fraction_of_unconstrained is for design problems",
+                           f"{pre}.bound_fraction_of_unconstrained")
+        if "bound_fraction_of_reference" in t and kind in CODESIGN_CONSTRAINT_KINDS and \
+                kind not in CODESIGN_REFERENCE_KINDS:
+            raise rd.error(f"bound_fraction_of_reference is available for "
+                           f"{', '.join(CODESIGN_REFERENCE_KINDS)}, not {kind}",
+                           f"{pre}.bound_fraction_of_reference")
+    return _read_constraints(rd, doc, 1, design, False)
 
 
 def _read_design(rd: _Reader, doc: Mapping) -> DesignVariables:
@@ -656,7 +1242,17 @@ def problem_from_dict(doc: Mapping, *, source: str = "<problem>", folder: str | 
     rd = _Reader(source)
     if not isinstance(doc, Mapping):
         raise rd.error("a problem must be a table", "", doc)
-    rd.check_keys(doc, _TOP_KEYS, "")
+    kind = rd.string(doc, "kind", "", "design", KINDS)
+    known = KIND_KEYS[kind]
+    for key in doc:
+        if key not in known:
+            others = [k for k in KINDS if key in KIND_KEYS[k]]
+            if others:
+                raise rd.error(f"[{key}] is not part of a kind = \"{kind}\" problem (it belongs "
+                               f"to kind = {' or '.join(repr(k) for k in others)})", key)
+    rd.check_keys(doc, known, "")
+    if kind != "design":
+        return _schedule_problem(rd, doc, kind, folder, default_name)
     name = rd.string(doc, "name", "", default_name)
     if not _NAME.fullmatch(name):
         raise rd.error("a problem name may hold letters, digits, '_', '-' and '.' only (it "
@@ -735,6 +1331,69 @@ def problem_from_dict(doc: Mapping, *, source: str = "<problem>", folder: str | 
         model=model, polars=tuple(polars.items()), each_point=each_point, figures=figures,
         description=description, n_stations=n_stations, turbine_path=turbine_path,
         point_names=tuple(point_names),
+    )
+
+
+def _schedule_problem(rd: _Reader, doc: Mapping, kind: str, folder, default_name: str) -> Problem:
+    """The checked schedule or design+schedule problem."""
+    name = rd.string(doc, "name", "", default_name)
+    if not _NAME.fullmatch(name):
+        raise rd.error("a problem name may hold letters, digits, '_', '-' and '.' only (it "
+                       "names the results folder)", "name", name)
+    description = rd.string(doc, "description", "", "")
+    if "turbine" not in doc:
+        raise rd.error("missing key (a bundled turbine name or a turbine file)", "turbine")
+    turbine = rd.string(doc, "turbine", "")
+    n_stations = rd.integer(doc, "n_stations", "")
+    if n_stations is not None and n_stations < 3:
+        raise rd.error("n_stations must be >= 3", "n_stations", n_stations)
+    model = _read_model(rd, doc)
+    polars = rd.table(doc, "polars")
+    if polars:
+        polar_options_from_table(polars, source=rd.source, prefix="polars")
+    control = _read_control(rd, doc)
+    wind = _read_wind(rd, doc, control)
+    energy = _read_energy(rd, doc)
+    surface = _read_surface(rd, doc)
+    solver = _read_schedule_solver(rd, doc, kind)
+    given = control.given()
+    mode = "joint"
+    constraints: list[ConstraintSpec] = []
+    if kind == "schedule":
+        sched = rd.table(doc, "schedule")
+        rd.check_keys(sched, _SCHEDULE_KEYS, "schedule")
+        mode = rd.string(sched, "mode", "schedule", "continuation", SCHEDULE_MODES)
+        design = DesignVariables(chord_points=0, twist_points=0)
+    else:
+        design = _read_design(rd, doc)
+        table = rd.table(doc, "design")
+        if "freeze_root_twist" not in table:
+            design = replace(design, freeze_root_twist=True)
+        elif not design.freeze_root_twist and design.twist_points:
+            raise rd.error("pitch and twist share a gauge (a constant added to the twist and "
+                           "taken from every pitch leaves the rotor unchanged): with the twist "
+                           "free the root twist must be held", "design.freeze_root_twist", False)
+        if not (design.chord_points or design.twist_points):
+            raise rd.error("a design+schedule problem needs chord or twist control points "
+                           "(for the schedule alone: kind = \"schedule\", mode = \"joint\")",
+                           "design.chord_points", 0)
+        constraints = _read_codesign_constraints(rd, doc, design)
+    if mode == "joint" and given.get("branch") == "stall":
+        raise rd.error("the joint NLP keeps the feather branch only (rotoropt.codesign); use "
+                       "[schedule] mode = \"continuation\" for the stall branch",
+                       "control.branch", "stall")
+    if mode == "joint" and wind.speeds is not None and len(wind.speeds) < 2:  # pragma: no cover
+        raise rd.error("the joint NLP needs at least two wind speeds", "wind.speeds")
+    out = rd.table(doc, "output")
+    rd.check_keys(out, _OUTPUT_KEYS, "output")
+    figures = rd.boolean(out, "figures", "output", True)
+    turbine_path = _resolve_turbine(rd, turbine, Path(folder))
+    return Problem(
+        name=name, source=rd.source, turbine=turbine, points=(), objective="max_energy",
+        design=design, constraints=tuple(constraints), solver=solver, model=model,
+        polars=tuple(polars.items()), figures=figures, description=description,
+        n_stations=n_stations, turbine_path=turbine_path, kind=kind, control=control,
+        wind=wind, energy=energy, schedule_mode=mode, surface=surface,
     )
 
 

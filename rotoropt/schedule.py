@@ -288,8 +288,12 @@ class ScheduleOptimizer:
             thrust_price = abs(float(lam_g[n + 1])) * self.P_scale / self.T_scale
         tip_price = 0.0
         if "tip speed" in active or "max rotor speed" in active:
-            # d(P/P_s)/dΩ_max = λ_x; per m/s of tip speed divide by R
-            tip_price = abs(float(lam_x[n])) * self.P_scale / R
+            # the bound's multiplier is dP/dΩ_max / P_s plus the tie-break's own share
+            # TIE_BREAK / Ω_max (which is no power); per m/s of tip speed divide by R
+            net = abs(float(lam_x[n])) - TIE_BREAK / self.omega_bounds[1]
+            tip_price = max(0.0, net) * self.P_scale / R
+            if net < 1e-3 * TIE_BREAK / self.omega_bounds[1]:
+                tip_price = 0.0  # what is left of the tie-break's share is IPOPT's tolerance
         if "rated power" in active:
             region = "3"
         elif "min rotor speed" in active:

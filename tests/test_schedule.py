@@ -182,7 +182,10 @@ def test_tip_speed_limit_binds(tip_limited, feather, model, spec):
     binding = [p for p in tip_limited.points if "tip speed" in p.active]
     assert binding, "the tip-speed limit never binds"
     assert any(p.region == "2.5" for p in binding)
-    assert all(p.tip_speed_price > 0 for p in binding)
+    # below rated the limit costs power; above rated Ω sits there by the tie-break alone,
+    # which is no power (the tie-break's own share is taken off the multiplier)
+    assert all(p.tip_speed_price > 0 for p in binding if p.region == "2.5")
+    assert all(p.tip_speed_price == 0 for p in binding if p.region == "3")
     np.testing.assert_allclose(v_tip[above_rated(tip_limited)], TIP_LIMIT, rtol=1e-4)
     # a lower speed limit costs energy and does not change the rated power
     assert aep(tip_limited) < aep(feather)
