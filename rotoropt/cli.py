@@ -792,6 +792,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", metavar="DIR", help="output folder (default results/NAME)")
     p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
     p.set_defaults(func=cmd_run)
+
+    from .study import add_study_parser
+
+    add_study_parser(sub, parents=[common])
     return parser
 
 
@@ -851,7 +855,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         return int(exc.code or 0) if not isinstance(exc.code, str) else EXIT_USAGE
     debug = debug or getattr(args, "debug", False)
     if getattr(args, "func", None) is None:
-        print(f"{PROG}: error: choose a command: polar, show, analyze, surface or run "
+        print(f"{PROG}: error: choose a command: polar, show, analyze, surface, run or study "
               f"(see '{PROG} --help')", file=sys.stderr)
         return EXIT_USAGE
     try:

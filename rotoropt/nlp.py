@@ -404,10 +404,10 @@ class SANDProblem:
         for c in self.constraints:
             handles.extend(self._add_constraint(opti, c, pts, chord, twist, x, dict(
                 P=P_ref, T=T_ref, M=M_ref, R=R)))
-        opti.solver("ipopt", {"print_time": False, "error_on_fail": False},
-                    {"max_iter": self.settings.max_iter, "tol": self.settings.tol,
-                     "print_level": self.settings.print_level, "sb": "yes",
-                     "mu_strategy": "adaptive"})
+        ipopt = {"max_iter": self.settings.max_iter, "tol": self.settings.tol,
+                 "print_level": self.settings.print_level, "sb": "yes",
+                 "mu_strategy": "adaptive"}
+        opti.solver("ipopt", {"print_time": False, "error_on_fail": False}, ipopt)
         if initial is not None:
             self._warm_start(opti, pts, chord, twist, initial)
         return opti, pts, chord, twist, handles, (J, J_ref, J_unit)

@@ -1,0 +1,128 @@
+"""Benchmark: the IEA-15 thrust-cap study, cold starts against continuation against a process pool.
+
+Run ``python benchmarks/study.py`` from the repository root (about two minutes on a quiet
+2-core machine); ``--points 20`` for one size, ``--dask`` to add a Dask LocalCluster on
+127.0.0.1, ``--help`` for the options. It asserts nothing about time.
+
+The study
+    ``problems/iea15_thrust_cap_study.toml``: the IEA-15-240-RWT maximum-C_P problem
+    (``iea15_max_cp.toml``: V = 10 m/s, TSR 9, pitch 0, 8 + 8 B-spline control points,
+    chord <= the reference maximum, a <= 0.5) at N = 30 stations, tilt off, one azimuth
+    sector, with a thrust cap swept from 100 % to 60 % of the unconstrained optimum's
+    thrust. The benchmark replaces the sweep's 21 points by ``--points`` (default 20 and
+    100) evenly spaced fractions.
+
+The three ways (each in a fresh results folder, figures off)
+    * **serial, cold** — ``run_study(..., continuation=False)``: every point starts from
+      the reference blade (the way a loop of independent design runs would solve it);
+    * **serial, continuation** — one chunk, each point warm-started from its neighbour
+      (the first from the unconstrained optimum);
+    * **process pool, 2 workers** — two contiguous chunks on a spawn-context
+      ``ProcessPoolExecutor``, each continued internally;
+    * (``--dask``) **Dask LocalCluster, 2 workers** — the same two chunks.
+
+    All include the one unconstrained solve per process that sets the caps (the
+    anchor) and, for the pool and Dask, starting the workers (importing CasADi,
+    building the model in each). "wall" is ``run_study``'s wall time, "solve" the sum of
+    the points' ``solve_time`` (NLP assembly + IPOPT), "iterations" the points' IPOPT
+    iterations (the anchor's not counted).
+
+Also printed: how far the cold-start front lies from the continuation front
+(max |dC_P|: the problem has nearby local optima), whether each front is monotone,
+and the largest difference between the shadow price and the central finite-difference
+slope of the front, relative to the slope ("price/FD"; large next to the unconstrained
+end, where the price goes to zero) and to the largest price of the front ("of max"),
+and every point that is not optimal.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+REPO = Path(__file__).resolve().parents[1]
+STUDY = REPO / "problems" / "iea15_thrust_cap_study.toml"
+
+
+def make_study(n_points: int):
+    from rotoropt.study import _read_toml, study_from_dict
+
+    doc = _read_toml(STUDY, "study file")
+    doc["sweep"][0]["num"] = n_points
+    doc["name"] = f"bench_thrust_cap_{n_points}"
+    return study_from_dict(doc, source=os.fspath(STUDY), folder=STUDY.parent,
+                           default_name=doc["name"])
+
+
+def run(study, out: Path, **kw):
+    from rotoropt.study import run_study
+
+    t0 = time.perf_counter()
+    o = run_study(study, out, figures=False, fresh=True, **kw)
+    wall = time.perf_counter() - t0
+    s = o.summary
+    cp = np.array([r["objective"] if r and r["status"] == "optimal" else np.nan
+                   for r in o.records])
+    bad = [(p["index"], p["status"], p["solver_status"]) for p in s["not_optimal"]]
+    return {"wall": wall, "solve": s["solve_time_s_total"], "iterations": s["iterations_total"],
+            "bad": bad,
+            "optimal": s["counts"]["optimal"], "n": s["n_points"], "cp": cp,
+            "monotone": s["front"]["checks"]["monotone"],
+            "fd": s["front"]["checks"]["price_vs_fd_max_rel_diff"],
+            "fd_abs": s["front"]["checks"]["price_vs_fd_max_diff_per_max_price"]}
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--points", type=int, nargs="+", default=[20, 100],
+                    help="study sizes (default 20 100)")
+    ap.add_argument("--workers", type=int, default=2, help="pool / Dask workers (default 2)")
+    ap.add_argument("--dask", action="store_true", help="also run on a Dask LocalCluster")
+    args = ap.parse_args(argv)
+
+    import casadi
+
+    print(f"rotoropt study benchmark, {time.strftime('%Y-%m-%d')}: Python "
+          f"{platform.python_version()}, casadi {casadi.__version__}, {os.cpu_count()} CPUs, "
+          f"load average {os.getloadavg()[0]:.2f}")
+    ways = [("serial, cold starts", dict(continuation=False)),
+            ("serial, continuation", dict()),
+            (f"process pool, {args.workers} workers", dict(executor="process",
+                                                           workers=args.workers))]
+    if args.dask:
+        ways.append((f"Dask LocalCluster, {args.workers} workers",
+                     dict(executor="dask", workers=args.workers)))
+    with tempfile.TemporaryDirectory() as tmp:
+        for n in args.points:
+            study = make_study(n)
+            print(f"\n{n} points (thrust cap 100 % .. 60 % of the unconstrained thrust), "
+                  f"N = 30 stations, 1 sector")
+            print(f"  {'':32s} {'wall s':>7s} {'solve s':>8s} {'iters':>6s} {'it/pt':>6s} "
+                  f"{'optimal':>8s} {'monotone':>8s} {'price/FD':>9s} {'(of max)':>9s} "
+                  f"{'max|dC_P| vs cont.':>19s}")
+            res = {}
+            for label, kw in ways:
+                r = run(study, Path(tmp) / f"{n}_{len(res)}", **kw)
+                res[label] = r
+            ref = res["serial, continuation"]["cp"]
+            for label, r in res.items():
+                d = np.nanmax(np.abs(r["cp"] - ref))
+                fd = f"{100 * r['fd']:.2f} %" if r["fd"] is not None else "-"
+                fda = f"{100 * r['fd_abs']:.2f} %" if r["fd_abs"] is not None else "-"
+                print(f"  {label:32s} {r['wall']:7.2f} {r['solve']:8.2f} {r['iterations']:6d} "
+                      f"{r['iterations'] / r['n']:6.1f} {r['optimal']:4d}/{r['n']:<3d} "
+                      f"{'yes' if r['monotone'] else 'NO':>8s} {fd:>9s} {fda:>9s} {d:19.2e}")
+            for label, r in res.items():
+                for i, st, solver in r["bad"]:
+                    print(f"  {label}: point {i} {st} ({solver})")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
