@@ -28,7 +28,6 @@ import math
 import os
 import re
 import sys
-import time
 import traceback
 from collections.abc import Sequence
 from pathlib import Path
@@ -37,6 +36,7 @@ import numpy as np
 
 from . import __version__
 from .errors import InputError, RotoroptError, SolverError
+from .progress import Progress
 
 PROG = "rotoropt"
 EXIT_OK = 0
@@ -173,65 +173,6 @@ def parse_range(text: str) -> np.ndarray:
     if np.any(np.diff(values) <= 0):
         raise argparse.ArgumentTypeError(f"values must be increasing, got {text!r}")
     return values
-
-
-# --------------------------------------------------------------------------- progress
-
-
-class Progress:
-    """A progress line on stderr: redrawn in place on a terminal, a few plain lines otherwise."""
-
-    def __init__(self, label: str, total: int, *, stream=None, enabled: bool = True) -> None:
-        self.label = label
-        self.total = max(int(total), 1)
-        self.stream = sys.stderr if stream is None else stream
-        self.enabled = enabled
-        self.tty = bool(getattr(self.stream, "isatty", lambda: False)())
-        self.t0 = time.perf_counter()
-        self._last_draw = 0.0
-        self._next_quarter = 1
-        self._drawn = False
-
-    def _line(self, done: int) -> str:
-        frac = done / self.total
-        width = 28
-        fill = int(round(width * frac))
-        bar = "#" * fill + "-" * (width - fill)
-        elapsed = time.perf_counter() - self.t0
-        left = elapsed / done * (self.total - done) if done else float("nan")
-        eta = f", ~{left:.0f} s left" if done < self.total and math.isfinite(left) else ""
-        return (f"{self.label} [{bar}] {100 * frac:3.0f}% {done}/{self.total} "
-                f"{elapsed:.1f} s{eta}")
-
-    def __call__(self, done: int, total: int | None = None) -> None:
-        if not self.enabled:
-            return
-        if total is not None:
-            self.total = max(int(total), 1)
-        now = time.perf_counter()
-        if self.tty:
-            if done < self.total and now - self._last_draw < 0.1:
-                return
-            self._last_draw = now
-            self.stream.write("\r" + self._line(done) + "\x1b[K")
-            self._drawn = True
-            if done >= self.total:
-                self.stream.write("\n")
-                self._drawn = False
-            self.stream.flush()
-        else:
-            while self._next_quarter <= 4 and done >= self._next_quarter * self.total / 4:
-                self._next_quarter += 1
-                if done >= self.total and self._next_quarter <= 4:
-                    continue
-                self.stream.write(self._line(done) + "\n")
-                self.stream.flush()
-
-    def close(self) -> None:
-        if self.enabled and self.tty and self._drawn:
-            self.stream.write("\n")
-            self.stream.flush()
-            self._drawn = False
 
 
 # --------------------------------------------------------------------------- shared pieces

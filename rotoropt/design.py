@@ -64,7 +64,7 @@ from .formats.turbine import load_turbine
 from .nlp import Constraint, DesignResult, OperatingSpec, SANDProblem
 from .operating import RPM, BEMTModel
 from .problem import Problem, load_problem
-from .results import OperatingPointResult, atomic_write_text, write_csv, write_json
+from .results import OperatingPointResult, RunOutcome, atomic_write_text, write_csv, write_json
 from .rotor import Rotor
 from .sections import PolarOptions, blade_aspect_ratio
 
@@ -124,7 +124,7 @@ class DesignRecord:
 
 
 @dataclass
-class DesignOutcome:
+class DesignOutcome(RunOutcome):
     """What :func:`run_problem` returns."""
 
     problem: Problem
@@ -133,15 +133,6 @@ class DesignOutcome:
     designs: list[DesignRecord]
     summary: dict
     messages: list[str] = field(default_factory=list)
-
-    @property
-    def optimal(self) -> bool:
-        return self.status == "optimal"
-
-    @property
-    def exit_code(self) -> int:
-        """0 for an optimal run, 1 otherwise (acceptable, infeasible, failed)."""
-        return 0 if self.optimal else 1
 
     def describe(self) -> str:
         """A few lines for the terminal, shadow prices in words."""

@@ -173,7 +173,6 @@ from __future__ import annotations
 
 import os
 import re
-import sys
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -183,6 +182,7 @@ import numpy as np
 
 from .bemt import Classical, Closure, NoLoss, Prandtl, WilsonWalker, Xu
 from .errors import InputError
+from .formats.tomlfile import read_toml
 from .nlp import (
     CONSTRAINT_KINDS,
     OBJECTIVES,
@@ -193,11 +193,6 @@ from .nlp import (
 )
 from .operating import AnalysisOptions
 from .sections import PolarOptions, polar_options_from_table
-
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover - Python 3.10 uses the tomli backport (pyproject dependency)
-    import tomli as tomllib
 
 __all__ = [
     "KINDS",
@@ -1408,20 +1403,5 @@ def load_problem(path: str | os.PathLike[str]) -> Problem:
     """
     p = Path(path)
     src = os.fspath(path)
-    try:
-        raw = p.read_bytes()
-    except FileNotFoundError as exc:
-        raise InputError("problem file not found", source=src) from exc
-    except IsADirectoryError as exc:
-        raise InputError("is a directory, not a problem file", source=src) from exc
-    except OSError as exc:
-        raise InputError(f"cannot read the file ({exc.strerror or exc})", source=src) from exc
-    try:
-        doc = tomllib.loads(raw.decode("utf-8"))
-    except UnicodeDecodeError as exc:
-        raise InputError("not a UTF-8 text file", source=src) from exc
-    except tomllib.TOMLDecodeError as exc:
-        m = re.search(r"line (\d+)", str(exc))
-        raise InputError(f"not valid TOML: {exc}", source=src,
-                         row=int(m.group(1)) if m else None) from exc
+    doc = read_toml(p, src, what="problem file")
     return problem_from_dict(doc, source=src, folder=p.resolve().parent, default_name=p.stem)

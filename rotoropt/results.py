@@ -98,6 +98,22 @@ class OperatingPointResult:
         }
 
 
+class RunOutcome:
+    """The shared part of what a run returns (:class:`~rotoropt.design.DesignOutcome`,
+    :class:`~rotoropt.schedule_run.ScheduleOutcome`): a subclass has ``status``,
+    ``summary`` and ``describe()``."""
+
+    @property
+    def optimal(self) -> bool:
+        return self.status == "optimal"
+
+    @property
+    def exit_code(self) -> int:
+        """0 for an optimal run (a schedule: every wind speed optimal and re-analysed),
+        1 otherwise (acceptable, infeasible, failed)."""
+        return 0 if self.optimal else 1
+
+
 def atomic_write_text(path: str | os.PathLike, text: str) -> None:
     """Write a file so that an interrupted run never leaves half of it."""
     path = Path(path)

@@ -185,6 +185,33 @@ class Schedule:
         return None
 
 
+def omega_limits(model: BEMTModel, spec: ControlSpec) -> tuple[float, float, bool]:
+    """(Ω_min, Ω_max) in rad/s, Ω_max = min(rpm_max, v_tip / R), and whether the tip
+    speed sets Ω_max."""
+    rpm_max = spec.rpm_max * RPM
+    om_max = rpm_max
+    if spec.max_tip_speed is not None:
+        om_max = min(om_max, spec.max_tip_speed / model.rotor_radius)
+    tip = spec.max_tip_speed is not None and om_max < rpm_max - 1e-12
+    return spec.rpm_min * RPM, om_max, tip
+
+
+def control_region(active: list[str]) -> str:
+    """The control region ("1.5", "2", "2.5", "3", with " (thrust cap)" where the
+    cap binds below rated) from a point's active constraints."""
+    if "rated power" in active:
+        region = "3"
+    elif "min rotor speed" in active:
+        region = "1.5"
+    elif "max rotor speed" in active or "tip speed" in active:
+        region = "2.5"
+    else:
+        region = "2"
+    if "thrust cap" in active and region != "3":
+        region += " (thrust cap)"
+    return region
+
+
 class ScheduleOptimizer:
     """One parametric IPOPT problem, built once, re-solved along the wind speeds."""
 
@@ -196,11 +223,8 @@ class ScheduleOptimizer:
         self.spec = spec
         self.tol = tol
         self.max_iter = max_iter
-        R = model.rotor_radius
-        om_max = spec.rpm_max * RPM
-        if spec.max_tip_speed is not None:
-            om_max = min(om_max, spec.max_tip_speed / R)
-        self.omega_bounds = (spec.rpm_min * RPM, om_max)
+        om_min, om_max, self._tip_limited = omega_limits(model, spec)
+        self.omega_bounds = (om_min, om_max)
         if self.omega_bounds[0] > self.omega_bounds[1] + 1e-12:
             raise InputError("the tip-speed limit is below the minimum rotor speed",
                              field="control.max_tip_speed", value=spec.max_tip_speed)
@@ -270,9 +294,7 @@ class ScheduleOptimizer:
         if om <= lbx[n] + om_tol:
             active.append("min rotor speed")
         if om >= ubx[n] - om_tol:
-            limit_is_tip = (self.spec.max_tip_speed is not None
-                            and self.omega_bounds[1] < self.spec.rpm_max * RPM - 1e-12)
-            active.append("tip speed" if limit_is_tip else "max rotor speed")
+            active.append("tip speed" if self._tip_limited else "max rotor speed")
         if th <= lbx[n + 1] + tol:
             active.append("min pitch")
         if th >= ubx[n + 1] - tol:
@@ -294,16 +316,7 @@ class ScheduleOptimizer:
             tip_price = max(0.0, net) * self.P_scale / R
             if net < 1e-3 * TIE_BREAK / self.omega_bounds[1]:
                 tip_price = 0.0  # what is left of the tie-break's share is IPOPT's tolerance
-        if "rated power" in active:
-            region = "3"
-        elif "min rotor speed" in active:
-            region = "1.5"
-        elif "max rotor speed" in active or "tip speed" in active:
-            region = "2.5"
-        else:
-            region = "2"
-        if "thrust cap" in active and region != "3":
-            region += " (thrust cap)"
+        region = control_region(active)
         pt = SchedulePoint(
             wind=V, status=status, solver_status=status_raw, iterations=int(st.get("iter_count", -1)),
             rpm=om / RPM, pitch_deg=float(np.degrees(th)), tsr=om * R / V, tip_speed=om * R,

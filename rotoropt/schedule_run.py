@@ -70,12 +70,13 @@ import numpy as np
 from . import design as dsg
 from .aep import HOURS_PER_YEAR, annual_energy
 from .codesign import design_with_schedule, energy_weights
+from .design import _progress as _say
 from .errors import InputError
 from .nlp import DesignResult, DesignVariables, OperatingSpec, SolverSettings
 from .operating import RPM, BEMTModel, surface
 from .problem import Problem, load_problem
-from .results import write_csv, write_json
-from .schedule import ControlSpec, Schedule, ScheduleOptimizer, SchedulePoint
+from .results import RunOutcome, write_csv, write_json
+from .schedule import ControlSpec, Schedule, ScheduleOptimizer, SchedulePoint, control_region, omega_limits
 
 __all__ = ["SCHEDULE_COLUMNS", "SCHEDULE_FILES", "ScheduleOutcome", "run_schedule_problem"]
 
@@ -96,7 +97,7 @@ _PITCH_TOL = 1e-7
 
 
 @dataclass
-class ScheduleOutcome:
+class ScheduleOutcome(RunOutcome):
     """What :func:`run_schedule_problem` returns (the interface of
     :class:`~rotoropt.design.DesignOutcome`)."""
 
@@ -109,25 +110,11 @@ class ScheduleOutcome:
     reference: Schedule | None = None
     messages: list[str] = field(default_factory=list)
 
-    @property
-    def optimal(self) -> bool:
-        return self.status == "optimal"
-
-    @property
-    def exit_code(self) -> int:
-        """0 for an optimal run (every wind speed optimal and re-analysed), 1 otherwise."""
-        return 0 if self.optimal else 1
-
     def describe(self) -> str:
         return describe_schedule_summary(self.summary)
 
 
 # --------------------------------------------------------------------------- helpers
-
-
-def _say(progress, text: str) -> None:
-    if progress is not None:
-        progress(text)
 
 
 def _counter(progress, label: str, what: str = "wind speeds"):
@@ -154,31 +141,6 @@ def _optimizer(model: BEMTModel, spec: ControlSpec, problem: Problem) -> Schedul
                                  max_iter=problem.solver.max_iter)
     except InputError as exc:
         raise _wrap(exc, problem) from None
-
-
-def _omega_limits(model: BEMTModel, spec: ControlSpec) -> tuple[float, float, bool]:
-    """(Ω_min, Ω_max) in rad/s and whether the tip speed sets Ω_max."""
-    R = model.rotor_radius
-    hi = spec.rpm_max * RPM
-    tip = spec.max_tip_speed is not None and spec.max_tip_speed / R < hi - 1e-12
-    if tip:
-        hi = spec.max_tip_speed / R
-    return spec.rpm_min * RPM, hi, tip
-
-
-def _region(active: list[str]) -> str:
-    """The control region, as :mod:`rotoropt.schedule` names it."""
-    if "rated power" in active:
-        region = "3"
-    elif "min rotor speed" in active:
-        region = "1.5"
-    elif "max rotor speed" in active or "tip speed" in active:
-        region = "2.5"
-    else:
-        region = "2"
-    if "thrust cap" in active and region != "3":
-        region += " (thrust cap)"
-    return region
 
 
 def _rated_wind(points, spec: ControlSpec) -> tuple[float | None, float | None]:
@@ -215,7 +177,7 @@ def _nlp_points(model: BEMTModel, spec: ControlSpec, res: DesignResult, winds: n
     → W per N.
     """
     R = model.rotor_radius
-    om_lo, om_hi, tip = _omega_limits(model, spec)
+    om_lo, om_hi, tip = omega_limits(model, spec)
     th_lo, th_hi = math.radians(spec.pitch_min_deg), math.radians(spec.pitch_max_deg)
     reports = {}
     for rep in res.constraints:
@@ -259,7 +221,7 @@ def _nlp_points(model: BEMTModel, spec: ControlSpec, res: DesignResult, winds: n
             iterations=res.iterations, rpm=om / RPM, pitch_deg=math.degrees(th),
             tsr=om * R / V, tip_speed=om * R, power=P, thrust=T, torque=P / om if om else 0.0,
             cp=float(res.cp[k]), ct=float(res.ct[k]), cq=(P / om) / (q * R) if om else 0.0,
-            root_flap_moment=float(res.root_flap_moment[k]), region=_region(active),
+            root_flap_moment=float(res.root_flap_moment[k]), region=control_region(active),
             active=active, thrust_price=price if thrust_cap is not None else 0.0,
             phi=np.asarray(res.phi[k], float) if k < len(res.phi) else None))
     return pts
@@ -722,7 +684,7 @@ def _figures(problem, rotor, model, spec, sched, free, reference, cap, surf, out
     name = problem.name
     sp.plot_power_curve(sched.points, out / "power_curve.png", rated_power=spec.rated_power /
                         spec.efficiency, others=others, title=f"{name}: power curve")
-    om_lo, om_hi, _ = _omega_limits(model, spec)
+    om_lo, om_hi, _ = omega_limits(model, spec)
     sp.plot_speed_pitch(sched.points, out / "rotor_speed_pitch.png",
                         rpm_limits=(om_lo / RPM, om_hi / RPM),
                         pitch_limits=(spec.pitch_min_deg, spec.pitch_max_deg), others=others,

@@ -223,8 +223,46 @@ class NoStallDelay:
         return polar
 
 
+class _FadedStallDelay:
+    """What Snel and Du-Selig share: the station, the attached lift line (or the polar
+    unchanged), the fade's check and weight; a subclass has ``fit_deg``, ``lift_slope``,
+    ``alpha_full_deg``, ``alpha_zero_deg``, ``_model`` and ``_corrected``."""
+
+    _model = ""
+
+    def apply(
+        self,
+        polar: Polar,
+        station: RotatingStation | None = None,
+        *,
+        r_over_R: float | None = None,
+        chord_over_r: float | None = None,
+        tsr: float | None = None,
+        lam: float | None = None,
+    ) -> Polar:
+        """The corrected polar at ``station`` (an object, or its fields as keywords).
+
+        A section without an attached lift line (fitted slope below
+        ``MIN_LIFT_SLOPE``, e.g. a cylinder) is returned unchanged with a note.
+        """
+        station = _station(station, r_over_R, chord_over_r, tsr, lam)
+        line = _lift_line_or_none(polar, self.fit_deg, self.lift_slope)
+        if line is None:
+            return _unchanged(polar, self._model)
+        m, a0 = line
+        _check_fade(self.alpha_full_deg, self.alpha_zero_deg, a0, polar.source)
+        return self._corrected(polar, station, m, a0)
+
+    def _corrected(self, polar: Polar, station: RotatingStation, m: float, a0: float) -> Polar:
+        raise NotImplementedError
+
+    def _weight(self, a: np.ndarray, a0: float) -> np.ndarray:
+        return stall_delay_weight(a, a0, alpha_full_deg=self.alpha_full_deg,
+                                  alpha_zero_deg=self.alpha_zero_deg)
+
+
 @dataclass(frozen=True)
-class Snel:
+class Snel(_FadedStallDelay):
     """Snel's stall-delay model (lift only).
 
     ::
@@ -245,36 +283,17 @@ class Snel:
         Full correction up to α_full, smooth fade to zero at α_zero (deg).
     """
 
+    _model = "Snel"
+
     coefficient: float = 3.0
     fit_deg: tuple[float, float] = LINEAR_FIT_DEG
     lift_slope: float | None = None
     alpha_full_deg: float = 30.0
     alpha_zero_deg: float = 50.0
 
-    def apply(
-        self,
-        polar: Polar,
-        station: RotatingStation | None = None,
-        *,
-        r_over_R: float | None = None,
-        chord_over_r: float | None = None,
-        tsr: float | None = None,
-        lam: float | None = None,
-    ) -> Polar:
-        """The corrected polar at ``station`` (an object, or its fields as keywords).
-
-        A section without an attached lift line (fitted slope below
-        ``MIN_LIFT_SLOPE``, e.g. a cylinder) is returned unchanged with a note.
-        """
-        station = _station(station, r_over_R, chord_over_r, tsr, lam)
-        line = _lift_line_or_none(polar, self.fit_deg, self.lift_slope)
-        if line is None:
-            return _unchanged(polar, "Snel")
-        m, a0 = line
-        _check_fade(self.alpha_full_deg, self.alpha_zero_deg, a0, polar.source)
+    def _corrected(self, polar: Polar, station: RotatingStation, m: float, a0: float) -> Polar:
         a = polar.alpha_rad
-        w = stall_delay_weight(a, a0, alpha_full_deg=self.alpha_full_deg,
-                               alpha_zero_deg=self.alpha_zero_deg)
+        w = self._weight(a, a0)
         cr = station.chord_over_r
         dcl = w * self.coefficient * cr**2 * (m * (a - a0) - polar.cl)
         note = f"Snel stall delay c/r={cr:.4g}"
@@ -315,7 +334,7 @@ def du_selig_factors(
 
 
 @dataclass(frozen=True)
-class DuSelig:
+class DuSelig(_FadedStallDelay):
     """Du & Selig's stall-delay model for lift and drag.
 
     ::
@@ -341,6 +360,8 @@ class DuSelig:
         As for :class:`Snel`.
     """
 
+    _model = "Du-Selig"
+
     a: float = 1.0
     b: float = 1.0
     d: float = 1.0
@@ -359,31 +380,10 @@ class DuSelig:
             f_l, f_d = max(f_l, 0.0), max(f_d, 0.0)
         return f_l, f_d
 
-    def apply(
-        self,
-        polar: Polar,
-        station: RotatingStation | None = None,
-        *,
-        r_over_R: float | None = None,
-        chord_over_r: float | None = None,
-        tsr: float | None = None,
-        lam: float | None = None,
-    ) -> Polar:
-        """The corrected polar at ``station`` (an object, or its fields as keywords).
-
-        A section without an attached lift line (fitted slope below
-        ``MIN_LIFT_SLOPE``, e.g. a cylinder) is returned unchanged with a note.
-        """
-        station = _station(station, r_over_R, chord_over_r, tsr, lam)
-        line = _lift_line_or_none(polar, self.fit_deg, self.lift_slope)
-        if line is None:
-            return _unchanged(polar, "Du-Selig")
-        m, a0 = line
-        _check_fade(self.alpha_full_deg, self.alpha_zero_deg, a0, polar.source)
+    def _corrected(self, polar: Polar, station: RotatingStation, m: float, a0: float) -> Polar:
         f_l, f_d = self.factors(polar, station)
         a = polar.alpha_rad
-        w = stall_delay_weight(a, a0, alpha_full_deg=self.alpha_full_deg,
-                               alpha_zero_deg=self.alpha_zero_deg)
+        w = self._weight(a, a0)
         dcl = w * f_l * (m * (a - a0) - polar.cl)
         cd0 = float(np.interp(0.0, a, polar.cd))
         dcd = np.maximum(w * f_d * (polar.cd - cd0), 0.0)

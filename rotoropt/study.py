@@ -172,11 +172,8 @@ from typing import Any
 import numpy as np
 
 from .errors import InputError, RotoroptError
-
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover - Python 3.10 uses the tomli backport (pyproject dependency)
-    import tomli as tomllib
+from .formats.tomlfile import read_toml
+from .progress import StudyProgress
 
 __all__ = [
     "EXECUTORS",
@@ -491,26 +488,6 @@ def _flatten(table: Mapping, prefix: str = "") -> list[tuple[str, Any]]:
 # --------------------------------------------------------------------------- reading
 
 
-def _read_toml(path: Path, what: str) -> dict:
-    src = os.fspath(path)
-    try:
-        raw = path.read_bytes()
-    except FileNotFoundError as exc:
-        raise InputError(f"{what} not found", source=src) from exc
-    except IsADirectoryError as exc:
-        raise InputError(f"is a directory, not a {what}", source=src) from exc
-    except OSError as exc:
-        raise InputError(f"cannot read the file ({exc.strerror or exc})", source=src) from exc
-    try:
-        return tomllib.loads(raw.decode("utf-8"))
-    except UnicodeDecodeError as exc:
-        raise InputError("not a UTF-8 text file", source=src) from exc
-    except tomllib.TOMLDecodeError as exc:
-        m = re.search(r"line (\d+)", str(exc))
-        raise InputError(f"not valid TOML: {exc}", source=src,
-                         row=int(m.group(1)) if m else None) from exc
-
-
 def _clean_number(v: float) -> float:
     """A value off a computed grid without its last-bit noise (12 significant digits)."""
     return float(f"{v:.12g}")
@@ -625,7 +602,7 @@ def study_from_dict(doc: Mapping, *, source: str = "<study>", folder: str | os.P
     if not bpath.is_file():
         raise _error(src, "base", "base problem file not found (a path is relative to the "
                                   "study file)", base)
-    base_doc = _read_toml(bpath, "base problem file")
+    base_doc = read_toml(bpath, what="base problem file")
     base_src = os.fspath(bpath)
     base_folder = os.fspath(bpath.resolve().parent)
     # the base problem alone must be valid
@@ -841,7 +818,7 @@ def study_from_dict(doc: Mapping, *, source: str = "<study>", folder: str | os.P
 def load_study(path: str | os.PathLike[str]) -> Study:
     """Read and check a study file and every point's problem (format: the module docstring)."""
     p = Path(path)
-    doc = _read_toml(p, "study file")
+    doc = read_toml(p, what="study file")
     return study_from_dict(doc, source=os.fspath(path), folder=p.resolve().parent,
                            default_name=p.stem)
 
@@ -1347,63 +1324,6 @@ def open_executor(kind: str, workers: int, scheduler: str | None = None):
         return
     raise InputError(f"unknown executor; known: {', '.join(EXECUTORS)}", field="executor",
                      value=kind)
-
-
-# --------------------------------------------------------------------------- progress
-
-
-class StudyProgress:
-    """A progress bar on stderr: points done, failed, time left."""
-
-    def __init__(self, label: str, total: int, *, stream=None, enabled: bool = True) -> None:
-        self.label = label
-        self.total = max(int(total), 0)
-        self.stream = sys.stderr if stream is None else stream
-        self.enabled = enabled
-        self.tty = bool(getattr(self.stream, "isatty", lambda: False)())
-        self.t0 = time.perf_counter()
-        self.done = 0
-        self.failed = 0
-        self._last = 0.0
-        self._tenth = 0
-
-    def line(self) -> str:
-        n = max(self.total, 1)
-        frac = self.done / n
-        width = 24
-        fill = int(round(width * frac))
-        bar = "#" * fill + "-" * (width - fill)
-        el = time.perf_counter() - self.t0
-        left = el / self.done * (self.total - self.done) if self.done else float("nan")
-        eta = f", ~{left:.0f} s left" if self.done < self.total and math.isfinite(left) else ""
-        return (f"{self.label} [{bar}] {self.done}/{self.total} done, {self.failed} not "
-                f"optimal, {el:.1f} s{eta}")
-
-    def update(self, ok: bool) -> None:
-        self.done += 1
-        self.failed += 0 if ok else 1
-        if not self.enabled:
-            return
-        now = time.perf_counter()
-        if self.tty:
-            if self.done < self.total and now - self._last < 0.1:
-                return
-            self._last = now
-            self.stream.write("\r" + self.line() + "\x1b[K")
-            if self.done >= self.total:
-                self.stream.write("\n")
-        else:
-            tenth = int(10 * self.done / max(self.total, 1))
-            if tenth <= self._tenth and self.done < self.total:
-                return
-            self._tenth = tenth
-            self.stream.write(self.line() + "\n")
-        self.stream.flush()
-
-    def close(self) -> None:
-        if self.enabled and self.tty and 0 < self.done < self.total:
-            self.stream.write("\n")
-            self.stream.flush()
 
 
 # --------------------------------------------------------------------------- tables
@@ -2169,6 +2089,8 @@ _DESCRIPTION = ("Solve a base problem along a sweep of one or two of its paramet
 
 
 def _add_study_arguments(p: argparse.ArgumentParser) -> None:
+    from .cli import positive_int as _positive_int  # cli imports this module lazily
+
     p.add_argument("study", metavar="STUDY", help="study file (.toml)")
     p.add_argument("--out", metavar="DIR", help="output folder (default results/NAME)")
     p.add_argument("--executor", choices=EXECUTORS, default="serial",
@@ -2186,16 +2108,6 @@ def _add_study_arguments(p: argparse.ArgumentParser) -> None:
                         "apart from the continuation points)")
     p.add_argument("--no-figures", action="store_true", help="write no figures")
     p.add_argument("--quiet", action="store_true", help="no progress bar on stderr")
-
-
-def _positive_int(text: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be a whole number, got {text!r}") from None
-    if v < 1:
-        raise argparse.ArgumentTypeError(f"must be >= 1, got {text!r}")
-    return v
 
 
 def cmd_study(args) -> int:

@@ -321,6 +321,14 @@ def _read_v15_text(text: TextFile, *, name: str | None, duplicates: str) -> Airf
         polars.append(polar)
         notes.extend(pnotes)
 
+    return _finish_airfoil(cur, polars, notes, re_rows, src,
+                           name=name if name is not None else text.path.stem,
+                           relative_thickness=rel_thickness)
+
+
+def _finish_airfoil(cur: _Lines, polars: list, notes: list, re_rows: list, src: str, *,
+                    name: str, relative_thickness) -> Airfoil:
+    """The airfoil of a file's tables, with a note on the lines after the last table."""
     left = cur.rest()
     if left:
         # AeroDyn stops reading after the last table, so do we; but say so, since
@@ -329,9 +337,9 @@ def _read_v15_text(text: TextFile, *, name: str | None, duplicates: str) -> Airf
                      f"(from line {left[0]})")
     _check_reynolds_unique(re_rows, src)
     return Airfoil(
-        name=name if name is not None else text.path.stem,
+        name=name,
         polars=tuple(polars),
-        relative_thickness=rel_thickness,
+        relative_thickness=relative_thickness,
         source=src,
         notes=tuple(notes),
     )
@@ -514,18 +522,9 @@ def _read_v13_text(text: TextFile, *, name: str | None, duplicates: str) -> Airf
         polars.append(polar)
         notes.extend(pnotes)
 
-    left = cur.rest()
-    if left:
-        notes.append(f"{src}: {len(left)} line(s) after the last table ignored "
-                     f"(from line {left[0]})")
-    _check_reynolds_unique(re_rows, src)
-    return Airfoil(
-        name=name if name is not None else text.path.stem,
-        polars=tuple(polars),
-        relative_thickness=None,
-        source=src,
-        notes=tuple(notes),
-    )
+    return _finish_airfoil(cur, polars, notes, re_rows, src,
+                           name=name if name is not None else text.path.stem,
+                           relative_thickness=None)
 
 
 def read_aerodyn_polar(

@@ -83,7 +83,6 @@ from __future__ import annotations
 import json
 import os
 import re
-import sys
 from collections.abc import Mapping, Sequence
 from dataclasses import replace
 from pathlib import Path
@@ -95,11 +94,7 @@ from ..errors import InputError
 from ..polar import Airfoil
 from ..rotor import Blade, Environment, Rotor, StationAirfoils
 from ..sections import polar_options_from_table
-
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover - Python 3.10 uses the tomli backport (pyproject dependency)
-    import tomli as tomllib
+from .tomlfile import read_toml
 
 __all__ = [
     "FORMAT_VERSION",
@@ -463,23 +458,7 @@ def read_turbine_toml(
     if airfoil_blend is not None and airfoil_blend not in _BLENDS:
         raise InputError(f"airfoil_blend must be one of {', '.join(_BLENDS)}", source=src,
                          field="airfoil_blend", value=airfoil_blend)
-    try:
-        raw = p.read_bytes()
-    except FileNotFoundError as exc:
-        raise InputError("file not found", source=src) from exc
-    except IsADirectoryError as exc:
-        raise InputError("is a directory, not a file", source=src) from exc
-    except OSError as exc:
-        raise InputError(f"cannot read the file ({exc.strerror or exc})", source=src) from exc
-    try:
-        doc = tomllib.loads(raw.decode("utf-8"))
-    except UnicodeDecodeError as exc:
-        raise InputError("not a UTF-8 text file", source=src) from exc
-    except tomllib.TOMLDecodeError as exc:
-        # tomllib words its messages "... (at line 3, column 7)"; pull the line out.
-        m = re.search(r"line (\d+)", str(exc))
-        raise InputError(f"not valid TOML: {exc}", source=src,
-                         row=int(m.group(1)) if m else None) from exc
+    doc = read_toml(p, src)
 
     rd = _Reader(src, p.resolve().parent)
     rd.check_keys(doc, _TOP_KEYS, "")
