@@ -1248,22 +1248,7 @@ def problem_from_dict(doc: Mapping, *, source: str = "<problem>", folder: str | 
     rd.check_keys(doc, known, "")
     if kind != "design":
         return _schedule_problem(rd, doc, kind, folder, default_name)
-    name = rd.string(doc, "name", "", default_name)
-    if not _NAME.fullmatch(name):
-        raise rd.error("a problem name may hold letters, digits, '_', '-' and '.' only (it "
-                       "names the results folder)", "name", name)
-    description = rd.string(doc, "description", "", "")
-    if "turbine" not in doc:
-        raise rd.error("missing key (a bundled turbine name or a turbine file)", "turbine")
-    turbine = rd.string(doc, "turbine", "")
-    n_stations = rd.integer(doc, "n_stations", "")
-    if n_stations is not None and n_stations < 3:
-        raise rd.error("n_stations must be >= 3", "n_stations", n_stations)
-
-    model = _read_model(rd, doc)
-    polars = rd.table(doc, "polars")
-    if polars:
-        polar_options_from_table(polars, source=source, prefix="polars")  # check it now
+    name, description, turbine, n_stations, model, polars = _read_common(rd, doc, default_name)
     points, point_names = _read_points(rd, doc)
     design = _read_design(rd, doc)
 
@@ -1329,8 +1314,9 @@ def problem_from_dict(doc: Mapping, *, source: str = "<problem>", folder: str | 
     )
 
 
-def _schedule_problem(rd: _Reader, doc: Mapping, kind: str, folder, default_name: str) -> Problem:
-    """The checked schedule or design+schedule problem."""
+def _read_common(rd: _Reader, doc: Mapping, default_name: str):
+    """The keys every kind of problem has: name, description, turbine, n_stations, [model],
+    [polars] (checked now, applied when the rotor is built)."""
     name = rd.string(doc, "name", "", default_name)
     if not _NAME.fullmatch(name):
         raise rd.error("a problem name may hold letters, digits, '_', '-' and '.' only (it "
@@ -1346,6 +1332,12 @@ def _schedule_problem(rd: _Reader, doc: Mapping, kind: str, folder, default_name
     polars = rd.table(doc, "polars")
     if polars:
         polar_options_from_table(polars, source=rd.source, prefix="polars")
+    return name, description, turbine, n_stations, model, polars
+
+
+def _schedule_problem(rd: _Reader, doc: Mapping, kind: str, folder, default_name: str) -> Problem:
+    """The checked schedule or design+schedule problem."""
+    name, description, turbine, n_stations, model, polars = _read_common(rd, doc, default_name)
     control = _read_control(rd, doc)
     wind = _read_wind(rd, doc, control)
     energy = _read_energy(rd, doc)

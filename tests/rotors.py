@@ -145,3 +145,19 @@ def station_namespace(*, s, chord, twist=0.0, B: int = 3, R: float = 1.0, R_hub:
     for f in dataclasses.fields(Stations):
         kw.setdefault(f.name, np.zeros(n))
     return Stations(**kw)
+
+
+def read_aerodyn_rows(path) -> np.ndarray:
+    """Rows of exactly four numbers (alpha, cl, cd, cm) of an AeroDyn v13 file.
+
+    A reader independent of rotoropt's, for tests that need real polar numbers."""
+    rows = []
+    for line in path.read_text().splitlines():
+        parts = line.split()
+        if len(parts) != 4:
+            continue
+        try:
+            rows.append([float(p) for p in parts])
+        except ValueError:
+            continue
+    return np.array(rows)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from conftest import shared_path
+from rotors import read_aerodyn_rows
 
 from rotoropt.errors import InputError
 from rotoropt.polar import Polar
@@ -19,20 +20,6 @@ from rotoropt.poststall import (
 )
 
 DENSE = np.arange(-180.0, 180.0 + 1e-9, 0.1)
-
-
-def read_aerodyn_rows(path) -> np.ndarray:
-    """Rows of exactly four numbers (alpha, cl, cd, cm) of an AeroDyn v13 file."""
-    rows = []
-    for line in path.read_text().splitlines():
-        parts = line.split()
-        if len(parts) != 4:
-            continue
-        try:
-            rows.append([float(p) for p in parts])
-        except ValueError:
-            continue
-    return np.array(rows)
 
 
 def synthetic_polar(alpha_lo: float = -10.0, alpha_hi: float = 20.0) -> Polar:

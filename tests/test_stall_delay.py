@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from conftest import shared_path
+from rotors import read_aerodyn_rows
 
 from rotoropt.errors import InputError
 from rotoropt.polar import Polar
@@ -21,20 +22,6 @@ from rotoropt.stall_delay import (
 
 SLOPE = 2.0 * np.pi
 ALPHA0_DEG = -2.0
-
-
-def read_aerodyn_rows(path) -> np.ndarray:
-    """Rows of exactly four numbers (alpha, cl, cd, cm) of an AeroDyn v13 file."""
-    rows = []
-    for line in path.read_text().splitlines():
-        parts = line.split()
-        if len(parts) != 4:
-            continue
-        try:
-            rows.append([float(p) for p in parts])
-        except ValueError:
-            continue
-    return np.array(rows)
 
 
 def stalled_polar() -> Polar:
