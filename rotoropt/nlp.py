@@ -17,7 +17,9 @@ dJ*/db = λ J_ref / G_ref.
 
 from __future__ import annotations
 
+import threading
 import time
+import weakref
 from dataclasses import dataclass, field
 
 import casadi as ca
@@ -194,6 +196,8 @@ class ConstraintReport:
     power_unit: str | None = None
     violation: float = 0.0
     multiplier: float = 0.0
+    #: the rows of the block as structured ids (kind, point, row); () for a fixed quantity
+    ids: tuple = ()
 
     def as_dict(self) -> dict:
         d = {"name": self.name, "kind": self.kind, "value": self.value, "bound": self.bound,
@@ -236,6 +240,11 @@ class DesignResult:
     tsr: np.ndarray | None = None
     build_time: float = 0.0
     message: str = ""
+    #: IPOPT's primal point and multipliers, and the structure they belong to (warm starts)
+    x: np.ndarray | None = None
+    lam_x: np.ndarray | None = None
+    lam_g: np.ndarray | None = None
+    structure: tuple | None = None
 
     @property
     def optimal(self) -> bool:
@@ -260,39 +269,289 @@ def bspline_basis(x: np.ndarray, n_points: int, degree: int = 3) -> np.ndarray:
 
 
 class _Distribution:
-    """A design distribution along the interior stations: control points or frozen values."""
+    """A design distribution along the interior stations: control points or frozen values.
 
-    def __init__(self, opti, x, ref, n_points, bounds, freeze_root):
+    Numbers only (basis, scaling, start, bounds); the symbols live in :class:`BuiltProblem`.
+    A frozen distribution is a parameter of the built problem, so the same problem
+    serves any blade (a schedule is the design problem with the blade frozen).
+    """
+
+    def __init__(self, x, ref, n_points, bounds, freeze_root):
         self.ref = np.asarray(ref, float)
         self.n = n_points
-        if n_points == 0:
-            self.values = ca.DM(self.ref)
-            self.var = None
-            self.basis = None
-            return
-        if n_points >= x.size:
-            self.basis = np.eye(x.size)
-        else:
-            self.basis = bspline_basis(x, n_points)
-        ctrl0, *_ = np.linalg.lstsq(self.basis, self.ref, rcond=None)
+        self.frozen = n_points == 0
         self.scale = float(np.max(np.abs(self.ref))) or 1.0
-        self.var = opti.variable(self.basis.shape[1])
-        self.ctrl0 = ctrl0
-        opti.set_initial(self.var, ctrl0 / self.scale)
-        lo, hi = bounds
-        opti.subject_to(opti.bounded(lo / self.scale, self.var, hi / self.scale))
+        if self.frozen:
+            self.basis = None
+            self.size = 0
+            return
+        self.basis = np.eye(x.size) if n_points >= x.size else bspline_basis(x, n_points)
+        self.ctrl0, *_ = np.linalg.lstsq(self.basis, self.ref, rcond=None)
+        self.size = self.basis.shape[1]
+        self.lo = np.full(self.size, bounds[0] / self.scale)
+        self.hi = np.full(self.size, bounds[1] / self.scale)
         if freeze_root:
-            opti.subject_to(self.var[0] == ctrl0[0] / self.scale)
-        # a dense DM would make every station depend on every control point structurally
-        self.values = ca.mtimes(ca.sparsify(ca.DM(self.basis)), self.var * self.scale)
+            # a fixed variable (lo = hi): an equality row, or out of IPOPT's KKT system
+            # altogether when the bounds are simple bounds
+            self.lo[0] = self.hi[0] = self.ctrl0[0] / self.scale
+
+    def start(self) -> np.ndarray:
+        """Station values of the start blade (the least-squares fit of the reference)."""
+        return self.ref.copy() if self.frozen else self.basis @ self.ctrl0
+
+
+def activity(g: np.ndarray, gb: float, upper: bool, lam: np.ndarray,
+             optimal: bool) -> tuple[int, bool, float, np.ndarray]:
+    """The one rule for activity and shadow prices of a (scaled) constraint block.
+
+    ``g`` are the scaled rows, ``gb`` the scaled bound, ``lam`` IPOPT's multipliers.
+    Returns (row nearest its bound, active, Σ|λ| over the rows at their bound, slack).
+    Active means at the bound within 1e-6 (interior-point multipliers of slack rows are
+    not zero); the multiplier sum is the price only at an optimum, else 0.
+    """
+    slack = (gb - g) if upper else (g - gb)
+    i = int(np.argmin(slack))
+    tol = ACTIVE_TOL * max(1.0, abs(gb))
+    active = bool(slack[i] < tol)
+    lam_sum = float(np.sum(np.abs(lam[slack < tol]))) if (active and optimal) else 0.0
+    return i, active, lam_sum, slack
+
+
+#: Relative distance to its bound within which a constraint counts as active.
+ACTIVE_TOL = 1e-6
+
+_IPOPT_BASE = {"sb": "yes", "mu_strategy": "adaptive"}
+#: Options of a primal-dual warm start (continuation along a schedule or a study).
+WARM_START = {"warm_start_init_point": "yes", "warm_start_bound_push": 1e-9,
+              "warm_start_mult_bound_push": 1e-9}
+
+
+class BuiltProblem:
+    """The symbolic SAND problem of one structure, built once per model and re-solved.
+
+    Variables x: chord and twist control points (scaled), then per point φ (all
+    stations and sectors), λ if free, θ if free. Parameters p: per point V, the fixed λ
+    and θ, the residual row scales and the objective weight; the frozen chord/twist;
+    the reference scales of the objective and the load constraints; the tie-break.
+    Rows g carry structured ids ``(kind, point, row)``.
+    """
+
+    def __init__(self, prob: SANDProblem, chord: _Distribution, twist: _Distribution):
+        m = prob.model
+        R = m.rotor_radius
+        q_area = 0.5 * m.rho * m.area
+        self.xs: dict[str, slice] = {}
+        self.ps: dict[str, slice] = {}
+        xsyms, psyms = [], []
+
+        def var(name, n=1):
+            s = ca.MX.sym(name, n)
+            off = sum(v.shape[0] for v in xsyms)
+            self.xs[name] = slice(off, off + n)
+            xsyms.append(s)
+            return s
+
+        def par(name, n=1):
+            s = ca.MX.sym(name, n)
+            off = sum(v.shape[0] for v in psyms)
+            self.ps[name] = slice(off, off + n)
+            psyms.append(s)
+            return s
+
+        def values(dist, name):
+            if dist.frozen:
+                return par(name, dist.ref.size)
+            c = var(name, dist.size)
+            # a dense DM would make every station depend on every control point structurally
+            return ca.mtimes(ca.sparsify(ca.DM(dist.basis)), c * dist.scale)
+
+        cv = values(chord, "chord")
+        tv = values(twist, "twist")
+        n = m.stations.s.size
+        self.n_phi = n
+        pts = []
+        rows, ids = [], []
+        for k, sp in enumerate(prob.points):
+            V = par(f"V{k}")
+            if sp.tsr_bounds is not None:
+                lam = var(f"tsr{k}")
+                tie = lam * par(f"inv_tsr_hi{k}")
+            else:
+                lam = par(f"tsr{k}")
+                tie = 0.0
+            omega = lam * V / R
+            pitch = var(f"pitch{k}") if sp.pitch_bounds is not None else par(f"pitch{k}")
+            phi = var(f"phi{k}", n)
+            rs = par(f"rowscale{k}", n)
+            w = par(f"w{k}")
+            res, T, Q, P, Mf, alpha, a, _cl = m.point_function(
+                phi, ca.vertcat(V, omega, pitch, cv, tv))
+            rows.append(res * rs)
+            ids.extend(("bemt", k, i) for i in range(n))
+            pts.append(dict(V=V, omega=omega, pitch=pitch, T=T, Q=Q, P=P, Mf=Mf, alpha=alpha,
+                            a=a, q=q_area * V**2, w=w, tie=tie))
+        self.n_bemt = len(ids)
+        scales = {"T": par("T_ref"), "P": par("P_ref"), "M": par("M_ref")}
+        E_ref = par("E_ref")
+        tie_break = par("tie_break")
+        kind = prob.objective_kind
+        if kind == "max_cp":
+            J = sum(p["w"] * p["P"] / (p["q"] * p["V"]) for p in pts)
+        elif kind == "max_energy":
+            J = sum(p["w"] * p["P"] for p in pts) / E_ref
+        elif kind == "max_power":
+            J = sum(p["w"] * p["P"] for p in pts) / scales["P"]
+        elif kind == "min_thrust":
+            J = -sum(p["w"] * p["T"] for p in pts) / scales["T"]
+        else:
+            J = -sum(p["w"] * p["Mf"] for p in pts) / scales["M"]
+        tie = tie_break * sum(p["tie"] for p in pts)
+        self.x = ca.vertcat(*xsyms)
+        self.p = ca.vertcat(*psyms)
+        # constraint blocks; index -1 is the induction safeguard
+        self.handles = []
+        blocks = [(-1, Constraint("max_induction", 0.0))] if prob.settings.a_max is not None else []
+        blocks += list(enumerate(prob.constraints))
+        x_st = prob._x_stations
+        for ci, c in blocks:
+            for h in _constraint_rows(m, c, pts, cv, tv, x_st, chord, scales):
+                h["index"] = ci
+                g = h["expr"] / h["scale_sym"]
+                if c.kind == "pitch_monotonic" and not ca.depends_on(g, self.x):
+                    continue  # two fixed pitches: nothing to keep on a branch
+                if not ca.depends_on(g, self.x):
+                    # a constraint on a quantity the problem does not vary: checked per solve
+                    h["fixed"] = ca.Function("fixed", [self.p], [h["expr"]])
+                    h["rows"] = None
+                else:
+                    off = sum(r.shape[0] for r in rows)
+                    h["rows"] = slice(off, off + g.shape[0])
+                    rows.append(g)
+                    ids.extend((c.kind, h["point"], i) for i in range(g.shape[0]))
+                self.handles.append(h)
+        self.bound_rows = prob.bound_rows
+        if self.bound_rows:
+            # lo ≤ x ≤ hi as rows of g (IPOPT's slack form) rather than simple bounds: the
+            # formulation every design result so far was computed with; on hard starts
+            # (a start that violates a ≤ a_max) it is the more robust of the two
+            rows.append(self.x)
+            ids.extend(("bound", None, i) for i in range(self.x.shape[0]))
+        self.g = ca.vertcat(*rows)
+        #: one structured id (kind, point, row) per constraint row
+        self.row_ids = ids
+        self.f = -J - tie
+        self.nlp = {"x": self.x, "p": self.p, "f": self.f, "g": self.g}
+        s = prob.settings
+        self._ipopt = {"max_iter": s.max_iter, "tol": s.tol, "print_level": s.print_level,
+                       **_IPOPT_BASE}
+        self._solvers: dict[bool, ca.Function] = {}
+        self.values = ca.Function(
+            "sand_values", [self.x, self.p],
+            [cv, tv, J, self.g, ca.vertcat(*[p["omega"] for p in pts]),
+             ca.vertcat(*[p["pitch"] for p in pts]),
+             ca.vertcat(*[ca.vertcat(p["T"], p["Q"], p["P"], p["Mf"]) for p in pts])],
+            ["x", "p"], ["chord", "twist", "J", "g", "omega", "pitch", "totals"])
+
+    def solver(self, warm: bool = False) -> ca.Function:
+        """IPOPT on this problem (built on first use; ``warm``: primal-dual warm start)."""
+        if warm not in self._solvers:
+            ipopt = dict(self._ipopt, **(WARM_START if warm else {}))
+            self._solvers[warm] = ca.nlpsol("sand", "ipopt", self.nlp,
+                                            {"print_time": False, "error_on_fail": False,
+                                             "ipopt": ipopt})
+        return self._solvers[warm]
+
+    def rows(self, kind: str, point: int | None = None) -> np.ndarray:
+        """Indices of the constraint rows of one kind (and point), from their ids."""
+        return np.array([i for i, (k, pt, _r) in enumerate(self.row_ids)
+                         if k == kind and (point is None or pt == point)], int)
+
+
+def _constraint_rows(m, c: Constraint, pts, cv, tv, x, chord, scales) -> list[dict]:
+    """The symbolic blocks of constraint c: expression, scale, sense, unit, bound rule."""
+    out = []
+
+    def add(expr, scale, unit, upper=True, point=None, bound="bound", suffix=None):
+        scale_sym = scales[scale] if isinstance(scale, str) else scale
+        out.append(dict(expr=expr, scale=scale, scale_sym=scale_sym, unit=unit, upper=upper,
+                        point=point, bound=bound, suffix=suffix))
+
+    if c.kind == "pitch_monotonic":
+        for k in range((c.point or 0), len(pts) - 1):
+            d = pts[k + 1]["pitch"] - pts[k]["pitch"]
+            add(d, 1.0, "rad", upper=False, point=k, bound="zero", suffix=f" [{k}→{k + 1}]")
+        return out
+    load = ("thrust", "ct", "root_flap_moment", "power_min", "power_max", "tip_speed",
+            "stall_margin", "max_induction")
+    if c.kind in load:
+        sel = range(len(pts)) if c.point is None else [c.point]
+        for k in sel:
+            p = pts[k]
+            suf = None if len(sel) == 1 else f" [point {k}]"
+            if c.kind == "thrust":
+                add(p["T"], "T", "N", point=k, suffix=suf)
+            elif c.kind == "ct":
+                add(p["T"] / p["q"], 1.0, "-", point=k, suffix=suf)
+            elif c.kind == "root_flap_moment":
+                add(p["Mf"], "M", "N m", point=k, suffix=suf)
+            elif c.kind == "power_min":
+                add(p["P"], "P", "W", upper=False, point=k, suffix=suf)
+            elif c.kind == "power_max":
+                add(p["P"], "P", "W", point=k, suffix=suf)
+            elif c.kind == "tip_speed":
+                add(p["omega"] * m.rotor_radius, 100.0, "m/s", point=k, suffix=suf)
+            elif c.kind == "stall_margin":
+                # margin = α_stall − α (deg) ≥ bound, at the lifting sections only
+                lifting = np.flatnonzero(m.polars.lifting[m.point_station])
+                if lifting.size:
+                    margin = (ca.DM(m.stations.alpha_stall[lifting])
+                              - p["alpha"][lifting.tolist()]) * 180 / np.pi
+                    add(margin, 1.0, "deg", upper=False, point=k, suffix=suf)
+            else:
+                add(p["a"], 1.0, "-", point=k, suffix=suf)
+        return out
+    cs = chord_scale(chord)
+    if c.kind == "max_chord":
+        add(cv, cs, "m")
+    elif c.kind == "min_chord":
+        add(cv, cs, "m", upper=False)
+    elif c.kind == "chord_monotonic":
+        i_max = int(np.argmax(chord.ref))
+        if i_max < x.size - 1:
+            add(cv[i_max + 1:] - cv[i_max:-1], cs, "m", bound="zero")
+    elif c.kind in ("chord_slope", "twist_slope"):
+        ds = np.diff(x)
+        if c.kind == "chord_slope":
+            slope, unit = (cv[1:] - cv[:-1]) / ds, "m/m"
+        else:
+            slope, unit = (tv[1:] - tv[:-1]) / ds * 180.0 / np.pi, "deg/m"
+        add(slope, 1.0, unit)
+        add(slope, 1.0, unit, upper=False, bound="neg", suffix=" (negative)")
+    elif c.kind in ("solidity_max", "solidity_min"):
+        sig = m.rotor.n_blades * cv / (2 * np.pi * x)
+        add(sig, 1.0, "-", upper=c.kind == "solidity_max")
+    return out
+
+
+#: Built problems per model, keyed by structure: built once, re-solved with new numbers.
+_BUILT: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+_BUILT_LOCK = threading.Lock()
 
 
 class SANDProblem:
-    """Build and solve a design NLP on a :class:`~rotoropt.operating.BEMTModel`."""
+    """A design NLP on a :class:`~rotoropt.operating.BEMTModel`.
+
+    The symbolic problem depends only on the *structure* (objective, which of λ and θ are
+    free at each point, control-point counts, constraint kinds and points, IPOPT
+    settings); wind speeds, fixed λ and θ, bounds, weights, scales and constraint bounds
+    are numbers passed to one built problem per model and structure, so a second
+    ``SANDProblem`` with new numbers (a study point, a design of the same file) re-solves
+    the already built problem.
+    """
 
     def __init__(self, model: BEMTModel, points: list[OperatingSpec], variables: DesignVariables,
                  objective: str = "max_cp", constraints: list[Constraint] = (),
-                 settings: SolverSettings | None = None) -> None:
+                 settings: SolverSettings | None = None, *, bound_rows: bool = True) -> None:
         if objective not in OBJECTIVES:
             raise InputError(f"unknown objective; known: {', '.join(OBJECTIVES)}",
                              field="objective", value=objective)
@@ -309,110 +568,146 @@ class SANDProblem:
         self.objective_kind = objective
         self.constraints = list(constraints)
         self.settings = settings or SolverSettings()
+        #: variable bounds as rows of g (the design default) or as IPOPT's simple bounds
+        self.bound_rows = bound_rows
+        m = model
+        idx = np.flatnonzero(m.interior)
+        x = m.rotor.blade.span[idx]
+        self._x_stations = x
+        v = self.variables
+        self.chord = _Distribution(x, m.rotor.blade.chord[idx], min(v.chord_points, x.size),
+                                   v.chord_bounds, v.freeze_root_chord)
+        self.twist = _Distribution(x, np.radians(m.rotor.blade.twist_deg[idx]),
+                                   min(v.twist_points, x.size), np.radians(v.twist_bounds_deg),
+                                   v.freeze_root_twist)
 
     # -------------------------------------------------------------- assembly
-    def _build(self, initial: DesignResult | None = None):
+    @property
+    def structure(self) -> tuple:
+        """What the symbolic problem depends on (besides the model)."""
+        s = self.settings
+        return (self.objective_kind, self.chord.n, self.twist.n,
+                tuple((sp.tsr_bounds is not None, sp.pitch_bounds is not None)
+                      for sp in self.points),
+                s.a_max is not None, tuple((c.kind, c.point) for c in self.constraints),
+                s.max_iter, s.tol, s.print_level, self.bound_rows)
+
+    def built(self) -> BuiltProblem:
+        """The built problem of this structure on this model (built on first use)."""
+        key = self.structure
+        with _BUILT_LOCK:
+            per_model = _BUILT.setdefault(self.model, {})
+            b = per_model.get(key)
+        if b is None:
+            b = BuiltProblem(self, self.chord, self.twist)
+            with _BUILT_LOCK:
+                per_model[key] = b
+        return b
+
+    def arguments(self, b: BuiltProblem, initial: DesignResult | None = None) -> dict:
+        """The numbers of this problem for the built problem b: x0, p, lbx, ubx, lbg, ubg."""
         m = self.model
-        rotor = m.rotor
-        opti = ca.Opti()
-        idx = np.flatnonzero(m.interior)
-        x = rotor.blade.span[idx]
-        v = self.variables
-        chord = _Distribution(opti, x, rotor.blade.chord[idx], min(v.chord_points, x.size),
-                              v.chord_bounds, v.freeze_root_chord)
-        twist = _Distribution(opti, x, np.radians(rotor.blade.twist_deg[idx]),
-                              min(v.twist_points, x.size), np.radians(v.twist_bounds_deg),
-                              v.freeze_root_twist)
         R = m.rotor_radius
+        nx, npar, ng = b.x.shape[0], b.p.shape[0], b.g.shape[0]
+        x0, lbx, ubx = np.zeros(nx), np.full(nx, -np.inf), np.full(nx, np.inf)
+        p = np.zeros(npar)
         q_area = 0.5 * m.rho * m.area
-        pts = []
-        for sp in self.points:
+        for dist, name in ((self.chord, "chord"), (self.twist, "twist")):
+            if dist.frozen:
+                p[b.ps[name]] = dist.ref
+            else:
+                sl = b.xs[name]
+                x0[sl], lbx[sl], ubx[sl] = dist.ctrl0 / dist.scale, dist.lo, dist.hi
+        c0, t0 = self.chord.start(), self.twist.start()
+        refs, qs = [], []
+        for k, sp in enumerate(self.points):
             V = sp.wind
+            p[b.ps[f"V{k}"]] = V
             if sp.tsr_bounds is not None:
-                lam = opti.variable()
-                opti.subject_to(opti.bounded(sp.tsr_bounds[0], lam, sp.tsr_bounds[1]))
                 lam0 = sp.tsr if sp.tsr is not None else 0.5 * sum(sp.tsr_bounds)
-                opti.set_initial(lam, lam0)
-                omega = lam * V / R
-                tie = lam / sp.tsr_bounds[1]
+                sl = b.xs[f"tsr{k}"]
+                x0[sl], lbx[sl], ubx[sl] = lam0, sp.tsr_bounds[0], sp.tsr_bounds[1]
+                p[b.ps[f"inv_tsr_hi{k}"]] = 1.0 / sp.tsr_bounds[1]
             else:
                 lam0 = sp.tsr if sp.tsr is not None else sp.rpm * RPM * R / V
-                omega = lam0 * V / R
-                tie = 0.0
+                p[b.ps[f"tsr{k}"]] = lam0
+            th0 = np.radians(sp.pitch_deg)
             if sp.pitch_bounds is not None:
-                th = opti.variable()
-                opti.subject_to(opti.bounded(np.radians(sp.pitch_bounds[0]), th,
-                                             np.radians(sp.pitch_bounds[1])))
-                opti.set_initial(th, np.radians(sp.pitch_deg))
-                pitch = th
+                sl = b.xs[f"pitch{k}"]
+                x0[sl] = th0
+                lbx[sl], ubx[sl] = np.radians(sp.pitch_bounds[0]), np.radians(sp.pitch_bounds[1])
             else:
-                pitch = np.radians(sp.pitch_deg)
+                p[b.ps[f"pitch{k}"]] = th0
             # start from the analysis of the reference blade at this point
             omega0 = lam0 * V / R
             ref = m.solve(V, omega0 / RPM, sp.pitch_deg)
-            phi = opti.variable(m.stations.s.size)
-            opti.set_initial(phi, self._consistent_start(ref, V, omega0, sp.pitch_deg,
-                                                         chord, twist))
-            opti.subject_to(opti.bounded(1e-4, phi, np.pi / 2))
-            p = ca.vertcat(V, omega, pitch, chord.values, twist.values)
-            out = m.point_function(phi, p)
-            res, T, Q, P, Mf, alpha, a, _cl = out
+            refs.append(ref)
+            sl = b.xs[f"phi{k}"]
+            x0[sl] = self._consistent_start(ref, V, omega0, th0, c0, t0)
+            lbx[sl], ubx[sl] = 1e-4, np.pi / 2
             # Ning's residual grows like 1/λ_r near the hub; rows scaled by λ_r/(1 + λ_r)
             # (at the start) weigh every station alike in IPOPT's feasibility measure
-            ctx = m.numeric_context(V, omega0, np.radians(sp.pitch_deg))
+            ctx = m.numeric_context(V, omega0, th0)
             lam_r = np.abs(ctx["vy"] / ctx["vx"])
-            opti.subject_to(res * ca.DM(lam_r / (1.0 + lam_r)) == 0)
-            pts.append(dict(spec=sp, V=V, omega=omega, pitch=pitch, phi=phi, T=T, Q=Q, P=P,
-                            Mf=Mf, alpha=alpha, a=a, ref=ref, q=q_area * V**2, tie=tie))
-        # reference values for scaling
-        P_ref = max(abs(p["ref"].power) for p in pts) or 1.0
-        T_ref = max(abs(p["ref"].thrust) for p in pts) or 1.0
-        M_ref = max(abs(p["ref"].root_flap_moment) for p in pts) or 1.0
-        weights = np.array([p["spec"].weight for p in pts], float)
+            p[b.ps[f"rowscale{k}"]] = lam_r / (1.0 + lam_r)
+            qs.append(q_area * V**2)
+        weights = np.array([sp.weight for sp in self.points], float)
         if weights.sum() <= 0:
             raise InputError("operating-point weights sum to zero", field="weight")
         kind = self.objective_kind
         if kind != "max_energy":
             weights = weights / weights.sum()
+        for k, w in enumerate(weights):
+            p[b.ps[f"w{k}"]] = w
+        scale = {"P": max(abs(r.power) for r in refs) or 1.0,
+                 "T": max(abs(r.thrust) for r in refs) or 1.0,
+                 "M": max(abs(r.root_flap_moment) for r in refs) or 1.0}
+        E_ref = float(sum(w * abs(r.power) for w, r in zip(weights, refs))) or 1.0
+        p[b.ps["P_ref"]], p[b.ps["T_ref"]], p[b.ps["M_ref"]] = scale["P"], scale["T"], scale["M"]
+        p[b.ps["E_ref"]] = E_ref
+        p[b.ps["tie_break"]] = self.settings.tie_break
         if kind == "max_cp":
-            J = sum(w * p["P"] / (p["q"] * p["V"]) for w, p in zip(weights, pts))
             J_ref, J_unit = 1.0, "CP"
             # a CP price times the weighted ½ρV³A is a price in watts of (weighted) power
-            self._cp_to_power = float(sum(w * p["q"] * p["V"] for w, p in zip(weights, pts)))
-        elif kind == "max_energy":
-            # Σ w_i P_i with w_i in hours (e.g. AEP weights): the objective is energy in Wh
-            E_ref = float(sum(w * abs(p["ref"].power) for w, p in zip(weights, pts))) or 1.0
-            J = sum(w * p["P"] for w, p in zip(weights, pts)) / E_ref
-            J_ref, J_unit = E_ref, "Wh"
-        elif kind == "max_power":
-            J = sum(w * p["P"] for w, p in zip(weights, pts)) / P_ref
-            J_ref, J_unit = P_ref, "W"
-        elif kind == "min_thrust":
-            J = -sum(w * p["T"] for w, p in zip(weights, pts)) / T_ref
-            J_ref, J_unit = -T_ref, "N"
+            self._cp_to_power = float(sum(w * q * sp.wind
+                                          for w, q, sp in zip(weights, qs, self.points)))
         else:
-            J = -sum(w * p["Mf"] for w, p in zip(weights, pts)) / M_ref
-            J_ref, J_unit = -M_ref, "N m"
-        tie = self.settings.tie_break * sum(p["tie"] for p in pts)
-        opti.minimize(-J - tie)
+            J_ref, J_unit = {"max_energy": (E_ref, "Wh"), "max_power": (scale["P"], "W"),
+                             "min_thrust": (-scale["T"], "N"),
+                             "min_root_flap_moment": (-scale["M"], "N m")}[kind]
+        lbg, ubg = np.zeros(ng), np.zeros(ng)
         handles = []
-        if self.settings.a_max is not None:
-            # the safeguard is a constraint like any other: reported, with its shadow price
-            guard = Constraint("max_induction", self.settings.a_max,
-                               name="induction safeguard a <= a_max")
-            handles.extend(self._add_constraint(opti, guard, pts, chord, twist, x, {}))
-        for c in self.constraints:
-            handles.extend(self._add_constraint(opti, c, pts, chord, twist, x, dict(
-                P=P_ref, T=T_ref, M=M_ref, R=R)))
-        ipopt = {"max_iter": self.settings.max_iter, "tol": self.settings.tol,
-                 "print_level": self.settings.print_level, "sb": "yes",
-                 "mu_strategy": "adaptive"}
-        opti.solver("ipopt", {"print_time": False, "error_on_fail": False}, ipopt)
+        for h in b.handles:
+            c = self.constraints[h["index"]] if h["index"] >= 0 else Constraint(
+                "max_induction", self.settings.a_max, name="induction safeguard a <= a_max")
+            bound = {"bound": c.bound, "neg": -c.bound, "zero": 0.0}[h["bound"]]
+            sc = scale[h["scale"]] if isinstance(h["scale"], str) else float(h["scale"])
+            label = c.name + (h["suffix"] or "")
+            hh = dict(h, constraint=c, bound=bound, scale=sc, label=label)
+            if h["rows"] is None:
+                val = np.atleast_1d(np.array(h["fixed"](p), float)).ravel() / sc
+                gb = bound / sc
+                ok = np.all(val <= gb + 1e-12) if h["upper"] else np.all(val >= gb - 1e-12)
+                if not ok:
+                    raise InputError(f"constraint '{label}' acts on a fixed quantity "
+                                     "and is violated; free the variable or change the bound",
+                                     field=f"constraints.{c.kind}", value=c.bound)
+                hh["fixed_value"] = val * sc
+            else:
+                if h["upper"]:
+                    lbg[h["rows"]], ubg[h["rows"]] = -np.inf, bound / sc
+                else:
+                    lbg[h["rows"]], ubg[h["rows"]] = bound / sc, np.inf
+            handles.append(hh)
         if initial is not None:
-            self._warm_start(opti, pts, chord, twist, initial)
-        return opti, pts, chord, twist, handles, (J, J_ref, J_unit)
+            self._warm_start(b, x0, initial)
+        if b.bound_rows:
+            lbg[-nx:], ubg[-nx:] = lbx, ubx
+            lbx, ubx = np.full(nx, -np.inf), np.full(nx, np.inf)
+        return dict(x0=x0, p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg, handles=handles,
+                    J_ref=J_ref, J_unit=J_unit, q=qs)
 
-    def _consistent_start(self, ref, V, omega, pitch_deg, chord, twist) -> np.ndarray:
+    def _consistent_start(self, ref, V, omega, pitch, c0, t0) -> np.ndarray:
         """φ that solves the BEMT equations for the *spline-fitted* start blade.
 
         The control points start from a least-squares fit of the reference blade; the
@@ -420,141 +715,60 @@ class SANDProblem:
         φ on the fitted blade gives IPOPT a start that satisfies the equalities.
         """
         m = self.model
-        c0 = np.array(ca.evalf(ca.substitute(chord.values, chord.var, chord.ctrl0 / chord.scale))
-                      if chord.var is not None else chord.values).ravel()
-        t0 = np.array(ca.evalf(ca.substitute(twist.values, twist.var, twist.ctrl0 / twist.scale))
-                      if twist.var is not None else twist.values).ravel()
-        p = m.parameters(V, omega, np.radians(pitch_deg), c0, t0)
+        p = m.parameters(V, omega, pitch, c0, t0)
         phi = np.array(m.rootfinder(ref.phi_points, p)).ravel()
         res = np.array(m.residual_function(phi, p)).ravel()
         ok = (np.all(np.isfinite(phi)) and np.all(np.abs(res) < 1e-8)
               and np.all((phi > 0) & (phi <= np.pi / 2)))
         return phi if ok else ref.phi_points
 
-    def _warm_start(self, opti, pts, chord, twist, initial: DesignResult) -> None:
+    def _warm_start(self, b: BuiltProblem, x0: np.ndarray, initial: DesignResult) -> None:
         """Start from a neighbouring solution (continuation along a sweep)."""
-        for dist, ctrl in ((chord, initial.chord_ctrl), (twist, initial.twist_ctrl)):
-            if dist.var is not None and ctrl is not None and ctrl.size == dist.var.shape[0]:
-                opti.set_initial(dist.var, ctrl)
-        if len(initial.phi) == len(pts):
-            for k, p in enumerate(pts):
-                if initial.phi[k].size == p["phi"].shape[0]:
-                    opti.set_initial(p["phi"], initial.phi[k])
-                if isinstance(p["pitch"], ca.MX):
-                    opti.set_initial(p["pitch"], np.radians(initial.pitch_deg[k]))
-                if p["spec"].tsr_bounds is not None and initial.tsr is not None:
-                    opti.set_initial(p["tie"] * p["spec"].tsr_bounds[1], initial.tsr[k])
+        for name, dist, ctrl in (("chord", self.chord, initial.chord_ctrl),
+                                 ("twist", self.twist, initial.twist_ctrl)):
+            if not dist.frozen and ctrl is not None and ctrl.size == dist.size:
+                x0[b.xs[name]] = ctrl
+        if len(initial.phi) == len(self.points):
+            for k, sp in enumerate(self.points):
+                if initial.phi[k].size == b.n_phi:
+                    x0[b.xs[f"phi{k}"]] = initial.phi[k]
+                if sp.pitch_bounds is not None:
+                    x0[b.xs[f"pitch{k}"]] = np.radians(initial.pitch_deg[k])
+                if sp.tsr_bounds is not None and initial.tsr is not None:
+                    x0[b.xs[f"tsr{k}"]] = initial.tsr[k]
 
-    def _add_constraint(self, opti, c: Constraint, pts, chord, twist, x, ref):
-        """Add constraint c; return [(constraint, handle expression, g, scale, sign, unit)]."""
-        out = []
-        sel = pts if (c.point is None or c.kind == "pitch_monotonic") else [pts[c.point]]
-        if c.kind == "pitch_monotonic":
-            sel = []
-
-        def add(expr, bound, scale, unit, upper=True, label=None):
-            g = expr / scale
-            b = bound / scale
-            if not isinstance(g, ca.MX) or not ca.depends_on(g, opti.x):
-                # a constraint on a quantity the problem does not vary: check it once
-                val = np.atleast_1d(np.array(ca.evalf(g) if isinstance(g, ca.MX) else g,
-                                             float)).ravel()
-                ok = np.all(val <= b + 1e-12) if upper else np.all(val >= b - 1e-12)
-                if not ok:
-                    raise InputError(f"constraint '{label or c.name}' acts on a fixed quantity "
-                                     "and is violated; free the variable or change the bound",
-                                     field=f"constraints.{c.kind}", value=c.bound)
-                out.append(dict(constraint=c, label=label or c.name, g=None, expr=expr,
-                                bound=bound, scale=scale, upper=upper, unit=unit, handle=None,
-                                fixed=val * scale))
-                return
-            h = g <= b if upper else g >= b
-            opti.subject_to(h)
-            out.append(dict(constraint=c, label=label or c.name, g=g, expr=expr, bound=bound,
-                            scale=scale, upper=upper, unit=unit, handle=h))
-
-        k0 = pts.index(sel[0]) if sel else 0
-        for j, p in enumerate(sel):
-            lab = c.name if len(sel) == 1 else f"{c.name} [point {k0 + j}]"
-            if c.kind == "thrust":
-                add(p["T"], c.bound, ref["T"], "N", label=lab)
-            elif c.kind == "ct":
-                add(p["T"] / p["q"], c.bound, 1.0, "-", label=lab)
-            elif c.kind == "root_flap_moment":
-                add(p["Mf"], c.bound, ref["M"], "N m", label=lab)
-            elif c.kind == "power_min":
-                add(p["P"], c.bound, ref["P"], "W", upper=False, label=lab)
-            elif c.kind == "power_max":
-                add(p["P"], c.bound, ref["P"], "W", label=lab)
-            elif c.kind == "tip_speed":
-                add(p["omega"] * ref["R"], c.bound, 100.0, "m/s", label=lab)
-            elif c.kind == "stall_margin":
-                # margin = α_stall − α (deg) ≥ bound, at the lifting sections only
-                st = self.model.stations
-                lifting = np.flatnonzero(self.model.polars.lifting[self.model.point_station])
-                if lifting.size:
-                    margin = (ca.DM(st.alpha_stall[lifting]) - p["alpha"][lifting]) * 180 / np.pi
-                    add(margin, c.bound, 1.0, "deg", upper=False, label=lab)
-            elif c.kind == "max_induction":
-                add(p["a"], c.bound, 1.0, "-", label=lab)
-        if c.kind in ("thrust", "ct", "root_flap_moment", "power_min", "power_max", "tip_speed",
-                      "stall_margin", "max_induction"):
-            return out
-        if c.kind == "pitch_monotonic":
-            start = c.point or 0
-            for k in range(start, len(pts) - 1):
-                d = pts[k + 1]["pitch"] - pts[k]["pitch"]
-                if isinstance(d, ca.MX):
-                    add(d, 0.0, 1.0, "rad", upper=False, label=f"{c.name} [{k}→{k + 1}]")
-            return out
-        cv = chord.values
-        tv = twist.values
-        B = self.model.rotor.n_blades
-        if c.kind == "max_chord":
-            add(cv, c.bound, chord_scale(chord), "m")
-        elif c.kind == "min_chord":
-            add(cv, c.bound, chord_scale(chord), "m", upper=False)
-        elif c.kind == "chord_monotonic":
-            i_max = int(np.argmax(chord.ref))
-            if i_max < x.size - 1:
-                d = cv[i_max + 1:] - cv[i_max:-1]
-                add(d, 0.0, chord_scale(chord), "m")
-        elif c.kind == "chord_slope":
-            ds = np.diff(x)
-            slope = (cv[1:] - cv[:-1]) / ds
-            add(slope, c.bound, 1.0, "m/m")
-            add(slope, -c.bound, 1.0, "m/m", upper=False, label=f"{c.name} (negative)")
-        elif c.kind == "twist_slope":
-            ds = np.diff(x)
-            slope = (tv[1:] - tv[:-1]) / ds * 180.0 / np.pi
-            add(slope, c.bound, 1.0, "deg/m")
-            add(slope, -c.bound, 1.0, "deg/m", upper=False, label=f"{c.name} (negative)")
-        elif c.kind in ("solidity_max", "solidity_min"):
-            sig = B * cv / (2 * np.pi * x)
-            add(sig, c.bound, 1.0, "-", upper=c.kind == "solidity_max")
-        return out
+    def nlp_expressions(self) -> tuple:
+        """(x, f, g, x0): the NLP's variables, objective and rows with this problem's
+        parameters substituted, and its start (tests of structure and derivatives)."""
+        b = self.built()
+        a = self.arguments(b)
+        f, g = ca.substitute([b.f, b.g], [b.p], [ca.DM(a["p"])])
+        return b.x, f, g, a["x0"]
 
     # ----------------------------------------------------------------- solve
-    def solve(self, initial: DesignResult | None = None) -> DesignResult:
+    def solve(self, initial: DesignResult | None = None, *,
+              warm_dual: bool = False) -> DesignResult:
         """Solve; ``initial`` warm-starts from a neighbouring solution of the same problem.
 
-        ``solve_time`` covers assembly and solve; ``build_time`` the assembly (NLP,
-        reference analyses, derivative generation) alone.
+        ``warm_dual`` also starts IPOPT from ``initial``'s multipliers (when it is a solve
+        of the same structure). ``solve_time`` covers assembly and solve; ``build_time``
+        the symbolic build (zero when the problem was built before) plus the numeric set-up.
         """
         t0 = time.perf_counter()
-        opti, pts, chord, twist, handles, (J, J_ref, J_unit) = self._build(initial)
+        b = self.built()
+        a = self.arguments(b, initial)
+        dual = (warm_dual and initial is not None and initial.lam_g is not None
+                and initial.structure == self.structure)
+        solver = b.solver(warm=dual)
         t_build = time.perf_counter() - t0
+        args = {k: a[k] for k in ("x0", "p", "lbx", "ubx", "lbg", "ubg")}
+        if dual:
+            args.update(lam_x0=initial.lam_x, lam_g0=initial.lam_g)
         try:
-            sol = opti.solve_limited()
-            val = sol.value
-            stats = sol.stats()
+            sol = solver(**args)
         except RuntimeError as exc:
-            # Opti raises for some IPOPT exits (infeasibility among them): read its status
-            try:
-                stats = opti.stats()
-                val = opti.debug.value
-            except RuntimeError:
-                return self._failed(f"IPOPT stopped: {exc}", t0)
+            return self._failed(f"IPOPT stopped: {exc}", t0)
+        stats = solver.stats()
         status = str(stats.get("return_status", "unknown"))
         iters = int(stats.get("iter_count", -1))
         verdict = ipopt_verdict(status)
@@ -563,29 +777,31 @@ class SANDProblem:
             # IPOPT gave up while still far from every constraint being met (e.g. at the
             # iteration limit): no feasible design was found
             verdict = "infeasible"
-        chord_v = np.array(val(chord.values)).ravel()
-        twist_v = np.degrees(np.array(val(twist.values)).ravel())
-        reports = []
-        for h in handles:
-            reports.append(self._report(h, val, opti, J_ref, J_unit, verdict == "optimal"))
-        phis, totals = self._polish(pts, val, chord, twist, verdict)
+        x = np.array(sol["x"]).ravel()
+        lam_g = np.array(sol["lam_g"]).ravel()
+        cv, tv, J, g, om, th, _tot = (np.array(v).ravel() for v in b.values(x, a["p"]))
+        reports = [self._report(h, g, lam_g, a["J_ref"], a["J_unit"], verdict == "optimal")
+                   for h in a["handles"]]
+        phis, totals = self._polish(b, x, a["p"], cv, tv, om, th, verdict)
+        R = self.model.rotor_radius
+        Vs = np.array([sp.wind for sp in self.points])
+        qs = np.array(a["q"])
         res = DesignResult(
             status=verdict, solver_status=status, iterations=iters,
-            solve_time=time.perf_counter() - t0, objective=float(val(J)) * (J_ref if J_unit != "CP" else 1.0),
-            chord=chord_v, twist_deg=twist_v,
-            chord_ctrl=None if chord.var is None else np.array(val(chord.var)).ravel(),
-            twist_ctrl=None if twist.var is None else np.array(val(twist.var)).ravel(),
-            tsr=np.array([float(val(p["omega"])) * self.model.rotor_radius / p["V"] for p in pts]),
-            build_time=t_build,
-            pitch_deg=np.array([float(np.degrees(val(p["pitch"]))) for p in pts]),
-            rpm=np.array([float(val(p["omega"])) / RPM for p in pts]),
+            solve_time=time.perf_counter() - t0,
+            objective=float(J[0]) * (a["J_ref"] if a["J_unit"] != "CP" else 1.0),
+            chord=cv, twist_deg=np.degrees(tv),
+            chord_ctrl=None if self.chord.frozen else x[b.xs["chord"]].copy(),
+            twist_ctrl=None if self.twist.frozen else x[b.xs["twist"]].copy(),
+            tsr=om * R / Vs, build_time=t_build, pitch_deg=np.degrees(th), rpm=om / RPM,
             phi=phis,
-            cp=np.array([t[2] / (p["q"] * p["V"]) for t, p in zip(totals, pts)]),
-            ct=np.array([t[0] / p["q"] for t, p in zip(totals, pts)]),
+            cp=np.array([t[2] for t in totals]) / (qs * Vs),
+            ct=np.array([t[0] for t in totals]) / qs,
             power=np.array([t[2] for t in totals]),
             thrust=np.array([t[0] for t in totals]),
             root_flap_moment=np.array([t[3] for t in totals]),
-            constraints=reports,
+            constraints=reports, x=x, lam_x=np.array(sol["lam_x"]).ravel(), lam_g=lam_g,
+            structure=self.structure,
         )
         if verdict != "optimal":
             # at, past, or pulling on their bounds (in an infeasible iterate the multipliers
@@ -599,7 +815,7 @@ class SANDProblem:
                            f"{', '.join(involved) if involved else 'the BEMT equations'}")
         return res
 
-    def _polish(self, pts, val, chord, twist, verdict):
+    def _polish(self, b, x, p, c, t, om, th, verdict):
         """φ and totals of the returned design, polished by Newton at fixed design.
 
         IPOPT meets the (scaled) BEMT rows to its tolerance; one Newton solve of the
@@ -608,12 +824,10 @@ class SANDProblem:
         (it should not, at a converged optimum), IPOPT's values are kept.
         """
         m = self.model
-        c = np.array(val(chord.values)).ravel()
-        t = np.array(val(twist.values)).ravel()
         phis, totals = [], []
-        for p in pts:
-            phi = np.array(val(p["phi"])).ravel()
-            par = m.parameters(p["V"], float(val(p["omega"])), float(val(p["pitch"])), c, t)
+        for k, sp in enumerate(self.points):
+            phi = x[b.xs[f"phi{k}"]].copy()
+            par = m.parameters(sp.wind, float(om[k]), float(th[k]), c, t)
             if verdict in ("optimal", "acceptable"):
                 new = np.array(m.rootfinder(phi, par)).ravel()
                 if np.all(np.isfinite(new)) and np.max(np.abs(new - phi)) < 1e-6:
@@ -622,33 +836,28 @@ class SANDProblem:
             totals.append([float(v) for v in m.totals_function(phi, par)])
         return phis, totals
 
-    def _report(self, h, val, opti, J_ref, J_unit, optimal: bool) -> ConstraintReport:
+    def _report(self, h, g_all, lam_all, J_ref, J_unit, optimal: bool) -> ConstraintReport:
         """Value, activity and shadow price of one named constraint (possibly many rows)."""
-        if h["handle"] is None:
-            expr = np.atleast_1d(h["fixed"])
+        sc = h["scale"]
+        if h["rows"] is None:
+            expr = np.atleast_1d(h["fixed_value"])
             lam = np.zeros_like(expr)
-            g = expr / h["scale"]
+            g = expr / sc
+            ids = ()
         else:
-            g = np.atleast_1d(np.array(val(h["g"])).ravel())
-            lam = np.atleast_1d(np.array(val(opti.dual(h["handle"]))).ravel())
-            expr = np.atleast_1d(np.array(val(h["expr"])).ravel())
-        gb = h["bound"] / h["scale"]
-        slack = (gb - g) if h["upper"] else (g - gb)
-        i = int(np.argmin(slack))  # the row nearest (or furthest past) its bound
-        tol = 1e-6 * max(1.0, abs(gb))
-        # active means at its bound: interior-point multipliers of slack rows are not zero
-        active = bool(slack[i] < tol)
+            g = g_all[h["rows"]]
+            lam = lam_all[h["rows"]]
+            expr = g * sc
+            ids = tuple((h["constraint"].kind, h["point"], i) for i in range(g.size))
+        i, active, lam_sum, slack = activity(g, h["bound"] / sc, h["upper"], lam, optimal)
         # moving the bound moves every row: dJ*/d(bound) = Σ λ_i J_ref / scale (sign flips
-        # for a lower bound); prices mean nothing unless IPOPT converged
-        near = slack < tol
-        price = float(np.sum(np.abs(lam[near])) * J_ref / h["scale"]) * (1.0 if h["upper"] else -1.0)
-        if not active or not optimal:
-            price = 0.0
+        # for a lower bound)
+        price = lam_sum * J_ref / sc * (1.0 if h["upper"] else -1.0)
         rep = ConstraintReport(
             name=h["label"], kind=h["constraint"].kind, value=float(expr[i]),
             bound=float(h["bound"]), active=active, shadow_price=price,
-            unit=f"{J_unit} per {h['unit']}", violation=float(max(0.0, -slack[i]) * h["scale"]),
-            multiplier=float(np.max(np.abs(lam))) if lam.size else 0.0)
+            unit=f"{J_unit} per {h['unit']}", violation=float(max(0.0, -slack[i]) * sc),
+            multiplier=float(np.max(np.abs(lam))) if lam.size else 0.0, ids=ids)
         if J_unit == "CP":
             rep.shadow_price_power = price * self._cp_to_power
             rep.power_unit = f"W of power per {h['unit']}"

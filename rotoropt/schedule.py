@@ -6,9 +6,10 @@ At every wind speed the problem is
               P ≤ P_rated / η,  Ω_min ≤ Ω ≤ min(Ω_max, v_tip / R),
               θ_min ≤ θ ≤ θ_max,  [T ≤ T_cap],  a ≤ a_max,
 
-with the inflow angles φ of every station as variables (the same SAND form as
-:mod:`rotoropt.nlp`). One parametric IPOPT problem is built once and re-solved
-for each wind speed, warm-started from its neighbour (continuation).
+with the inflow angles φ of every station as variables: the design NLP of
+:mod:`rotoropt.nlp` with the blade frozen (chord and twist are parameters), built
+once per model and re-solved for each wind speed with new parameters and bounds,
+warm-started from its neighbour in primal and dual (continuation).
 
 Above rated the maximum is degenerate (every (Ω, θ) on the rated-power contour
 is optimal). The tie-break that makes it unique is documented and explicit:
@@ -32,12 +33,11 @@ import time
 from dataclasses import dataclass, field
 from functools import cached_property
 
-import casadi as ca
 import numpy as np
 
 from . import reference
 from .errors import InputError
-from .nlp import ipopt_verdict
+from .nlp import Constraint, DesignVariables, OperatingSpec, SANDProblem, SolverSettings, ipopt_verdict
 from .operating import RPM, BEMTModel, surface
 
 TIE_BREAK = 1e-6
@@ -232,57 +232,86 @@ class ScheduleOptimizer:
         self.T_scale = 0.5 * model.rho * model.area * 11.0**2  # thrust at ~rated wind, CT = 1
 
     @cached_property
-    def _solver(self):
+    def _problem(self):
+        """The design NLP of :mod:`rotoropt.nlp` with the blade frozen: one point, λ and θ
+        free, objective P/P_rated + tie-break, rated power, thrust cap and a ≤ a_max rows."""
         m = self.model
-        n = m.stations.s.size
-        phi = ca.MX.sym("phi", n)
-        om = ca.MX.sym("omega")
-        th = ca.MX.sym("pitch")
-        x = ca.vertcat(phi, om, th)
-        par = ca.MX.sym("par", 2)  # V, thrust-cap switch is in the bounds
-        V = par[0]
-        idx = np.flatnonzero(m.interior)
-        b = m.rotor.blade
-        p = ca.vertcat(V, om, th, ca.DM(b.chord[idx]), ca.DM(np.radians(b.twist_deg[idx])))
-        res, T, Q, P, Mf, alpha, a, _cl = m.point_function(phi, p)
-        f = -(P / self.P_scale + TIE_BREAK * om / self.omega_bounds[1])
-        g = ca.vertcat(res, P / self.P_scale, T / self.T_scale, a)
-        nlp = {"x": x, "p": par, "f": f, "g": g}
-        opts = {"print_time": False, "error_on_fail": False,
-                "ipopt": {"print_level": 0, "sb": "yes", "tol": self.tol,
-                          "max_iter": self.max_iter, "mu_strategy": "adaptive",
-                          "warm_start_init_point": "yes", "warm_start_bound_push": 1e-9,
-                          "warm_start_mult_bound_push": 1e-9}}
-        solver = ca.nlpsol("schedule", "ipopt", nlp, opts)
-        outs = ca.Function("schedule_outputs", [x, par], [T, Q, P, Mf])
-        return solver, outs, n
+        s = self.spec
+        cons = [Constraint("power_max", s.rated_power / s.efficiency, name="rated power"),
+                Constraint("thrust", 1.0, name="thrust cap")]
+        point = OperatingSpec(wind=10.0, tsr_bounds=(1.0, 2.0), pitch_deg=s.pitch_min_deg,
+                              pitch_bounds=(s.pitch_min_deg, s.pitch_max_deg))
+        settings = SolverSettings(max_iter=self.max_iter, tol=self.tol, print_level=0,
+                                  a_max=s.a_max, tie_break=TIE_BREAK)
+        prob = SANDProblem(m, [point], DesignVariables(chord_points=0, twist_points=0),
+                           "max_power", cons, settings, bound_rows=False)
+        b = prob.built()
+        p = np.zeros(b.p.shape[0])
+        p[b.ps["chord"]] = prob.chord.ref
+        p[b.ps["twist"]] = prob.twist.ref
+        p[b.ps["rowscale0"]] = 1.0
+        p[b.ps["w0"]] = 1.0
+        p[b.ps["P_ref"]] = self.P_scale
+        p[b.ps["T_ref"]] = self.T_scale
+        p[b.ps["M_ref"]] = p[b.ps["E_ref"]] = 1.0
+        p[b.ps["tie_break"]] = TIE_BREAK
+        rows = {k: b.rows(k) for k in ("power_max", "thrust", "max_induction")}
+        return b, p, rows
+
+    def _x(self, V, x_old):
+        """The NLP's variables (λ, θ, φ) from the schedule's (φ, Ω, θ) at wind speed V."""
+        b = self._problem[0]
+        n = b.n_phi
+        x = np.empty(n + 2)
+        x[b.xs["tsr0"]] = x_old[n] * self.model.rotor_radius / V
+        x[b.xs["pitch0"]] = x_old[n + 1]
+        x[b.xs["phi0"]] = x_old[:n]
+        return x
 
     def solve_point(self, V: float, x0, lam0=None, pitch_bounds=None, thrust_cap=None):
-        solver, outs, n = self._solver
+        """Re-solve the built problem at wind speed V from x0 = (φ, Ω, θ) (and multipliers)."""
+        b, p0, rows = self._problem
+        n = b.n_phi
         s = self.spec
+        R = self.model.rotor_radius
         th_lo, th_hi = pitch_bounds or (np.radians(s.pitch_min_deg), np.radians(s.pitch_max_deg))
-        lbx = np.concatenate([np.full(n, 1e-4), [self.omega_bounds[0], th_lo]])
-        ubx = np.concatenate([np.full(n, np.pi / 2), [self.omega_bounds[1], th_hi]])
+        p = p0.copy()
+        p[b.ps["V0"]] = V
+        p[b.ps["inv_tsr_hi0"]] = V / (self.omega_bounds[1] * R)
+        lbx, ubx = np.empty(n + 2), np.empty(n + 2)
+        lbx[b.xs["phi0"]], ubx[b.xs["phi0"]] = 1e-4, np.pi / 2
+        lbx[b.xs["tsr0"]] = self.omega_bounds[0] * R / V
+        ubx[b.xs["tsr0"]] = self.omega_bounds[1] * R / V
+        lbx[b.xs["pitch0"]], ubx[b.xs["pitch0"]] = th_lo, th_hi
         p_cap = s.rated_power / s.efficiency / self.P_scale
         t_cap = np.inf if thrust_cap is None else thrust_cap / self.T_scale
+        ng = b.g.shape[0]
+        lbg, ubg = np.zeros(ng), np.zeros(ng)
         a_max = np.inf if s.a_max is None else s.a_max
-        lbg = np.concatenate([np.zeros(n), [-np.inf, -np.inf], np.full(n, -np.inf)])
-        ubg = np.concatenate([np.zeros(n), [p_cap, t_cap], np.full(n, a_max)])
-        args = dict(x0=x0, p=[V, 0.0], lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
+        for k, cap in (("power_max", p_cap), ("thrust", t_cap), ("max_induction", a_max)):
+            lbg[rows[k]], ubg[rows[k]] = -np.inf, cap
+        args = dict(x0=self._x(V, x0), p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
         if lam0 is not None:
             args.update(lam_x0=lam0[0], lam_g0=lam0[1])
+        solver = b.solver(warm=True)
         sol = solver(**args)
         st = solver.stats()
-        x = np.array(sol["x"]).ravel()
+        xn = np.array(sol["x"]).ravel()
+        x = np.concatenate([xn[b.xs["phi0"]], xn[b.xs["tsr0"]] * V / R, xn[b.xs["pitch0"]]])
         lam = (np.array(sol["lam_x"]).ravel(), np.array(sol["lam_g"]).ravel())
-        return x, lam, st, outs, n, (lbx, ubx, p_cap, t_cap)
+        bounds = (np.concatenate([np.full(n, 1e-4), [self.omega_bounds[0], th_lo]]),
+                  np.concatenate([np.full(n, np.pi / 2), [self.omega_bounds[1], th_hi]]),
+                  p_cap, t_cap)
+        totals = b.values(xn, p)[6]
+        return x, lam, st, totals, n, bounds
 
-    def _point(self, V, x, lam, st, outs, n, bounds, thrust_cap) -> SchedulePoint:
+    def _point(self, V, x, lam, st, totals, n, bounds, thrust_cap) -> SchedulePoint:
         m = self.model
+        b, _p, rows = self._problem
         lbx, ubx, p_cap, t_cap = bounds
         status_raw = str(st.get("return_status", "unknown"))
         status = ipopt_verdict(status_raw)
-        T, Q, P, Mf = (float(v) for v in outs(x, [V, 0.0]))
+        T, Q, P, Mf = (float(v) for v in np.array(totals).ravel())
         om, th = x[n], x[n + 1]
         R = m.rotor_radius
         q = 0.5 * m.rho * V**2 * m.area
@@ -301,18 +330,20 @@ class ScheduleOptimizer:
             active.append("max pitch")
         if P / self.P_scale >= p_cap - 1e-7:
             active.append("rated power")
-        if self.spec.a_max is not None and np.any(np.abs(lam_g[n + 2:]) > 1e-9):
+        if self.spec.a_max is not None and np.any(np.abs(lam_g[rows["max_induction"]]) > 1e-9):
             active.append("induction bound")
         thrust_price = 0.0
         if np.isfinite(t_cap) and T / self.T_scale >= t_cap - 1e-7:
             active.append("thrust cap")
             # d(P/P_s)/d(T_cap/T_s) = λ  →  dP/dT_cap = λ P_s / T_s
-            thrust_price = abs(float(lam_g[n + 1])) * self.P_scale / self.T_scale
+            thrust_price = abs(float(lam_g[rows["thrust"]][0])) * self.P_scale / self.T_scale
         tip_price = 0.0
         if "tip speed" in active or "max rotor speed" in active:
-            # the bound's multiplier is dP/dΩ_max / P_s plus the tie-break's own share
-            # TIE_BREAK / Ω_max (which is no power); per m/s of tip speed divide by R
-            net = abs(float(lam_x[n])) - TIE_BREAK / self.omega_bounds[1]
+            # the bound's multiplier (on λ = ΩR/V: per rad/s of Ω multiply by R/V) is
+            # dP/dΩ_max / P_s plus the tie-break's own share TIE_BREAK / Ω_max (which is
+            # no power); per m/s of tip speed divide by R
+            mult = abs(float(lam_x[b.xs["tsr0"]][0])) * R / V
+            net = mult - TIE_BREAK / self.omega_bounds[1]
             tip_price = max(0.0, net) * self.P_scale / R
             if net < 1e-3 * TIE_BREAK / self.omega_bounds[1]:
                 tip_price = 0.0  # what is left of the tie-break's share is IPOPT's tolerance

@@ -151,10 +151,9 @@ def test_per_station_design_keeps_the_nlp_sparse():
     """
     model = BEMTModel(_ideal_rotor(40), IDEAL_OPTIONS)
     prob = SANDProblem(model, [OperatingSpec(wind=GL_WIND, tsr=7.5)], _per_station_chord(40))
-    opti = prob._build()[0]
-    x, g = opti.x, opti.g
+    x, f, g, _x0 = prob.nlp_expressions()
     jac = ca.jacobian(g, x)
-    lag = opti.f + ca.dot(ca.MX.sym("lam", g.shape[0]), g)
+    lag = f + ca.dot(ca.MX.sym("lam", g.shape[0]), g)
     hess = ca.hessian(lag, x)[0]
     assert jac.nnz() <= 8 * x.shape[0]
     assert hess.nnz() <= 8 * x.shape[0]
@@ -470,7 +469,7 @@ def test_reduced_gradient_through_the_bemt_solve_matches_finite_differences(synt
 
 
 def test_nlp_jacobian_matches_finite_differences_at_the_initial_point(synthetic):
-    """The exact gradient of opti.f and Jacobian of opti.g (IPOPT's inputs) against central
+    """The exact gradient of f and Jacobian of g (IPOPT's inputs) against central
     differences of the same expressions, at the NLP's initial point, on a problem with
     free rotor speed and pitch, two operating points and most constraint kinds."""
     model = synthetic.model
@@ -483,11 +482,9 @@ def test_nlp_jacobian_matches_finite_differences_at_the_initial_point(synthetic)
                             pitch_deg=1.0),
               OperatingSpec(wind=8.0, tsr=8.0, weight=0.5)]
     prob = SANDProblem(model, points, synthetic.variables, constraints=cons)
-    opti = prob._build()[0]
-    x = opti.x
-    fg = ca.Function("nlp_functions", [x], [opti.f, opti.g])
-    jac = ca.Function("nlp_derivatives", [x], [ca.gradient(opti.f, x), ca.jacobian(opti.g, x)])
-    x0 = np.array(opti.value(x, opti.initial())).ravel()
+    x, f, g, x0 = prob.nlp_expressions()
+    fg = ca.Function("nlp_functions", [x], [f, g])
+    jac = ca.Function("nlp_derivatives", [x], [ca.gradient(f, x), ca.jacobian(g, x)])
     grad, J = (np.array(ca.densify(v)) for v in jac(x0))
     grad = grad.ravel()
     fd_g = np.zeros_like(J)
