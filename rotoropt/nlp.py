@@ -290,10 +290,16 @@ class _Distribution:
         self.size = self.basis.shape[1]
         self.lo = np.full(self.size, bounds[0] / self.scale)
         self.hi = np.full(self.size, bounds[1] / self.scale)
-        if freeze_root:
-            # a fixed variable (lo = hi): an equality row, or out of IPOPT's KKT system
-            # altogether when the bounds are simple bounds
-            self.lo[0] = self.hi[0] = self.ctrl0[0] / self.scale
+        self.freeze_root = freeze_root
+        self.root = self.ctrl0[0] / self.scale
+
+    def bounds(self, simple: bool) -> tuple[np.ndarray, np.ndarray]:
+        """(lo, hi) of the scaled control points; with simple bounds a frozen root point
+        is a fixed variable (lo = hi), which IPOPT takes out of its KKT system."""
+        lo, hi = self.lo.copy(), self.hi.copy()
+        if simple and self.freeze_root:
+            lo[0] = hi[0] = self.root
+        return lo, hi
 
     def start(self) -> np.ndarray:
         """Station values of the start blade (the least-squares fit of the reference)."""
@@ -343,12 +349,28 @@ class BuiltProblem:
         self.xs: dict[str, slice] = {}
         self.ps: dict[str, slice] = {}
         xsyms, psyms = [], []
+        rows, ids = [], []
+        self.bound_rows = prob.bound_rows
+        #: (row, x index) of every bound row; the rows that hold a frozen root point
+        self.bound_map: list[tuple[int, int]] = []
+        self.freeze_rows: dict[str, int] = {}
+
+        def nrows():
+            return sum(r.shape[0] for r in rows)
 
         def var(name, n=1):
             s = ca.MX.sym(name, n)
             off = sum(v.shape[0] for v in xsyms)
             self.xs[name] = slice(off, off + n)
             xsyms.append(s)
+            if self.bound_rows:
+                # lo ≤ x ≤ hi as rows of g (IPOPT's slack form) rather than simple bounds,
+                # in the order every design result so far was computed with; on hard starts
+                # (a start that violates a ≤ a_max) it is the more robust of the two
+                r0 = nrows()
+                self.bound_map.extend((r0 + i, off + i) for i in range(n))
+                rows.append(s)
+                ids.extend(("bound", None, off + i) for i in range(n))
             return s
 
         def par(name, n=1):
@@ -362,6 +384,10 @@ class BuiltProblem:
             if dist.frozen:
                 return par(name, dist.ref.size)
             c = var(name, dist.size)
+            if self.bound_rows and dist.freeze_root:
+                self.freeze_rows[name] = nrows()
+                rows.append(c[0])
+                ids.append(("freeze", None, 0))
             # a dense DM would make every station depend on every control point structurally
             return ca.mtimes(ca.sparsify(ca.DM(dist.basis)), c * dist.scale)
 
@@ -370,7 +396,6 @@ class BuiltProblem:
         n = m.stations.s.size
         self.n_phi = n
         pts = []
-        rows, ids = [], []
         for k, sp in enumerate(prob.points):
             V = par(f"V{k}")
             if sp.tsr_bounds is not None:
@@ -390,7 +415,6 @@ class BuiltProblem:
             ids.extend(("bemt", k, i) for i in range(n))
             pts.append(dict(V=V, omega=omega, pitch=pitch, T=T, Q=Q, P=P, Mf=Mf, alpha=alpha,
                             a=a, q=q_area * V**2, w=w, tie=tie))
-        self.n_bemt = len(ids)
         scales = {"T": par("T_ref"), "P": par("P_ref"), "M": par("M_ref")}
         E_ref = par("E_ref")
         tie_break = par("tie_break")
@@ -424,18 +448,11 @@ class BuiltProblem:
                     h["fixed"] = ca.Function("fixed", [self.p], [h["expr"]])
                     h["rows"] = None
                 else:
-                    off = sum(r.shape[0] for r in rows)
+                    off = nrows()
                     h["rows"] = slice(off, off + g.shape[0])
                     rows.append(g)
                     ids.extend((c.kind, h["point"], i) for i in range(g.shape[0]))
                 self.handles.append(h)
-        self.bound_rows = prob.bound_rows
-        if self.bound_rows:
-            # lo ≤ x ≤ hi as rows of g (IPOPT's slack form) rather than simple bounds: the
-            # formulation every design result so far was computed with; on hard starts
-            # (a start that violates a ≤ a_max) it is the more robust of the two
-            rows.append(self.x)
-            ids.extend(("bound", None, i) for i in range(self.x.shape[0]))
         self.g = ca.vertcat(*rows)
         #: one structured id (kind, point, row) per constraint row
         self.row_ids = ids
@@ -590,7 +607,9 @@ class SANDProblem:
                 tuple((sp.tsr_bounds is not None, sp.pitch_bounds is not None)
                       for sp in self.points),
                 s.a_max is not None, tuple((c.kind, c.point) for c in self.constraints),
-                s.max_iter, s.tol, s.print_level, self.bound_rows)
+                s.max_iter, s.tol, s.print_level, self.bound_rows,
+                self.chord.frozen or self.chord.freeze_root,
+                self.twist.frozen or self.twist.freeze_root)
 
     def built(self) -> BuiltProblem:
         """The built problem of this structure on this model (built on first use)."""
@@ -617,7 +636,8 @@ class SANDProblem:
                 p[b.ps[name]] = dist.ref
             else:
                 sl = b.xs[name]
-                x0[sl], lbx[sl], ubx[sl] = dist.ctrl0 / dist.scale, dist.lo, dist.hi
+                x0[sl] = dist.ctrl0 / dist.scale
+                lbx[sl], ubx[sl] = dist.bounds(simple=not b.bound_rows)
         c0, t0 = self.chord.start(), self.twist.start()
         refs, qs = [], []
         for k, sp in enumerate(self.points):
@@ -702,7 +722,10 @@ class SANDProblem:
         if initial is not None:
             self._warm_start(b, x0, initial)
         if b.bound_rows:
-            lbg[-nx:], ubg[-nx:] = lbx, ubx
+            gi, xi = np.array(b.bound_map, int).T
+            lbg[gi], ubg[gi] = lbx[xi], ubx[xi]
+            for name, row in b.freeze_rows.items():
+                lbg[row] = ubg[row] = getattr(self, name).root
             lbx, ubx = np.full(nx, -np.inf), np.full(nx, np.inf)
         return dict(x0=x0, p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg, handles=handles,
                     J_ref=J_ref, J_unit=J_unit, q=qs)
