@@ -555,6 +555,12 @@ _BUILT: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 _BUILT_LOCK = threading.Lock()
 
 
+def clear_built() -> None:
+    """Forget every built problem (tests: the next solve builds afresh)."""
+    with _BUILT_LOCK:
+        _BUILT.clear()
+
+
 class SANDProblem:
     """A design NLP on a :class:`~rotoropt.operating.BEMTModel`.
 
