@@ -651,6 +651,9 @@ def build_parser() -> argparse.ArgumentParser:
     common = _Parser(add_help=False)
     common.add_argument("--debug", action="store_true", default=argparse.SUPPRESS,
                         help="show the traceback of unexpected errors")
+    common.add_argument("--no-compile", action="store_true", default=argparse.SUPPRESS,
+                        help="use CasADi's virtual machine instead of compiled C functions "
+                             "(also ROTOROPT_COMPILE=0)")
     parser = _Parser(
         prog=PROG,
         description="Wind-turbine rotor analysis by blade element momentum theory (BEMT) in CasADi.",
@@ -795,6 +798,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     except SystemExit as exc:  # --help, --version
         return int(exc.code or 0) if not isinstance(exc.code, str) else EXIT_USAGE
     debug = debug or getattr(args, "debug", False)
+    if getattr(args, "no_compile", False):
+        from . import compiled
+
+        compiled.set_enabled(False)
     if getattr(args, "func", None) is None:
         print(f"{PROG}: error: choose a command: polar, show, analyze, surface, run or study "
               f"(see '{PROG} --help')", file=sys.stderr)

@@ -229,8 +229,8 @@ _WIND_KEYS = ("start", "stop", "step", "speeds")
 _ENERGY_KEYS = ("distribution", "k", "A", "mean", "iec_class", "availability", "losses")
 _SCHEDULE_KEYS = ("mode",)
 _SURFACE_KEYS = ("enabled", "wind", "tsr", "tsr_range", "pitch_deg", "pitch_range")
-_SCHEDULE_SOLVER_KEYS = ("max_iter", "tol")
-_CODESIGN_SOLVER_KEYS = ("max_iter", "tol", "print_level")
+_SCHEDULE_SOLVER_KEYS = ("max_iter", "tol", "compile")
+_CODESIGN_SOLVER_KEYS = ("max_iter", "tol", "print_level", "compile")
 SCHEDULE_MODES = ("continuation", "joint")
 DISTRIBUTIONS = ("weibull", "rayleigh")
 BRANCHES = ("feather", "stall")
@@ -256,7 +256,7 @@ _DESIGN_KEYS = ("chord_points", "twist_points", "chord_bounds", "twist_bounds_de
 _OBJECTIVE_KEYS = ("kind", "each_point")
 _CONSTRAINT_KEYS = ("kind", "bound", "bound_fraction_of_reference",
                     "bound_fraction_of_unconstrained", "point", "name")
-_SOLVER_KEYS = ("max_iter", "tol", "a_max", "print_level", "tie_break")
+_SOLVER_KEYS = ("max_iter", "tol", "a_max", "print_level", "tie_break", "compile")
 _OUTPUT_KEYS = ("figures",)
 
 LOSSES = ("prandtl", "xu", "none")
@@ -1005,6 +1005,18 @@ def _read_surface(rd: _Reader, doc: Mapping) -> SurfaceSpec:
     return SurfaceSpec(enabled=enabled, wind=wind, tsr=grids["tsr"], pitch_deg=grids["pitch_deg"])
 
 
+def _read_compile_switch(rd: _Reader, s: Mapping) -> None:
+    """``[solver] compile = false``: CasADi's VM instead of compiled functions, for this process.
+
+    A problem is run one per process (the CLI), so the switch is process-wide
+    (:func:`rotoropt.compiled.set_enabled`).
+    """
+    if "compile" in s and not rd.boolean(s, "compile", "solver", True):
+        from . import compiled
+
+        compiled.set_enabled(False)
+
+
 def _read_schedule_solver(rd: _Reader, doc: Mapping, kind: str) -> SolverSettings:
     s = rd.table(doc, "solver")
     keys = _SCHEDULE_SOLVER_KEYS if kind == "schedule" else _CODESIGN_SOLVER_KEYS
@@ -1014,6 +1026,7 @@ def _read_schedule_solver(rd: _Reader, doc: Mapping, kind: str) -> SolverSetting
                    "the schedule's tie-break is fixed (rotoropt.schedule.TIE_BREAK)")
             raise rd.error(f"not a [solver] key of a {kind} problem: {why}", f"solver.{key}")
     rd.check_keys(s, keys, "solver")
+    _read_compile_switch(rd, s)
     # the schedule optimiser's defaults (rotoropt.schedule.ScheduleOptimizer) or the
     # design NLP's
     d = SolverSettings(max_iter=300, tol=1e-10) if kind == "schedule" else SolverSettings()
@@ -1277,6 +1290,7 @@ def problem_from_dict(doc: Mapping, *, source: str = "<problem>", folder: str | 
                                kind)
     s = rd.table(doc, "solver")
     rd.check_keys(s, _SOLVER_KEYS, "solver")
+    _read_compile_switch(rd, s)
     d = SolverSettings()
     max_iter = rd.integer(s, "max_iter", "solver", d.max_iter)
     if max_iter < 1:

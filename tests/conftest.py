@@ -16,3 +16,17 @@ def shared_path(*parts: str) -> Path:
     if not path.exists():
         pytest.skip(f"reference data not available: ../shared/data/{'/'.join(parts)}")
     return path
+
+
+@pytest.fixture(scope="session", autouse=True)
+def _compiled_cache(tmp_path_factory):
+    """One cache of compiled functions for the whole session: each structure compiles once.
+
+    A run starts from an empty cache, so the suite exercises compiling as a fresh
+    machine does, and never touches the user's cache.
+    """
+    import os
+
+    if "ROTOROPT_CACHE_DIR" not in os.environ:
+        os.environ["ROTOROPT_CACHE_DIR"] = str(tmp_path_factory.mktemp("compiled"))
+    yield

@@ -1,0 +1,273 @@
+"""Compiled CasADi functions, cached on disk.
+
+:func:`compile_function` turns a :class:`casadi.Function` into the same function
+generated to C by CasADi's ``CodeGenerator``, compiled with the system C compiler
+and loaded with :func:`casadi.external`. The shared library is cached in a user
+directory (:func:`cache_dir`), keyed by a hash of the generated code, the
+compiler's identity, the flags, the CasADi version and the platform, so a model
+structure compiles once per machine and later runs load it in milliseconds.
+
+Compile small pieces: a per-station kernel mapped over stations and points
+compiles in about a second, a whole NLP in minutes.
+
+Safety:
+
+* two processes building the same entry each build into their own temporary file
+  and move it into place with an atomic rename; the loser's rename replaces an
+  identical file;
+* every entry has a sidecar record (``.json``) with the SHA-256 of the library and
+  the key it was built for; a library whose bytes or record do not match (a
+  truncated write, a file from another build) is rebuilt, as is one that
+  ``casadi.external`` cannot load or whose inputs and outputs differ from the
+  function it replaces;
+* without a compiler, or when compilation fails, the function is returned as it is
+  (CasADi's virtual machine) with one warning per process — never an error.
+
+Switches, first match wins: :func:`set_enabled` (the CLI's ``--no-compile`` and a
+problem file's ``[solver] compile = false`` call it), the ``enabled`` argument,
+the environment variable ``ROTOROPT_COMPILE`` (``0``/``false``/``no``/``off``
+turn compiling off). ``ROTOROPT_CACHE_DIR`` moves the cache, ``CC`` names the
+compiler (default ``cc``), ``ROTOROPT_CFLAGS`` overrides the optimisation flags.
+
+:func:`stats` reports the time spent generating code, compiling and loading,
+separately from any solve time.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import shlex
+import shutil
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+import warnings
+from dataclasses import dataclass
+from pathlib import Path
+
+import casadi as ca
+
+__all__ = ["CompileStats", "cache_dir", "compile_function", "enabled", "set_enabled", "stats",
+           "reset_stats", "DEFAULT_FLAGS"]
+
+#: -O2: within a few per cent of -O3 on the BEMT kernels and faster to compile.
+DEFAULT_FLAGS = ("-O2", "-fPIC", "-shared")
+_FALSE = {"0", "false", "no", "off"}
+_LOCK = threading.Lock()
+_OVERRIDE: bool | None = None
+_LOADED: dict[str, ca.Function] = {}
+_COMPILER_ID: dict[tuple, str | None] = {}
+_WARNED = False
+
+
+@dataclass
+class CompileStats:
+    """Time (s) and counts of this process's compilation work, apart from any solve."""
+
+    codegen_time: float = 0.0
+    compile_time: float = 0.0
+    load_time: float = 0.0
+    compiled: int = 0  # libraries built by this process
+    loaded: int = 0  # libraries found in the disk cache
+    rebuilt: int = 0  # cache entries found corrupted or foreign and built again
+    fallbacks: int = 0  # functions left to the virtual machine
+
+    @property
+    def build_time(self) -> float:
+        """Everything spent getting compiled functions: codegen + compile + load."""
+        return self.codegen_time + self.compile_time + self.load_time
+
+
+_STATS = CompileStats()
+
+
+def stats() -> CompileStats:
+    """This process's compilation statistics (a copy)."""
+    return CompileStats(**vars(_STATS))
+
+
+def reset_stats() -> None:
+    global _STATS
+    _STATS = CompileStats()
+
+
+def set_enabled(flag: bool | None) -> None:
+    """Switch compiling on or off for this process (``None``: back to the environment)."""
+    global _OVERRIDE
+    _OVERRIDE = None if flag is None else bool(flag)
+
+
+def enabled(flag: bool | None = None) -> bool:
+    """Whether functions are compiled: :func:`set_enabled`, then ``flag``, then the environment."""
+    if _OVERRIDE is not None:
+        return _OVERRIDE
+    if flag is not None:
+        return bool(flag)
+    return os.environ.get("ROTOROPT_COMPILE", "1").strip().lower() not in _FALSE
+
+
+def cache_dir() -> Path:
+    """The directory of compiled libraries: ``ROTOROPT_CACHE_DIR`` or the platform's user cache."""
+    env = os.environ.get("ROTOROPT_CACHE_DIR")
+    if env:
+        return Path(env).expanduser()
+    import platformdirs
+
+    return Path(platformdirs.user_cache_dir("rotoropt")) / "compiled"
+
+
+def _compiler() -> list[str]:
+    return shlex.split(os.environ.get("CC") or "cc")
+
+
+def _flags() -> tuple[str, ...]:
+    env = os.environ.get("ROTOROPT_CFLAGS")
+    extra = tuple(shlex.split(env)) if env else ("-O2",)
+    return tuple(f for f in DEFAULT_FLAGS if not f.startswith("-O")) + extra
+
+
+def _compiler_identity(cc: list[str]) -> str | None:
+    """``cc --version``'s first line and the resolved path, or None if there is no compiler."""
+    key = tuple(cc)
+    if key not in _COMPILER_ID:
+        exe = shutil.which(cc[0]) if cc else None
+        ident = None
+        if exe:
+            try:
+                out = subprocess.run([exe, *cc[1:], "--version"], capture_output=True, text=True,
+                                     timeout=30)
+                if out.returncode == 0:
+                    ident = f"{os.path.realpath(exe)}|{out.stdout.strip().splitlines()[0]}"
+            except (OSError, subprocess.SubprocessError, IndexError):
+                ident = None
+        _COMPILER_ID[key] = ident
+    return _COMPILER_ID[key]
+
+
+def _warn_once(message: str) -> None:
+    global _WARNED
+    _STATS.fallbacks += 1
+    if not _WARNED:
+        _WARNED = True
+        warnings.warn(f"rotoropt: {message}; using CasADi's virtual machine instead "
+                      "(slower, same results). Set ROTOROPT_COMPILE=0 to silence this.",
+                      RuntimeWarning, stacklevel=3)
+
+
+def _generate(fn: ca.Function) -> str:
+    cg = ca.CodeGenerator(f"{fn.name()}.c", {"with_header": False, "verbose": False})
+    cg.add(fn)
+    return cg.dump()
+
+
+def _same_signature(a: ca.Function, b: ca.Function) -> bool:
+    if (a.n_in(), a.n_out()) != (b.n_in(), b.n_out()):
+        return False
+    return (all(a.sparsity_in(i) == b.sparsity_in(i) for i in range(a.n_in()))
+            and all(a.sparsity_out(i) == b.sparsity_out(i) for i in range(a.n_out())))
+
+
+def _sha256(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def _load(fn: ca.Function, lib: Path, record: Path, key: str) -> ca.Function | None:
+    """The cached library if it is intact and is the one built for ``key``; else None."""
+    try:
+        meta = json.loads(record.read_text())
+        if meta.get("key") != key or meta.get("sha256") != _sha256(lib):
+            return None
+        out = ca.external(fn.name(), str(lib))
+    except (OSError, ValueError, RuntimeError):
+        return None
+    return out if _same_signature(fn, out) else None
+
+
+def _build(code: str, cc: list[str], flags: tuple[str, ...], lib: Path, record: Path,
+           key: str) -> None:
+    """Compile into a temporary file next to ``lib`` and move it into place atomically."""
+    lib.parent.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(prefix="build-", dir=lib.parent) as tmp:
+        src = Path(tmp) / "f.c"
+        src.write_text(code)
+        tmp_lib = Path(tmp) / lib.name
+        proc = subprocess.run([*cc, *flags, str(src), "-o", str(tmp_lib), "-lm"],
+                              capture_output=True, text=True, timeout=600)
+        if proc.returncode != 0:
+            msg = (proc.stderr or proc.stdout).strip().splitlines()
+            raise RuntimeError(msg[-1] if msg else f"exit status {proc.returncode}")
+        digest = _sha256(tmp_lib)
+        tmp_rec = Path(tmp) / record.name
+        tmp_rec.write_text(json.dumps({"key": key, "sha256": digest, "casadi": ca.__version__}))
+        # library first, then its record: a record always describes a complete library
+        os.replace(tmp_lib, lib)
+        os.replace(tmp_rec, record)
+
+
+def compile_function(fn: ca.Function, *, enabled: bool | None = None) -> ca.Function:
+    """``fn`` compiled to machine code (cached), or ``fn`` itself when compiling is off or fails.
+
+    The returned function has the same name, inputs and outputs and gives the same
+    numbers; it can be called, mapped and embedded in other CasADi functions.
+    Functions with free symbols or that CasADi cannot generate code for are returned
+    unchanged (with one warning).
+    """
+    if not globals()["enabled"](enabled):
+        return fn
+    t0 = time.perf_counter()
+    try:
+        code = _generate(fn)
+    except RuntimeError as exc:  # a node without code generation
+        _STATS.codegen_time += time.perf_counter() - t0
+        _warn_once(f"cannot generate C for {fn.name()} ({str(exc).splitlines()[-1]})")
+        return fn
+    cc = _compiler()
+    flags = _flags()
+    ident = _compiler_identity(cc)
+    _STATS.codegen_time += time.perf_counter() - t0
+    if ident is None:
+        _warn_once(f"no working C compiler ({' '.join(cc) or 'cc'}; set CC to choose one)")
+        return fn
+    key = hashlib.sha256("\0".join(
+        [code, ident, " ".join(flags), ca.__version__, sys.platform, sys.implementation.name]
+    ).encode()).hexdigest()
+    with _LOCK:
+        if key in _LOADED:
+            return _LOADED[key]
+    folder = cache_dir()
+    lib = folder / f"{fn.name()}-{key[:24]}{_suffix()}"
+    record = lib.with_suffix(".json")
+    t1 = time.perf_counter()
+    out = _load(fn, lib, record, key) if lib.exists() else None
+    _STATS.load_time += time.perf_counter() - t1
+    if out is not None:
+        _STATS.loaded += 1
+    else:
+        rebuilt = lib.exists() or record.exists()
+        t2 = time.perf_counter()
+        try:
+            _build(code, cc, flags, lib, record, key)
+        except (OSError, RuntimeError, subprocess.SubprocessError) as exc:
+            _STATS.compile_time += time.perf_counter() - t2
+            _warn_once(f"compiling {fn.name()} failed ({exc})")
+            return fn
+        _STATS.compile_time += time.perf_counter() - t2
+        t3 = time.perf_counter()
+        out = _load(fn, lib, record, key)
+        _STATS.load_time += time.perf_counter() - t3
+        if out is None:
+            _warn_once(f"the library compiled for {fn.name()} does not load ({lib})")
+            return fn
+        _STATS.compiled += 1
+        _STATS.rebuilt += rebuilt
+    with _LOCK:
+        _LOADED[key] = out
+    return out
+
+
+def _suffix() -> str:
+    return {"win32": ".dll", "darwin": ".dylib"}.get(sys.platform, ".so")

@@ -1,0 +1,121 @@
+"""The compiled-function cache: same numbers as the VM, safe cache, graceful fallback."""
+
+from __future__ import annotations
+
+import os
+import warnings
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from rotoropt import compiled
+
+
+def _function(name: str = "rotoropt_test_fn", scale: float = 2.0) -> ca.Function:
+    x = ca.MX.sym("x", 3)
+    y = ca.MX.sym("y")
+    return ca.Function(name, [x, y], [scale * ca.sin(x) * y + ca.exp(-x)], ["x", "y"], ["z"])
+
+
+@pytest.fixture
+def fresh(monkeypatch, tmp_path):
+    """An empty cache directory and no memory of earlier loads or warnings."""
+    monkeypatch.setenv("ROTOROPT_CACHE_DIR", str(tmp_path))
+    monkeypatch.setattr(compiled, "_LOADED", {})
+    monkeypatch.setattr(compiled, "_WARNED", False)
+    compiled.set_enabled(None)
+    return tmp_path
+
+
+def _entries(folder):
+    return sorted(p for p in folder.iterdir() if p.suffix in (".so", ".dylib", ".dll"))
+
+
+def test_compiled_function_gives_the_vm_numbers_and_is_cached(fresh):
+    fn = _function()
+    before = compiled.stats()
+    out = compiled.compile_function(fn)
+    assert out is not fn and out.name() == fn.name()
+    x = np.array([0.1, -0.7, 2.0])
+    np.testing.assert_allclose(np.array(out(x, 0.3)), np.array(fn(x, 0.3)), rtol=0, atol=1e-15)
+    assert len(_entries(fresh)) == 1
+    after = compiled.stats()
+    assert after.compiled == before.compiled + 1 and after.compile_time > before.compile_time
+    # a second process finds the library on disk and does not compile
+    compiled._LOADED.clear()
+    again = compiled.compile_function(fn)
+    assert compiled.stats().compiled == after.compiled
+    assert compiled.stats().loaded == after.loaded + 1
+    np.testing.assert_allclose(np.array(again(x, 0.3)), np.array(fn(x, 0.3)), rtol=0, atol=1e-15)
+
+
+@pytest.mark.parametrize("damage", ["truncate", "foreign", "record"])
+def test_a_corrupted_or_foreign_cache_entry_is_rebuilt(fresh, damage):
+    fn = _function()
+    compiled.compile_function(fn)
+    (lib,) = _entries(fresh)
+
+    def replace(data: bytes) -> None:
+        # a new file moved over the entry: this process has the old one mapped
+        tmp = lib.with_name("tmp-damage")
+        tmp.write_bytes(data)
+        os.replace(tmp, lib)
+
+    if damage == "truncate":
+        replace(lib.read_bytes()[:100])
+    elif damage == "foreign":
+        # a valid library of another function under this entry's name
+        other = compiled.compile_function(_function("rotoropt_other_fn", 3.0))
+        del other
+        src = [p for p in _entries(fresh) if p.name.startswith("rotoropt_other_fn")][0]
+        replace(src.read_bytes())
+    else:
+        lib.with_suffix(".json").write_text("{not json")
+    compiled._LOADED.clear()
+    n = compiled.stats().rebuilt
+    out = compiled.compile_function(fn)
+    assert out is not fn
+    assert compiled.stats().rebuilt == n + 1
+    x = np.array([0.4, 0.5, 0.6])
+    np.testing.assert_allclose(np.array(out(x, 1.5)), np.array(fn(x, 1.5)), rtol=0, atol=1e-15)
+
+
+def test_without_a_compiler_the_vm_is_used_with_one_warning(fresh, monkeypatch):
+    monkeypatch.setenv("CC", str(fresh / "no-such-compiler"))
+    monkeypatch.setattr(compiled, "_COMPILER_ID", {})
+    with pytest.warns(RuntimeWarning, match="no working C compiler") as rec:
+        a = compiled.compile_function(_function())
+        b = compiled.compile_function(_function("rotoropt_other_fn"))
+    assert len([w for w in rec if "virtual machine" in str(w.message)]) == 1
+    assert a.name() == "rotoropt_test_fn" and b.name() == "rotoropt_other_fn"
+    assert not _entries(fresh)
+
+
+def test_a_failing_compiler_falls_back_too(fresh, monkeypatch):
+    monkeypatch.setenv("ROTOROPT_CFLAGS", "-O2 -fno-such-flag-anywhere")
+    with pytest.warns(RuntimeWarning, match="failed"):
+        out = compiled.compile_function(_function())
+    assert out.name() == "rotoropt_test_fn"
+    assert not _entries(fresh)
+
+
+@pytest.mark.parametrize("how", ["env", "switch", "argument"])
+def test_compiling_can_be_switched_off(fresh, monkeypatch, how):
+    fn = _function()
+    if how == "env":
+        monkeypatch.setenv("ROTOROPT_COMPILE", "0")
+        out = compiled.compile_function(fn)
+    elif how == "switch":
+        compiled.set_enabled(False)
+        try:
+            out = compiled.compile_function(fn, enabled=True)
+        finally:
+            compiled.set_enabled(None)
+    else:
+        out = compiled.compile_function(fn, enabled=False)
+    assert out is fn
+    assert not _entries(fresh)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        compiled.compile_function(fn, enabled=False)
