@@ -51,9 +51,10 @@ STUDY = REPO / "problems" / "iea15_thrust_cap_study.toml"
 
 
 def make_study(n_points: int):
-    from rotoropt.study import _read_toml, study_from_dict
+    from rotoropt.formats.tomlfile import read_toml
+    from rotoropt.study import study_from_dict
 
-    doc = _read_toml(STUDY, "study file")
+    doc = read_toml(STUDY, what="study file")
     doc["sweep"][0]["num"] = n_points
     doc["name"] = f"bench_thrust_cap_{n_points}"
     return study_from_dict(doc, source=os.fspath(STUDY), folder=STUDY.parent,
@@ -84,6 +85,8 @@ def main(argv=None) -> int:
                     help="study sizes (default 20 100)")
     ap.add_argument("--workers", type=int, default=2, help="pool / Dask workers (default 2)")
     ap.add_argument("--dask", action="store_true", help="also run on a Dask LocalCluster")
+    ap.add_argument("--serial-only", action="store_true",
+                    help="only the serial runs (cold starts and continuation)")
     args = ap.parse_args(argv)
 
     import casadi
@@ -95,6 +98,8 @@ def main(argv=None) -> int:
             ("serial, continuation", dict()),
             (f"process pool, {args.workers} workers", dict(executor="process",
                                                            workers=args.workers))]
+    if args.serial_only:
+        ways = ways[:2]
     if args.dask:
         ways.append((f"Dask LocalCluster, {args.workers} workers",
                      dict(executor="dask", workers=args.workers)))

@@ -244,7 +244,7 @@ class DesignResult:
     x: np.ndarray | None = None
     lam_x: np.ndarray | None = None
     lam_g: np.ndarray | None = None
-    structure: tuple | None = None
+    structure: str | None = None
 
     @property
     def optimal(self) -> bool:
@@ -617,6 +617,11 @@ class SANDProblem:
                 self.chord.frozen or self.chord.freeze_root,
                 self.twist.frozen or self.twist.freeze_root)
 
+    @property
+    def structure_key(self) -> str:
+        """:attr:`structure` as a string (survives JSON, identifies multipliers)."""
+        return repr(self.structure)
+
     def built(self) -> BuiltProblem:
         """The built problem of this structure on this model (built on first use)."""
         key = self.structure
@@ -787,7 +792,8 @@ class SANDProblem:
         b = self.built()
         a = self.arguments(b, initial)
         dual = (warm_dual and initial is not None and initial.lam_g is not None
-                and initial.structure == self.structure)
+                and initial.structure == self.structure_key
+                and np.size(initial.lam_g) == b.g.shape[0])
         solver = b.solver(warm=dual)
         t_build = time.perf_counter() - t0
         args = {k: a[k] for k in ("x0", "p", "lbx", "ubx", "lbg", "ubg")}
@@ -830,7 +836,7 @@ class SANDProblem:
             thrust=np.array([t[0] for t in totals]),
             root_flap_moment=np.array([t[3] for t in totals]),
             constraints=reports, x=x, lam_x=np.array(sol["lam_x"]).ravel(), lam_g=lam_g,
-            structure=self.structure,
+            structure=self.structure_key,
         )
         if verdict != "optimal":
             # at, past, or pulling on their bounds (in an infeasible iterate the multipliers

@@ -832,6 +832,8 @@ _CACHE_SIZE = 8
 _CACHE_LOCK = threading.Lock()
 #: Number of point solves this process ran (tests count them).
 SOLVE_COUNT = 0
+#: Continuation starts IPOPT from the neighbour's multipliers as well as its design.
+WARM_DUAL = True
 
 
 def _cached(key, make):
@@ -871,7 +873,9 @@ def _initial_from_state(state: Mapping | None):
                         pitch_deg=np.asarray(state["pitch_deg"], float), rpm=z,
                         phi=[np.asarray(p, float) for p in state["phi"]], cp=z, ct=z,
                         power=z, thrust=z, root_flap_moment=z, chord_ctrl=arr("chord_ctrl"),
-                        twist_ctrl=arr("twist_ctrl"), tsr=arr("tsr"))
+                        twist_ctrl=arr("twist_ctrl"), tsr=arr("tsr"),
+                        x=arr("x"), lam_x=arr("lam_x"), lam_g=arr("lam_g"),
+                        structure=state.get("structure"))
 
 
 def _state_of(res) -> dict:
@@ -880,7 +884,9 @@ def _state_of(res) -> dict:
 
     return {"chord_ctrl": lst(res.chord_ctrl), "twist_ctrl": lst(res.twist_ctrl),
             "phi": [lst(p) for p in res.phi], "pitch_deg": lst(res.pitch_deg),
-            "tsr": lst(res.tsr)}
+            "tsr": lst(res.tsr),
+            # IPOPT's multipliers: the next point starts from them too (primal-dual warm start)
+            "lam_x": lst(res.lam_x), "lam_g": lst(res.lam_g), "structure": res.structure}
 
 
 def _involved(res) -> tuple[list[str], list[str]]:
@@ -950,8 +956,13 @@ def _design_point(problem, warm_state: Mapping | None, *, anchor_start: bool = T
         # reference blade (and the same in every worker)
         initial, started = unc, "unconstrained optimum"
     SOLVE_COUNT += 1
-    res = SANDProblem(model, specs, problem.design, problem.objective, cons,
-                      problem.solver).solve(initial=initial)
+    prob = SANDProblem(model, specs, problem.design, problem.objective, cons, problem.solver)
+    res = prob.solve(initial=initial, warm_dual=WARM_DUAL)
+    if res.status != "optimal" and WARM_DUAL and initial is not None:
+        # the neighbour's multipliers can mislead (another active set): primal start only
+        spent = res.solve_time
+        res = prob.solve(initial=initial)
+        res.solve_time += spent
     ver = design.verify_design(model, res, specs)
     status = res.status
     if res.message:
