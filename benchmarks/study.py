@@ -87,6 +87,8 @@ def main(argv=None) -> int:
     ap.add_argument("--dask", action="store_true", help="also run on a Dask LocalCluster")
     ap.add_argument("--serial-only", action="store_true",
                     help="only the serial runs (cold starts and continuation)")
+    ap.add_argument("--continuation-only", action="store_true",
+                    help="only the serial run with continuation (the aim's case)")
     args = ap.parse_args(argv)
 
     import casadi
@@ -100,6 +102,8 @@ def main(argv=None) -> int:
                                                            workers=args.workers))]
     if args.serial_only:
         ways = ways[:2]
+    if args.continuation_only:
+        ways = ways[1:2]
     if args.dask:
         ways.append((f"Dask LocalCluster, {args.workers} workers",
                      dict(executor="dask", workers=args.workers)))
