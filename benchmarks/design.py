@@ -61,6 +61,7 @@ from __future__ import annotations
 
 import argparse
 import datetime as _dt
+import os
 import platform
 import sys
 import time
@@ -473,7 +474,8 @@ def main(argv=None) -> int:
     import casadi
 
     print(f"rotoropt design benchmark, {_dt.date.today().isoformat()}, python "
-          f"{platform.python_version()}, casadi {casadi.__version__}, {platform.machine()}")
+          f"{platform.python_version()}, casadi {casadi.__version__}, {platform.machine()}, "
+          f"load average {os.getloadavg()[0]:.2f} at start")
     print(f"{TURBINE}, wind {WIND} m/s, pitch {PITCH} deg, {N_CTRL} chord + {N_CTRL} twist "
           "control points (root chord frozen), chord <= reference max chord")
     print("model: precone 0, tilt 0, shear 0, no precurve (one azimuth sector), Prandtl tip + hub, "
@@ -521,6 +523,7 @@ def main(argv=None) -> int:
     if comp:
         print("left: the sweep of section 1; right: section 2, medians of solves interleaved in one "
               "process; ratio = SLSQP / SAND")
+    print(f"load average at the end: {os.getloadavg()[0]:.2f}")
     return 0
 
 
