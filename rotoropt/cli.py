@@ -600,7 +600,13 @@ def cmd_run(args) -> int:
     """Run a problem file: a design, a schedule or a design+schedule (its ``kind``)."""
     from .design import run_problem
 
-    outcome = run_problem(args.problem, args.out, progress=None if args.quiet else _info)
+    published = None
+    if getattr(args, "reference", None):
+        from .schedule_plots import read_reference_curve
+
+        published = read_reference_curve(args.reference)  # a bad file fails before the solve
+    outcome = run_problem(args.problem, args.out, progress=None if args.quiet else _info,
+                          published=published)
     _out(outcome.describe())
     return outcome.exit_code
 
@@ -732,6 +738,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("problem", metavar="PROBLEM", help="problem file (.toml)")
     p.add_argument("--out", metavar="DIR", help="output folder (default results/NAME)")
     p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
+    p.add_argument("--reference", metavar="CSV",
+                   help="schedule problems: draw a published curve on the power, speed/pitch "
+                        "and thrust figures (CSV with a wind column such as wind_m_s or U_mps "
+                        "and any of P_kW, power_W, thrust_kN, rotor_speed_rpm, pitch_deg, tsr, "
+                        "tip_speed_m_s, CP, CT; units in the header)")
     p.set_defaults(func=cmd_run)
 
     from .study import add_study_parser

@@ -541,8 +541,12 @@ def _write_design(rec: DesignRecord, problem: Problem, rotor: Rotor, model: BEMT
 
         b0, b1 = rotor.blade, opt.blade
         labels = [problem.point_names[k] for k in rec.point_indices]
+        dv = problem.design
         dp.plot_planform(b0.span, b0.chord, b1.chord, b0.twist_deg, b1.twist_deg,
-                         folder / "planform.png", title=f"{problem.name}: planform")
+                         folder / "planform.png", title=f"{problem.name}: planform",
+                         interior=model.interior, chord_points=dv.chord_points,
+                         twist_points=dv.twist_points, chord_bounds=dv.chord_bounds,
+                         twist_bounds_deg=dv.twist_bounds_deg)
         dp.plot_induction(rec.analyses, folder / "induction.png", reference=rec.reference,
                           labels=labels, title=f"{problem.name}: induction")
         dp.plot_alpha_stall(rec.analyses, np.degrees(alpha_stall), folder / "alpha_stall.png",
@@ -724,7 +728,8 @@ def describe_summary(summary: dict) -> str:
 
 def run_problem(path_or_problem: str | os.PathLike[str] | Problem,
                 out_dir: str | os.PathLike[str] | None = None, *,
-                progress: Callable[[str], None] | None = None) -> DesignOutcome:
+                progress: Callable[[str], None] | None = None,
+                published=None) -> DesignOutcome:
     """Run a problem end to end and write its results.
 
     A ``kind = "schedule"`` or ``"design+schedule"`` problem goes to
@@ -741,6 +746,9 @@ def run_problem(path_or_problem: str | os.PathLike[str] | Problem,
         Results folder; default ``results/<name>`` under the current directory.
     progress
         Optional callable receiving one line of text per step.
+    published
+        Schedule problems only: a published curve
+        (:class:`~rotoropt.schedule_plots.ReferenceCurve`) to draw on the figures.
 
     Returns
     -------
@@ -763,7 +771,10 @@ def run_problem(path_or_problem: str | os.PathLike[str] | Problem,
         # schedule and design+schedule problems (rotoropt.schedule_run)
         from .schedule_run import run_schedule_problem
 
-        return run_schedule_problem(problem, out_dir, progress=progress)
+        return run_schedule_problem(problem, out_dir, progress=progress, published=published)
+    if published is not None:
+        raise InputError("a reference curve is drawn on schedule figures; this is a design "
+                         "problem", source=problem.source, field="--reference")
     _progress(progress, f"{problem.name}: loading {problem.turbine}")
     rotor, model, refs = _prepare(problem)
     ref_bounds = _resolve_reference_bounds(problem, model, refs)

@@ -13,8 +13,8 @@ format follows the file's extension (``.png`` by default; ``.pdf`` and
   span) and the polars of the distinct airfoils.
 * :func:`plot_operating_point` — spanwise distributions of one analysed
   operating point (induction, angles, C_L, loads, flap moment, loss factor).
-* :func:`plot_surface` — C_P (and C_T) over tip-speed ratio and pitch, with the
-  maximum C_P marked.
+* :func:`plot_surface` — C_P, C_T and C_Q over tip-speed ratio and pitch, with the
+  maximum C_P marked and the points off the windmill state marked.
 """
 
 from __future__ import annotations
@@ -29,8 +29,8 @@ from matplotlib.figure import Figure
 
 from .errors import InputError
 
-__all__ = ["check_image_path", "plot_operating_point", "plot_polar", "plot_rotor", "plot_surface",
-           "station_thickness", "surface_maximum"]
+__all__ = ["check_image_path", "label_contours", "plot_operating_point", "plot_polar",
+           "plot_rotor", "plot_surface", "station_thickness", "surface_maximum"]
 
 #: Angle-of-attack window (deg) of the "attached flow" zoom panels.
 ZOOM_DEG = (-20.0, 30.0)
@@ -308,9 +308,15 @@ def plot_rotor(rotor, path, *, title: str | None = None,
         ax_tc.scatter(s, tc, c=pt_colors, s=16, zorder=3)
         ax_tc.set_ylim(0.0, max(105.0, float(tc.max()) * 1.05))
     else:
-        ax_tc.text(0.5, 0.5, "no relative thickness given", ha="center", va="center",
-                   transform=ax_tc.transAxes, color="0.4")
-        ax_tc.set_yticks([])
+        # no t/c known (AeroDyn input): show which airfoil each station uses instead
+        used = [nm for nm in names if nm in set(dominant)]
+        k = np.array([used.index(d) for d in dominant])
+        ax_tc.step(s, k, where="mid", color="0.35", lw=1.0)
+        ax_tc.scatter(s, k, c=pt_colors, s=16, zorder=3)
+        ax_tc.set_yticks(range(len(used)), used, fontsize="x-small")
+        ax_tc.set_ylim(-0.6, len(used) - 0.4)
+        ax_tc.text(0.98, 0.02, "no t/c in the airfoil files", ha="right", va="bottom",
+                   transform=ax_tc.transAxes, color="0.4", fontsize="x-small")
     for ax in (ax_c, ax_t, ax_tc):
         ax.axvline(rotor.hub_radius, color="0.6", ls=":", lw=0.9)
         ax.axvline(rotor.tip_radius, color="0.6", ls=":", lw=0.9)
@@ -319,7 +325,10 @@ def plot_rotor(rotor, path, *, title: str | None = None,
     span_label = "span s (m)"
     _style(ax_c, span_label, "chord c (m)", "chord")
     _style(ax_t, span_label, "twist β (deg, + to feather)", "twist")
-    _style(ax_tc, span_label, "relative thickness t/c (%)", "relative thickness")
+    if thickness is not None:
+        _style(ax_tc, span_label, "relative thickness t/c (%)", "relative thickness")
+    else:
+        _style(ax_tc, span_label, None, "airfoil at each station")
 
     dense = np.linspace(-180.0, 180.0, 3601)
     styles = ("-", "--", ":", "-.")
@@ -364,7 +373,7 @@ def plot_rotor(rotor, path, *, title: str | None = None,
                fontsize="small", frameon=False)
     head = title or rotor.name
     fig.suptitle(f"{head}\nB = {rotor.n_blades}, R = {rotor.tip_radius:.2f} m, "
-                 f"R_hub = {rotor.hub_radius:.2f} m, precone {rotor.precone_deg:g}°, "
+                 f"$R_{{hub}}$ = {rotor.hub_radius:.2f} m, precone {rotor.precone_deg:g}°, "
                  f"tilt {rotor.tilt_deg:g}°")
     return _save(fig, path)
 
@@ -458,7 +467,7 @@ def plot_operating_point(result, path, *, title: str | None = None, rotor=None) 
         y_end = result.root_flap_moment if k == 0 else 0.0
         ax_m.plot([x_end, r[k]], [f * y_end, f * mflap[k]], ":", color="C2", lw=1.2)
         if k == 0:
-            ax_m.plot([x_end], [f * y_end], "s", ms=4, color="C2", label="root (R_hub)")
+            ax_m.plot([x_end], [f * y_end], "s", ms=4, color="C2", label="root ($R_{hub}$)")
             ax_m.legend(fontsize="small")
     _style(ax_m, "span r (m)", f"flap moment ({unit})", "flapwise bending moment")
 
@@ -496,8 +505,17 @@ def surface_maximum(surface) -> tuple[int, int] | None:
     return int(i), int(j)
 
 
+def label_contours(ax, lines, fmt="%g") -> list:
+    """Contour labels that read on any colour: black text on a translucent white box."""
+    texts = ax.clabel(lines, fmt=fmt, fontsize="x-small", inline=True, inline_spacing=6)
+    for t in texts:
+        t.set_color("k")
+        t.set_bbox(dict(boxstyle="round,pad=0.12", fc="white", ec="none", alpha=0.75))
+    return texts
+
+
 def _contour_panel(fig, ax, x, y, z, *, label: str, cmap: str, lower: float | None,
-                   bad: np.ndarray):
+                   bad: np.ndarray, odd: np.ndarray | None = None):
     """Filled contours of z (rows: x, columns: y); values below ``lower`` drawn grey."""
     from matplotlib import colormaps
     from matplotlib.ticker import MaxNLocator
@@ -521,68 +539,81 @@ def _contour_panel(fig, ax, x, y, z, *, label: str, cmap: str, lower: float | No
     cs = ax.contourf(x, y, zz.T, levels=levels, cmap=cm, extend=extend)
     step = max(1, (len(levels) - 1) // 5)
     lines = ax.contour(x, y, zz.T, levels=levels[::step], colors="k", linewidths=0.5, alpha=0.6)
-    ax.clabel(lines, fmt="%g", fontsize="x-small")
+    label_contours(ax, lines)
     cb = fig.colorbar(cs, ax=ax, shrink=0.95)
     cb.set_label(label)
     if lower is not None and extend == "min":
         ax.text(0.98, 0.97, f"grey: below {lower:g}", transform=ax.transAxes, ha="right",
                 va="top", fontsize="small", color="0.3")
+    if odd is not None and np.any(odd & ~bad):
+        ii, jj = np.nonzero(odd & ~bad)
+        ax.plot(x[ii], y[jj], "o", ms=3.0, mfc="none", mec="white", mew=0.9, zorder=4)
+        ax.plot(x[ii], y[jj], "o", ms=1.2, color="k", zorder=4,
+                label="not windmill state (brake, reversed)")
     if np.any(bad):
         ii, jj = np.nonzero(bad)
         ax.plot(x[ii], y[jj], "x", color=_NON_WINDMILL_COLOR, ms=4, mew=1.0,
                 label="no BEMT root")
-        ax.legend(fontsize="small", loc="lower right")
+    if np.any(bad) or (odd is not None and np.any(odd & ~bad)):
+        ax.legend(fontsize="x-small", loc="lower right", framealpha=0.9)
 
 
 def plot_surface(surface, path, *, title: str | None = None) -> Path:
-    """C_P and C_T against tip-speed ratio and pitch, with the maximum C_P marked.
+    """C_P, C_T and C_Q against tip-speed ratio and pitch, with the maximum C_P marked.
 
     ``surface`` is a :class:`~rotoropt.operating.Surface` (rows: tip-speed
-    ratio, columns: pitch). Points without a BEMT root are crossed out;
-    C_P < 0 (the rotor driven by the generator) is drawn grey. A grid with a
-    single tip-speed ratio or pitch is drawn as curves.
+    ratio, columns: pitch). Points without a BEMT root are crossed out; converged
+    points with a station off the windmill state (propeller brake, reversed flow)
+    are dotted; C_P < 0 and C_Q < 0 (the rotor driven by the generator) are drawn
+    grey. A grid with a single tip-speed ratio or pitch is drawn as curves.
     """
     tsr = np.asarray(surface.tsr, float)
     pitch = np.asarray(surface.pitch_deg, float)
     cp = np.asarray(surface.cp, float)
     ct = np.asarray(surface.ct, float)
+    cq = np.asarray(surface.cq, float)
     bad = ~np.asarray(surface.converged, bool)
+    odd = ~np.asarray(getattr(surface, "windmill", ~bad), bool)
     best = surface_maximum(surface)
     head = f"{title}\n" if title else ""
-    fig = _figure(12.5, 5.4)
-    ax_p, ax_t = fig.subplots(1, 2)
+    fig = _figure(17.5, 5.2)
+    ax_p, ax_t, ax_q = fig.subplots(1, 3)
+    panels = ((ax_p, cp, "power coefficient $C_P$", "viridis", 0.0),
+              (ax_t, ct, "thrust coefficient $C_T$", "magma", None),
+              (ax_q, cq, "torque coefficient $C_Q$", "cividis", 0.0))
     xl, yl = "tip-speed ratio λ (–)", "blade pitch θ (deg)"
     if tsr.size >= 2 and pitch.size >= 2:
-        _contour_panel(fig, ax_p, tsr, pitch, cp, label="power coefficient $C_P$ (–)",
-                       cmap="viridis", lower=0.0, bad=bad)
-        _contour_panel(fig, ax_t, tsr, pitch, ct, label="thrust coefficient $C_T$ (–)",
-                       cmap="magma", lower=None, bad=bad)
+        for ax, z, name, cmap, lower in panels:
+            _contour_panel(fig, ax, tsr, pitch, z, label=f"{name} (–)", cmap=cmap, lower=lower,
+                           bad=bad, odd=odd)
+            _style(ax, xl, yl, name)
+            ax.grid(False)
         if best is not None:
             i, j = best
-            for ax in (ax_p, ax_t):
+            for ax in (ax_p, ax_t, ax_q):
                 ax.plot(tsr[i], pitch[j], "*", ms=15, mfc="white", mec="k", mew=1.0, zorder=5)
             ax_p.annotate(f"$C_{{P,max}}$ = {cp[i, j]:.4f}\nλ = {tsr[i]:g}, θ = {pitch[j]:g}°",
                           (tsr[i], pitch[j]), xytext=(10, 10), textcoords="offset points",
                           fontsize="small",
                           bbox=dict(boxstyle="round,pad=0.3", fc="white", ec="0.5", alpha=0.9))
-        _style(ax_p, xl, yl, "power coefficient $C_P$")
-        _style(ax_t, xl, yl, "thrust coefficient $C_T$")
-        for ax in (ax_p, ax_t):
-            ax.grid(False)
     else:
         # one row or one column: curves against the variable that varies
         along_tsr = tsr.size >= pitch.size
         x = tsr if along_tsr else pitch
         fixed = (f"θ = {pitch[0]:g}°" if along_tsr else f"λ = {tsr[0]:g}")
-        for ax, z, name in ((ax_p, cp, "$C_P$"), (ax_t, ct, "$C_T$")):
+        for ax, z, name, _, _ in panels:
             zz = z[:, 0] if along_tsr else z[0, :]
+            oo = odd[:, 0] if along_tsr else odd[0, :]
             ax.plot(x, zz, "-o", ms=3, label=fixed)
+            if np.any(oo):
+                ax.plot(x[oo], zz[oo], "x", color=_NON_WINDMILL_COLOR, ms=6,
+                        label="not windmill state")
             ax.legend(fontsize="small")
             _style(ax, xl if along_tsr else yl, f"{name} (–)", name)
         if best is not None:
             i, j = best
             ax_p.plot(tsr[i] if along_tsr else pitch[j], cp[i, j], "*", ms=14, mfc="white",
                       mec="k")
-    fig.suptitle(f"{head}$C_P$ and $C_T$ at V = {surface.wind:g} m/s "
+    fig.suptitle(f"{head}$C_P$, $C_T$ and $C_Q$ at V = {surface.wind:g} m/s "
                  f"({tsr.size} × {pitch.size} points)")
     return _save(fig, path)

@@ -122,6 +122,12 @@ class Polar:
                 col.setflags(write=False)
             object.__setattr__(self, name, col)
 
+    def __repr__(self) -> str:
+        re = f"Re {self.re:.3g}" if self.re else "Re unknown"
+        a = self.alpha_deg
+        return (f"Polar({re}, {a.size} rows, α {a[0]:g}…{a[-1]:g}°, "
+                f"C_L {self.cl.min():.3g}…{self.cl.max():.3g}, source={self.source!r})")
+
     def _row(self, i: int) -> int | None:
         if self.rows is not None and 0 <= i < len(self.rows):
             return self.rows[i]
@@ -240,6 +246,14 @@ class Airfoil:
                              source=self.source, field="relative_thickness", value=tc)
         object.__setattr__(self, "polars", polars)
         object.__setattr__(self, "notes", tuple(self.notes))
+
+    def __repr__(self) -> str:
+        tc = (f", t/c {100 * self.relative_thickness:.3g} %" if self.relative_thickness
+              else "")
+        re = ", ".join(f"{r:.3g}" if r else "?" for r in self.reynolds)
+        n = len(self.polars)
+        return (f"Airfoil({self.name!r}{tc}, {n} table{'s' if n > 1 else ''} at Re {re}, "
+                f"source={self.source!r})")
 
     @property
     def reynolds(self) -> tuple[float | None, ...]:

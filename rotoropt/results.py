@@ -32,6 +32,49 @@ STATION_COLUMNS = (
     ("flap_moment", "flap_moment_Nm", 1.0),
 )
 
+#: Rotor totals: (result attribute, name in the files and ``to_dict``).
+TOTAL_COLUMNS = (
+    ("wind", "wind_m_s"), ("rotor_speed_rpm", "rotor_speed_rpm"), ("pitch_deg", "pitch_deg"),
+    ("tsr", "tsr"), ("power", "power_W"), ("thrust", "thrust_N"), ("torque", "torque_Nm"),
+    ("cp", "CP"), ("ct", "CT"), ("cq", "CQ"), ("root_flap_moment", "root_flap_moment_Nm"),
+)
+_TOTAL_ALIASES = {col: key for key, col in TOTAL_COLUMNS if col != key}
+_STATION_ALIASES = {col: (key, scale) for key, col, scale in STATION_COLUMNS if col != key}
+
+
+class StationTable(dict):
+    """The station arrays of a result, under the solver's names (``ap``, ``phi`` in rad)
+    and, read-only, under the files' names and units (``a_prime``, ``phi_deg``, ``r_m``).
+
+    Iteration and ``keys()`` give the solver's names only, as before; ``st["phi_deg"]``
+    is ``degrees(st["phi"])``.
+    """
+
+    def __missing__(self, name):
+        if name in _STATION_ALIASES:
+            key, scale = _STATION_ALIASES[name]
+            if dict.__contains__(self, key):
+                return np.asarray(dict.__getitem__(self, key), float) * scale
+        raise KeyError(name)
+
+    def __contains__(self, name) -> bool:
+        return dict.__contains__(self, name) or (
+            name in _STATION_ALIASES and dict.__contains__(self, _STATION_ALIASES[name][0]))
+
+    def get(self, name, default=None):
+        return self[name] if name in self else default
+
+    def columns(self) -> dict[str, np.ndarray]:
+        """Every station column under its file name and unit (as ``blade.csv``, ``--json``)."""
+        out = {col: np.asarray(self[key]) * scale for key, col, scale in STATION_COLUMNS
+               if dict.__contains__(self, key)}
+        if dict.__contains__(self, "region"):
+            out["region"] = np.asarray(self["region"], dtype=object)
+        return out
+
+    def __reduce__(self):
+        return (StationTable, (dict(self),))
+
 
 @dataclass(frozen=True)
 class OperatingPointResult:
@@ -63,6 +106,20 @@ class OperatingPointResult:
     fallback: bool
     stations: dict = field(repr=False)
     phi_points: np.ndarray = field(repr=False)
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.stations, StationTable):
+            object.__setattr__(self, "stations", StationTable(self.stations))
+
+    def __getattr__(self, name):
+        # the files' names of the totals (``power_W``, ``CP``) as read-only aliases
+        if name in _TOTAL_ALIASES:
+            return getattr(self, _TOTAL_ALIASES[name])
+        raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
+
+    @property
+    def rpm(self) -> float:
+        return self.rotor_speed_rpm
 
     def failed_stations(self) -> list[tuple[float, str]]:
         """(r, region) of every station not on the windmill branch (ends excluded)."""

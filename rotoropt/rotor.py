@@ -153,6 +153,13 @@ class Blade:
     def n_stations(self) -> int:
         return int(self.span.size)
 
+    def __repr__(self) -> str:
+        # a summary: the arrays are in the attributes (the full repr ran to tens of kB)
+        s, c, t = self.span, self.chord, self.twist_deg
+        return (f"Blade({self.n_stations} stations, span {s[0]:.4g}…{s[-1]:.4g} m, "
+                f"chord {c.min():.4g}…{c.max():.4g} m, twist {t.min():.4g}…{t.max():.4g}°, "
+                f"{len(self.airfoil_names)} airfoils)")
+
     @property
     def airfoil_names(self) -> tuple[str, ...]:
         """Names used anywhere on the blade, in order of first use."""
@@ -246,6 +253,12 @@ class Rotor:
                 f"no polar defines airfoil '{missing[0]}' (known: {', '.join(sorted(self.airfoils))})",
                 source=src, field="airfoils", value=missing[0],
             )
+
+    def __repr__(self) -> str:
+        return (f"Rotor({self.name!r}, B={self.n_blades}, R={self.tip_radius:.4g} m, "
+                f"R_hub={self.hub_radius:.4g} m, {self.blade.n_stations} stations, "
+                f"{len(self.airfoils)} airfoils, precone {self.precone_deg:g}°, "
+                f"tilt {self.tilt_deg:g}°, hub height {self.hub_height:g} m)")
 
     @property
     def precone(self) -> float:

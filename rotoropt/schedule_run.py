@@ -542,7 +542,8 @@ def _status_of(s: Schedule) -> str:
 
 def run_schedule_problem(path_or_problem: str | os.PathLike[str] | Problem,
                          out_dir: str | os.PathLike[str] | None = None, *,
-                         progress: Callable[[str], None] | None = None) -> ScheduleOutcome:
+                         progress: Callable[[str], None] | None = None,
+                         published=None) -> ScheduleOutcome:
     """Run a schedule or design+schedule problem end to end and write its results.
 
     Parameters
@@ -661,7 +662,8 @@ def run_schedule_problem(path_or_problem: str | os.PathLike[str] | Problem,
                   _csv_rows(reference.points, weights, eff))
         files.append("schedule_reference.csv")
     if problem.figures:
-        files += _figures(problem, rotor, model, spec, sched, free, reference, cap, surf, out)
+        files += _figures(problem, rotor, model, spec, sched, free, reference, cap, surf, out,
+                          published=published)
 
     summary = _summary(problem, rotor, model, spec, origin, winds, dist, weights, sched, free,
                        reference, cap, codesign, verification, (blade, labels),
@@ -673,7 +675,8 @@ def run_schedule_problem(path_or_problem: str | os.PathLike[str] | Problem,
                            reference=reference, messages=summary["messages"])
 
 
-def _figures(problem, rotor, model, spec, sched, free, reference, cap, surf, out) -> list[str]:
+def _figures(problem, rotor, model, spec, sched, free, reference, cap, surf, out, *,
+             published=None) -> list[str]:
     from . import schedule_plots as sp
 
     others = []
@@ -683,14 +686,17 @@ def _figures(problem, rotor, model, spec, sched, free, reference, cap, surf, out
         others.append(("reference blade", reference.points))
     name = problem.name
     sp.plot_power_curve(sched.points, out / "power_curve.png", rated_power=spec.rated_power /
-                        spec.efficiency, others=others, title=f"{name}: power curve")
+                        spec.efficiency, others=others, title=f"{name}: power curve",
+                        efficiency=spec.efficiency, reference=published)
     om_lo, om_hi, _ = omega_limits(model, spec)
     sp.plot_speed_pitch(sched.points, out / "rotor_speed_pitch.png",
                         rpm_limits=(om_lo / RPM, om_hi / RPM),
                         pitch_limits=(spec.pitch_min_deg, spec.pitch_max_deg), others=others,
-                        title=f"{name}: rotor speed and pitch schedule")
+                        title=f"{name}: rotor speed and pitch schedule",
+                        rotor_radius=model.rotor_radius, max_tip_speed=spec.max_tip_speed,
+                        reference=published)
     sp.plot_thrust(sched.points, out / "thrust.png", cap=cap, others=others,
-                   title=f"{name}: rotor thrust")
+                   title=f"{name}: rotor thrust", reference=published)
     files = ["power_curve.png", "rotor_speed_pitch.png", "thrust.png"]
     if surf is not None and surf.tsr.size >= 2 and surf.pitch_deg.size >= 2:
         what = "optimised blade" if problem.kind == "design+schedule" else "blade"

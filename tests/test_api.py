@@ -1,0 +1,115 @@
+"""The flat public API: ``import rotoropt as ro``, one options object, array solves,
+the files' names on results, short reprs."""
+
+from __future__ import annotations
+
+import pickle
+
+import numpy as np
+import pytest
+from rotors import synthetic_rotor
+
+import rotoropt as ro
+from rotoropt.options import flatten
+from rotoropt.results import STATION_COLUMNS
+
+
+@pytest.fixture(scope="module")
+def model():
+    return ro.BEMTModel(synthetic_rotor(n_stations=12))
+
+
+def test_the_flat_namespace_has_what_a_user_needs():
+    for name in ("load_turbine", "BEMTModel", "Options", "options", "solve", "evaluate",
+                 "surface", "Rotor", "Closure", "PolarOptions", "AnalysisOptions", "InputError"):
+        assert hasattr(ro, name), name
+    assert set(ro.__all__) <= set(dir(ro))
+
+
+def test_options_routes_flat_keys_to_their_group():
+    o = ro.options(drag_in_induction=True, precone_closure="ccblade", yaw_deg=10.0,
+                   extrapolation="flat-plate", smoothing=0.5)
+    assert isinstance(o, ro.Options) and isinstance(o, ro.AnalysisOptions)
+    assert o.closure.drag_in_induction and o.closure.precone_closure == "ccblade"
+    assert o.yaw_deg == 10.0
+    assert o.polars.extrapolation == "flat-plate" and o.polars.smoothing == 0.5
+    # unset keys keep their dataclass defaults, whatever those are
+    assert o.closure.wake_rotation == ro.Closure().wake_rotation
+    assert ro.options() == ro.AnalysisOptions()
+    assert ro.options().polars is None  # the turbine file's [polars] table still applies
+    flat = flatten(o)
+    assert flat["drag_in_induction"] is True and flat["yaw_deg"] == 10.0
+    assert ro.options(**{k: v for k, v in flat.items()}) == o
+
+
+def test_options_refuse_unknown_keys_and_bad_values():
+    with pytest.raises(ro.InputError, match="unknown analysis option 'drag'"):
+        ro.options(drag=True)
+    with pytest.raises(ro.InputError):
+        ro.options(precone_closure="nope")
+
+
+def test_the_old_option_objects_still_work(model):
+    o = ro.AnalysisOptions(closure=ro.Closure(drag_in_induction=True))
+    assert ro.options(drag_in_induction=True) == o
+
+
+def test_array_solve_broadcasts_and_matches_single_solves(model):
+    lam = np.array([5.0, 7.0, 9.0])
+    th = np.array([0.0, 2.0])
+    out = ro.solve(model, 8.0, tsr=lam[:, None], pitch_deg=th[None, :])
+    assert out.shape == (3, 2) and out.cp.shape == (3, 2)
+    assert np.all(out.converged)
+    np.testing.assert_allclose(out.tsr, np.broadcast_to(lam[:, None], (3, 2)), rtol=1e-12)
+    for i in range(3):
+        for j in range(2):
+            r = model.solve(8.0, float(out.rotor_speed_rpm[i, j]), float(th[j]))
+            assert out.power[i, j] == pytest.approx(r.power, rel=1e-9)
+            assert out.cp[i, j] == pytest.approx(r.cp, rel=1e-9)
+    cols = out.columns()
+    assert set(cols) >= {"wind_m_s", "rotor_speed_rpm", "pitch_deg", "power_W", "thrust_N", "CP"}
+    assert cols["power_W"].shape == (6,)
+    assert "ArrayResult(shape=(3, 2)" in repr(out)
+
+
+def test_array_solve_takes_rpm_and_refuses_bad_input(model):
+    out = ro.solve(model, [6.0, 8.0, 10.0], rpm=12.0, pitch_deg=0.0)
+    assert out.shape == (3,) and np.all(out.rpm == 12.0)
+    with pytest.raises(ro.InputError):
+        ro.solve(model, 8.0, rpm=10.0, tsr=7.0)
+    with pytest.raises(ro.InputError):
+        ro.solve(model, [8.0, -1.0], rpm=10.0)
+    with pytest.raises(ro.InputError):
+        ro.solve(model, [8.0, 9.0], rpm=[10.0, 11.0, 12.0])
+
+
+def test_results_answer_to_the_files_names_and_units(model):
+    r = model.solve(8.0, 12.0, 1.0)
+    st = r.stations
+    np.testing.assert_array_equal(st["a_prime"], st["ap"])
+    np.testing.assert_allclose(st["phi_deg"], np.degrees(st["phi"]))
+    np.testing.assert_allclose(st["alpha_deg"], np.degrees(st["alpha"]))
+    assert "phi_deg" in st and "a_prime" in st and "nonsense" not in st
+    assert "phi_deg" not in list(st)  # iteration still gives the solver's names only
+    with pytest.raises(KeyError):
+        st["nonsense"]
+    cols = st.columns()
+    assert list(cols)[:-1] == [c for _, c, _ in STATION_COLUMNS]
+    assert r.power_W == r.power and r.CP == r.cp and r.root_flap_moment_Nm == r.root_flap_moment
+    assert r.rpm == r.rotor_speed_rpm
+    d = r.to_dict()
+    np.testing.assert_allclose(d["stations"]["phi_deg"], st["phi_deg"])
+    with pytest.raises(AttributeError):
+        r.nonsense  # noqa: B018
+    r2 = pickle.loads(pickle.dumps(r))  # process pools send results between processes
+    np.testing.assert_array_equal(r2.stations["a_prime"], st["ap"])
+
+
+def test_reprs_are_short():
+    rotor = ro.load_turbine("IEA-15-240-RWT")
+    for obj in (rotor, rotor.blade, *rotor.airfoils.values(),
+                next(iter(rotor.airfoils.values())).polars[0]):
+        text = repr(obj)
+        assert len(text) < 300, (type(obj).__name__, len(text))
+    assert repr(rotor).startswith("Rotor('IEA-15-240-RWT'") or "IEA" in repr(rotor)
+    assert "stations" in repr(rotor) and "B=3" in repr(rotor)
