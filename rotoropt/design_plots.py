@@ -110,7 +110,7 @@ def plot_planform(span, chord_ref, chord_opt, twist_ref_deg, twist_opt_deg, path
     mask = np.ones(span.size, bool) if interior is None else np.asarray(interior, bool)
     for ax, ref, opt, col, n_ctrl, bounds, unit in (
             (ax_c, chord_ref, chord_opt, "C0", chord_points, chord_bounds, "m"),
-            (ax_t, twist_ref_deg, twist_opt_deg, "C1", twist_points, twist_bounds_deg, "°")):
+            (ax_t, twist_ref_deg, twist_opt_deg, "C1", twist_points, twist_bounds_deg, "deg")):
         ax.plot(span, ref, "--", color="0.45", label="reference")
         ax.plot(span, opt, "-", color=col, label="optimised")
         if n_ctrl and mask.sum() >= 2:
@@ -156,19 +156,29 @@ def _legend_styles(ax, optimised_only: bool) -> None:
     ax.legend(fontsize="small")
 
 
+def _solved(stations) -> np.ndarray:
+    """Stations with a BEMT solution: the hub and tip end nodes carry none (zero load)."""
+    reg = np.asarray(stations.get("region", ["windmill"] * len(stations["r"])), dtype=object)
+    return reg != "end"
+
+
 def plot_induction(optimised, path, *, reference=None, labels: Sequence[str] | None = None,
                    title: str = "Induction") -> Path:
-    """Axial a and tangential a' induction along the span, per operating point."""
+    """Axial a and tangential a' induction along the span, per operating point
+    (the end nodes at hub and tip, which carry no solution, are left out)."""
     fig, (ax_a, ax_ap) = _axes(2, title)
     labels = _labels(labels, len(optimised))
     for k, (res, col) in enumerate(zip(optimised, _colors(len(optimised)))):
         s = res.stations
-        ax_a.plot(s["r"], s["a"], "-", color=col, label=f"{labels[k]} optimised")
-        ax_ap.plot(s["r"], s["ap"], "-", color=col, label=labels[k])
+        m = _solved(s)
+        ax_a.plot(s["r"][m], s["a"][m], "-", color=col, label=f"{labels[k]} optimised")
+        ax_ap.plot(s["r"][m], s["ap"][m], "-", color=col, label=labels[k])
         if reference is not None:
             r = reference[k].stations
-            ax_a.plot(r["r"], r["a"], "--", color=col, alpha=0.6, label=f"{labels[k]} reference")
-            ax_ap.plot(r["r"], r["ap"], "--", color=col, alpha=0.6)
+            mr = _solved(r)
+            ax_a.plot(r["r"][mr], r["a"][mr], "--", color=col, alpha=0.6,
+                      label=f"{labels[k]} reference")
+            ax_ap.plot(r["r"][mr], r["ap"][mr], "--", color=col, alpha=0.6)
     ax_a.axhline(1.0 / 3.0, color="0.6", linewidth=0.8, linestyle=":", label="a = 1/3")
     ax_a.set_xlabel("span (m)")
     ax_a.set_ylabel("axial induction a (–)")

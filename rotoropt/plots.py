@@ -547,15 +547,14 @@ def _contour_panel(fig, ax, x, y, z, *, label: str, cmap: str, lower: float | No
                 va="top", fontsize="small", color="0.3")
     if odd is not None and np.any(odd & ~bad):
         ii, jj = np.nonzero(odd & ~bad)
-        ax.plot(x[ii], y[jj], "o", ms=3.0, mfc="none", mec="white", mew=0.9, zorder=4)
-        ax.plot(x[ii], y[jj], "o", ms=1.2, color="k", zorder=4,
+        ax.plot(x[ii], y[jj], "o", ms=3.4, mfc="k", mec="white", mew=0.7, zorder=4,
                 label="not windmill state (brake, reversed)")
     if np.any(bad):
         ii, jj = np.nonzero(bad)
         ax.plot(x[ii], y[jj], "x", color=_NON_WINDMILL_COLOR, ms=4, mew=1.0,
                 label="no BEMT root")
     if np.any(bad) or (odd is not None and np.any(odd & ~bad)):
-        ax.legend(fontsize="x-small", loc="lower right", framealpha=0.9)
+        ax.legend(fontsize="x-small", loc="best", framealpha=0.9)
 
 
 def plot_surface(surface, path, *, title: str | None = None) -> Path:

@@ -31,6 +31,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from matplotlib import patheffects
 from matplotlib.figure import Figure
 
 from .design_plots import _save
@@ -195,15 +196,15 @@ def _regions(ax, points) -> None:
         ax.axvspan(lo, hi, color=_REGION_SHADE.get(reg[k], "#ffffff"), zorder=0, lw=0)
         if k > 0:
             ax.axvline(lo, color="0.7", lw=0.6, ls="-", zorder=0.5)
-        ax.text(0.5 * (lo + hi), 0.985, f"region {reg[k]}" if hi - lo > 0.12 * (V[-1] - V[0])
-                else reg[k], transform=ax.get_xaxis_transform(), ha="center", va="top",
-                fontsize="x-small", color="0.35", zorder=1)
+        # names just above the frame, clear of the curves and the legend
+        ax.text(0.5 * (lo + hi), 1.005, f"region {reg[k]}" if hi - lo > 0.12 * (V[-1] - V[0])
+                else reg[k], transform=ax.get_xaxis_transform(), ha="center", va="bottom",
+                fontsize="x-small", color="0.35", clip_on=False)
         k = j + 1
 
 
-def _headroom(ax) -> None:
-    lo, hi = ax.get_ylim()
-    ax.set_ylim(lo, hi + 0.08 * (hi - lo))  # room for the region names
+def _title(ax, text: str) -> None:
+    ax.set_title(text, fontsize="medium", pad=13)  # room for the region names
 
 
 def _electrical(points, efficiency: float | None) -> np.ndarray | None:
@@ -251,14 +252,13 @@ def plot_power_curve(points, path, *, rated_power: float, others=None,
     _failed(ax_p, points, P)
     ax_p.set_xlabel("wind speed V (m/s)")
     ax_p.set_ylabel("power P (MW)")
-    ax_p.set_title("power", fontsize="medium")
+    _title(ax_p, "power")
     ax_c.set_xlabel("wind speed V (m/s)")
     ax_c.set_ylabel("power coefficient $C_P$ (–)")
-    ax_c.set_title("power coefficient $C_P$", fontsize="medium")
+    _title(ax_c, "power coefficient $C_P$")
     ax_c.set_ylim(bottom=0.0)
     for ax in (ax_p, ax_c):
         _grid(ax)
-        _headroom(ax)
         _regions(ax, points)
         ax.legend(fontsize="small", loc="lower right" if ax is ax_p else "upper right")
     return _save(fig, path)
@@ -309,9 +309,8 @@ def plot_speed_pitch(points, path, *, rpm_limits: tuple[float, float],
               ax_v: ("tip speed ΩR (m/s)", "tip speed")}
     for ax, (yl, tl) in labels.items():
         ax.set_ylabel(yl)
-        ax.set_title(tl, fontsize="medium")
+        _title(ax, tl)
         _grid(ax)
-        _headroom(ax)
         _regions(ax, points)
         ax.legend(fontsize="small", loc="lower right" if ax in (ax_o, ax_v) else "upper right")
     for ax in (ax_l, ax_v):
@@ -342,7 +341,6 @@ def plot_thrust(points, path, *, cap: float | None = None, others=None,
     ax.set_ylabel("rotor thrust T (MN)")
     ax.set_ylim(bottom=0.0)
     _grid(ax)
-    _headroom(ax)
     _regions(ax, points)
     ax.legend(fontsize="small", loc="lower right")
     return _save(fig, path)
@@ -386,7 +384,8 @@ def plot_cp_surface(surface, points, path, *, title: str = "$C_P$ surface") -> P
     for k in range(0, len(V), step):
         if inside[k]:
             ax.annotate(f"{V[k]:g}", (lam[k], th[k]), xytext=(4, 4), textcoords="offset points",
-                        fontsize="x-small", color="white", zorder=8)
+                        fontsize="x-small", color="white", zorder=8,
+                        path_effects=[patheffects.withStroke(linewidth=2.2, foreground="k")])
     if not inside.all():
         out = [f"{V[k]:g} m/s (λ {lam[k]:.1f}, θ {th[k]:.1f}°)" for k in np.flatnonzero(~inside)]
         text = "off the grid: " + ", ".join(out[:5]) + (" …" if len(out) > 5 else "")
