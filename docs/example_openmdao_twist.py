@@ -35,7 +35,7 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
 
     rotor = ro.load_turbine("IEA-15-240-RWT", n_stations=args.stations)
-    model = ro.BEMTModel(rotor, ro.options(tilt=False, shear=False))  # axisymmetric: fast
+    model = ro.BEMTModel(rotor, ro.Options(tilt=False, shear=False))  # axisymmetric: fast
     rpm = TSR * WIND / model.rotor_radius * 30.0 / np.pi
 
     ref = model.solve(WIND, rpm, 0.0)

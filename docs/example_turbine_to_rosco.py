@@ -11,7 +11,7 @@ file's stations, its geometry and CCBlade's four sectors are used.
 
 Every step is the flat API (``import rotoropt as ro``) plus the schedule optimiser:
 
-1. ``ro.load_turbine`` and ``ro.BEMTModel`` with one options object (``ro.options``);
+1. ``ro.load_turbine`` and ``ro.BEMTModel`` with one options object (``ro.Options``);
 2. one operating point (``model.solve``) and its exact derivatives (``ro.evaluate``);
 3. many points at once (``ro.solve`` over arrays);
 4. Ω(V), θ(V) from cut-in to cut-out with the limits of the windIO ``control`` section
@@ -48,7 +48,7 @@ def main(argv: list[str] | None = None) -> int:
     # 1. the turbine and the model (polars fitted and CasADi functions built once)
     rotor = ro.load_turbine(args.turbine, n_stations=25 if args.fast else None)
     print(rotor)
-    opts = ro.options(tilt=not args.fast, shear=not args.fast)
+    opts = ro.Options(tilt=not args.fast, shear=not args.fast)
     model = ro.BEMTModel(rotor, opts)
 
     # 2. one operating point and its derivatives (SI inside; rpm and degrees at the edges)

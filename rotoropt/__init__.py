@@ -3,7 +3,7 @@
 The flat public API, ``import rotoropt as ro``::
 
     rotor = ro.load_turbine("IEA-15-240-RWT")
-    model = ro.BEMTModel(rotor, ro.options(drag_in_induction=True))
+    model = ro.BEMTModel(rotor, ro.Options(drag_in_induction=True))
     r = model.solve(10.59, 7.56, 0.0)               # one point: V (m/s), Ω (rpm), θ (deg)
     grid = ro.solve(model, 10.0, tsr=[[7], [8], [9]], pitch_deg=[0, 1, 2])  # arrays
     d = ro.evaluate(model, 10.0, 7.0, 0.0)          # totals and exact derivatives

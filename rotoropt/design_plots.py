@@ -207,7 +207,6 @@ def plot_alpha_stall(optimised, alpha_stall_deg, path, *, reference=None,
                     label=f"{labels[k]} reference")
     ax.set_xlabel("span (m)")
     ax.set_ylabel("angle of attack α (deg)")
-    ax.set_title(r"angle of attack α and stall angle $\alpha_{stall}$", fontsize="medium")
     ax.legend(fontsize="small")
     return _save(fig, path)
 

@@ -5,11 +5,12 @@ module: the momentum/loss closure (:class:`~rotoropt.bemt.Closure`), how raw pol
 tables become the fitted polars (:class:`~rotoropt.sections.PolarOptions`) and the
 rest (yaw, sectors, tilt, shear, air density; :class:`~rotoropt.operating.AnalysisOptions`).
 :class:`~rotoropt.operating.AnalysisOptions` already holds the other two, so it *is*
-the one options object (exported as ``rotoropt.Options``); :func:`options` builds one
-from flat keywords, each sent to the group it belongs to::
+the one object a model takes; :class:`Options` is one built from flat keywords, each
+sent to the group it belongs to (:func:`options` does the same and returns a plain
+``AnalysisOptions``)::
 
     import rotoropt as ro
-    opts = ro.options(drag_in_induction=True, precone_closure="ccblade", yaw_deg=10.0,
+    opts = ro.Options(drag_in_induction=True, precone_closure="ccblade", yaw_deg=10.0,
                       extrapolation="flat-plate")
     model = ro.BEMTModel(rotor, opts)
 
@@ -21,7 +22,7 @@ Building the three objects by hand keeps working.
 
 from __future__ import annotations
 
-from dataclasses import fields, replace
+from dataclasses import dataclass, fields, replace
 from typing import Any
 
 from .bemt import Closure
@@ -31,7 +32,6 @@ from .sections import PolarOptions
 
 __all__ = ["Options", "flatten", "options"]
 
-Options = AnalysisOptions
 
 _GROUPS = (("closure", Closure), ("polars", PolarOptions))
 _KEYS: dict[str, str] = {}
@@ -85,6 +85,22 @@ def options(*, closure: Closure | None = None, polars: PolarOptions | None = Non
     if groups["polars"]:
         po = replace(po or PolarOptions(), **groups["polars"])
     return replace(base, closure=cl, polars=po, **groups["analysis"])
+
+
+@dataclass(frozen=True, init=False)
+class Options(AnalysisOptions):
+    """The one options object: an :class:`~rotoropt.operating.AnalysisOptions` built
+    from flat keywords, ``Options(drag_in_induction=True, yaw_deg=10, smoothing=0.5)``.
+
+    It *is* an ``AnalysisOptions`` (a :class:`BEMTModel` takes it as one, and
+    ``dataclasses.replace`` works on it); the keywords are those of :func:`options`.
+    """
+
+    def __init__(self, *, closure: Closure | None = None, polars: PolarOptions | None = None,
+                 **keys: Any) -> None:
+        built = options(closure=closure, polars=polars, **keys)
+        for f in fields(AnalysisOptions):
+            object.__setattr__(self, f.name, getattr(built, f.name))
 
 
 def flatten(opts: AnalysisOptions) -> dict[str, Any]:

@@ -260,7 +260,7 @@ def plot_power_curve(points, path, *, rated_power: float, others=None,
     for ax in (ax_p, ax_c):
         _grid(ax)
         _regions(ax, points)
-        ax.legend(fontsize="small", loc="lower right" if ax is ax_p else "upper right")
+        ax.legend(fontsize="small", loc="best")
     return _save(fig, path)
 
 
@@ -312,7 +312,7 @@ def plot_speed_pitch(points, path, *, rpm_limits: tuple[float, float],
         _title(ax, tl)
         _grid(ax)
         _regions(ax, points)
-        ax.legend(fontsize="small", loc="lower right" if ax in (ax_o, ax_v) else "upper right")
+        ax.legend(fontsize="small", loc="best")
     for ax in (ax_l, ax_v):
         ax.set_xlabel("wind speed V (m/s)")
     return _save(fig, path)

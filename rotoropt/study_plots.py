@@ -18,14 +18,32 @@ Points that are not optimal are drawn as red crosses on the axis (they have no v
 
 from __future__ import annotations
 
+import re
 from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
 from matplotlib import cm, colors
 from matplotlib.figure import Figure
+from matplotlib.text import Text
 
-from .design_plots import _save
+from .design_plots import _save as _write
+
+#: Coefficient names written as plain text by the callers (``C_P``, ``CP``), as mathtext.
+_COEFFICIENT = re.compile(r"(?<![\w$])(C_?([PTQ]))(?![\w$])")
+
+
+def _mathtext(text: str) -> str:
+    return _COEFFICIENT.sub(lambda m: f"$C_{m.group(2)}$", text)
+
+
+def _save(fig: Figure, path) -> Path:
+    """Write the figure with every C_P, C_T, C_Q of its texts in mathtext."""
+    for t in fig.findobj(Text):
+        txt = t.get_text()
+        if txt:
+            t.set_text(_mathtext(txt))
+    return _write(fig, path)
 
 __all__ = ["plot_blades", "plot_contour", "plot_front", "plot_objective", "plot_schedules"]
 

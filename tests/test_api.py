@@ -29,7 +29,7 @@ def test_the_flat_namespace_has_what_a_user_needs():
 def test_options_routes_flat_keys_to_their_group():
     o = ro.options(drag_in_induction=True, precone_closure="ccblade", yaw_deg=10.0,
                    extrapolation="flat-plate", smoothing=0.5)
-    assert isinstance(o, ro.Options) and isinstance(o, ro.AnalysisOptions)
+    assert isinstance(o, ro.AnalysisOptions)
     assert o.closure.drag_in_induction and o.closure.precone_closure == "ccblade"
     assert o.yaw_deg == 10.0
     assert o.polars.extrapolation == "flat-plate" and o.polars.smoothing == 0.5
@@ -40,6 +40,23 @@ def test_options_routes_flat_keys_to_their_group():
     flat = flatten(o)
     assert flat["drag_in_induction"] is True and flat["yaw_deg"] == 10.0
     assert ro.options(**{k: v for k, v in flat.items()}) == o
+
+
+def test_the_options_class_is_an_analysis_options_built_from_flat_keys():
+    import dataclasses
+
+    o = ro.Options(drag_in_induction=True, yaw_deg=5.0, smoothing=0.2)
+    assert isinstance(o, ro.AnalysisOptions)
+    plain = ro.options(drag_in_induction=True, yaw_deg=5.0, smoothing=0.2)
+    assert all(getattr(o, f.name) == getattr(plain, f.name)
+               for f in dataclasses.fields(ro.AnalysisOptions))
+    o2 = dataclasses.replace(o, yaw_deg=0.0)
+    assert isinstance(o2, ro.Options) and o2.yaw_deg == 0.0 and o2.closure.drag_in_induction
+    assert hash(o) == hash(ro.Options(drag_in_induction=True, yaw_deg=5.0, smoothing=0.2))
+    with pytest.raises(ro.InputError):
+        ro.Options(colour="red")
+    m = ro.BEMTModel(synthetic_rotor(n_stations=6), ro.Options(n_sectors=2))
+    assert m.n_sectors == 2
 
 
 def test_options_refuse_unknown_keys_and_bad_values():

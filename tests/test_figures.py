@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from rotors import nrel5mw_rotor
 
-from rotoropt import design_plots, plots, schedule_plots
+from rotoropt import design_plots, plots, schedule_plots, study_plots
 from rotoropt.errors import InputError
 from rotoropt.nlp import bspline_basis
 from rotoropt.operating import Surface
@@ -26,6 +26,7 @@ def figures(monkeypatch):
 
     for mod in (plots, design_plots, schedule_plots):
         monkeypatch.setattr(mod, "_save", keep)
+    monkeypatch.setattr(study_plots, "_write", keep)  # its _save rewrites the texts first
     return caught
 
 
@@ -205,3 +206,12 @@ def test_induction_and_loads_have_titles_and_legends_on_every_panel(figures, tmp
     # the end nodes carry no BEMT solution and are not drawn as a = 0
     line = figures[0].axes[0].get_lines()[0]
     assert len(line.get_xdata()) == 10
+
+
+def test_study_figures_write_coefficients_in_mathtext(figures, tmp_path):
+    study_plots.plot_objective([1.0, 2.0, 3.0], [0.40, 0.45, 0.47], ["optimal"] * 3,
+                               tmp_path / "o.png", title="study: max C_P",
+                               xlabel="thrust cap (MN)", ylabel="C_P")
+    ax = figures[0].axes[0]
+    assert ax.get_ylabel() == "$C_P$"
+    assert figures[0]._suptitle.get_text() == "study: max $C_P$"
