@@ -164,6 +164,12 @@ class SplineTable:
         if self.alpha_stall is None:
             object.__setattr__(self, "alpha_stall", self._find_stall())
 
+    def __repr__(self) -> str:
+        st = np.degrees(self.alpha_stall)
+        return (f"SplineTable({self.n_sections} sections, {self.knots.size} knots, "
+                f"{len(set(self.labels))} distinct labels, stall {st.min():.3g}…{st.max():.3g}°, "
+                f"smoothing {self.smoothing:g})")
+
     # ----------------------------------------------------------------- build
     @classmethod
     def fit(

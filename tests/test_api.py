@@ -130,3 +130,5 @@ def test_reprs_are_short():
         assert len(text) < 300, (type(obj).__name__, len(text))
     assert repr(rotor).startswith("Rotor('IEA-15-240-RWT'") or "IEA" in repr(rotor)
     assert "stations" in repr(rotor) and "B=3" in repr(rotor)
+    fitted = ro.BEMTModel(rotor).polars
+    assert len(repr(fitted)) < 200 and "sections" in repr(fitted)
