@@ -74,7 +74,7 @@ _FORCE = {"n": 1.0, "kn": 1e3, "mn": 1e6}
 _MOMENT = {"nm": 1.0, "n_m": 1.0, "knm": 1e3, "kn_m": 1e3, "mnm": 1e6, "mn_m": 1e6}
 _QUANTITIES = {
     "wind": (("wind", "u", "v", "ws", "wind_speed", "windspeed"), {"m_s": 1.0, "mps": 1.0}),
-    "power": (("p", "power", "aero_power", "power_aero", "p_aero"), _POWER),
+    "power": (("p", "power", "aero_power", "power_aero", "p_aero", "rotpwr"), _POWER),
     "electrical_power": (("electrical_power", "p_elec", "power_elec", "p_el", "genpwr"), _POWER),
     "thrust": (("t", "thrust", "rotthrust"), _FORCE),
     "torque": (("q", "torque", "rottorq"), _MOMENT),
@@ -101,7 +101,7 @@ class ReferenceCurve:
 
 def _column_quantity(name: str):
     key = name.strip().lower().replace(" ", "_").replace("/", "_").replace("(", "_")
-    key = key.replace(")", "").strip("_")
+    key = re.sub(r"_+", "_", key.replace(")", "")).strip("_")  # "Wind (m/s)" → wind_m_s
     key = re.sub(r"^ref_", "", key)
     for q, (names, units) in _QUANTITIES.items():
         for n in names:
@@ -368,6 +368,11 @@ def plot_cp_surface(surface, points, path, *, title: str = "$C_P$ surface") -> P
     label_contours(ax, lines)
     fig.colorbar(cs, ax=ax, shrink=0.95).set_label("power coefficient $C_P$ (–), grey: < 0")
     ax.set_facecolor("0.85")
+    odd = np.asarray(surface.converged, bool) & ~np.asarray(surface.windmill, bool)
+    if odd.any():
+        ii, jj = np.nonzero(odd)
+        ax.plot(tsr[ii], pitch[jj], "o", ms=3.4, mfc="k", mec="white", mew=0.7, zorder=4,
+                label="not windmill state (brake, reversed)")
     if zz.count():
         i, j = np.unravel_index(int(np.nanargmax(np.where(np.isfinite(cp), cp, -np.inf))),
                                 cp.shape)

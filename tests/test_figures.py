@@ -95,6 +95,9 @@ def test_reference_curve_is_read_with_units_and_drawn(figures, tmp_path):
     np.testing.assert_allclose(ref.get("power"), [4e5, 5e6, 15e6])
     np.testing.assert_allclose(ref.get("thrust"), [3e5, 9e5, 1.2e6])
     assert ref.get("torque") is None
+    spaced = tmp_path / "spaced.csv"
+    spaced.write_text("Wind (m/s),Power (MW)\n5,1.5\n")
+    np.testing.assert_allclose(schedule_plots.read_reference_curve(spaced).get("power"), [1.5e6])
     pts = _points()
     schedule_plots.plot_power_curve(pts, tmp_path / "p.png", rated_power=15e6, reference=ref)
     schedule_plots.plot_speed_pitch(pts, tmp_path / "s.png", rpm_limits=(5.0, 7.5),
