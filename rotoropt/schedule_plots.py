@@ -168,11 +168,11 @@ def read_reference_curve(path, label: str | None = None) -> ReferenceCurve:
     return ReferenceCurve(label=label or Path(src).stem, wind=wind, values=cols)
 
 
-def _draw_reference(ax, reference: ReferenceCurve | None, name: str, scale: float = 1.0):
-    if reference is None or reference.get(name) is None:
+def _draw_reference(ax, published: ReferenceCurve | None, name: str, scale: float = 1.0):
+    if published is None or published.get(name) is None:
         return
-    ax.plot(reference.wind, reference.get(name) * scale, "s", ms=4, mfc="none", mec="k",
-            mew=1.0, ls=":", color="k", lw=0.8, zorder=5, label=reference.label)
+    ax.plot(published.wind, published.get(name) * scale, "s", ms=4, mfc="none", mec="k",
+            mew=1.0, ls=":", color="k", lw=0.8, zorder=5, label=published.label)
 
 
 # --------------------------------------------------------------------------- regions
@@ -218,7 +218,7 @@ def _electrical(points, efficiency: float | None) -> np.ndarray | None:
 
 def plot_power_curve(points, path, *, rated_power: float, others=None,
                      title: str = "Power curve", efficiency: float | None = None,
-                     reference: ReferenceCurve | None = None) -> Path:
+                     published: ReferenceCurve | None = None) -> Path:
     """Aerodynamic and electrical power (MW) and C_P against wind speed.
 
     ``rated_power`` is the aerodynamic power at rated (W), drawn dotted. The
@@ -245,10 +245,10 @@ def plot_power_curve(points, path, *, rated_power: float, others=None,
         ax_c.plot(_col(pts, "wind"), _col(pts, "cp"), "--", color=f"C{i + 3}", label=label)
     ax_p.axhline(rated_power / 1e6, color="0.4", ls=":", lw=1.0,
                  label=f"rated {rated_power / 1e6:.4g} MW aerodynamic")
-    _draw_reference(ax_p, reference, "power", 1e-6)
-    if reference is not None and reference.get("power") is None:
-        _draw_reference(ax_p, reference, "electrical_power", 1e-6)
-    _draw_reference(ax_c, reference, "cp")
+    _draw_reference(ax_p, published, "power", 1e-6)
+    if published is not None and published.get("power") is None:
+        _draw_reference(ax_p, published, "electrical_power", 1e-6)
+    _draw_reference(ax_c, published, "cp")
     _failed(ax_p, points, P)
     ax_p.set_xlabel("wind speed V (m/s)")
     ax_p.set_ylabel("power P (MW)")
@@ -268,7 +268,7 @@ def plot_speed_pitch(points, path, *, rpm_limits: tuple[float, float],
                      pitch_limits: tuple[float, float], others=None,
                      title: str = "Rotor speed and pitch schedule",
                      rotor_radius: float | None = None, max_tip_speed: float | None = None,
-                     reference: ReferenceCurve | None = None) -> Path:
+                     published: ReferenceCurve | None = None) -> Path:
     """Ω(V) (rpm) with its limits, θ(V) (deg) with the fine pitch, λ(V) and the tip speed
     (m/s) with its limit."""
     fig = Figure(figsize=(11.0, 7.6), layout="constrained")
@@ -280,19 +280,19 @@ def plot_speed_pitch(points, path, *, rpm_limits: tuple[float, float],
         ax.plot(V, _col(points, name), "-o", ms=3, color="C0", label="schedule")
         for i, (label, pts) in enumerate(_others(others)):
             ax.plot(_col(pts, "wind"), _col(pts, name), "--", color=f"C{i + 1}", label=label)
-        _draw_reference(ax, reference, name)
+        _draw_reference(ax, published, name)
         _failed(ax, points, _col(points, name))
-    if reference is not None and rotor_radius:
-        # a reference with rotor speed but no tip speed or TSR: derive them
-        rpm = reference.get("rpm")
+    if published is not None and rotor_radius:
+        # a published curve with rotor speed but no tip speed or TSR: derive them
+        rpm = published.get("rpm")
         if rpm is not None:
             v_tip = rpm * (2 * np.pi / 60) * rotor_radius
-            if reference.get("tip_speed") is None:
-                _draw_reference(ax_v, ReferenceCurve(reference.label, reference.wind,
+            if published.get("tip_speed") is None:
+                _draw_reference(ax_v, ReferenceCurve(published.label, published.wind,
                                                      {"tip_speed": v_tip}), "tip_speed")
-            if reference.get("tsr") is None:
-                _draw_reference(ax_l, ReferenceCurve(reference.label, reference.wind,
-                                                     {"tsr": v_tip / reference.wind}), "tsr")
+            if published.get("tsr") is None:
+                _draw_reference(ax_l, ReferenceCurve(published.label, published.wind,
+                                                     {"tsr": v_tip / published.wind}), "tsr")
     lo, hi = rpm_limits
     ax_o.axhline(lo, color="0.4", ls=":", lw=1.0, label=f"limits {lo:.3g}, {hi:.3g} rpm")
     ax_o.axhline(hi, color="0.4", ls=":", lw=1.0)
@@ -319,7 +319,7 @@ def plot_speed_pitch(points, path, *, rpm_limits: tuple[float, float],
 
 
 def plot_thrust(points, path, *, cap: float | None = None, others=None,
-                title: str = "Rotor thrust", reference: ReferenceCurve | None = None) -> Path:
+                title: str = "Rotor thrust", published: ReferenceCurve | None = None) -> Path:
     """Thrust (MN) against wind speed; the thrust cap drawn where there is one."""
     fig = Figure(figsize=(6.8, 4.6), layout="constrained")
     ax = fig.subplots()
@@ -332,7 +332,7 @@ def plot_thrust(points, path, *, cap: float | None = None, others=None,
                 label=label)
     if cap is not None:
         ax.axhline(cap / 1e6, color=_FAIL, ls="-.", lw=1.2, label=f"thrust cap {cap / 1e6:.4g} MN")
-    _draw_reference(ax, reference, "thrust", 1e-6)
+    _draw_reference(ax, published, "thrust", 1e-6)
     k = int(np.argmax(T))
     ax.annotate(f"max {T[k]:.4g} MN at {V[k]:g} m/s", (V[k], T[k]), xytext=(12, 8),
                 textcoords="offset points", fontsize="small")

@@ -687,16 +687,16 @@ def _figures(problem, rotor, model, spec, sched, free, reference, cap, surf, out
     name = problem.name
     sp.plot_power_curve(sched.points, out / "power_curve.png", rated_power=spec.rated_power /
                         spec.efficiency, others=others, title=f"{name}: power curve",
-                        efficiency=spec.efficiency, reference=published)
+                        efficiency=spec.efficiency, published=published)
     om_lo, om_hi, _ = omega_limits(model, spec)
     sp.plot_speed_pitch(sched.points, out / "rotor_speed_pitch.png",
                         rpm_limits=(om_lo / RPM, om_hi / RPM),
                         pitch_limits=(spec.pitch_min_deg, spec.pitch_max_deg), others=others,
                         title=f"{name}: rotor speed and pitch schedule",
                         rotor_radius=model.rotor_radius, max_tip_speed=spec.max_tip_speed,
-                        reference=published)
+                        published=published)
     sp.plot_thrust(sched.points, out / "thrust.png", cap=cap, others=others,
-                   title=f"{name}: rotor thrust", reference=published)
+                   title=f"{name}: rotor thrust", published=published)
     files = ["power_curve.png", "rotor_speed_pitch.png", "thrust.png"]
     if surf is not None and surf.tsr.size >= 2 and surf.pitch_deg.size >= 2:
         what = "optimised blade" if problem.kind == "design+schedule" else "blade"

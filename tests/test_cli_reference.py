@@ -19,7 +19,7 @@ def test_reference_reaches_every_schedule_figure(tmp_path, monkeypatch, capsys):
         orig = getattr(schedule_plots, name)
 
         def spy(*a, _orig=orig, _name=name, **kw):
-            seen[_name] = kw.get("reference")
+            seen[_name] = kw.get("published")
             return _orig(*a, **kw)
 
         monkeypatch.setattr(schedule_plots, name, spy)

@@ -99,10 +99,10 @@ def test_reference_curve_is_read_with_units_and_drawn(figures, tmp_path):
     spaced.write_text("Wind (m/s),Power (MW)\n5,1.5\n")
     np.testing.assert_allclose(schedule_plots.read_reference_curve(spaced).get("power"), [1.5e6])
     pts = _points()
-    schedule_plots.plot_power_curve(pts, tmp_path / "p.png", rated_power=15e6, reference=ref)
+    schedule_plots.plot_power_curve(pts, tmp_path / "p.png", rated_power=15e6, published=ref)
     schedule_plots.plot_speed_pitch(pts, tmp_path / "s.png", rpm_limits=(5.0, 7.5),
-                                    pitch_limits=(0.0, 90.0), rotor_radius=120.0, reference=ref)
-    schedule_plots.plot_thrust(pts, tmp_path / "t.png", reference=ref)
+                                    pitch_limits=(0.0, 90.0), rotor_radius=120.0, published=ref)
+    schedule_plots.plot_thrust(pts, tmp_path / "t.png", published=ref)
     power, speed, thrust = figures
     assert "published" in _legend_texts(power.axes[0])
     assert "published" not in _legend_texts(power.axes[1])  # no CP column
