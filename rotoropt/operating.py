@@ -47,8 +47,6 @@ from .rotor import Rotor
 from .sections import PolarOptions, station_polars
 
 RPM = 2.0 * np.pi / 60.0
-#: Fractions of the way from a root to π/2 where the sign of R(φ) is checked.
-CHECK_FRACTIONS = (1e-3, 0.05, 0.15, 0.3, 0.5, 0.75, 0.999)
 
 
 @dataclass(frozen=True)
@@ -376,34 +374,27 @@ class BEMTModel:
 
     @cached_property
     def check_function(self) -> ca.Function:
-        """(φ, p) → residual and a at φ, and the residual at φ + f (π/2 − φ) for a few f.
-
-        A root passes when no sign change lies between it and π/2: then it is the
-        largest-φ windmill root, the one the bracketing solver picks.
-        """
+        """(φ, p) → residual and a at φ (CasADi's side of the acceptance check)."""
         s = self._symbols
-        phi, p = s["phi"], s["p"]
-        cols = [self.residual_function(phi + f * (np.pi / 2 - phi), p) for f in CHECK_FRACTIONS]
-        return ca.Function("bemt_check", [phi, p], [s["state"].residual, s["state"].a,
-                                                    ca.horzcat(*cols)])
+        return ca.Function("bemt_check", [s["phi"], s["p"]], [s["state"].residual, s["state"].a])
 
     def _accept(self, phi, ctx, p) -> bool:
-        """Newton's roots are on the physical branch: finite, tiny residual, windmill, largest φ."""
+        """Newton's roots are on the physical branch: finite, tiny residual, windmill, largest φ.
+
+        CasADi's residual and a, then the float proof of
+        :func:`rotoropt.reference.largest_root_check` (independent of CasADi).
+        """
         if not np.all(np.isfinite(phi)) or np.any(phi <= 0) or np.any(phi > np.pi / 2):
             return False
-        res, a, scan = (np.array(x) for x in self.check_function(phi, p))
-        res, a = res.ravel(), a.ravel()
+        res, a = (np.array(x).ravel() for x in self.check_function(phi, p))
         if not (np.all(np.abs(res) < self.options.residual_tol) and np.all(a < 1.0)):
             return False
-        sgn = np.sign(scan)
-        if np.any(sgn[:, :1] * sgn[:, 1:] < 0):
-            return False
-        if self.options.verify:
-            # the float implementation of the same residual must agree that this is a root
-            st = station_state(phi, **ctx)
-            if not np.all(np.abs(st.residual) < 10 * self.options.residual_tol):
-                return False
-        return True
+        return bool(np.all(reference.largest_root_check(ctx, phi, tol=self._float_tol)))
+
+    @property
+    def _float_tol(self) -> float:
+        # verify=False: the float proof checks the branch only, not the residual's size
+        return 10 * self.options.residual_tol if self.options.verify else np.inf
 
     def _bracket_and_polish(self, ctx, p):
         """Float bracketing for every station, then Newton (CasADi) from the bracketed roots."""
@@ -481,24 +472,21 @@ class BEMTModel:
     def _batch(self, idx, guess, wind, rpm, pitch_deg):
         """Mapped Newton from ``guess`` for the points ``idx``: (accepted, φ, totals)."""
         k = idx.size
-        m = self.stations.s.size
         om = rpm[idx] * RPM
         th = np.radians(pitch_deg[idx])
         par = np.stack([self.parameters(wind[i], om[j], th[j]) for j, i in enumerate(idx)], 1)
         phi = np.array(self._map("rootfinder", k)(guess, par))
-        res, a, scan = (np.array(x) for x in self._map("check_function", k)(phi, par))
-        # mapped horzcat: the columns of point j are j·n_f … j·n_f + n_f − 1
-        sgn = np.sign(scan.reshape(m, k, len(CHECK_FRACTIONS)))
-        ok = (np.all(np.isfinite(phi), 0) & np.all(np.abs(res) < self.options.residual_tol, 0)
-              & np.all(a < 1.0, 0) & np.all((phi > 0) & (phi <= np.pi / 2), 0) & (om > 0)
-              & ~np.any(sgn[:, :, :1] * sgn[:, :, 1:] < 0, axis=(0, 2)))
-        if self.options.verify and ok.any():
+        res, a = (np.array(x) for x in self._map("check_function", k)(phi, par))
+        with np.errstate(invalid="ignore"):
+            ok = (np.all(np.isfinite(phi), 0) & np.all(np.abs(res) < self.options.residual_tol, 0)
+                  & np.all(a < 1.0, 0) & np.all((phi > 0) & (phi <= np.pi / 2), 0) & (om > 0))
+        if ok.any():
             ok &= self._float_check(phi, wind[idx], om, th, ok)
         tot = np.array(self._map("totals_function", k)(phi, par))
         return ok, phi, tot
 
     def _float_check(self, phi, wind, omega, pitch, ok) -> np.ndarray:
-        """The float residual at the batch's roots, all points in one numpy evaluation."""
+        """The float proof (:func:`rotoropt.reference.largest_root_check`), all points at once."""
         m, k = phi.shape
         cols = np.flatnonzero(ok)
         vx, vy = zip(*(self._vxvy(wind[j], omega[j]) for j in cols))
@@ -507,10 +495,9 @@ class BEMTModel:
         ctx = dict(st=st, polar=_NumpyPolar(self.polars, self.point_station[ps]),
                    closure=self.options.closure, pitch=np.repeat(pitch[cols], m),
                    vx=np.concatenate(vx), vy=np.concatenate(vy))
-        with np.errstate(all="ignore"):
-            r = station_state(phi[:, cols].T.ravel(), **ctx).residual.reshape(cols.size, m)
+        good = reference.largest_root_check(ctx, phi[:, cols].T.ravel(), tol=self._float_tol)
         out = np.zeros(k, bool)
-        out[cols] = np.all(np.abs(r) < 10 * self.options.residual_tol, axis=1)
+        out[cols] = good.reshape(cols.size, m).all(axis=1)
         return out
 
     # -------------------------------------------------------------- results

@@ -130,6 +130,9 @@ def _subset(ctx, mask):
     out["vy"] = ctx["vy"][mask]
     pol = ctx["polar"]
     out["polar"] = pol.subset(mask) if hasattr(pol, "subset") else pol
+    pitch = ctx.get("pitch")
+    if np.ndim(pitch) == 1 and np.size(pitch) == ctx["vx"].size:  # one pitch per station
+        out["pitch"] = np.asarray(pitch)[mask]
     return out
 
 
@@ -150,3 +153,43 @@ def is_windmill_root(ctx, phi, *, tol: float = 1e-9, n_check: int = 8) -> np.nda
             r = station_state(phi + f * gap, **ctx).residual
             ok &= ~(np.sign(r) * base < 0)
     return ok
+
+
+#: Offset (rad) above a root where the sign of R(φ) that the scan compares with is taken.
+ABOVE_ROOT = 1e-6
+
+
+def largest_root_check(ctx, phi, *, tol: float = 1e-9, n_scan: int = 48) -> np.ndarray:
+    """Per station: φ is a windmill root of the float residual, the one bracketing picks.
+
+    The proof that a root found elsewhere (a CasADi Newton solve) is the largest-φ
+    windmill root: |R(φ)| < ``tol``, 0 < φ ≤ π/2, a < 1, and no sign change of R
+    between φ and π/2 on the angles :func:`solve_phi` scans — the sign just above φ
+    (``ABOVE_ROOT``) followed by every angle of its ``n_scan``-point grid that lies
+    above φ, compared pairwise as the scan compares them. If bracketing finds a sign
+    change above φ, so does this check, however close the roots lie to each other
+    (the scan of fixed fractions of π/2 − φ it replaces stepped over a pair of roots
+    0.66° and 2.3° above the smallest, on the Phase VI blade at 19 m/s).
+
+    Vectorised: one float evaluation of every (station, angle) pair at once.
+    Stations that fail need the full bracketing of :func:`solve_phi`.
+    """
+    phi = np.asarray(phi, float)
+    m = phi.size
+    grid = np.linspace(EPS, np.pi / 2, n_scan)
+    with np.errstate(all="ignore"):
+        st = station_state(phi, **ctx)
+        ok = (np.isfinite(phi) & (phi > 0) & (phi <= np.pi / 2) & (np.abs(st.residual) < tol)
+              & (st.a < 1.0))
+        x0 = np.minimum(np.where(np.isfinite(phi), phi, 0.0) + ABOVE_ROOT, np.pi / 2)
+        r0 = station_state(x0, **ctx).residual
+        jj, gg = np.nonzero(grid[None, :] > x0[:, None])
+        vals = np.repeat(r0[:, None], n_scan, axis=1)
+        if jj.size:
+            sub = _subset(ctx, jj)
+            vals[jj, gg] = station_state(grid[gg], **sub).residual
+    # as _scan: a change between neighbours that are both finite (poles of R are no roots)
+    fin = np.isfinite(vals)
+    change = (np.sign(vals[:, :-1]) * np.sign(vals[:, 1:]) <= 0) & fin[:, :-1] & fin[:, 1:]
+    ok &= ~change.any(axis=1) & np.isfinite(r0) & (r0 != 0)
+    return ok if m else np.zeros(0, bool)
