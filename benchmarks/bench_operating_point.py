@@ -93,61 +93,42 @@ def time_point(model, *, repeats: int, U: float = POINT["U"], pitch: float = POI
     return dict(first=first, result=res, **common.interleaved_medians(fns, repeats))
 
 
-class SolveRecorder:
-    """Wraps ``model.solve`` (and, if present, the private ``model._accept``) on one instance.
-
-    Records every operating point ``surface`` solves and whether the float check accepted
-    Newton's roots; the wrappers cost a few µs per point.
-    """
-
-    def __init__(self, model) -> None:
-        self.model = model
-        self.records: list[tuple[float, float, float, np.ndarray, bool, bool, bool]] = []
-        self.accept_calls = 0
-        self.accept_rejected = 0
-        self._solve = model.solve
-        model.solve = self._wrapped_solve
-        self._accept = getattr(model, "_accept", None)
-        if self._accept is not None:
-            model._accept = self._wrapped_accept
-
-    def _wrapped_solve(self, wind, rpm, pitch, **kw):
-        r = self._solve(wind, rpm, pitch, **kw)
-        self.records.append((wind, rpm, pitch, np.array(r.phi_points), bool(r.fallback),
-                             bool(r.windmill), bool(r.converged)))
-        return r
-
-    def _wrapped_accept(self, *args, **kw):
-        ok = self._accept(*args, **kw)
-        self.accept_calls += 1
-        self.accept_rejected += not ok
-        return ok
-
-    def restore(self) -> None:
-        del self.model.solve
-        if self._accept is not None:
-            del self.model._accept
-
-
 def time_surface(model, *, tsr=ROSCO_TSR, pitch=ROSCO_PITCH, wind: float = SURFACE_WIND):
-    """Solve the surface once (warm-started snake order, ``rotoropt.operating.surface``)."""
-    from rotoropt.operating import surface
+    """Solve the surface once (``rotoropt.operating.surface``, i.e. ``model.solve_many``).
 
-    rec = SolveRecorder(model)
+    Counts come from the batch itself: ``accept_calls`` points accepted by the batch
+    check (Newton root, CasADi residual, float largest-root proof), ``rejected``
+    re-solved one by one with bracketing. ``records`` lists the grid's points for
+    :func:`recheck`.
+    """
+    from rotoropt.operating import RPM, surface
+
+    captured = {}
+    solve_many = model.solve_many
+
+    def wrapped(*args, **kw):
+        captured["batch"] = out = solve_many(*args, **kw)
+        return out
+
+    model.solve_many = wrapped
     try:
         t0 = time.perf_counter()
         surf = surface(model, tsr, pitch, wind)
         elapsed = time.perf_counter() - t0
     finally:
-        rec.restore()
-    fallback = sum(r[4] for r in rec.records)
-    return dict(time=elapsed, surface=surf, recorder=rec, n=len(rec.records),
-                accept_calls=rec.accept_calls, rejected=rec.accept_rejected, fallback=fallback,
+        del model.solve_many
+    b = captured["batch"]
+    lam, th = np.meshgrid(tsr, pitch, indexing="ij")
+    rpm = lam.ravel() * wind / model.rotor_radius / RPM
+    records = [(float(wind), float(r), float(p)) for r, p in zip(rpm, th.ravel())]
+    n = int(b.wind.size)
+    return dict(time=elapsed, surface=surf, records=records, n=n, accept_calls=n - b.rechecked,
+                rejected=int(b.rechecked), fallback=int(b.rechecked),
                 not_windmill=int((~surf.windmill).sum()), not_converged=int((~surf.converged).sum()))
 
 
 def recheck(model, records, k: int, seed: int = 1):
-    """Re-solve ``k`` random surface points with the full float bracketing; max |Δφ| (rad)."""
+    """Re-solve ``k`` random surface points by ``solve`` and by full float bracketing; max |Δφ|."""
     from rotoropt import reference
 
     rng = np.random.default_rng(seed)
@@ -155,10 +136,13 @@ def recheck(model, records, k: int, seed: int = 1):
     worst = 0.0
     region_mismatch = 0
     for i in pick:
-        U, rpm, pitch, phi, _fb, windmill, _conv = records[i]
+        U, rpm, pitch = records[i]
+        r = model.solve(U, rpm, pitch)
         ref = reference.solve_phi(model.numeric_context(U, rpm * common.RPM, np.radians(pitch)))
-        worst = max(worst, float(np.max(np.abs(ref.phi - phi))))
-        region_mismatch += windmill != bool(np.all(ref.region == reference.WINDMILL))
+        wm = ref.region == reference.WINDMILL
+        if wm.any():
+            worst = max(worst, float(np.max(np.abs(ref.phi[wm] - r.phi_points[wm]))))
+        region_mismatch += r.windmill != bool(wm.all())
     return dict(k=len(pick), max_dphi=worst, region_mismatch=region_mismatch)
 
 
@@ -264,7 +248,7 @@ def main(argv=None) -> int:
                 f"{1e3 * t['warm']:8.2f} {1e3 * t['reference']:8.2f}")
         if not args.no_surface:
             s = time_surface(model)
-            chk = recheck(model, s["recorder"].records, args.recheck)
+            chk = recheck(model, s["records"], args.recheck)
             line += (f" {s['time']:10.2f} {s['accept_calls']:4d}/{s['n']:<3d} {s['fallback']:8d} "
                      f"{chk['max_dphi']:10.1e}")
         print(line, flush=True)

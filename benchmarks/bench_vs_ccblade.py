@@ -149,7 +149,7 @@ def timings(case: Case, sizes, surface_sizes, repeats: int, n_recheck: int, summ
             row["ccb_cp"] = common.ccblade_point(ccr, U, rpm, pitch)["CP"]
         if n in surface_sizes:
             s = bop.time_surface(model)
-            chk = bop.recheck(model, s["recorder"].records, n_recheck)
+            chk = bop.recheck(model, s["records"], n_recheck)
             row.update(surface=s["time"], checked=s["accept_calls"], n_points=s["n"],
                        rejected=s["rejected"], fallback=s["fallback"], not_windmill=s["not_windmill"],
                        not_converged=s["not_converged"], recheck_k=chk["k"],
@@ -215,9 +215,9 @@ def _print_timing_table(rows) -> None:
     for r in rows:
         if "surface" not in r:
             continue
-        line = (f"  N={r['N']:3d}: {r['checked']}/{r['n_points']} points verified, "
-                f"{r['rejected']} rejected -> {r['fallback']} with a bracketing fallback that Newton "
-                f"could not polish; {r['not_windmill']} not all-windmill, {r['not_converged']} with a "
+        line = (f"  N={r['N']:3d}: {r['checked']}/{r['n_points']} points accepted by the batch "
+                f"check, {r['rejected']} rejected and re-solved one by one with bracketing; "
+                f"{r['not_windmill']} not all-windmill, {r['not_converged']} with a "
                 f"no-root station; re-solved {r['recheck_k']} random points by full bracketing: "
                 f"max |Δφ| = {r['max_dphi']:.1e} rad, region mismatches {r['region_mismatch']}")
         print(line)

@@ -13,8 +13,9 @@
 
 :meth:`BEMTModel.solve` warm-starts Newton from the previous solution (or from a
 coarse bracket scan), then verifies every station against the float residual
-and the physical branch (:mod:`rotoropt.reference`). A station that Newton put
-on a wrong root, or that did not converge, is re-solved by bracketing, and
+and proves the physical branch — no sign change of R between the root and π/2 on
+the bracketing solver's own scan grid (:func:`rotoropt.reference.largest_root_check`).
+A station that Newton put on a wrong root, or that did not converge, is re-solved by bracketing, and
 Newton is run again from there; a station with no windmill root is reported
 with its region. Nothing is silently zeroed and no NaN reaches the result.
 """
@@ -538,7 +539,8 @@ class BEMTModel:
         converged = not no_root.any()
         z = self._geo["z_az"]
         local_ct = B * Np_m * np.cos(self._geo["cone"]) / (q * 2 * np.pi * z)
-        reg_m = _worst_region(region.reshape(nsec, n))
+        reg_m = (np.full(n, reference.WINDMILL, dtype=object)
+                 if np.all(region == reference.WINDMILL) else _worst_region(region.reshape(nsec, n)))
         out = dict(
             wind=V, rotor_speed_rpm=omega / RPM, pitch_deg=float(np.degrees(pitch)),
             tsr=omega * self.rotor_radius / V, power=P, thrust=T, torque=Q,

@@ -177,17 +177,19 @@ def largest_root_check(ctx, phi, *, tol: float = 1e-9, n_scan: int = 48) -> np.n
     phi = np.asarray(phi, float)
     m = phi.size
     grid = np.linspace(EPS, np.pi / 2, n_scan)
+    x0 = np.minimum(np.where(np.isfinite(phi), phi, 0.0) + ABOVE_ROOT, np.pi / 2)
+    jj, gg = np.nonzero(grid[None, :] > x0[:, None])
+    # one float evaluation: the roots, the points just above them, the grid above them
+    idx = np.concatenate([np.arange(m), np.arange(m), jj])
+    x = np.concatenate([phi, x0, grid[gg]])
     with np.errstate(all="ignore"):
-        st = station_state(phi, **ctx)
-        ok = (np.isfinite(phi) & (phi > 0) & (phi <= np.pi / 2) & (np.abs(st.residual) < tol)
-              & (st.a < 1.0))
-        x0 = np.minimum(np.where(np.isfinite(phi), phi, 0.0) + ABOVE_ROOT, np.pi / 2)
-        r0 = station_state(x0, **ctx).residual
-        jj, gg = np.nonzero(grid[None, :] > x0[:, None])
+        st = station_state(x, **_subset(ctx, idx))
+        res = st.residual
+        ok = (np.isfinite(phi) & (phi > 0) & (phi <= np.pi / 2) & (np.abs(res[:m]) < tol)
+              & (st.a[:m] < 1.0))
+        r0 = res[m:2 * m]
         vals = np.repeat(r0[:, None], n_scan, axis=1)
-        if jj.size:
-            sub = _subset(ctx, jj)
-            vals[jj, gg] = station_state(grid[gg], **sub).residual
+        vals[jj, gg] = res[2 * m:]
     # as _scan: a change between neighbours that are both finite (poles of R are no roots)
     fin = np.isfinite(vals)
     change = (np.sign(vals[:, :-1]) * np.sign(vals[:, 1:]) <= 0) & fin[:, :-1] & fin[:, 1:]

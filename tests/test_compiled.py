@@ -119,3 +119,34 @@ def test_compiling_can_be_switched_off(fresh, monkeypatch, how):
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         compiled.compile_function(fn, enabled=False)
+
+
+def test_problem_file_and_cli_switches(tmp_path, monkeypatch):
+    """``[solver] compile = false`` and ``--no-compile`` switch compiling off; a bad value is refused."""
+    from test_problem_file import base_problem, write_problem, write_turbine
+
+    from rotoropt.errors import InputError
+    from rotoropt.problem import load_problem
+
+    write_turbine(tmp_path)
+    doc = base_problem()
+    try:
+        doc["solver"]["compile"] = True
+        load_problem(write_problem(tmp_path, doc))
+        assert compiled.enabled(True)
+        doc["solver"]["compile"] = False
+        load_problem(write_problem(tmp_path, doc))
+        assert not compiled.enabled(True)
+        compiled.set_enabled(None)
+        doc["solver"]["compile"] = "no"
+        with pytest.raises(InputError, match="compile"):
+            load_problem(write_problem(tmp_path, doc))
+        from rotoropt import cli
+
+        args = cli.build_parser().parse_args(["surface", "x", "--tsr", "7", "--pitch", "0",
+                                              "--no-compile"])
+        assert args.no_compile
+        assert cli.main(["polar", str(tmp_path / "missing.dat"), "--no-compile"]) == 2
+        assert not compiled.enabled(True)
+    finally:
+        compiled.set_enabled(None)
