@@ -34,8 +34,8 @@ from pathlib import Path
 
 import numpy as np
 
-from . import __version__
-from .errors import InputError, RotoroptError, SolverError
+from . import __version__, interrupts
+from .errors import EnvironmentFault, InputError, RotoroptError, SolverError
 from .progress import Progress
 
 PROG = "rotoropt"
@@ -48,6 +48,15 @@ TIP_LOSSES = ("prandtl", "xu", "none")
 EXTRAPOLATIONS = ("viterna", "flat-plate", "none")
 #: A grid larger than this is refused (a typo such as a step of 0.001).
 MAX_GRID_POINTS = 200_000
+#: Documented bounds of the operating-point options: wind speed (m/s), rotor speed (rpm),
+#: tip-speed ratio, azimuth sectors, resampled stations, spline smoothing, aspect ratio.
+MIN_WIND, MAX_WIND = 0.1, 100.0
+MAX_RPM = 2000.0
+MAX_TSR = 30.0
+MAX_SECTORS = 360
+MAX_STATIONS = 1000
+MAX_SMOOTHING = 1e6
+MAX_ASPECT_RATIO = 1e4
 
 
 class UsageError(Exception):
@@ -67,6 +76,8 @@ class _Parser(argparse.ArgumentParser):
 
 
 def _number(text: str, what: str) -> float:
+    if "_" in text:  # Python's float() reads 1_0 as 10; nobody means that
+        raise argparse.ArgumentTypeError(f"{what} must be a number, got {text!r}")
     try:
         value = float(text)
     except ValueError:
@@ -79,16 +90,18 @@ def _number(text: str, what: str) -> float:
 def wind_speed(text: str) -> float:
     """Wind speed (m/s), finite and > 0."""
     v = _number(text, "wind speed")
-    if v <= 0.0:
-        raise argparse.ArgumentTypeError(f"wind speed must be > 0 m/s, got {text!r}")
+    if not MIN_WIND <= v <= MAX_WIND:
+        raise argparse.ArgumentTypeError(f"wind speed must lie in {MIN_WIND:g}..{MAX_WIND:g} "
+                                         f"m/s, got {text!r}")
     return v
 
 
 def rotor_speed(text: str) -> float:
     """Rotor speed (rpm), finite and >= 0."""
     v = _number(text, "rotor speed")
-    if v < 0.0:
-        raise argparse.ArgumentTypeError(f"rotor speed must be >= 0 rpm, got {text!r}")
+    if not 0.0 <= v <= MAX_RPM:
+        raise argparse.ArgumentTypeError(f"rotor speed must lie in 0..{MAX_RPM:g} rpm, got "
+                                         f"{text!r}")
     return v
 
 
@@ -123,11 +136,44 @@ def nonnegative_number(text: str) -> float:
 
 def positive_int(text: str) -> int:
     try:
+        if "_" in text:
+            raise ValueError(text)
         v = int(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"must be a whole number, got {text!r}") from None
     if v < 1:
         raise argparse.ArgumentTypeError(f"must be >= 1, got {text!r}")
+    return v
+
+
+def _bounded_int(what: str, top: int):
+    def parse(text: str) -> int:
+        v = positive_int(text)
+        if v > top:
+            raise argparse.ArgumentTypeError(f"{what} must be at most {top}, got {text!r}")
+        return v
+
+    parse.__name__ = what.replace(" ", "_")
+    return parse
+
+
+sector_count = _bounded_int("azimuth sectors", MAX_SECTORS)
+station_count = _bounded_int("stations", MAX_STATIONS)
+
+
+def smoothing_value(text: str) -> float:
+    v = _number(text, "smoothing")
+    if not 0.0 <= v <= MAX_SMOOTHING:
+        raise argparse.ArgumentTypeError(f"smoothing must lie in 0..{MAX_SMOOTHING:g}, got "
+                                         f"{text!r}")
+    return v
+
+
+def aspect_ratio_value(text: str) -> float:
+    v = _number(text, "aspect ratio")
+    if not 0.0 < v <= MAX_ASPECT_RATIO:
+        raise argparse.ArgumentTypeError(f"aspect ratio must lie in (0, {MAX_ASPECT_RATIO:g}], "
+                                         f"got {text!r}")
     return v
 
 
@@ -141,6 +187,8 @@ def parse_range(text: str) -> np.ndarray:
     s = text.strip()
     if not s:
         raise argparse.ArgumentTypeError("empty range")
+    if "_" in s:
+        raise argparse.ArgumentTypeError(f"expected numbers, got {text!r}")
     if ":" in s:
         parts = s.split(":")
         if len(parts) not in (2, 3):
@@ -158,7 +206,11 @@ def parse_range(text: str) -> np.ndarray:
             raise argparse.ArgumentTypeError(f"step must be > 0, got {text!r}")
         if stop < start:
             raise argparse.ArgumentTypeError(f"stop must be >= start, got {text!r}")
-        count = math.floor((stop - start) / step * (1.0 + 1e-12) + 1e-9) + 1
+        ratio = (stop - start) / step
+        if not math.isfinite(ratio) or ratio > MAX_GRID_POINTS:
+            raise argparse.ArgumentTypeError(f"range {text!r} has too many points "
+                                             f"(at most {MAX_GRID_POINTS})")
+        count = math.floor(ratio * (1.0 + 1e-12) + 1e-9) + 1
         if count > MAX_GRID_POINTS:
             raise argparse.ArgumentTypeError(f"range {text!r} has {count} points (too many)")
         values = start + step * np.arange(count)
@@ -425,7 +477,7 @@ def cmd_show(args) -> int:
         ("blades", f"{rotor.n_blades}"),
         ("hub radius", f"{rotor.hub_radius:.3f} m"),
         ("tip radius", f"{rotor.tip_radius:.3f} m (in the rotor plane {rotor.rotor_radius:.3f} m)"),
-        ("precone", f"{rotor.precone_deg:g} deg (positive downwind, CCBlade's sign)"),
+        ("precone", f"{rotor.precone_deg:g} deg (CCBlade's sign: positive moves the tips upwind)"),
         ("tilt", f"{rotor.tilt_deg:g} deg (positive nose up)"),
         ("hub height", f"{rotor.hub_height:g} m"),
         ("air", f"rho {env.rho:g} kg/m^3, mu {env.mu:.4g} kg/(m s), "
@@ -465,6 +517,21 @@ def cmd_show(args) -> int:
 # --------------------------------------------------------------------------- analyze
 
 
+def _state_text(result) -> str:
+    """What the operating point is: the windmill branch at every station is not a
+    windmill if the rotor as a whole takes power or pushes the air upwind."""
+    if not result.windmill:
+        return ""
+    if result.ct < 0.0 or result.cp < 0.0:
+        what = " and ".join(t for t, bad in (("C_T < 0 (the rotor pushes the air upwind)",
+                                              result.ct < 0.0),
+                                             ("C_P < 0 (it takes power from the shaft)",
+                                              result.cp < 0.0)) if bad)
+        return (f"every station on the windmill branch of the BEMT equations, but {what}: "
+                "not a power-producing windmill state")
+    return "windmill state at every station"
+
+
 def cmd_analyze(args) -> int:
     _check_plot(args.plot)
     from .operating import BEMTModel
@@ -472,6 +539,11 @@ def cmd_analyze(args) -> int:
 
     rotor = _load_rotor(args)
     model = BEMTModel(rotor, _analysis_options(args, rotor))
+    tsr = args.rpm * math.pi / 30.0 * model.rotor_radius / args.wind
+    if tsr > MAX_TSR:
+        raise InputError(f"gives a tip-speed ratio of {tsr:.4g} at {args.wind:g} m/s on this "
+                         f"rotor (R = {model.rotor_radius:.4g} m); at most {MAX_TSR:g}",
+                         field="--rpm", value=args.rpm)
     result = model.solve(args.wind, args.rpm, args.pitch)
     if args.json:
         record = {"turbine": rotor.name, **result.to_dict(),
@@ -479,7 +551,7 @@ def cmd_analyze(args) -> int:
         _out(json.dumps(_finite_json(record), indent=2, allow_nan=False))
     else:
         conv = "yes" if result.converged else "NO"
-        state = "windmill state at every station"
+        state = _state_text(result)
         if not result.windmill:
             counts: dict[str, int] = {}
             for _, g in result.failed_stations():
@@ -538,16 +610,19 @@ def _write_grid(path: Path, tsr, pitch, values) -> None:
 
 def cmd_surface(args) -> int:
     from .operating import BEMTModel, surface
+    from .outfolder import check_out_arg, open_folder
     from .plots import plot_surface, surface_maximum
 
+    check_out_arg(args.out)
     out = Path(args.out)
     if out.exists() and not out.is_dir():
         raise InputError("is a file; --out needs a folder", source=args.out, field="--out")
     rotor = _load_rotor(args)
     model = BEMTModel(rotor, _analysis_options(args, rotor))
     tsr, pitch = args.tsr, args.pitch
-    if np.any(tsr < 0):
-        raise InputError("tip-speed ratios must be >= 0", field="--tsr", value=float(tsr.min()))
+    if np.any(tsr < 0) or np.any(tsr > MAX_TSR):
+        raise InputError(f"tip-speed ratios must lie in 0..{MAX_TSR:g}", field="--tsr",
+                         value=float(tsr.min() if np.any(tsr < 0) else tsr.max()))
     if np.any(np.abs(pitch) > 180):
         raise InputError("pitch must lie within ±180 deg", field="--pitch",
                          value=float(np.max(np.abs(pitch))))
@@ -560,18 +635,14 @@ def cmd_surface(args) -> int:
         surf = surface(model, tsr, pitch, args.wind, progress=progress)
     finally:
         progress.close()
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise InputError(f"cannot create the folder ({exc.strerror or exc})", source=args.out,
-                         field="--out") from exc
-    written = []
-    for name, values in (("cp", surf.cp), ("ct", surf.ct), ("cq", surf.cq)):
-        path = out / f"{name}.csv"
-        _write_grid(path, surf.tsr, surf.pitch_deg, values)
-        written.append(path)
-    if not args.no_plot:
-        written.append(plot_surface(surf, out / "surface.png", title=rotor.name))
+    with open_folder(out, force=args.force):
+        written = []
+        for name, values in (("cp", surf.cp), ("ct", surf.ct), ("cq", surf.cq)):
+            path = out / f"{name}.csv"
+            _write_grid(path, surf.tsr, surf.pitch_deg, values)
+            written.append(path)
+        if not args.no_plot:
+            written.append(plot_surface(surf, out / "surface.png", title=rotor.name))
     best = surface_maximum(surf)
     n_bad = int(np.count_nonzero(~surf.converged))
     n_brake = int(np.count_nonzero(surf.converged & ~surf.windmill))
@@ -599,8 +670,17 @@ def cmd_surface(args) -> int:
 def cmd_run(args) -> int:
     """Run a problem file: a design, a schedule or a design+schedule (its ``kind``)."""
     from .design import run_problem
+    from .outfolder import check_out_arg
 
-    outcome = run_problem(args.problem, args.out, progress=None if args.quiet else _info)
+    check_out_arg(args.out)
+    say = None if args.quiet else _info
+
+    def progress(text: str) -> None:
+        interrupts.check()  # stop at the next step after a Ctrl-C that CasADi swallowed
+        if say:
+            say(text)
+
+    outcome = run_problem(args.problem, args.out, progress=progress, force=args.force, cli=True)
     _out(outcome.describe())
     return outcome.exit_code
 
@@ -611,8 +691,9 @@ def cmd_run(args) -> int:
 def _add_turbine(p) -> None:
     p.add_argument("turbine", metavar="TURBINE",
                    help="bundled name (e.g. IEA-15-240-RWT) or a windIO .yaml / rotoropt .toml file")
-    p.add_argument("--stations", type=positive_int, metavar="N",
-                   help="resample a windIO blade at N stations (default: the file's grid)")
+    p.add_argument("--stations", type=station_count, metavar="N",
+                   help=f"resample a windIO blade at N stations (default: the file's grid; at "
+                        f"most {MAX_STATIONS})")
 
 
 def _add_model_options(p) -> None:
@@ -635,16 +716,21 @@ def _add_model_options(p) -> None:
     g.add_argument("--no-tilt", action="store_true", help="ignore the shaft tilt")
     g.add_argument("--no-shear", action="store_true", help="ignore the wind shear")
     g.add_argument("--no-precurve", action="store_true", help="ignore blade precurve/presweep")
-    g.add_argument("--sectors", type=positive_int, metavar="N",
-                   help="azimuth sectors (default 1 for axisymmetric inflow, else 4)")
+    g.add_argument("--sectors", type=sector_count, metavar="N",
+                   help=f"azimuth sectors (default 1 for axisymmetric inflow, else 4; at most "
+                        f"{MAX_SECTORS})")
     g.add_argument("--extrapolation", choices=EXTRAPOLATIONS,
                    help="extension of tables that do not cover ±180 deg (default: the turbine "
                         "file's [polars] table, else viterna)")
-    g.add_argument("--aspect-ratio", type=positive_number, metavar="AR",
+    g.add_argument("--aspect-ratio", type=aspect_ratio_value, metavar="AR",
                    help="aspect ratio for Viterna's C_D,max (default: the blade's, "
                         "(R - R_hub)^2 / planform area)")
-    g.add_argument("--smoothing", type=nonnegative_number, metavar="LAM",
+    g.add_argument("--smoothing", type=smoothing_value, metavar="LAM",
                    help="smoothing-spline lambda of the polar fit (default 0: interpolate)")
+
+
+_FORCE_HELP = ("write into a folder that holds files rotoropt did not write (only rotoropt's "
+               "own files, listed in its manifest, are replaced)")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -667,9 +753,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("file", metavar="FILE", help="polar file (AeroDyn v15, AeroDyn v13 or CSV)")
     p.add_argument("--extrapolation", choices=EXTRAPOLATIONS, default="viterna",
                    help="extension of tables that do not cover ±180 deg (default viterna)")
-    p.add_argument("--aspect-ratio", type=positive_number, metavar="AR",
+    p.add_argument("--aspect-ratio", type=aspect_ratio_value, metavar="AR",
                    help="aspect ratio for Viterna's C_D,max = 1.11 + 0.018 AR (default: 2-D, 2.01)")
-    p.add_argument("--smoothing", type=nonnegative_number, default=0.0, metavar="LAM",
+    p.add_argument("--smoothing", type=smoothing_value, default=0.0, metavar="LAM",
                    help="smoothing-spline lambda (default 0: interpolate the table)")
     p.add_argument("--plot", metavar="FILE", help="write a figure (PNG) of data, table and fit")
     p.set_defaults(func=cmd_polar)
@@ -714,6 +800,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default=os.path.join("results", "surface"), metavar="DIR",
                    help="output folder (default results/surface)")
     p.add_argument("--no-plot", action="store_true", help="do not write surface.png")
+    p.add_argument("--force", action="store_true", help=_FORCE_HELP)
     p.add_argument("--quiet", action="store_true", help="no progress line on stderr")
     p.set_defaults(func=cmd_surface)
 
@@ -732,6 +819,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("problem", metavar="PROBLEM", help="problem file (.toml)")
     p.add_argument("--out", metavar="DIR", help="output folder (default results/NAME)")
     p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
+    p.add_argument("--force", action="store_true", help=_FORCE_HELP)
     p.set_defaults(func=cmd_run)
 
     from .study import add_study_parser
@@ -799,27 +887,77 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"{PROG}: error: choose a command: polar, show, analyze, surface, run or study "
               f"(see '{PROG} --help')", file=sys.stderr)
         return EXIT_USAGE
+    if _stdout_closed():
+        print(f"{PROG}: error: standard output is closed; results would be lost (redirect it "
+              "to a file or /dev/null)", file=sys.stderr)
+        return EXIT_FAILURE
+    with interrupts.handling():
+        try:
+            code = int(args.func(args))
+            interrupts.check()
+            return code
+        except KeyboardInterrupt as exc:  # Interrupted too
+            return _interrupted(exc)
+        except InputError as exc:
+            _fail(exc, debug)
+            return EXIT_USAGE
+        except (SolverError, EnvironmentFault) as exc:
+            if interrupts.received():
+                return _interrupted(exc)
+            _fail(exc, debug)
+            return EXIT_FAILURE
+        except RotoroptError as exc:
+            if interrupts.looks_interrupted(exc):
+                return _interrupted(exc)
+            _fail(exc, debug)
+            return EXIT_FAILURE
+        except OSError as exc:
+            if interrupts.received():
+                return _interrupted(exc)
+            if debug:
+                traceback.print_exc()
+            # an environment fault: name the path the operating system refused
+            where = f"{exc.filename}: " if getattr(exc, "filename", None) else ""
+            print(f"{PROG}: error: {where}{exc.strerror or _one_line(exc)}", file=sys.stderr)
+            return EXIT_FAILURE
+        except MemoryError:
+            print(f"{PROG}: error: out of memory (reduce the grid, stations or sectors)",
+                  file=sys.stderr)
+            return EXIT_FAILURE
+        except Exception as exc:  # noqa: BLE001 - the one place that turns bugs into one line
+            if interrupts.looks_interrupted(exc):
+                # CasADi wraps a Ctrl-C inside a mapped call in a RuntimeError
+                return _interrupted(exc)
+            if debug:
+                traceback.print_exc()
+            hint = "" if debug else " (run with --debug to see the traceback)"
+            print(f"{PROG}: error: unexpected {type(exc).__name__}: {_one_line(exc)}{hint}",
+                  file=sys.stderr)
+            return EXIT_FAILURE
+
+
+def _stdout_closed() -> bool:
+    """True when the shell started us with stdout closed (``>&-``)."""
+    out = sys.stdout
+    if out is None:
+        return True
     try:
-        return int(args.func(args))
-    except InputError as exc:
-        _fail(exc, debug)
-        return EXIT_USAGE
-    except SolverError as exc:
-        _fail(exc, debug)
-        return EXIT_FAILURE
-    except RotoroptError as exc:
-        _fail(exc, debug)
-        return EXIT_FAILURE
-    except KeyboardInterrupt:
-        print(f"\n{PROG}: interrupted", file=sys.stderr)
-        return 130
-    except Exception as exc:  # noqa: BLE001 - the one place that turns bugs into one line
-        if debug:
-            traceback.print_exc()
-        hint = "" if debug else " (run with --debug to see the traceback)"
-        print(f"{PROG}: error: unexpected {type(exc).__name__}: {_one_line(exc)}{hint}",
-              file=sys.stderr)
-        return EXIT_FAILURE
+        fd = out.fileno()
+    except (AttributeError, ValueError, io.UnsupportedOperation):
+        return False  # captured (tests) or replaced: writable
+    try:
+        os.fstat(fd)
+    except OSError:
+        return True
+    return False
+
+
+def _interrupted(exc: BaseException | None = None) -> int:
+    code = interrupts.exit_code(exc if isinstance(exc, interrupts.Interrupted) else None)
+    with_what = "SIGTERM" if code == interrupts.EXIT_SIGTERM else "Ctrl-C"
+    print(f"\n{PROG}: interrupted ({with_what}); no result was written (a study keeps its "
+          "finished points: run again to resume)", file=sys.stderr)
+    return code
 
 
 def _fail(exc: Exception, debug: bool) -> None:

@@ -56,13 +56,14 @@ from pathlib import Path
 
 import numpy as np
 
-from . import reference
+from . import interrupts, reference
 from .bemt import solidity
 from .errors import InputError
 from .formats.aerodyn_blade_writer import write_rotor_aerodyn_blade
 from .formats.turbine import load_turbine
 from .nlp import Constraint, DesignResult, OperatingSpec, SANDProblem
 from .operating import RPM, BEMTModel
+from .outfolder import open_folder
 from .problem import Problem, load_problem
 from .results import OperatingPointResult, RunOutcome, atomic_write_text, write_csv, write_json
 from .rotor import Rotor
@@ -301,13 +302,6 @@ def _blade_rows(rotor: Rotor, res: OperatingPointResult, alpha_stall: np.ndarray
                      float(s["F"][i]), math.degrees(alpha_stall[i] - s["alpha"][i]),
                      float(s["Np"][i]), float(s["Tp"][i]), str(s["region"][i])])
     return rows
-
-
-def _clean_folder(folder: Path, n_points: int) -> None:
-    for name in DESIGN_FILES:
-        (folder / name).unlink(missing_ok=True)
-    for k in range(1, max(n_points, 1)):
-        (folder / f"blade_point{k}.csv").unlink(missing_ok=True)
 
 
 # --------------------------------------------------------------------------- the run
@@ -724,7 +718,8 @@ def describe_summary(summary: dict) -> str:
 
 def run_problem(path_or_problem: str | os.PathLike[str] | Problem,
                 out_dir: str | os.PathLike[str] | None = None, *,
-                progress: Callable[[str], None] | None = None) -> DesignOutcome:
+                progress: Callable[[str], None] | None = None, force: bool = False,
+                cli: bool = False) -> DesignOutcome:
     """Run a problem end to end and write its results.
 
     A ``kind = "schedule"`` or ``"design+schedule"`` problem goes to
@@ -738,9 +733,15 @@ def run_problem(path_or_problem: str | os.PathLike[str] | Problem,
     path_or_problem
         A problem file (TOML, :mod:`rotoropt.problem`) or a checked :class:`Problem`.
     out_dir
-        Results folder; default ``results/<name>`` under the current directory.
+        Results folder; default ``results/<name>`` under the current directory. It is
+        opened by :func:`rotoropt.outfolder.open_folder`: one writer at a time, files
+        rotoropt did not write are refused unless ``force``.
     progress
         Optional callable receiving one line of text per step.
+    force
+        Write into a folder that holds other files (only rotoropt's own are replaced).
+    cli
+        Name the folder ``--out`` in errors (the command line).
 
     Returns
     -------
@@ -763,7 +764,7 @@ def run_problem(path_or_problem: str | os.PathLike[str] | Problem,
         # schedule and design+schedule problems (rotoropt.schedule_run)
         from .schedule_run import run_schedule_problem
 
-        return run_schedule_problem(problem, out_dir, progress=progress)
+        return run_schedule_problem(problem, out_dir, progress=progress, force=force, cli=cli)
     _progress(progress, f"{problem.name}: loading {problem.turbine}")
     rotor, model, refs = _prepare(problem)
     ref_bounds = _resolve_reference_bounds(problem, model, refs)
@@ -775,31 +776,28 @@ def run_problem(path_or_problem: str | os.PathLike[str] | Problem,
                             f"{k} ({len(r.failed_stations())} station(s))")
 
     out = Path(out_dir) if out_dir is not None else Path("results") / problem.name
-    if out.exists() and not out.is_dir():
-        raise InputError("the results folder exists and is a file", source=os.fspath(out),
-                         field="out_dir")
-    out.mkdir(parents=True, exist_ok=True)
-    # no complete-looking result may survive from an earlier run: summary first
-    (out / "summary.json").unlink(missing_ok=True)
     groups = problem.design_points()
     folders = [out] if len(groups) == 1 else [out / f"point_{g[0]}" for g in groups]
-    for f in folders:
-        if f.is_dir():
-            _clean_folder(f, len(problem.points))
-
-    records = []
-    for g, folder in zip(groups, folders):
-        label = "design" if len(groups) == 1 else f"point {g[0]} ({problem.point_names[g[0]]})"
-        rec = _solve_design(problem, model, rotor, g, refs, ref_bounds, label, progress)
-        if rec.result is not None and rec.status in ("optimal", "acceptable"):
-            _analyse_optimum(rec, rotor, model)
-        if rec.status in ("optimal", "acceptable"):
-            _write_design(rec, problem, rotor, model, folder)
-        records.append(rec)
-        _progress(progress, f"{label}: {rec.status}")
-    summary = _summary(problem, rotor, model, records, out, time.perf_counter() - t0, messages)
-    summary["files"] = ["summary.json"] + [f for d in summary["designs"] for f in d.get("files", [])]
-    write_json(out / "summary.json", summary)
+    # one writer; the files of an earlier run (its summary first, a point_k/ this run does
+    # not make) are removed through the folder's manifest before anything is solved
+    with open_folder(out, force=force, field="--out" if cli else "out_dir"):
+        records = []
+        for g, folder in zip(groups, folders):
+            label = "design" if len(groups) == 1 else \
+                f"point {g[0]} ({problem.point_names[g[0]]})"
+            rec = _solve_design(problem, model, rotor, g, refs, ref_bounds, label, progress)
+            interrupts.check()  # a Ctrl-C that CasADi turned into a failed solve
+            if rec.result is not None and rec.status in ("optimal", "acceptable"):
+                _analyse_optimum(rec, rotor, model)
+            if rec.status in ("optimal", "acceptable"):
+                _write_design(rec, problem, rotor, model, folder)
+            records.append(rec)
+            _progress(progress, f"{label}: {rec.status}")
+        summary = _summary(problem, rotor, model, records, out, time.perf_counter() - t0,
+                           messages)
+        summary["files"] = ["summary.json"] + [f for d in summary["designs"]
+                                               for f in d.get("files", [])]
+        write_json(out / "summary.json", summary)
     outcome = DesignOutcome(problem=problem, out_dir=out, status=summary["status"],
                             designs=records, summary=summary, messages=summary["messages"])
     return outcome

@@ -68,3 +68,18 @@ class SolverError(RotoroptError):
     def __init__(self, message: str, *, status: str | None = None) -> None:
         self.status = status
         super().__init__(message if status is None else f"{message} [solver status: {status}]")
+
+
+class EnvironmentFault(RotoroptError):
+    """The machine refused: a read-only or full disk, a missing folder, no permission.
+
+    Names the path and the operating system's reason (exit status 1, not 2: the
+    input was fine).
+    """
+
+    def __init__(self, action: str, path, exc: OSError | None = None) -> None:
+        self.path = str(path)
+        reason = ""
+        if exc is not None:
+            reason = exc.strerror or str(exc)
+        super().__init__(f"{self.path}: cannot {action}" + (f" ({reason})" if reason else ""))

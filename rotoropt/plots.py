@@ -20,7 +20,6 @@ format follows the file's extension (``.png`` by default; ``.pdf`` and
 from __future__ import annotations
 
 import os
-import tempfile
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -61,20 +60,10 @@ def check_image_path(path) -> str:
 
 def _save(fig: Figure, path) -> Path:
     """Write ``fig`` to ``path`` atomically; the format comes from the extension."""
+    from .atomicfile import atomic_write
+
     fmt = check_image_path(path)
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    os.close(fd)
-    try:
-        fig.savefig(tmp, format=fmt, dpi=_DPI)
-        os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes 0600; give the usual file mode
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-    return path
+    return atomic_write(Path(path), lambda tmp: fig.savefig(tmp, format=fmt, dpi=_DPI))
 
 
 def _umask() -> int:

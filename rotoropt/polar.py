@@ -22,6 +22,12 @@ from .errors import InputError
 
 #: An extrapolated table must reach this far (deg) to count as full range.
 FULL_RANGE_DEG = 179.0
+#: Sane bounds of section coefficients: |C_L| <= MAX_ABS_CL (the ideal 2π sin α of a thin
+#: plate reaches 6.3), 0 <= C_D <= MAX_CD
+#: (a flat plate normal to the flow has C_D ~ 2), |C_M| <= MAX_ABS_CM.
+MAX_ABS_CL = 10.0
+MAX_CD = 3.0
+MAX_ABS_CM = 3.0
 
 
 def _as_column(values, name: str, source: str) -> np.ndarray:
@@ -115,6 +121,17 @@ class Polar:
                 value=float(cd[i]),
                 row=self._row(i),
             )
+        for name, col, lim in (("cl", cl, MAX_ABS_CL), ("cd", cd, MAX_CD), ("cm", cm, MAX_ABS_CM)):
+            if col is not None and np.any(np.abs(col) > lim):
+                i = int(np.flatnonzero(np.abs(col) > lim)[0])
+                raise InputError(f"{name} is outside ±{lim:g} in row {i + 1} (not a section "
+                                 "coefficient)", source=src, field=name, value=float(col[i]),
+                                 row=self._row(i))
+        if n >= 4 and np.max(np.abs(alpha)) <= np.pi + 1e-9:
+            raise InputError("every angle of attack lies within ±π: the table looks like "
+                             "radians, polars are in degrees (a CSV may declare an alpha_rad "
+                             "column)", source=src, field="alpha",
+                             value=(float(alpha[0]), float(alpha[-1])))
         if self.re is not None and not (np.isfinite(self.re) and self.re > 0.0):
             raise InputError("Reynolds number must be positive", source=src, field="Re", value=self.re)
         for name, col in (("alpha_deg", alpha), ("cl", cl), ("cd", cd), ("cm", cm)):

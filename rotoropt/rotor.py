@@ -30,6 +30,18 @@ from .polar import Airfoil
 
 StationAirfoils = tuple[tuple[str, float], ...]
 
+#: The most blades a rotor may have (horizontal-axis rotors have 1..~20; B = 100000 is a typo).
+MAX_BLADES = 20
+#: Physical bounds relative to the tip radius R: chord <= MAX_CHORD_FRACTION R,
+#: |precurve|, |presweep| <= MAX_OFFSET_FRACTION R; |twist| <= MAX_TWIST_DEG.
+MAX_CHORD_FRACTION = 0.5
+MAX_OFFSET_FRACTION = 0.5
+MAX_TWIST_DEG = 90.0
+#: The stations must reach the hub and the tip: the gap between an end and its nearest
+#: station may not exceed this fraction of the blade length (R - R_hub) or, on a coarse
+#: grid, the largest spacing between stations; loads are never interpolated over a gap.
+MAX_END_GAP_FRACTION = 0.05
+
 
 def _vector(values, name: str, source: str, n: int | None = None) -> np.ndarray:
     try:
@@ -206,9 +218,13 @@ class Rotor:
     def __post_init__(self) -> None:
         src = self.source
         b = self.n_blades
-        if isinstance(b, bool) or not float(b).is_integer() or b < 1:
-            raise InputError("number of blades must be a whole number >= 1", source=src,
-                             field="n_blades", value=b)
+        try:
+            whole = not isinstance(b, bool) and float(b).is_integer()
+        except (TypeError, ValueError, OverflowError):
+            whole = False
+        if not whole or not 1 <= b <= MAX_BLADES:
+            raise InputError(f"number of blades must be a whole number in 1..{MAX_BLADES}",
+                             source=src, field="n_blades", value=b)
         object.__setattr__(self, "n_blades", int(b))
         for nm in ("hub_radius", "tip_radius", "precone_deg", "tilt_deg", "hub_height"):
             v = getattr(self, nm)
@@ -240,12 +256,55 @@ class Rotor:
                 f"{self.tip_radius:g}] m",
                 source=src, field="span", value=float(s[i]),
             )
+        self._check_physical()
         missing = [nm for nm in self.blade.airfoil_names if nm not in self.airfoils]
         if missing:
             raise InputError(
                 f"no polar defines airfoil '{missing[0]}' (known: {', '.join(sorted(self.airfoils))})",
                 source=src, field="airfoils", value=missing[0],
             )
+
+    def _check_physical(self) -> None:
+        """Documented physical bounds relative to R; stations that reach hub and tip."""
+        src, R, Rh, b = self.source, self.tip_radius, self.hub_radius, self.blade
+        s = b.span
+
+        def first(mask, name, what, values):
+            i = int(np.flatnonzero(mask)[0])
+            raise InputError(f"{what} (station {i + 1}, span {s[i]:g} m)", source=src,
+                             field=name, value=float(values[i]))
+
+        big = b.chord > MAX_CHORD_FRACTION * R
+        if big.any():
+            first(big, "chord", f"chord exceeds {MAX_CHORD_FRACTION:g} R = "
+                                f"{MAX_CHORD_FRACTION * R:g} m", b.chord)
+        tw = np.abs(b.twist_deg) > MAX_TWIST_DEG
+        if tw.any():
+            first(tw, "twist", f"twist must lie within ±{MAX_TWIST_DEG:g} deg", b.twist_deg)
+        for name, arr in (("precurve", b.precurve), ("presweep", b.presweep)):
+            off = np.abs(arr) > MAX_OFFSET_FRACTION * R
+            if off.any():
+                first(off, name, f"|{name}| exceeds {MAX_OFFSET_FRACTION:g} R = "
+                                 f"{MAX_OFFSET_FRACTION * R:g} m", arr)
+        length = R - Rh
+        spacing = float(np.max(np.diff(s))) if s.size > 1 else length
+        allowed = max(MAX_END_GAP_FRACTION * length, spacing) * (1 + 1e-9)
+        if s[-1] < R - allowed:
+            raise InputError(f"the last station (span {s[-1]:g} m) stops {R - s[-1]:g} m short "
+                             f"of the tip radius {R:g} m: no loads are interpolated over a gap; "
+                             "give stations up to the tip or set tip_radius to the last one",
+                             source=src, field="tip_radius", value=R)
+        if s[0] > Rh + allowed:
+            raise InputError(f"the first station (span {s[0]:g} m) starts {s[0] - Rh:g} m "
+                             f"outboard of the hub radius {Rh:g} m: no loads are interpolated "
+                             "over a gap; give a station at the hub or set hub_radius",
+                             source=src, field="hub_radius", value=Rh)
+        env = self.environment
+        if env.shear_exponent != 0.0 and self.hub_height <= R:
+            raise InputError(f"with wind shear (exponent {env.shear_exponent:g}) the rotor's "
+                             f"lowest point must be above ground: hub height must exceed the "
+                             f"tip radius {R:g} m", source=src, field="hub_height",
+                             value=self.hub_height)
 
     @property
     def precone(self) -> float:

@@ -68,12 +68,14 @@ from pathlib import Path
 import numpy as np
 
 from . import design as dsg
+from . import interrupts
 from .aep import HOURS_PER_YEAR, annual_energy
 from .codesign import design_with_schedule, energy_weights
 from .design import _progress as _say
 from .errors import InputError
 from .nlp import DesignResult, DesignVariables, OperatingSpec, SolverSettings
 from .operating import RPM, BEMTModel, surface
+from .outfolder import open_folder
 from .problem import Problem, load_problem
 from .results import RunOutcome, write_csv, write_json
 from .schedule import ControlSpec, Schedule, ScheduleOptimizer, SchedulePoint, control_region, omega_limits
@@ -391,13 +393,6 @@ def _prepare(problem: Problem):
     return rotor, model, spec, origin, winds, dist, messages
 
 
-def _clean(out: Path) -> None:
-    for name in SCHEDULE_FILES + dsg.DESIGN_FILES:
-        (out / name).unlink(missing_ok=True)
-    for f in out.glob("blade_point*.csv"):
-        f.unlink()
-
-
 def _run(opt: ScheduleOptimizer, winds, progress, label: str, thrust_cap=None) -> Schedule:
     """ScheduleOptimizer.run with progress lines (tip-speed prices are net of the
     tie-break's share, see :mod:`rotoropt.schedule`)."""
@@ -542,7 +537,8 @@ def _status_of(s: Schedule) -> str:
 
 def run_schedule_problem(path_or_problem: str | os.PathLike[str] | Problem,
                          out_dir: str | os.PathLike[str] | None = None, *,
-                         progress: Callable[[str], None] | None = None) -> ScheduleOutcome:
+                         progress: Callable[[str], None] | None = None, force: bool = False,
+                         cli: bool = False) -> ScheduleOutcome:
     """Run a schedule or design+schedule problem end to end and write its results.
 
     Parameters
@@ -551,7 +547,9 @@ def run_schedule_problem(path_or_problem: str | os.PathLike[str] | Problem,
         A problem file (``kind = "schedule"`` or ``"design+schedule"``) or a checked
         :class:`~rotoropt.problem.Problem`.
     out_dir
-        Results folder; default ``results/<name>``.
+        Results folder; default ``results/<name>``, opened by
+        :func:`rotoropt.outfolder.open_folder` (one writer; other files refused unless
+        ``force``; ``cli`` names it ``--out`` in errors).
     progress
         Optional callable receiving one line of text per step (and about ten lines per
         sweep of wind speeds or surface points).
@@ -579,12 +577,13 @@ def run_schedule_problem(path_or_problem: str | os.PathLike[str] | Problem,
     weights = _weights(winds, dist, problem, spec)
 
     out = Path(out_dir) if out_dir is not None else Path("results") / problem.name
-    if out.exists() and not out.is_dir():
-        raise InputError("the results folder exists and is a file", source=os.fspath(out),
-                         field="out_dir")
-    out.mkdir(parents=True, exist_ok=True)
-    (out / "summary.json").unlink(missing_ok=True)
-    _clean(out)
+    with open_folder(out, force=force, field="--out" if cli else "out_dir"):
+        return _solve_and_write(problem, rotor, model, spec, origin, winds, dist, messages,
+                                weights, out, progress, t0)
+
+
+def _solve_and_write(problem, rotor, model, spec, origin, winds, dist, messages, weights, out,
+                     progress, t0) -> ScheduleOutcome:
 
     mode = "design+schedule" if problem.kind == "design+schedule" else problem.schedule_mode
     what = "design and schedule" if mode == "design+schedule" else f"{mode} schedule"
@@ -604,6 +603,7 @@ def run_schedule_problem(path_or_problem: str | os.PathLike[str] | Problem,
             model, rotor, spec, winds, dist, weights, problem, progress, messages)
         reference = codesign.reference
     solve_time = time.perf_counter() - t_solve
+    interrupts.check()  # a Ctrl-C that CasADi turned into a failed (or "optimal") solve
 
     files = []
     surf_model = model

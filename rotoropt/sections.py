@@ -20,6 +20,7 @@ The preparation chain, per station:
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -86,9 +87,25 @@ class PolarOptions:
         if self.blend not in ("thickness", "nearest"):
             raise InputError("blend must be 'thickness' or 'nearest'", field="polars.blend",
                              value=self.blend)
-        if self.smoothing < 0:
-            raise InputError("smoothing must be >= 0", field="polars.smoothing",
-                             value=self.smoothing)
+        for name, lo, hi, low_open in _OPTION_RANGES:
+            v = getattr(self, name)
+            if v is None:
+                continue
+            if not (math.isfinite(v) and (v > lo if low_open else v >= lo) and v <= hi):
+                rel = ">" if low_open else ">="
+                raise InputError(f"{name} must be a finite number {rel} {lo:g} and <= {hi:g}",
+                                 field=f"polars.{name}", value=v)
+
+
+#: Documented ranges of the numeric polar options: (name, low, high, low excluded).
+_OPTION_RANGES = (
+    ("smoothing", 0.0, 1e6, False),
+    ("reynolds_number", 0.0, 1e10, True),
+    ("design_tsr", 0.0, 30.0, True),
+    ("design_wind", 0.0, 100.0, True),
+    ("aspect_ratio", 0.0, 1e4, True),
+    ("cd_max", 0.0, 5.0, True),
+)
 
 
 def select_table(airfoil: Airfoil, re: float | None, mode: str) -> Polar:

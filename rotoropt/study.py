@@ -151,9 +151,7 @@ import argparse
 import concurrent.futures as cf
 import contextlib
 import copy
-import hashlib
 import importlib
-import json
 import math
 import multiprocessing
 import os
@@ -171,8 +169,11 @@ from typing import Any
 
 import numpy as np
 
+from . import interrupts
 from .errors import InputError, RotoroptError
 from .formats.tomlfile import read_toml
+from .outfolder import open_folder
+from .pointstore import STORE_VERSION, PointStore, point_key, read_store
 from .progress import StudyProgress
 
 __all__ = [
@@ -195,8 +196,6 @@ __all__ = [
 ]
 
 EXECUTORS = ("serial", "process", "dask")
-#: Version of the records in points.jsonl (part of every point's key).
-STORE_VERSION = 1
 #: Columns of study.csv that differ between runs of the same study (clock, chunk layout).
 VOLATILE_COLUMNS = ("solve_time_s", "build_time_s", "iterations", "warm_start_from",
                     "started_from")
@@ -557,9 +556,8 @@ def _sweep_values(src: str, t: Mapping, pre: str) -> tuple:
 
 
 def _point_key(kind: str, doc: dict) -> str:
-    blob = json.dumps({"v": STORE_VERSION, "kind": kind, "doc": doc}, sort_keys=True,
-                      separators=(",", ":"), default=str)
-    return hashlib.sha256(blob.encode("utf-8")).hexdigest()[:20]
+    """The key of a point's problem table alone (the store adds its input files)."""
+    return point_key(kind, doc)
 
 
 def _snake(shape: tuple[int, ...]) -> list[tuple[int, ...]]:
@@ -1119,6 +1117,7 @@ def solve_study_point(task: Mapping) -> dict:
     if hit:
         # CasADi turns a Ctrl-C inside IPOPT into a stopped solve: that is no result
         raise KeyboardInterrupt
+    interrupts.check()  # the same under the command line's SIGINT/SIGTERM handlers
     rec = design._finite(rec)
     rec.update({"v": STORE_VERSION, "key": task["key"], "index": task["index"],
                 "ij": list(task["ij"]), "values": list(task["values"]),
@@ -1155,114 +1154,6 @@ def _interrupt_watch():
 
 
 # --------------------------------------------------------------------------- the store
-
-
-@contextlib.contextmanager
-def _sigint_held():
-    """Hold Ctrl-C back until the block is done (main thread only)."""
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-    got = []
-    old = signal.getsignal(signal.SIGINT)
-
-    def handler(signum, frame):
-        got.append(signum)
-
-    try:
-        signal.signal(signal.SIGINT, handler)
-    except ValueError:  # pragma: no cover - not the main interpreter
-        yield
-        return
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGINT, old)
-        if got:
-            raise KeyboardInterrupt
-
-
-def read_store(path: str | os.PathLike) -> tuple[dict[str, dict], list[str]]:
-    """The records of a points.jsonl store by key (the last wins) and notes on bad lines.
-
-    A truncated last line (an interrupted write) is discarded; so is any line that is
-    not a complete record of this version.
-    """
-    path = Path(path)
-    records: dict[str, dict] = {}
-    notes: list[str] = []
-    if not path.is_file():
-        return records, notes
-    raw = path.read_bytes()
-    lines = raw.split(b"\n")
-    tail = lines.pop()  # after the last newline: empty, or an unfinished line
-    if tail.strip():
-        notes.append("discarded a truncated last line of the store (an interrupted write)")
-    for n, line in enumerate(lines, 1):
-        if not line.strip():
-            continue
-        try:
-            rec = json.loads(line.decode("utf-8"))
-        except (UnicodeDecodeError, json.JSONDecodeError):
-            notes.append(f"discarded unreadable line {n} of the store")
-            continue
-        if not isinstance(rec, dict) or rec.get("v") != STORE_VERSION or "key" not in rec \
-                or "status" not in rec:
-            notes.append(f"discarded line {n} of the store (not a point record of version "
-                         f"{STORE_VERSION})")
-            continue
-        records[rec["key"]] = rec
-    return records, notes
-
-
-class PointStore:
-    """points.jsonl: append one record per line, flushed and fsynced, Ctrl-C held back."""
-
-    def __init__(self, path: str | os.PathLike) -> None:
-        self.path = Path(path)
-
-    def repair(self) -> None:
-        """Cut off an unfinished last line so that the next record starts a line."""
-        if not self.path.is_file():
-            return
-        with open(self.path, "r+b") as f:
-            f.seek(0, os.SEEK_END)
-            size = f.tell()
-            if size == 0:
-                return
-            f.seek(size - 1)
-            if f.read(1) == b"\n":
-                return
-            f.seek(0)
-            data = f.read()
-            cut = data.rfind(b"\n") + 1
-            f.truncate(cut)
-            f.flush()
-            os.fsync(f.fileno())
-
-    def append(self, record: Mapping) -> None:
-        line = (json.dumps(record, separators=(",", ":"), allow_nan=False) + "\n").encode()
-        with _sigint_held():
-            new = not self.path.exists()
-            with open(self.path, "ab") as f:
-                f.write(line)
-                f.flush()
-                os.fsync(f.fileno())
-            if new:
-                _fsync_dir(self.path.parent)
-
-
-def _fsync_dir(folder: Path) -> None:
-    try:
-        fd = os.open(folder, os.O_RDONLY)
-    except OSError:  # pragma: no cover - e.g. Windows
-        return
-    try:
-        os.fsync(fd)
-    except OSError:  # pragma: no cover
-        pass
-    finally:
-        os.close(fd)
 
 
 # --------------------------------------------------------------------------- executors
@@ -1309,7 +1200,11 @@ def open_executor(kind: str, workers: int, scheduler: str | None = None):
                              value=kind) from exc
         cluster = None
         if scheduler:
-            client = Client(scheduler)
+            try:
+                client = Client(scheduler, timeout="10s")
+            except (OSError, TimeoutError, ValueError) as exc:
+                raise InputError(f"cannot reach the Dask scheduler ({_one_line(exc)})",
+                                 field="scheduler", value=scheduler) from None
         else:
             # loopback only: scheduler, workers and the (status) HTTP server on 127.0.0.1
             cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
@@ -1327,6 +1222,10 @@ def open_executor(kind: str, workers: int, scheduler: str | None = None):
 
 
 # --------------------------------------------------------------------------- tables
+
+
+def _one_line(exc: BaseException) -> str:
+    return " ".join(str(exc).split()) or type(exc).__name__
 
 
 def _unit_tag(unit: str) -> str:
@@ -1731,18 +1630,13 @@ def _anchor_notes(study: Study, records, anchor: Mapping) -> list[str]:
     return out
 
 
-def _clean(out: Path) -> None:
-    for name in ("summary.json", "study.csv", "front.png", "blades.png", "contour.png",
-                 "schedules.png"):
-        (out / name).unlink(missing_ok=True)
-
-
 def run_study(path: str | os.PathLike | Study, out: str | os.PathLike | None = None,
               workers: int = 1, executor: str = "serial", scheduler: str | None = None,
               progress: bool | Callable[[str], None] | None = None, *,
               chunks: int | None = None, fresh: bool = False, figures: bool | None = None,
               continuation: bool = True,
-              on_point: Callable[[dict, int], None] | None = None) -> StudyOutcome:
+              on_point: Callable[[dict, int], None] | None = None, force: bool = False,
+              keep_failed: bool = False, cli: bool = False) -> StudyOutcome:
     """Run a study (file or :class:`Study`) and write its results.
 
     Parameters
@@ -1775,6 +1669,13 @@ def run_study(path: str | os.PathLike | Study, out: str | os.PathLike | None = N
     on_point
         Called as ``on_point(record, n_stored)`` after each point is stored (tests
         interrupt a run from it).
+    force
+        Write into a folder holding files rotoropt did not write
+        (:mod:`rotoropt.outfolder`; only rotoropt's own files are replaced).
+    keep_failed
+        Reuse stored points that were not optimal instead of solving them again.
+    cli
+        Name options as the command line spells them in errors.
 
     Raises
     ------
@@ -1801,12 +1702,69 @@ def run_study(path: str | os.PathLike | Study, out: str | os.PathLike | None = N
             raise InputError("the dask executor needs dask.distributed: pip install -e .[dask] "
                              "(or pip install dask distributed)", field="executor",
                              value=executor) from exc
+    if scheduler is not None and executor != "dask":
+        raise InputError(f"a scheduler address is used by the dask executor only, not by "
+                         f"'{executor}'", field="--scheduler" if cli else "scheduler",
+                         value=scheduler)
+    if scheduler is not None:
+        _check_scheduler(scheduler, cli)
     out_dir = Path(out) if out is not None else Path("results") / study.name
-    if out_dir.exists() and not out_dir.is_dir():
-        raise InputError("the results folder exists and is a file", source=os.fspath(out_dir),
-                         field="out")
-    out_dir.mkdir(parents=True, exist_ok=True)
-    _clean(out_dir)
+    inputs = _input_hashes(study)
+    with open_folder(out_dir, force=force, keep=_STORE_FILES,
+                     field="--out" if cli else "out") as folder:
+        return _run_in_folder(study, folder, out_dir, inputs, t0, workers=workers,
+                              executor=executor, scheduler=scheduler, progress=progress,
+                              chunks=chunks, fresh=fresh, figures=figures,
+                              continuation=continuation, keep_failed=keep_failed,
+                              on_point=on_point)
+
+
+#: The files of a study folder that outlive an interrupted run (the store, the definition).
+_STORE_FILES = ("points.jsonl", "study.json", "points.set-aside.jsonl")
+
+
+def _check_scheduler(address: str, cli: bool) -> None:
+    """``tcp://host:port`` (or ``host:port``) with a port in 1..65535."""
+    from urllib.parse import urlsplit
+
+    field = "--scheduler" if cli else "scheduler"
+    text = address if "://" in address else f"tcp://{address}"
+    try:
+        parts = urlsplit(text)
+        port = parts.port
+    except ValueError:
+        port = None
+        parts = None
+    if parts is None or parts.scheme not in ("tcp", "tls", "inproc", "ucx", "ws", "wss") or \
+            not parts.hostname or port is None or not 0 < port < 65536:
+        raise InputError("expected a Dask scheduler address tcp://HOST:PORT (port 1..65535)",
+                         field=field, value=address)
+
+
+def _input_hashes(study: Study) -> list[dict[str, str]]:
+    """Per point: ``{file: sha256}`` of every turbine, polar and blade file it reads."""
+    from .formats.turbine import load_turbine
+    from .inputfile import tracking
+    from .problem import problem_from_dict
+
+    cache: dict[tuple, dict[str, str]] = {}
+    out = []
+    for p in study.points:
+        with tracking() as seen:
+            prob = problem_from_dict(p.doc, source=study.base_source, folder=study.folder,
+                                     default_name=p.doc.get("name", "problem"))
+        spec = (prob.turbine_spec, prob.n_stations)
+        if spec not in cache:
+            with tracking() as files:
+                load_turbine(prob.turbine_spec, n_stations=prob.n_stations)
+            cache[spec] = files
+        out.append({**seen, **cache[spec]})
+    return out
+
+
+def _run_in_folder(study: Study, folder, out_dir: Path, inputs, t0: float, *, workers,
+                   executor, scheduler, progress, chunks, fresh, figures, continuation,
+                   keep_failed, on_point) -> StudyOutcome:
     from .results import write_json
 
     store = PointStore(out_dir / "points.jsonl")
@@ -1816,24 +1774,36 @@ def run_study(path: str | os.PathLike | Study, out: str | os.PathLike | None = N
     store.repair()
     messages = list(notes)
 
+    # the store key: the point's table, the contents of the files it reads, the versions;
     # cold-start records are kept apart from continuation records of the same point
+    keys = [point_key(study.kind, p.doc, inputs[p.index]) for p in study.points]
+
     def key_of(p: StudyPoint) -> str:
-        return p.key if continuation else f"{p.key}:cold"
+        return keys[p.index] if continuation else f"{keys[p.index]}:cold"
 
     by_key = {key_of(p): p for p in study.points}
     records: list[dict | None] = [None] * len(study.points)
+    retried = 0
     for key, rec in stored.items():
         p = by_key.get(key)
         if p is not None:
+            if rec["status"] not in _GOOD and not keep_failed:
+                retried += 1  # a failure may be a bad warm start or an old bug: solve again
+                continue
             rec = dict(rec)
             rec["index"] = p.index  # the grid may have grown around it
             records[p.index] = rec
-    current = {p.key for p in study.points}
+    if retried:
+        messages.append(f"{retried} stored point(s) that were not optimal are solved again "
+                        "(--keep-failed keeps them)")
+    current = set(keys)
     stale = sum(1 for k in stored if k.split(":")[0] not in current)
     if stale:
-        messages.append(f"{stale} stored point(s) belong to another definition of the study "
-                        "and were not used")
+        messages.append(f"{stale} stored point(s) belong to another definition of the study or "
+                        "to other contents of its turbine/polar files and were not used")
     reused = sum(r is not None for r in records)
+    if store.path.exists():
+        folder.note(store.path)
     write_json(out_dir / "study.json", {**study.definition(), "chunks": chunks,
                                         "executor": executor, "workers": workers,
                                         "continuation": continuation})
@@ -1882,6 +1852,7 @@ def run_study(path: str | os.PathLike | Study, out: str | os.PathLike | None = N
         nonlocal solved, n_stored
         i = rec["index"]
         records[i] = rec
+        folder.note(store.path)
         store.append(rec)
         solved += 1
         n_stored += 1
@@ -1930,7 +1901,7 @@ def run_study(path: str | os.PathLike | Study, out: str | os.PathLike | None = N
                         with contextlib.suppress(Exception):
                             rec = f.result()
                             records[rec["index"]] = rec
-                            store.append(rec)
+                            store.append(rec, after_interrupt=True)
                 raise
     except BrokenProcessPool as exc:
         done = sum(r is not None for r in records)
@@ -2108,17 +2079,29 @@ def _add_study_arguments(p: argparse.ArgumentParser) -> None:
                         "apart from the continuation points)")
     p.add_argument("--no-figures", action="store_true", help="write no figures")
     p.add_argument("--quiet", action="store_true", help="no progress bar on stderr")
+    p.add_argument("--force", action="store_true",
+                   help="write into a folder that holds files rotoropt did not write (only "
+                        "rotoropt's own files are replaced)")
+    p.add_argument("--keep-failed", action="store_true",
+                   help="reuse stored points that were not optimal (default: solve them again)")
 
 
 def cmd_study(args) -> int:
     """Run ``rotoropt study`` from parsed arguments; returns the exit code."""
+    from .outfolder import check_out_arg
+
+    check_out_arg(args.out)
+    if args.executor == "serial" and args.workers is not None and args.workers != 1:
+        raise InputError("the serial executor runs one point at a time; --workers needs "
+                         "--executor process or dask", field="--workers", value=args.workers)
     workers = args.workers
     if workers is None:
         workers = 1 if args.executor == "serial" else max(1, min(os.cpu_count() or 1, 8))
     outcome = run_study(args.study, args.out, workers=workers, executor=args.executor,
                         scheduler=args.scheduler, progress=not args.quiet, chunks=args.chunks,
                         fresh=args.fresh, figures=False if args.no_figures else None,
-                        continuation=not args.cold)
+                        continuation=not args.cold, force=args.force,
+                        keep_failed=args.keep_failed, cli=True)
     try:
         print(outcome.describe(), flush=True)
     except BrokenPipeError:  # pragma: no cover

@@ -165,6 +165,7 @@ def test_interrupted_write_leaves_no_summary(tmp_path, monkeypatch):
     out = tmp_path / "out"
     out.mkdir()
     (out / "summary.json").write_text('{"status": "optimal"}')  # a previous run's result
+    (out / ".rotoropt-manifest.json").write_text('{"tool": "rotoropt", "files": ["summary.json"]}')
 
     def crash(*args, **kwargs):
         raise KeyboardInterrupt("interrupted while writing the blade file")
@@ -172,8 +173,10 @@ def test_interrupted_write_leaves_no_summary(tmp_path, monkeypatch):
     monkeypatch.setattr(design, "write_rotor_aerodyn_blade", crash)
     with pytest.raises(KeyboardInterrupt):
         run_problem(path, out)
-    assert (out / "blade.csv").is_file()  # written before the interruption
+    # blade.csv was written before the interruption: removed, no partial result survives
+    assert not (out / "blade.csv").exists()
     assert not (out / "summary.json").exists()
+    assert not (out / ".rotoropt.lock").exists()
     assert not (out / "blade_aerodyn15.dat").exists()
     assert not list(out.glob(".*.tmp"))
 

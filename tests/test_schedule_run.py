@@ -295,7 +295,9 @@ def test_schedule_run_is_optimal_and_complete(schedule_run_):
     assert not list(out.glob(".*.tmp")), "temporary files left behind"
     s = json.loads((out / "summary.json").read_text())
     assert s == json.loads(json.dumps(o.summary))
-    assert set(s["files"]) == {p.name for p in out.iterdir()}
+    assert set(s["files"]) == {p.name for p in out.iterdir() if p.name != ".rotoropt-manifest.json"}
+    manifest = json.loads((out / ".rotoropt-manifest.json").read_text())
+    assert manifest["status"] == "complete" and set(manifest["files"]) == set(s["files"])
     assert s["kind"] == "schedule" and s["schedule_mode"] == "continuation"
     assert s["status"] == "optimal" and s["n_optimal"] == s["n_points"] == WINDS.size
     assert all(p["status"] == "optimal" and p["verified"] for p in s["points"])

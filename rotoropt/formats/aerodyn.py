@@ -800,7 +800,18 @@ def read_aerodyn_blade(path: str | os.PathLike[str]) -> AeroDynBladeTable:
             data[key].append(v)
         rows.append(lineno)
 
-    left = cur.rest()
+    left, extra_nodes = [], 0
+    while (item := cur.next()) is not None:
+        left.append(item[0])
+        toks = item[1].split("!", 1)[0].split()
+        if len(toks) >= width and all(is_number(t) for t in toks[:width]):
+            extra_nodes += 1
+    if extra_nodes > 1:
+        # more node rows than NumBlNds says: a stale count, never read silently
+        raise InputError(f"NumBlNds = {n_nodes} but {extra_nodes} more node rows follow (from "
+                         f"line {left[0]}); AeroDyn would read only the first {n_nodes}: set "
+                         f"NumBlNds = {n_nodes + extra_nodes} or remove the rows", source=src,
+                         row=n_line, field="NumBlNds", value=n_nodes)
     if left:
         # The NREL 5-MW file has a commented-out alternative tip node after its
         # 19 rows; AeroDyn reads NumBlNds rows and stops, and so does this reader.

@@ -8,7 +8,8 @@ Accepted layout::
     ...
 
 Columns are found by name (case-insensitive): the angle as ``alpha_deg`` or
-``alpha`` (also ``aoa_deg`` / ``aoa``), ``cl``, ``cd`` and optionally ``cm``;
+``alpha`` (also ``aoa_deg`` / ``aoa``; ``alpha_rad`` declares radians, converted),
+``cl``, ``cd`` and optionally ``cm``;
 other columns are ignored. Fields are separated by commas if the header has
 any, else by whitespace. A CSV table carries no Reynolds number: pass ``re``.
 """
@@ -93,6 +94,9 @@ def _read_csv_text(
         if names.count(nm) > 1:
             raise InputError("column name given twice", source=src, row=head_line, field=nm)
     alpha_col = next((names.index(a) for a in ALPHA_NAMES if a in names), None)
+    radians = alpha_col is None and "alpha_rad" in names
+    if radians:  # declared radians: converted to the degrees every polar is kept in
+        alpha_col = names.index("alpha_rad")
     if alpha_col is None:
         raise InputError("missing column alpha_deg (or alpha) in the header", source=src,
                          row=head_line, field="alpha_deg", value=head[:60])
@@ -122,6 +126,8 @@ def _read_csv_text(
         raise InputError("no data rows after the header", source=src, row=head_line)
 
     cm = np.asarray(data["cm"]) if "cm" in data else None
+    if radians:
+        data["alpha"] = list(np.degrees(data["alpha"]))
     polar, notes = Polar.from_rows(
         np.asarray(data["alpha"]), np.asarray(data["cl"]), np.asarray(data["cd"]), cm,
         re=re, source=src, rows=tuple(rows), duplicates=duplicates,

@@ -93,14 +93,9 @@ def load_text(path: str | os.PathLike[str]) -> TextFile:
     """
     p = Path(path)
     source = os.fspath(path)
-    try:
-        raw = p.read_bytes()
-    except FileNotFoundError as exc:
-        raise InputError("file not found", source=source) from exc
-    except IsADirectoryError as exc:
-        raise InputError("is a directory, not a file", source=source) from exc
-    except OSError as exc:
-        raise InputError(f"cannot read the file ({exc.strerror or exc})", source=source) from exc
+    from ..inputfile import read_input_bytes
+
+    raw = read_input_bytes(p, source)  # regular files of sane size only
     if not raw.strip():
         raise InputError("file is empty", source=source)
     notes: list[str] = []

@@ -6,7 +6,6 @@ from __future__ import annotations
 import os
 import re
 import sys
-from pathlib import Path
 
 from ..errors import InputError
 
@@ -26,14 +25,9 @@ def read_toml(path: str | os.PathLike[str], source: str | None = None, *,
     a file").
     """
     src = os.fspath(path) if source is None else source
-    try:
-        raw = Path(path).read_bytes()
-    except FileNotFoundError as exc:
-        raise InputError(f"{what} not found", source=src) from exc
-    except IsADirectoryError as exc:
-        raise InputError(f"is a directory, not a {what}", source=src) from exc
-    except OSError as exc:
-        raise InputError(f"cannot read the file ({exc.strerror or exc})", source=src) from exc
+    from ..inputfile import read_input_bytes
+
+    raw = read_input_bytes(path, src, what=what)  # regular files of sane size only
     try:
         return tomllib.loads(raw.decode("utf-8"))
     except UnicodeDecodeError as exc:

@@ -257,16 +257,13 @@ def load_yaml(path: str | os.PathLike[str], *, source: str | None = None) -> dic
         mapping.
     """
     src = os.fspath(path) if source is None else source
+    from ..inputfile import read_input_bytes
+
+    raw = read_input_bytes(path, src)  # regular files of sane size only
     try:
-        text = Path(path).read_text(encoding="utf-8")
-    except FileNotFoundError as exc:
-        raise InputError("file not found", source=src) from exc
-    except IsADirectoryError as exc:
-        raise InputError("is a directory, not a file", source=src) from exc
+        text = raw.decode("utf-8")
     except UnicodeDecodeError as exc:
         raise InputError("not a UTF-8 text file", source=src) from exc
-    except OSError as exc:
-        raise InputError(f"cannot read the file ({exc.strerror or exc})", source=src) from exc
     # The C loader reads the 0.7 MB IEA-22 file in a quarter of the pure-Python time.
     loader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
     try:
