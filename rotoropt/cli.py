@@ -630,12 +630,13 @@ def cmd_surface(args) -> int:
     if total > MAX_GRID_POINTS:
         raise InputError(f"the grid has {total} points (at most {MAX_GRID_POINTS})",
                          field="--tsr/--pitch", value=total)
-    progress = Progress(f"surface {tsr.size}x{pitch.size}", total, enabled=not args.quiet)
-    try:
-        surf = surface(model, tsr, pitch, args.wind, progress=progress)
-    finally:
-        progress.close()
+    # one writer per folder, checked before the solve; nothing is written if it fails
     with open_folder(out, force=args.force):
+        progress = Progress(f"surface {tsr.size}x{pitch.size}", total, enabled=not args.quiet)
+        try:
+            surf = surface(model, tsr, pitch, args.wind, progress=progress)
+        finally:
+            progress.close()
         written = []
         for name, values in (("cp", surf.cp), ("ct", surf.ct), ("cq", surf.cq)):
             path = out / f"{name}.csv"

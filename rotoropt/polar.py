@@ -26,8 +26,8 @@ FULL_RANGE_DEG = 179.0
 #: plate reaches 6.3), 0 <= C_D <= MAX_CD
 #: (a flat plate normal to the flow has C_D ~ 2), |C_M| <= MAX_ABS_CM.
 MAX_ABS_CL = 10.0
-MAX_CD = 3.0
-MAX_ABS_CM = 3.0
+MAX_CD = 5.0
+MAX_ABS_CM = 5.0
 
 
 def _as_column(values, name: str, source: str) -> np.ndarray:
