@@ -36,6 +36,16 @@ import numpy as np
 
 from . import __version__, interrupts
 from .errors import EnvironmentFault, InputError, RotoroptError, SolverError
+from .limits import (
+    MAX_ASPECT_RATIO,
+    MAX_RPM,
+    MAX_SECTORS,
+    MAX_SMOOTHING,
+    MAX_STATIONS,
+    MAX_TSR,
+    MAX_WIND,
+    MIN_WIND,
+)
 from .progress import Progress
 
 PROG = "rotoropt"
@@ -48,15 +58,6 @@ TIP_LOSSES = ("prandtl", "xu", "none")
 EXTRAPOLATIONS = ("viterna", "flat-plate", "none")
 #: A grid larger than this is refused (a typo such as a step of 0.001).
 MAX_GRID_POINTS = 200_000
-#: Documented bounds of the operating-point options: wind speed (m/s), rotor speed (rpm),
-#: tip-speed ratio, azimuth sectors, resampled stations, spline smoothing, aspect ratio.
-MIN_WIND, MAX_WIND = 0.1, 100.0
-MAX_RPM = 2000.0
-MAX_TSR = 30.0
-MAX_SECTORS = 360
-MAX_STATIONS = 1000
-MAX_SMOOTHING = 1e6
-MAX_ASPECT_RATIO = 1e4
 
 
 class UsageError(Exception):

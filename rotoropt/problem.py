@@ -180,6 +180,7 @@ from typing import Any
 
 import numpy as np
 
+from . import limits
 from .bemt import Classical, Closure, NoLoss, Prandtl, WilsonWalker, Xu
 from .errors import InputError
 from .formats.tomlfile import read_toml
@@ -712,6 +713,11 @@ class _Reader:
         if value is not None and not value > 0:
             raise self.error(what, where, value)
 
+    def at_most(self, value: float | None, where: str, top: float, unit: str = "") -> None:
+        """The documented upper bounds (:mod:`rotoropt.limits`)."""
+        if value is not None and value > top:
+            raise self.error(f"must be at most {top:g}{unit} (rotoropt.limits)", where, value)
+
 
 def _read_points(rd: _Reader, doc: Mapping) -> tuple[list[OperatingSpec], list[str]]:
     if "points" not in doc:
@@ -737,6 +743,9 @@ def _read_points(rd: _Reader, doc: Mapping) -> tuple[list[OperatingSpec], list[s
             raise rd.error("an operating point needs tsr, rpm or tsr_bounds", f"{pre}.tsr")
         rd.positive(tsr, f"{pre}.tsr", "tip-speed ratio must be > 0")
         rd.positive(rpm, f"{pre}.rpm", "rotor speed must be > 0 rpm")
+        rd.at_most(wind, f"{pre}.wind", limits.MAX_WIND, " m/s")
+        rd.at_most(tsr, f"{pre}.tsr", limits.MAX_TSR)
+        rd.at_most(rpm, f"{pre}.rpm", limits.MAX_RPM, " rpm")
         if tsr_bounds is not None:
             if tsr_bounds[0] <= 0:
                 raise rd.error("tip-speed ratio bounds must be > 0", f"{pre}.tsr_bounds",
@@ -901,6 +910,7 @@ def _read_wind(rd: _Reader, doc: Mapping, control: ControlInput) -> WindSpec:
         rd.positive(start, "wind.start", "wind speed must be > 0 m/s")
         rd.positive(stop, "wind.stop", "wind speed must be > 0 m/s")
         rd.positive(step, "wind.step", "the step must be > 0 m/s")
+        rd.at_most(stop, "wind.stop", limits.MAX_WIND, " m/s")
         if start is not None and stop is not None and not start < stop:
             raise rd.error(f"stop must be above start ({start:g} m/s)", "wind.stop", stop)
         w = WindSpec(start=start, stop=stop, step=step)
@@ -980,6 +990,7 @@ def _read_surface(rd: _Reader, doc: Mapping) -> SurfaceSpec:
     enabled = rd.boolean(t, "enabled", "surface", True)
     wind = rd.number(t, "wind", "surface", d.wind)
     rd.positive(wind, "surface.wind", "wind speed must be > 0 m/s")
+    rd.at_most(wind, "surface.wind", limits.MAX_WIND, " m/s")
     grids = {}
     for list_key, range_key, default in (("tsr", "tsr_range", d.tsr),
                                          ("pitch_deg", "pitch_range", d.pitch_deg)):
@@ -994,6 +1005,8 @@ def _read_surface(rd: _Reader, doc: Mapping) -> SurfaceSpec:
         where = f"surface.{key}"
         if list_key == "tsr" and g[0] <= 0:
             raise rd.error("tip-speed ratios must be > 0", where, g[0])
+        if list_key == "tsr":
+            rd.at_most(g[-1], where, limits.MAX_TSR)
         if list_key == "pitch_deg" and (g[0] < -90 or g[-1] > 90):
             raise rd.error("pitch must lie within ±90 deg", where, [g[0], g[-1]])
         # the ROSCO file keeps four significant digits of each grid value
@@ -1326,8 +1339,9 @@ def _read_common(rd: _Reader, doc: Mapping, default_name: str):
         raise rd.error("missing key (a bundled turbine name or a turbine file)", "turbine")
     turbine = rd.string(doc, "turbine", "")
     n_stations = rd.integer(doc, "n_stations", "")
-    if n_stations is not None and n_stations < 3:
-        raise rd.error("n_stations must be >= 3", "n_stations", n_stations)
+    if n_stations is not None and not 3 <= n_stations <= limits.MAX_STATIONS:
+        raise rd.error(f"n_stations must lie in 3..{limits.MAX_STATIONS}", "n_stations",
+                       n_stations)
     model = _read_model(rd, doc)
     polars = rd.table(doc, "polars")
     if polars:

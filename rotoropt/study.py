@@ -2120,17 +2120,20 @@ def main_study(argv: Sequence[str] | None = None) -> int:
     except SystemExit as exc:
         return int(exc.code or 0) if not isinstance(exc.code, str) else 2
     try:
-        return cmd_study(args)
+        with interrupts.handling():
+            code = cmd_study(args)
+            interrupts.check()
+            return code
+    except KeyboardInterrupt as exc:
+        print("\nrotoropt study: interrupted (finished points are stored; run again to "
+              "resume)", file=sys.stderr)
+        return interrupts.exit_code(exc if isinstance(exc, interrupts.Interrupted) else None)
     except InputError as exc:
         print(f"rotoropt study: error: {' '.join(str(exc).split())}", file=sys.stderr)
         return 2
     except RotoroptError as exc:
         print(f"rotoropt study: error: {' '.join(str(exc).split())}", file=sys.stderr)
         return 1
-    except KeyboardInterrupt:
-        print("\nrotoropt study: interrupted (finished points are stored; run again to "
-              "resume)", file=sys.stderr)
-        return 130
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -252,7 +252,9 @@ def _cases() -> list[Case]:
     # ---- problem files with bad model options
     for cid, words in (("smoothing_nan", ("smoothing",)), ("reynolds_negative",
                                                           ("reynolds_number",)),
-                       ("design_tsr_nan", ("design_tsr",)), ("sectors_100000", ("n_sectors",))):
+                       ("design_tsr_nan", ("design_tsr",)), ("sectors_100000", ("n_sectors",)),
+                       ("stations_100000", ("n_stations",)), ("point_wind_1e5", ("wind",)),
+                       ("point_tsr_1e6", ("tsr",)), ("point_rpm_1e4", ("rpm",))):
         add(Case(f"run-{cid}", "problem", ("run", f"{{d}}/problem_{cid}.toml", "--out", "{o}"),
                  2, (f"problem_{cid}.toml",) + words))
     # ---- the results-folder policy
@@ -319,7 +321,12 @@ def corpus(tmp_path_factory):
     for cid, table in (("smoothing_nan", {"polars": {"smoothing": float("nan")}}),
                        ("reynolds_negative", {"polars": {"reynolds_number": -5.0}}),
                        ("design_tsr_nan", {"polars": {"design_tsr": float("nan")}}),
-                       ("sectors_100000", {"model": {**doc["model"], "n_sectors": 100000}})):
+                       ("sectors_100000", {"model": {**doc["model"], "n_sectors": 100000}}),
+                       ("stations_100000", {"n_stations": 100000}),
+                       ("point_wind_1e5", {"points": [{**doc["points"][0], "wind": 1e5}]}),
+                       ("point_tsr_1e6", {"points": [{**doc["points"][0], "tsr": 1e6}]}),
+                       ("point_rpm_1e4", {"points": [{"wind": 8.0, "rpm": 1e4,
+                                                      "pitch_deg": 0.0}]})):
         (d / f"problem_{cid}.toml").write_text(dump_toml({**doc, **table}))
     (d / "base.toml").write_text(dump_toml({**doc, "name": "base"}))
     (d / "study.toml").write_text('name = "s"\nbase = "base.toml"\n[[sweep]]\nparameter = '
