@@ -757,6 +757,11 @@ def run_problem(path_or_problem: str | os.PathLike[str] | Problem,
         Before anything is solved or written, for a bad problem file, turbine or a
         bound that cannot be resolved.
     """
+    with interrupts.handling(sigterm=False):
+        return _run_problem(path_or_problem, out_dir, progress=progress, force=force, cli=cli)
+
+
+def _run_problem(path_or_problem, out_dir, *, progress, force: bool, cli: bool) -> DesignOutcome:
     t0 = time.perf_counter()
     problem = path_or_problem if isinstance(path_or_problem, Problem) else \
         load_problem(path_or_problem)

@@ -78,14 +78,26 @@ def _handler(signum, frame) -> None:
 
 
 @contextlib.contextmanager
-def handling() -> Iterator[None]:
-    """Install the SIGINT/SIGTERM handlers for the block (main thread only)."""
-    reset()
-    if threading.current_thread() is not threading.main_thread():
+def handling(*, sigterm: bool = True) -> Iterator[None]:
+    """Install the handlers for the block (main thread only; re-entrant).
+
+    The command line takes SIGINT and SIGTERM. A library call (``sigterm=False``:
+    :func:`rotoropt.design.run_problem`, :func:`rotoropt.study.run_study`) takes only
+    SIGINT, and only where it still has Python's default handler, so that a Ctrl-C
+    CasADi swallows is noticed there too; a block inside an active one changes nothing.
+    """
+    if threading.current_thread() is not threading.main_thread() or \
+            signal.getsignal(signal.SIGINT) is _handler:
         yield
         return
+    reset()
+    sigs = [signal.SIGINT]
+    if sigterm:
+        sigs.append(signal.SIGTERM)
+    elif signal.getsignal(signal.SIGINT) is not signal.default_int_handler:
+        sigs = []  # someone else's handler (or SIG_IGN in a pool worker): leave it
     old = {}
-    for sig in (signal.SIGINT, signal.SIGTERM):
+    for sig in sigs:
         try:
             old[sig] = signal.signal(sig, _handler)
         except (ValueError, OSError):  # pragma: no cover - not the main interpreter
@@ -102,13 +114,13 @@ def held(*, check_after: bool = True) -> Iterator[None]:
     """Let a signal wait until the block is done (a store line, a file put in place).
 
     The signal is still remembered; it is raised at the end of the block (or at the
-    next :func:`check`) when :func:`handling` is active. Outside :func:`handling`,
-    SIGINT is held back too (the old behaviour of the study store).
+    next :func:`check`) when :func:`handling` is active. Outside :func:`handling`, a
+    SIGINT with Python's default handler is held back too (an ignored one stays ignored).
     """
     global _hold
     own = None
     if threading.current_thread() is threading.main_thread() and \
-            signal.getsignal(signal.SIGINT) is not _handler:
+            signal.getsignal(signal.SIGINT) is signal.default_int_handler:
         got: list[int] = []
 
         def _defer(signum, frame):

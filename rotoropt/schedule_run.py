@@ -577,7 +577,8 @@ def run_schedule_problem(path_or_problem: str | os.PathLike[str] | Problem,
     weights = _weights(winds, dist, problem, spec)
 
     out = Path(out_dir) if out_dir is not None else Path("results") / problem.name
-    with open_folder(out, force=force, field="--out" if cli else "out_dir"):
+    with interrupts.handling(sigterm=False), \
+            open_folder(out, force=force, field="--out" if cli else "out_dir"):
         return _solve_and_write(problem, rotor, model, spec, origin, winds, dist, messages,
                                 weights, out, progress, t0)
 

@@ -1710,8 +1710,9 @@ def run_study(path: str | os.PathLike | Study, out: str | os.PathLike | None = N
         _check_scheduler(scheduler, cli)
     out_dir = Path(out) if out is not None else Path("results") / study.name
     inputs = _input_hashes(study)
-    with open_folder(out_dir, force=force, keep=_STORE_FILES,
-                     field="--out" if cli else "out") as folder:
+    with interrupts.handling(sigterm=False), \
+            open_folder(out_dir, force=force, keep=_STORE_FILES,
+                        field="--out" if cli else "out") as folder:
         return _run_in_folder(study, folder, out_dir, inputs, t0, workers=workers,
                               executor=executor, scheduler=scheduler, progress=progress,
                               chunks=chunks, fresh=fresh, figures=figures,
