@@ -107,6 +107,7 @@ def handling(*, sigterm: bool = True) -> Iterator[None]:
     finally:
         for sig, h in old.items():
             signal.signal(sig, h)
+        reset()  # a signal of this block must not stop a later one
 
 
 @contextlib.contextmanager

@@ -26,7 +26,7 @@ from test_problem_file import base_problem, dump_toml, write_turbine
 from test_schedule_run import schedule_doc
 from test_study import _same_objectives, _same_table
 
-from rotoropt import cli, nlp, schedule_run, study
+from rotoropt import cli, interrupts, nlp, schedule_run, study
 from rotoropt.study import read_store, read_table, run_study
 
 SWEEP = ('[[sweep]]\nparameter = "constraints.thrust cap.bound_fraction_of_reference"\n'
@@ -167,6 +167,9 @@ def test_a_solve_casadi_stopped_is_an_interrupt_not_a_failure(folder, monkeypatc
     _, err = capsys.readouterr()
     assert code == 130 and "interrupted" in err
     _nothing_finished(out, "blade.csv")
+    # the signal is forgotten once the command is over: a later run is not stopped by it
+    assert interrupts.received() is None
+    interrupts.check()
 
 
 def test_a_mapped_call_that_reports_keyboardinterrupt_is_an_interrupt(folder, monkeypatch,
@@ -200,3 +203,27 @@ def test_a_schedule_that_swallowed_ctrl_c_is_not_reported_optimal(folder, monkey
     _, err = capsys.readouterr()
     assert code == 130 and "interrupted" in err
     _nothing_finished(out, "schedule.csv")
+
+
+def test_an_interrupted_surface_writes_no_table(tmp_path, monkeypatch, capsys):
+    from test_cli import write_small_turbine
+
+    from rotoropt import operating
+
+    turbine = write_small_turbine(tmp_path)
+    real = operating.surface
+
+    def interrupted(*a, **k):
+        surf = real(*a, **k)
+        os.kill(os.getpid(), signal.SIGTERM)  # after the solve, before the tables
+        for _ in range(10_000):
+            pass
+        return surf  # pragma: no cover - the handler raised above
+
+    monkeypatch.setattr(operating, "surface", interrupted)
+    out = tmp_path / "surface"
+    code = cli.main(["surface", str(turbine), "--tsr", "5:7", "--pitch", "0", "--out", str(out),
+                     "--quiet"])
+    _, err = capsys.readouterr()
+    assert code == 143 and "interrupted" in err
+    _nothing_finished(out, "cp.csv", "ct.csv", "cq.csv", "surface.png")
