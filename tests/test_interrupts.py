@@ -88,6 +88,7 @@ def _nothing_finished(out: Path, *tables: str) -> None:
     assert manifest["status"] == "interrupted"
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("sig, delay", [(signal.SIGINT, 0.0), (signal.SIGTERM, 0.3)],
                          ids=["sigint-as-ipopt-starts", "sigterm-during-the-solve"])
 def test_interrupted_design_run_leaves_no_result_and_reruns(folder, reference, sig, delay,
@@ -104,6 +105,7 @@ def test_interrupted_design_run_leaves_no_result_and_reruns(folder, reference, s
     assert s["objective_value"] == pytest.approx(reference["run"]["objective_value"], rel=1e-9)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("executor, sig", [("serial", signal.SIGTERM),
                                            ("process", signal.SIGINT)])
 def test_interrupted_study_keeps_its_store_and_resumes(folder, reference, executor, sig):
@@ -126,6 +128,7 @@ def test_interrupted_study_keeps_its_store_and_resumes(folder, reference, execut
     _same_objectives(reference["study"], got)
 
 
+@pytest.mark.slow
 def test_interrupted_schedule_run_is_not_optimal(folder):
     out = folder / "sched_out"
     code, err = _interrupt(["run", "sched.toml", "--out", str(out)], folder,

@@ -33,6 +33,7 @@ def _dead_pid() -> int:
     return p.pid
 
 
+@pytest.mark.slow
 def test_two_studies_into_one_folder(tmp_path, capsys):
     write_turbine(tmp_path)
     doc = base_problem()

@@ -10,6 +10,7 @@ aside with a note and its point recomputed; a failed point is solved again unles
 from __future__ import annotations
 
 import json
+import shutil
 
 import pytest
 from test_problem_file import base_problem, dump_toml, write_turbine
@@ -22,17 +23,25 @@ STUDY = ('name = "s"\nbase = "base.toml"\n[[sweep]]\nparameter = "constraints.th
          'bound_fraction_of_reference"\nvalues = [0.97, 0.94]\n[output]\nfigures = false\n')
 
 
-@pytest.fixture()
-def folder(tmp_path):
-    write_turbine(tmp_path)
+@pytest.fixture(scope="module")
+def solved(tmp_path_factory):
+    """A folder with the study solved once (the store keys name files, not folders)."""
+    d = tmp_path_factory.mktemp("stale")
+    write_turbine(d)
     doc = base_problem()
     doc["name"] = "base"
-    (tmp_path / "base.toml").write_text(dump_toml(doc))
-    (tmp_path / "s.toml").write_text(STUDY)
+    (d / "base.toml").write_text(dump_toml(doc))
+    (d / "s.toml").write_text(STUDY)
     study.clear_cache()
-    first = run_study(tmp_path / "s.toml", tmp_path / "out")
+    first = run_study(d / "s.toml", d / "out")
     assert first.solved == 2 and first.status == "complete"
-    return tmp_path
+    return d
+
+
+@pytest.fixture()
+def folder(solved, tmp_path):
+    shutil.copytree(solved, tmp_path / "copy")
+    return tmp_path / "copy"
 
 
 def _run(folder, **kw):
