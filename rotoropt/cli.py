@@ -13,9 +13,11 @@ TURBINE is a bundled name (``IEA-15-240-RWT``) or a path to a windIO
 
 Every problem with the input (an :class:`~rotoropt.errors.InputError`, a bad
 option) ends the run with one line ``rotoropt: error: ...`` on stderr and exit
-status 2; a solver failure with status 1. An unexpected exception also prints
-one line (``--debug`` shows the traceback). Progress of long sweeps goes to
-stderr, results to stdout.
+status 2; a solver failure or an environment fault (a read-only or full disk,
+named by its path) with status 1; Ctrl-C with 130 and SIGTERM with 143, leaving
+no result behind (:mod:`rotoropt.interrupts`, :mod:`rotoropt.outfolder`). An
+unexpected exception also prints one line (``--debug`` shows the traceback).
+Progress of long sweeps goes to stderr, results to stdout.
 """
 
 from __future__ import annotations

@@ -1202,8 +1202,9 @@ def open_executor(kind: str, workers: int, scheduler: str | None = None):
         if scheduler:
             try:
                 client = Client(scheduler, timeout="10s")
-            except (OSError, TimeoutError, ValueError) as exc:
-                raise InputError(f"cannot reach the Dask scheduler ({_one_line(exc)})",
+            except (Exception, MemoryError) as exc:  # noqa: BLE001 - a refused connection,
+                # a timeout, or a server that is not Dask's (its reply read as a 3 EiB frame)
+                raise InputError(f"cannot reach the Dask scheduler ({_one_line(exc)[:200]})",
                                  field="scheduler", value=scheduler) from None
         else:
             # loopback only: scheduler, workers and the (status) HTTP server on 127.0.0.1
