@@ -15,10 +15,10 @@ local solidity σ' = B c / (2 π s) and element coefficients c_n, c_t,
 
     k  = σ' c_n / (4 F sin²φ) · κ_T ,   k' = σ' c_t / (4 F sin φ cos φ) · κ_Q
 
-where κ_T = cos δ, κ_Q = 1 / cos δ is the seed's closure with precone
-(A.51/A.54 against A.24/A.29 normalised on the rotor plane; δ the local cone
-angle) and κ_T = κ_Q = 1 CCBlade's (momentum on an annulus normal to the
-blade). The element thrust coefficient is then C_T = 4 F k (1 − a)², and the
+where κ_T = κ_Q = 1 is CCBlade's and AeroDyn's closure (momentum on an annulus
+normal to the blade; the default) and κ_T = cos δ, κ_Q = 1 / cos δ the seed's
+reading with precone (A.51/A.54 against A.24/A.29 normalised on the rotor
+plane; δ the local cone angle). The element thrust coefficient is then C_T = 4 F k (1 − a)², and the
 momentum balances A.35/A.38 (light) and A.44/A.45 (heavy loading) fix a(k).
 """
 
@@ -367,20 +367,34 @@ def solidity(B, chord, span):
 # --------------------------------------------------------------------------
 
 
+INTEGRATIONS = ("trapezoid", "simpson")
+
+
 @dataclass(frozen=True)
 class Closure:
     """How the element and momentum balances are equated.
+
+    The defaults are the conventions of CCBlade, WISDEM and AeroDyn (the
+    ``"ccblade"`` preset of :data:`MODEL_PRESETS`); :data:`SEED` is the seed
+    appendix's own reading.
 
     momentum
         :class:`WilsonWalker` (default) or :class:`Classical`.
     loss
         :class:`Prandtl` (default), :class:`Xu` or :class:`NoLoss`.
     drag_in_induction
-        Include C_D in the induction (CCBlade's ``usecd``); the seed's default
-        neglects it (A.71/A.72), drag still enters the loads.
+        Include C_D in the induction (default, CCBlade's ``usecd=True`` and
+        AeroDyn's ``UseCd``); the seed neglects it (A.71/A.72); drag enters the
+        loads either way.
     precone_closure
-        ``"seed"`` (κ_T = cos δ, κ_Q = 1/cos δ, from A.51/A.54 normalised on the
-        rotor plane) or ``"ccblade"`` (κ = 1).
+        ``"ccblade"`` (default, κ = 1: momentum on the annulus normal to the
+        blade) or ``"seed"`` (κ_T = cos δ, κ_Q = 1/cos δ, from A.51/A.54
+        normalised on the rotor plane).
+    integration
+        Spanwise quadrature of the loads: ``"trapezoid"`` (default, CCBlade's and
+        AeroDyn's: hub and tip nodes with zero load, the trapezoid rule between)
+        or ``"simpson"`` (composite Simpson on the same nodes, see
+        :func:`integration_weights`; O(h⁴) instead of O(h²)).
     wake_rotation
         Include the swirl a' (default); False sets a' = 0.
     cascade
@@ -392,14 +406,51 @@ class Closure:
 
     momentum: WilsonWalker | Classical = WilsonWalker()
     loss: Prandtl | Xu | NoLoss = Prandtl()
-    drag_in_induction: bool = False
-    precone_closure: str = "seed"
+    drag_in_induction: bool = True
+    precone_closure: str = "ccblade"
     wake_rotation: bool = True
     cascade: bool = False
+    integration: str = "trapezoid"
 
     def __post_init__(self) -> None:
         if self.precone_closure not in ("seed", "ccblade"):
             raise ValueError("precone_closure must be 'seed' or 'ccblade'")
+        if self.integration not in INTEGRATIONS:
+            raise ValueError(f"integration must be one of {', '.join(INTEGRATIONS)}")
+
+
+@dataclass(frozen=True)
+class ModelPreset:
+    """A named set of model choices: the closure every solver uses.
+
+    ``closure`` is the :class:`Closure`; ``description`` says whose convention
+    it is. Options given next to a preset (loss model, momentum, ...) are
+    applied on top of it with :func:`dataclasses.replace`.
+    """
+
+    name: str
+    description: str
+    closure: Closure
+
+
+#: CCBlade / WISDEM / AeroDyn: drag in the induction, momentum on the annulus normal to
+#: the (coned) blade, trapezoid rule over hub, stations and tip with zero end loads.
+CCBLADE = ModelPreset("ccblade", "CCBlade/WISDEM/AeroDyn conventions (drag in induction, "
+                      "precone closure 'ccblade', trapezoid rule)", Closure())
+#: The seed appendix's own reading: drag-free induction (A.71/A.72), its precone closure.
+SEED = ModelPreset("seed", "the seed appendix's reading (drag-free induction A.71/A.72, "
+                   "precone closure 'seed', trapezoid rule)",
+                   Closure(drag_in_induction=False, precone_closure="seed"))
+MODEL_PRESETS = {p.name: p for p in (CCBLADE, SEED)}
+
+
+def model_preset(name: str) -> ModelPreset:
+    """The preset called ``name`` (``"ccblade"``, the default, or ``"seed"``)."""
+    try:
+        return MODEL_PRESETS[name]
+    except KeyError:
+        raise ValueError(f"unknown model preset '{name}'; known: "
+                         f"{', '.join(MODEL_PRESETS)}") from None
 
 
 def station_state(phi, *, st, polar, closure: Closure, pitch, vx, vy):
@@ -442,6 +493,15 @@ def station_state(phi, *, st, polar, closure: Closure, pitch, vx, vy):
 def _state(m, phi, st, polar, closure, pitch, vx, vy, delta_alpha):
     alpha = angle_of_attack(phi, st.twist, pitch, st.elastic_twist, delta_alpha)
     cl, cd = polar(alpha)
+    law = getattr(polar, "stall_delay", None)
+    if law is not None:
+        # 3-D stall delay at this operating point: C = C_2D(α) + f(c/r, λ_r) ΔC(α), the
+        # increments fitted once per station, the factor symbolic in chord and λ_r = Vy/Vx
+        dcl, dcd = polar.increments(alpha)
+        f_l, f_d = law.operating_factors(chord_over_r=st.chord / st.s, lambda_r=vy / vx,
+                               r_over_R=st.s / st.R)
+        cl = cl + f_l * dcl
+        cd = cd + f_d * dcd
     sp, cp = m.sin(phi), m.cos(phi)
     cn, ct = force_coefficients(cl, cd, phi, closure.drag_in_induction)
     F = closure.loss.factor(st.B, st.s, st.R, st.R_hub, phi, alpha, st.alpha_stall)
@@ -496,6 +556,43 @@ def trapezoid_weights(x):
     w[:-1] += 0.5 * dx
     w[1:] += 0.5 * dx
     return w
+
+
+def simpson_weights(x):
+    """Weights of the composite Simpson rule on the nodes x (any spacing).
+
+    Pairs of panels (h₀, h₁) take the three-point rule of the parabola through
+    their nodes, w = (h₀+h₁)/6 · [2 − h₁/h₀, (h₀+h₁)²/(h₀h₁), 2 − h₀/h₁]; a panel
+    that cannot be paired (an odd count, or a neighbour more than twice or less
+    than half as long, where the parabola's weights would turn negative) takes
+    the trapezoid rule. Exact for cubics on every pair; O(h⁴) on smooth loads.
+    """
+    x = np.asarray(x, float)
+    h = np.diff(x)
+    w = np.zeros_like(x)
+    i = 0
+    while i < h.size:
+        if i + 1 < h.size and 0.5 <= h[i + 1] / h[i] <= 2.0:
+            h0, h1 = h[i], h[i + 1]
+            c = (h0 + h1) / 6.0
+            w[i] += c * (2.0 - h1 / h0)
+            w[i + 1] += c * (h0 + h1) ** 2 / (h0 * h1)
+            w[i + 2] += c * (2.0 - h0 / h1)
+            i += 2
+        else:
+            w[i] += 0.5 * h[i]
+            w[i + 1] += 0.5 * h[i]
+            i += 1
+    return w
+
+
+def integration_weights(x, rule: str = "trapezoid"):
+    """Quadrature weights on the nodes x: ``"trapezoid"`` or ``"simpson"``."""
+    if rule == "trapezoid":
+        return trapezoid_weights(x)
+    if rule == "simpson":
+        return simpson_weights(x)
+    raise ValueError(f"integration must be one of {', '.join(INTEGRATIONS)}")
 
 
 def flap_moment_matrix(arc):

@@ -114,6 +114,13 @@ def positive_number(text: str) -> float:
     return v
 
 
+def shear_exponent(text: str) -> float:
+    v = _number(text, "value")
+    if not -1.0 < v < 1.0:
+        raise argparse.ArgumentTypeError(f"shear exponent must lie in (-1, 1), got {text!r}")
+    return v
+
+
 def nonnegative_number(text: str) -> float:
     v = _number(text, "value")
     if v < 0.0:
@@ -211,8 +218,9 @@ def _load_rotor(args):
 
 
 def _closure(args):
-    from .bemt import Classical, Closure, NoLoss, Prandtl, WilsonWalker, Xu
+    from .bemt import Classical, NoLoss, Prandtl, WilsonWalker, Xu, model_preset
 
+    preset = model_preset("ccblade" if args.ccblade_compatible else args.model).closure
     momentum = Classical() if args.momentum == "classical" else WilsonWalker()
     hub = not args.no_hub_loss
     if args.tip_loss == "prandtl":
@@ -221,9 +229,9 @@ def _closure(args):
         loss = Xu(tip=True, hub=hub)
     else:
         loss = Prandtl(tip=False, hub=True) if hub else NoLoss()
-    drag = bool(args.drag_in_induction or args.ccblade_compatible)
-    precone = "ccblade" if args.ccblade_compatible else "seed"
-    return Closure(momentum=momentum, loss=loss, drag_in_induction=drag, precone_closure=precone)
+    drag = bool(args.drag_in_induction or preset.drag_in_induction)
+    return dataclasses.replace(preset, momentum=momentum, loss=loss, drag_in_induction=drag,
+                               integration=args.integration or preset.integration)
 
 
 def _analysis_options(args, rotor):
@@ -237,7 +245,12 @@ def _analysis_options(args, rotor):
 
     changes = {k: v for k, v in (("extrapolation", args.extrapolation),
                                  ("aspect_ratio", args.aspect_ratio),
-                                 ("smoothing", args.smoothing)) if v is not None}
+                                 ("smoothing", args.smoothing),
+                                 ("stall_delay_form", args.stall_delay_form)) if v is not None}
+    if args.stall_delay is not None:
+        from .sections import stall_delay_model
+
+        changes["stall_delay"] = stall_delay_model(args.stall_delay)
     polars = None
     if changes:
         base = rotor.info.get("polar_options") if isinstance(rotor.info, dict) else None
@@ -245,7 +258,8 @@ def _analysis_options(args, rotor):
                                      **changes)
     return AnalysisOptions(closure=_closure(args), yaw_deg=args.yaw, n_sectors=args.sectors,
                            tilt=not args.no_tilt, shear=not args.no_shear,
-                           precurve=not args.no_precurve, polars=polars)
+                           precurve=not args.no_precurve, polars=polars,
+                           shear_exponent=args.shear, rho=args.rho, hub_height=args.hub_height)
 
 
 def _describe_model(args, model) -> str:
@@ -253,12 +267,28 @@ def _describe_model(args, model) -> str:
     hub = "no hub loss" if args.no_hub_loss else "hub loss"
     mom = "Wilson-Walker" if args.momentum == "wilson-walker" else "classical"
     cl = model.options.closure
-    return (f"{mom} momentum, {loss}, {hub}, drag in induction {'yes' if cl.drag_in_induction else 'no'}, "
-            f"precone closure '{cl.precone_closure}', tilt {'on' if model.tilt else 'off'} "
+    po = _polar_options(model)
+    delay = _stall_delay_name(po)
+    return (f"preset '{'ccblade' if args.ccblade_compatible else args.model}', "
+            f"{mom} momentum, {loss}, {hub}, drag in induction {'yes' if cl.drag_in_induction else 'no'}, "
+            f"precone closure '{cl.precone_closure}', {cl.integration} rule, "
+            f"stall delay {delay}{'' if delay == 'none' else ' (' + po.stall_delay_form + ')'}, "
+            f"rho {model.rho:g} kg/m^3, hub height {model.hub_height:g} m, "
+            f"swept area {model.area:.6g} m^2 (rotor-plane radius {model.rotor_radius:.4f} m, "
+            f"precone and prebend), tilt {'on' if model.tilt else 'off'} "
             f"({np.degrees(model.tilt):g} deg), shear exponent {model.shear:g}, "
             f"precurve {'on' if model.options.precurve else 'off'}, yaw {model.options.yaw_deg:g} deg, "
             f"{model.n_sectors} azimuth sector{'s' if model.n_sectors > 1 else ''}, "
             f"polars: {_polar_options(model).extrapolation} extrapolation")
+
+
+def _stall_delay_name(po) -> str:
+    from .sections import STALL_DELAYS, stall_delay_model
+
+    for name in STALL_DELAYS:
+        if stall_delay_model(name) == po.stall_delay:
+            return name
+    return type(po.stall_delay).__name__
 
 
 def _polar_options(model):
@@ -276,6 +306,14 @@ def _model_options_dict(args, model) -> dict:
         "hub_loss": not args.no_hub_loss,
         "drag_in_induction": bool(cl.drag_in_induction),
         "precone_closure": cl.precone_closure,
+        "preset": "ccblade" if args.ccblade_compatible else args.model,
+        "integration": cl.integration,
+        "stall_delay": _stall_delay_name(_polar_options(model)),
+        "stall_delay_form": _polar_options(model).stall_delay_form,
+        "rho": float(model.rho),
+        "hub_height": float(model.hub_height),
+        "swept_area_m2": float(model.area),
+        "rotor_radius_m": float(model.rotor_radius),
         "yaw_deg": float(model.options.yaw_deg),
         "tilt_deg": float(np.degrees(model.tilt)),
         "shear_exponent": float(model.shear),
@@ -625,11 +663,29 @@ def _add_model_options(p) -> None:
     g.add_argument("--tip-loss", choices=TIP_LOSSES, default="prandtl",
                    help="tip-loss factor (default prandtl)")
     g.add_argument("--no-hub-loss", action="store_true", help="no Prandtl hub loss")
+    g.add_argument("--model", choices=("ccblade", "seed"), default="ccblade",
+                   help="model preset: ccblade (default; CCBlade/WISDEM/AeroDyn: drag in "
+                        "induction, momentum on the annulus normal to the coned blade, "
+                        "trapezoid rule) or seed (the seed appendix: drag-free induction, "
+                        "its precone closure)")
     g.add_argument("--drag-in-induction", action="store_true",
-                   help="include C_D in the induction equations (CCBlade's usecd)")
+                   help="include C_D in the induction equations (CCBlade's usecd; on in the "
+                        "ccblade preset)")
     g.add_argument("--ccblade-compatible", action="store_true",
-                   help="the closure CCBlade/AeroDyn use: drag in induction and momentum on the "
-                        "annulus normal to the blade (precone closure 'ccblade')")
+                   help="same as --model ccblade (kept for old scripts)")
+    g.add_argument("--integration", choices=("trapezoid", "simpson"),
+                   help="spanwise quadrature (default: the preset's, trapezoid as CCBlade)")
+    g.add_argument("--stall-delay", choices=("none", "snel", "du-selig", "du-selig-eggers"),
+                   help="3-D stall delay (default: the turbine file's [polars], else none)")
+    g.add_argument("--stall-delay-form", choices=("operating-point", "preprocessed"),
+                   help="stall delay at each point's local speed ratio (default) or tables "
+                        "corrected once at the design tip-speed ratio (correction3D)")
+    g.add_argument("--shear", type=shear_exponent, metavar="EXP",
+                   help="power-law shear exponent (default: the turbine file's environment)")
+    g.add_argument("--rho", type=positive_number, metavar="KG_M3",
+                   help="air density (default: the turbine file's environment)")
+    g.add_argument("--hub-height", type=positive_number, metavar="M",
+                   help="hub height for the shear profile (default: the turbine file's)")
     g.add_argument("--yaw", type=yaw_angle, default=0.0, metavar="DEG",
                    help="yaw misalignment (deg, default 0)")
     g.add_argument("--no-tilt", action="store_true", help="ignore the shaft tilt")

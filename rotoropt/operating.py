@@ -35,9 +35,9 @@ from .bemt import (
     curvature,
     distributed_loads,
     flap_moment_matrix,
+    integration_weights,
     solidity,
     station_state,
-    trapezoid_weights,
     wind_components,
 )
 from .errors import InputError
@@ -66,8 +66,8 @@ class AnalysisOptions:
         Include the rotor's shaft tilt, the environment's wind shear, the
         blade's precurve/presweep (all default True; switch off to compare with
         codes that omit them).
-    shear_exponent, rho
-        Override the environment's values.
+    shear_exponent, rho, hub_height
+        Override the environment's values (hub height: the rotor's).
     polars
         :class:`~rotoropt.sections.PolarOptions`; ``None`` takes the turbine file's
         ``[polars]`` table if it has one, else the defaults.
@@ -85,6 +85,7 @@ class AnalysisOptions:
     rho: float | None = None
     polars: PolarOptions | None = None
     verify: bool = True
+    hub_height: float | None = None
     residual_tol: float = 1e-10
 
 
@@ -117,9 +118,13 @@ class _NumpyPolar:
     def __init__(self, table: SplineTable, index: np.ndarray) -> None:
         self.table = table
         self.index = np.asarray(index, int)
+        self.stall_delay = table.stall_delay  # operating-point stall delay, or None
 
     def __call__(self, alpha):
         return self.table.evaluate(alpha, sections=self.index)
+
+    def increments(self, alpha):
+        return self.table.increments(alpha, sections=self.index)
 
     def subset(self, mask):
         return _NumpyPolar(self.table, self.index[mask])
@@ -148,6 +153,8 @@ class BEMTModel:
         self.rho = options.rho if options.rho is not None else env.rho
         self.shear = (options.shear_exponent if options.shear_exponent is not None
                       else env.shear_exponent) if options.shear else 0.0
+        self.hub_height = (options.hub_height if options.hub_height is not None
+                           else rotor.hub_height)
         self.tilt = rotor.tilt if options.tilt else 0.0
         self.yaw = np.radians(options.yaw_deg)
         axisym = self.shear == 0.0 and self.tilt == 0.0 and self.yaw == 0.0
@@ -174,11 +181,12 @@ class BEMTModel:
         self.full_span = full
         self.arc = arc
         self.z_az_full = z_az
-        w = trapezoid_weights(arc)
+        w = integration_weights(arc, options.closure.integration)
         ii = slice(1, -1)
         self._geo = dict(x_az=x_az[ii], y_az=y_az[ii], z_az=z_az[ii], cone=cone[ii])
-        self.rotor_radius = float(z_az[-1])
-        self.area = np.pi * self.rotor_radius**2
+        # one swept area for every coefficient and table: the rotor's (precone and prebend)
+        self.rotor_radius = rotor.rotor_radius
+        self.area = rotor.swept_area
         idx = np.flatnonzero(self.interior)
         n_int = idx.size
         self.n_interior = n_int
@@ -214,7 +222,7 @@ class BEMTModel:
         for psi in self.azimuths:
             x, y = wind_components(V, omega, psi, x_az=g["x_az"], y_az=g["y_az"], z_az=g["z_az"],
                                    cone=g["cone"], tilt=self.tilt, yaw=self.yaw,
-                                   hub_height=self.rotor.hub_height, shear=self.shear)
+                                   hub_height=self.hub_height, shear=self.shear)
             vx.append(x)
             vy.append(y)
         if isinstance(vx[0], (ca.MX, ca.SX)):
@@ -244,12 +252,7 @@ class BEMTModel:
         st = self.stations
         st_sym = _SymStations(st, chord_pts, twist_pts)
         vx, vy = self._vxvy(V, omega)
-        polar_fn = self.polars.subset(self.point_station).casadi_function
-
-        def polar(alpha):
-            cl, cd = polar_fn(alpha)
-            return cl, cd
-
+        polar = self.polars.subset(self.point_station).casadi_polar()
         state = station_state(phi, st=st_sym, polar=polar, closure=self.options.closure,
                               pitch=pitch, vx=vx, vy=vy)
         return dict(phi=phi, p=p, state=state, vx=vx, vy=vy, chord_pts=chord_pts,

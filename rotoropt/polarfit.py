@@ -21,6 +21,7 @@ as the data are (full-range tables have equal values at ±180°).
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 from functools import cached_property
 
@@ -35,8 +36,11 @@ from .polar import Polar
 CD_FLOOR = 1e-4
 #: Nodes closer than this (deg) are merged when the sections' grids are united.
 MIN_NODE_SPACING_DEG = 0.05
-#: Where to look for the stall angle (deg): the attached-flow range of any aerofoil.
-STALL_SEARCH_DEG = (-5.0, 35.0)
+#: Where to look for the stall angle (deg): the attached-flow range of any aerofoil. The
+#: stall angle is the angle of the largest C_L of the fitted curve in this window (a flat
+#: plate's second lift peak near 45° lies outside); ``[polars] stall_angle_deg`` overrides it
+#: per airfoil and ``[polars] stall_search_deg`` moves the window.
+STALL_SEARCH_DEG = (0.0, 30.0)
 DEGREE = 3
 
 
@@ -155,9 +159,20 @@ class SplineTable:
     alpha_stall: np.ndarray = field(default=None)
     smoothing: float = 0.0
     drag_factor: float = 1.0
+    stall_search_deg: tuple[float, float] = STALL_SEARCH_DEG
+    #: Operating-point stall delay: the law (``rotoropt.stall_delay``) whose factor
+    #: f(c/r, λ_r) multiplies the increments ΔC_L(α), ΔC_D(α) (cubic splines on
+    #: ``delta_knots``, one row per section); ``None`` for 2-D (or preprocessed) polars.
+    stall_delay: object = None
+    delta_knots: np.ndarray | None = None
+    dcl_coef: np.ndarray | None = None
+    dcd_coef: np.ndarray | None = None
 
     def __post_init__(self) -> None:
-        for name in ("knots", "cl_coef", "logcd_coef", "cm_coef", "alpha_nodes_deg"):
+        for name in ("knots", "cl_coef", "logcd_coef", "cm_coef", "alpha_nodes_deg",
+                     "delta_knots", "dcl_coef", "dcd_coef"):
+            if getattr(self, name) is None:
+                continue
             arr = np.array(getattr(self, name), dtype=float)
             arr.setflags(write=False)
             object.__setattr__(self, name, arr)
@@ -248,6 +263,31 @@ class SplineTable:
         cl, lcd = self._eval(self.cl_coef, alpha, sec, self.logcd_coef)
         return cl, self.drag_factor * np.exp(lcd)
 
+    def increments(self, alpha, sections=None) -> tuple[np.ndarray, np.ndarray]:
+        """Stall-delay increments (ΔC_L, ΔC_D) per unit factor at α (rad), numpy."""
+        sec = self._sections(alpha, sections)
+        if self.stall_delay is None:
+            z = np.zeros(np.shape(alpha))
+            return z, z
+        alpha = np.asarray(alpha, dtype=float)
+        x = wrap_angle(alpha).reshape(-1)
+        sec = np.broadcast_to(np.asarray(sec), alpha.shape).reshape(-1)
+        i, N = _basis(self.delta_knots, x)
+        cols = i[:, None] - DEGREE + np.arange(DEGREE + 1)[None, :]
+        rows = sec[:, None]
+        return tuple(np.sum(N * c[rows, cols], axis=1).reshape(alpha.shape)
+                     for c in (self.dcl_coef, self.dcd_coef))
+
+    def with_stall_delay(self, law, tables, grid_deg) -> SplineTable:
+        """This table with operating-point stall delay: ``tables`` holds (ΔC_L, ΔC_D) on
+        ``grid_deg`` per section (per unit factor of ``law``)."""
+        x = np.radians(np.asarray(grid_deg, dtype=float))
+        dl = [make_interp_spline(x, np.asarray(a, float), k=DEGREE) for a, _ in tables]
+        dd = [make_interp_spline(x, np.asarray(b, float), k=DEGREE) for _, b in tables]
+        return dataclasses.replace(self, stall_delay=law, delta_knots=dl[0].t,
+                                   dcl_coef=np.vstack([sp.c for sp in dl]),
+                                   dcd_coef=np.vstack([sp.c for sp in dd]))
+
     @cached_property
     def lifting(self) -> np.ndarray:
         """True for sections whose C_L reaches 0.2 in the attached range (not cylinders)."""
@@ -257,18 +297,26 @@ class SplineTable:
                          for j in range(self.n_sections)])
 
     def _find_stall(self) -> np.ndarray:
-        """The first local maximum of C_L in the search window (else the window's maximum).
+        """The angle of maximum C_L in the search window ``stall_search_deg`` (attached range).
 
-        A polar whose lift rises again in deep stall (flat-plate lift peaks near 45°)
-        must not move the stall angle to the window's edge.
+        Not the first local maximum: S809's C_L has a local peak at 7.2° and its
+        maximum 1.009 at 14.3°. The window ends below the flat-plate lift peak
+        near 45°, so deep-stall lift does not move the stall angle.
         """
-        lo, hi = np.radians(STALL_SEARCH_DEG)
-        a = np.linspace(lo, hi, 401)
+        lo, hi = np.radians(self.stall_search_deg)
+        a = np.linspace(lo, hi, int(round(20 * (self.stall_search_deg[1]
+                                                - self.stall_search_deg[0]))) + 1)
         out = np.empty(self.n_sections)
         for j in range(self.n_sections):
             cl = self._eval(self.cl_coef, a, np.full(a.shape, j))
-            peaks = np.flatnonzero((cl[1:-1] >= cl[:-2]) & (cl[1:-1] > cl[2:]) & (a[1:-1] > 0))
-            out[j] = a[peaks[0] + 1] if peaks.size else a[int(np.argmax(cl))]
+            k = int(np.argmax(cl))
+            if 0 < k < a.size - 1:
+                # refine on the parabola through the three samples around the maximum
+                y0, y1, y2 = cl[k - 1], cl[k], cl[k + 1]
+                den = y0 - 2 * y1 + y2
+                out[j] = a[k] + (0.5 * (y0 - y2) / den if den < 0 else 0.0) * (a[1] - a[0])
+            else:
+                out[j] = a[k]
             if cl.max() <= 0.2:
                 # a section without lift (a cylinder) does not stall: π/2 keeps Xu's
                 # pre-stall branch and any stall-margin test out of its way
@@ -300,6 +348,24 @@ class SplineTable:
         """(C_L, C_D) for a CasADi column of α, one per section."""
         return self.casadi_function(alpha)
 
+    @cached_property
+    def increments_function(self) -> ca.Function:
+        """``increments(alpha[n]) -> (dcl[n], dcd[n])``, the stall-delay increments."""
+        n = self.n_sections
+        a = ca.MX.sym("alpha", n)
+        kn = [list(self.delta_knots)]
+        dl, dd = [], []
+        for j in range(n):
+            aw = wrap_angle(a[j])
+            dl.append(ca.bspline(aw, ca.DM(self.dcl_coef[j]), kn, [DEGREE], 1, {}))
+            dd.append(ca.bspline(aw, ca.DM(self.dcd_coef[j]), kn, [DEGREE], 1, {}))
+        return ca.Function("stall_delay_increments", [a], [ca.vertcat(*dl), ca.vertcat(*dd)],
+                           ["alpha"], ["dcl", "dcd"])
+
+    def casadi_polar(self) -> CasadiPolar:
+        """The station polar for :func:`rotoropt.bemt.station_state` on CasADi symbols."""
+        return CasadiPolar(self)
+
     def subset(self, index) -> SplineTable:
         """The sections at ``index`` (a list of ints), same knots."""
         idx = np.asarray(index, dtype=int)
@@ -308,4 +374,26 @@ class SplineTable:
             cm_coef=self.cm_coef[idx], alpha_nodes_deg=self.alpha_nodes_deg,
             labels=tuple(self.labels[i] for i in idx), alpha_stall=self.alpha_stall[idx],
             smoothing=self.smoothing, drag_factor=self.drag_factor,
+            stall_search_deg=self.stall_search_deg, stall_delay=self.stall_delay,
+            delta_knots=self.delta_knots,
+            dcl_coef=None if self.dcl_coef is None else self.dcl_coef[idx],
+            dcd_coef=None if self.dcd_coef is None else self.dcd_coef[idx],
         )
+
+
+class CasadiPolar:
+    """α → (C_L, C_D) of every section on CasADi symbols, with the stall-delay increments.
+
+    The object :func:`rotoropt.bemt.station_state` calls: ``stall_delay`` is the
+    table's operating-point law (or ``None``) and :meth:`increments` its ΔC_L, ΔC_D.
+    """
+
+    def __init__(self, table: SplineTable) -> None:
+        self.table = table
+        self.stall_delay = table.stall_delay
+
+    def __call__(self, alpha):
+        return self.table.casadi_function(alpha)
+
+    def increments(self, alpha):
+        return self.table.increments_function(alpha)

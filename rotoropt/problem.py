@@ -17,13 +17,15 @@ Format
     n_stations = 53                 # optional, windIO turbines only: resample the blade
 
     [model]                         # analysis options, all optional
+    preset = "ccblade"              # ccblade (CCBlade/WISDEM/AeroDyn) | seed (the seed's reading)
     loss = "prandtl"                # prandtl | xu | none (tip loss)
     hub_loss = true
     momentum = "wilson-walker"      # wilson-walker | classical
     heavy_loading = true            # false: pure momentum (no a_c correction)
     a_c = 0.4                       # onset of the heavy-loading correction
-    drag_in_induction = false
-    precone_closure = "seed"        # seed | ccblade
+    drag_in_induction = true        # default: the preset's (ccblade true, seed false)
+    precone_closure = "ccblade"     # ccblade | seed; default: the preset's
+    integration = "trapezoid"       # trapezoid (CCBlade) | simpson
     wake_rotation = true
     cascade = false
     tilt = true                     # shaft tilt of the turbine file
@@ -33,6 +35,9 @@ Format
     yaw_deg = 0.0
     shear_exponent = 0.14           # overrides the turbine's
     rho = 1.225                     # overrides the turbine's
+    hub_height = 150.0              # m, overrides the turbine's (shear profile)
+    # 3-D stall delay: [polars] stall_delay = "none" | "snel" | "du-selig" | "du-selig-eggers",
+    # stall_delay_form = "operating-point" (default) | "preprocessed"
 
     [polars]                        # optional: keys of a turbine file's [polars], applied on
     frictionless = false            # top of the turbine's own [polars] table
@@ -249,7 +254,8 @@ DEFAULT_TSR_RANGE = (2.0, 14.5, 0.5)
 DEFAULT_PITCH_RANGE = (-5.0, 30.0, 1.0)
 _MODEL_KEYS = ("loss", "hub_loss", "momentum", "heavy_loading", "a_c", "drag_in_induction",
                "precone_closure", "wake_rotation", "cascade", "tilt", "shear", "precurve",
-               "n_sectors", "yaw_deg", "shear_exponent", "rho")
+               "n_sectors", "yaw_deg", "shear_exponent", "rho", "preset", "integration",
+               "hub_height")
 _POINT_KEYS = ("wind", "tsr", "rpm", "tsr_bounds", "pitch_deg", "pitch_bounds", "weight", "name")
 _DESIGN_KEYS = ("chord_points", "twist_points", "chord_bounds", "twist_bounds_deg",
                 "freeze_root_chord", "freeze_root_twist")
@@ -262,6 +268,8 @@ _OUTPUT_KEYS = ("figures",)
 LOSSES = ("prandtl", "xu", "none")
 MOMENTUM = ("wilson-walker", "classical")
 PRECONE_CLOSURES = ("seed", "ccblade")
+PRESETS = ("ccblade", "seed")
+INTEGRATIONS = ("trapezoid", "simpson")
 
 #: Constraints that act on an operating point (may name one with ``point``).
 POINT_KINDS = ("thrust", "ct", "root_flap_moment", "power_min", "power_max", "tip_speed",
@@ -294,8 +302,8 @@ class ModelSpec:
     momentum: str = "wilson-walker"
     heavy_loading: bool = True
     a_c: float = 0.4
-    drag_in_induction: bool = False
-    precone_closure: str = "seed"
+    drag_in_induction: bool | None = None  # None: the preset's
+    precone_closure: str | None = None  # None: the preset's
     wake_rotation: bool = True
     cascade: bool = False
     tilt: bool = True
@@ -305,6 +313,9 @@ class ModelSpec:
     yaw_deg: float = 0.0
     shear_exponent: float | None = None
     rho: float | None = None
+    preset: str = "ccblade"
+    integration: str | None = None  # None: the preset's
+    hub_height: float | None = None
 
     def closure(self) -> Closure:
         a_c = self.a_c if self.heavy_loading else None
@@ -315,21 +326,34 @@ class ModelSpec:
             loss = Xu(tip=True, hub=self.hub_loss)
         else:
             loss = Prandtl(tip=False, hub=True) if self.hub_loss else NoLoss()
-        return Closure(momentum=momentum, loss=loss, drag_in_induction=self.drag_in_induction,
-                       precone_closure=self.precone_closure, wake_rotation=self.wake_rotation,
-                       cascade=self.cascade)
+        from .bemt import model_preset
+
+        base = model_preset(self.preset).closure
+
+        def pick(v, d):
+            return d if v is None else v
+
+        return replace(
+            base, momentum=momentum, loss=loss,
+            drag_in_induction=pick(self.drag_in_induction, base.drag_in_induction),
+            precone_closure=pick(self.precone_closure, base.precone_closure),
+            integration=pick(self.integration, base.integration),
+            wake_rotation=self.wake_rotation, cascade=self.cascade)
 
     def analysis_options(self, polars: PolarOptions | None = None) -> AnalysisOptions:
         return AnalysisOptions(closure=self.closure(), yaw_deg=self.yaw_deg,
                                n_sectors=self.n_sectors, tilt=self.tilt, shear=self.shear,
                                precurve=self.precurve, shear_exponent=self.shear_exponent,
-                               rho=self.rho, polars=polars)
+                               rho=self.rho, polars=polars, hub_height=self.hub_height)
 
     def describe(self) -> str:
         loss = {"prandtl": "Prandtl", "xu": "Xu", "none": "no"}[self.loss] + " tip loss"
         heavy = f"heavy loading a_c = {self.a_c:g}" if self.heavy_loading else "no heavy loading"
-        return (f"{self.momentum} momentum, {loss}, {'hub loss' if self.hub_loss else 'no hub loss'}"
-                f", {heavy}, drag in induction {'on' if self.drag_in_induction else 'off'}, "
+        cl = self.closure()
+        return (f"preset '{self.preset}', precone closure '{cl.precone_closure}', "
+                f"{cl.integration} rule, "
+                f"{self.momentum} momentum, {loss}, {'hub loss' if self.hub_loss else 'no hub loss'}"
+                f", {heavy}, drag in induction {'on' if cl.drag_in_induction else 'off'}, "
                 f"tilt {'on' if self.tilt else 'off'}, shear {'on' if self.shear else 'off'}, "
                 f"precurve {'on' if self.precurve else 'off'}")
 
@@ -1079,6 +1103,12 @@ def _read_design(rd: _Reader, doc: Mapping) -> DesignVariables:
     )
 
 
+def _hub_height(rd: _Reader, t: Mapping) -> float | None:
+    h = rd.number(t, "hub_height", "model")
+    rd.positive(h, "model.hub_height", "hub height must be > 0 m")
+    return h
+
+
 def _read_model(rd: _Reader, doc: Mapping) -> ModelSpec:
     t = rd.table(doc, "model")
     rd.check_keys(t, _MODEL_KEYS, "model")
@@ -1105,9 +1135,11 @@ def _read_model(rd: _Reader, doc: Mapping) -> ModelSpec:
         hub_loss=rd.boolean(t, "hub_loss", "model", d.hub_loss),
         momentum=rd.string(t, "momentum", "model", d.momentum, MOMENTUM),
         heavy_loading=heavy, a_c=a_c,
-        drag_in_induction=rd.boolean(t, "drag_in_induction", "model", d.drag_in_induction),
-        precone_closure=rd.string(t, "precone_closure", "model", d.precone_closure,
-                                  PRECONE_CLOSURES),
+        drag_in_induction=rd.boolean(t, "drag_in_induction", "model", None),
+        precone_closure=rd.string(t, "precone_closure", "model", None, PRECONE_CLOSURES),
+        preset=rd.string(t, "preset", "model", d.preset, PRESETS),
+        integration=rd.string(t, "integration", "model", None, INTEGRATIONS),
+        hub_height=_hub_height(rd, t),
         wake_rotation=rd.boolean(t, "wake_rotation", "model", d.wake_rotation),
         cascade=rd.boolean(t, "cascade", "model", d.cascade),
         tilt=rd.boolean(t, "tilt", "model", d.tilt),

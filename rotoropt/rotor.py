@@ -257,11 +257,18 @@ class Rotor:
 
     @property
     def rotor_radius(self) -> float:
-        """Tip radius in the rotor plane, R cos δ (the radius of the swept disc)."""
-        return float(self.tip_radius * np.cos(self.precone))
+        """Tip radius in the rotor plane, R cos δ + precurve_tip sin δ (CCBlade's ``rotorR``).
+
+        The radius of the swept disc with precone and prebend (a downwind prebend
+        on an upwind-coned blade moves the tip outward); every C_P, C_T, C_Q and
+        tip-speed ratio of rotoropt refers to this radius.
+        """
+        pc_tip = float(np.interp(self.tip_radius, self.blade.span, self.blade.precurve))
+        return float(self.tip_radius * np.cos(self.precone) + pc_tip * np.sin(self.precone))
 
     @property
     def swept_area(self) -> float:
+        """π rotor_radius² (m²), the reference area of C_P, C_T and C_Q."""
         return float(np.pi * self.rotor_radius**2)
 
     def replace(self, **changes) -> Rotor:

@@ -7,8 +7,12 @@ The preparation chain, per station:
    station's design Reynolds number (``reynolds_number`` if given, else
    ρ W c / μ at the design tip-speed ratio and wind speed of the options);
 2. optional finite-aspect-ratio pre-stall correction (A.60–A.62);
-3. optional 3-D rotational augmentation (Snel, Du–Selig), which depends on the
-   station (c/r, r/R);
+3. optional 3-D rotational augmentation (Snel, Du–Selig, Du–Selig–Eggers). By
+   default it follows the operating point: the increments ΔC_L(α), ΔC_D(α) are
+   fitted per station on the same grid (step 6) and the factor f(c/r, λ_r) is
+   evaluated inside the BEMT residual (:mod:`rotoropt.stall_delay`);
+   ``stall_delay_form = "preprocessed"`` corrects the tables once at
+   ``design_tsr`` instead (AirfoilPrep's and CCBlade's ``correction3D``);
 4. extrapolation to −180…180° (Viterna–Corrigan or flat plate) unless the
    table already covers the full range;
 5. resampling on a grid shared by all stations and blending by the blade's
@@ -27,11 +31,12 @@ import numpy as np
 
 from .errors import InputError
 from .polar import Airfoil, Polar
-from .polarfit import SplineTable, resample, union_grid
+from .polarfit import STALL_SEARCH_DEG, SplineTable, resample, union_grid
 from .rotor import Rotor
 
 EXTRAPOLATIONS = ("viterna", "flat-plate", "none")
 REYNOLDS_MODES = ("nearest", "interpolate")
+STALL_DELAY_FORMS = ("operating-point", "preprocessed")
 
 
 @dataclass(frozen=True)
@@ -50,6 +55,15 @@ class PolarOptions:
         Apply A.60–A.62 (default False: 2-D data with a tip-loss factor, not both).
     stall_delay
         ``None`` or a stall-delay object (``rotoropt.stall_delay``) applied per station.
+    stall_delay_form
+        ``"operating-point"`` (default: the factor is evaluated at the local speed
+        ratio and chord of the point being solved) or ``"preprocessed"`` (tables
+        corrected once at ``design_tsr``, as AirfoilPrep's ``correction3D``).
+    stall_search_deg
+        Window (deg) in which the stall angle is the angle of maximum C_L.
+    stall_angle_deg
+        Per-airfoil override of the stall angle, ``((name, deg), ...)``; a station
+        takes the value of its dominant airfoil.
     reynolds
         ``"nearest"`` or ``"interpolate"`` (in ln Re) between tables.
     reynolds_number
@@ -68,6 +82,9 @@ class PolarOptions:
     cd_max: float | None = None
     aspect_ratio_correction: bool = False
     stall_delay: Any = None
+    stall_delay_form: str = "operating-point"
+    stall_search_deg: tuple[float, float] = STALL_SEARCH_DEG
+    stall_angle_deg: tuple[tuple[str, float], ...] = ()
     reynolds: str = "nearest"
     reynolds_number: float | None = None
     design_tsr: float = 8.0
@@ -86,6 +103,19 @@ class PolarOptions:
         if self.blend not in ("thickness", "nearest"):
             raise InputError("blend must be 'thickness' or 'nearest'", field="polars.blend",
                              value=self.blend)
+        if self.stall_delay_form not in STALL_DELAY_FORMS:
+            raise InputError(f"stall_delay_form must be one of {', '.join(STALL_DELAY_FORMS)}",
+                             field="polars.stall_delay_form", value=self.stall_delay_form)
+        lo, hi = (float(x) for x in self.stall_search_deg)
+        if not (np.isfinite(lo) and np.isfinite(hi) and -30.0 <= lo < hi <= 90.0):
+            raise InputError("stall_search_deg must be [low, high] deg with -30 <= low < "
+                             "high <= 90", field="polars.stall_search_deg",
+                             value=self.stall_search_deg)
+        object.__setattr__(self, "stall_search_deg", (lo, hi))
+        for name, deg in self.stall_angle_deg:
+            if not (np.isfinite(deg) and -30.0 < deg < 90.0):
+                raise InputError("a stall angle must lie in (-30, 90) deg",
+                                 field=f"polars.stall_angle_deg.{name}", value=deg)
         if self.smoothing < 0:
             raise InputError("smoothing must be >= 0", field="polars.smoothing",
                              value=self.smoothing)
@@ -153,6 +183,12 @@ def station_polars(rotor: Rotor, options: PolarOptions | None = None) -> SplineT
     per_station: list[list[tuple[Polar, float]]] = []
     labels = []
     cache: dict[tuple, Polar] = {}
+    delay = options.stall_delay
+    if delay is not None and not hasattr(delay, "operating_factors"):
+        delay = None  # NoStallDelay
+    pre = delay is not None and options.stall_delay_form == "preprocessed"
+    live = delay is not None and not pre
+    increments: list[list[tuple[Any, float]]] = []
     for i, st in enumerate(b.airfoils):
         if options.blend == "nearest":
             st = ((max(st, key=lambda x: x[1])[0], 1.0),)
@@ -161,30 +197,38 @@ def station_polars(rotor: Rotor, options: PolarOptions | None = None) -> SplineT
             w = np.hypot(options.design_wind, omega * b.span[i])
             re = env.rho * w * b.chord[i] / env.mu
         parts = []
+        deltas = []
         for name, weight in st:
             if weight == 0.0:
                 continue
             af = rotor.airfoils[name]
             table = select_table(af, re, options.reynolds)
             key = (name, id(table), table.re)
-            if options.stall_delay is None and key in cache:
-                parts.append((cache[key], weight))
+            if not pre and key in cache:
+                parts.append((cache[key][0], weight))
+                deltas.append((cache[key][1], weight))
                 continue
             p = table
             if options.aspect_ratio_correction:
                 from . import poststall
 
                 p = poststall.aspect_ratio_correction(p, ar)
-            if options.stall_delay is not None:
-                p = options.stall_delay.apply(
+            given = p
+            if pre:
+                p = delay.apply(
                     p, r_over_R=b.span[i] / rotor.tip_radius, chord_over_r=b.chord[i] / b.span[i],
                     tsr=options.design_tsr,
                 )
             p = _extrapolate(p, options, ar)
-            if options.stall_delay is None:
-                cache[key] = p
+            # operating-point form: increments per unit factor on the full-range 2-D
+            # table, the attached lift line from the table as given
+            inc = delay.increment_table(p, line_from=given) if live else None
+            if not pre:
+                cache[key] = (p, inc)
             parts.append((p, weight))
+            deltas.append((inc, weight))
         per_station.append(parts)
+        increments.append(deltas)
         labels.append(" + ".join(f"{w:.2f} {n}" if w < 1 else n for n, w in st if w > 0))
     grid = union_grid([p.alpha_deg for parts in per_station for p, _ in parts])
     tables = []
@@ -203,18 +247,62 @@ def station_polars(rotor: Rotor, options: PolarOptions | None = None) -> SplineT
             cm += w * pm
         tables.append((cl, cd, cm))
     table = SplineTable.fit(tables, grid, labels, smoothing=options.smoothing)
+    if tuple(options.stall_search_deg) != tuple(table.stall_search_deg):
+        table = dataclasses.replace(table, stall_search_deg=tuple(options.stall_search_deg),
+                                    alpha_stall=None)
+    if options.stall_angle_deg:
+        table = _override_stall(table, rotor, dict(options.stall_angle_deg))
+    if live:
+        dtables = []
+        for deltas in increments:
+            dl = np.zeros_like(grid)
+            dd = np.zeros_like(grid)
+            for inc, w in deltas:
+                if inc is None:
+                    continue
+                a_deg, il, idd = inc
+                dl += w * np.interp(grid, a_deg, il, left=0.0, right=0.0)
+                dd += w * np.interp(grid, a_deg, idd, left=0.0, right=0.0)
+            dtables.append((dl, dd))
+        table = table.with_stall_delay(delay, dtables, grid)
     if options.frictionless:
         table = dataclasses.replace(table, drag_factor=0.0)
     return table
+
+
+def _override_stall(table: SplineTable, rotor: Rotor, angles: dict) -> SplineTable:
+    unknown = sorted(set(angles) - set(rotor.airfoils))
+    if unknown:
+        raise InputError(f"no airfoil '{unknown[0]}' on this rotor (known: "
+                         f"{', '.join(sorted(rotor.airfoils))})", source=rotor.source,
+                         field=f"polars.stall_angle_deg.{unknown[0]}")
+    out = np.array(table.alpha_stall, float)
+    for i, name in enumerate(rotor.blade.dominant_airfoil()):
+        if name in angles:
+            out[i] = np.radians(angles[name])
+    return dataclasses.replace(table, alpha_stall=out)
 
 
 _OPTION_TYPES = {
     "extrapolation": str, "aspect_ratio": float, "cd_max": float,
     "aspect_ratio_correction": bool, "stall_delay": str, "reynolds": str,
     "reynolds_number": float, "design_tsr": float, "design_wind": float, "smoothing": float,
-    "blend": str, "frictionless": bool,
+    "blend": str, "frictionless": bool, "stall_delay_form": str, "stall_search_deg": list,
+    "stall_angle_deg": dict,
 }
-STALL_DELAYS = ("none", "snel", "du-selig")
+STALL_DELAYS = ("none", "snel", "du-selig", "du-selig-eggers")
+
+
+def stall_delay_model(name: str):
+    """The stall-delay object called ``name`` (one of :data:`STALL_DELAYS`; ``none`` → None)."""
+    from . import stall_delay as sd
+
+    models = {"none": None, "snel": sd.Snel(), "du-selig": sd.DuSelig(),
+              "du-selig-eggers": sd.DuSeligEggers()}
+    if name not in models:
+        raise InputError(f"must be one of {', '.join(STALL_DELAYS)}", field="stall_delay",
+                         value=name)
+    return models[name]
 
 
 def polar_options_from_table(table: dict, *, source: str | None = None,
@@ -222,11 +310,10 @@ def polar_options_from_table(table: dict, *, source: str | None = None,
     """A ``[polars]`` table of a turbine or problem file → :class:`PolarOptions`.
 
     Keys are the field names of :class:`PolarOptions`; ``stall_delay`` is one of
-    ``none``, ``snel``, ``du-selig``. Unknown keys and wrong types are rejected with
-    the file and key named.
+    ``none``, ``snel``, ``du-selig``, ``du-selig-eggers``; ``stall_search_deg`` is
+    ``[low, high]``; ``stall_angle_deg`` a table ``{airfoil = deg}``. Unknown keys
+    and wrong types are rejected with the file and key named.
     """
-    from . import stall_delay as sd
-
     kw = {}
     for key, value in table.items():
         where = f"{prefix}.{key}"
@@ -245,7 +332,22 @@ def polar_options_from_table(table: dict, *, source: str | None = None,
     if delay not in STALL_DELAYS:
         raise InputError(f"must be one of {', '.join(STALL_DELAYS)}", source=source,
                          field=f"{prefix}.stall_delay", value=delay)
-    kw["stall_delay"] = {"none": None, "snel": sd.Snel(), "du-selig": sd.DuSelig()}[delay]
+    kw["stall_delay"] = stall_delay_model(delay)
+    if "stall_search_deg" in kw:
+        win = kw["stall_search_deg"]
+        if len(win) != 2 or any(isinstance(v, bool) or not isinstance(v, (int, float))
+                                for v in win):
+            raise InputError("must be [low, high] in deg", source=source,
+                             field=f"{prefix}.stall_search_deg", value=win)
+        kw["stall_search_deg"] = (float(win[0]), float(win[1]))
+    if "stall_angle_deg" in kw:
+        pairs = []
+        for name, deg in kw["stall_angle_deg"].items():
+            if isinstance(deg, bool) or not isinstance(deg, (int, float)):
+                raise InputError("must be a number (deg)", source=source,
+                                 field=f"{prefix}.stall_angle_deg.{name}", value=deg)
+            pairs.append((str(name), float(deg)))
+        kw["stall_angle_deg"] = tuple(pairs)
     try:
         return PolarOptions(**kw)
     except InputError as exc:

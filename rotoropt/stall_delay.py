@@ -10,7 +10,25 @@ tsr=...)``), plus function forms:
 * :class:`DuSelig` — Du & Selig (1998) lift and drag factors f_L, f_D that depend
   on c/r, r/R and the tip-speed ratio, as in AirfoilPrep / CCBlade's
   ``correction3D``.
+* :class:`DuSeligEggers` — Du–Selig's lift with Eggers et al. (2003)'s drag,
+  ΔC_D = ΔC_L (sin α − 0.12 cos α)/(cos α + 0.12 sin α) (CCBlade.jl's
+  ``DuSeligEggers``).
 * :class:`NoStallDelay` — the explicit "no correction" choice.
+
+Two ways to use them:
+
+* **At the operating point** (the default of :mod:`rotoropt.sections`): each
+  model splits into a factor f(c/r, λ_r, r/R) and increments ΔC_L(α), ΔC_D(α)
+  per unit factor, C_L = C_L,2D(α) + f_L ΔC_L(α), C_D = C_D,2D(α) + f_D ΔC_D(α).
+  The increments are fitted once per station (:meth:`increment_table`); the
+  factor (:meth:`factors`) is evaluated inside the BEMT residual with the local
+  speed ratio λ_r = V_y/V_x of the point being solved and the station's chord,
+  on floats and CasADi symbols alike — so analysis, schedules (Ω changes λ_r)
+  and design (the chord changes c/r) all see it, with exact derivatives.
+  Du & Selig's Λ = ΩR/√(V² + (ΩR)²) is then the local one: with λ = λ_r R/r,
+  the exponent d R/(Λ r) = d √(1 + λ²)/λ_r.
+* **Preprocessed** (:meth:`apply`, AirfoilPrep's and CCBlade's ``correction3D``):
+  the table is corrected once at a fixed tip-speed ratio.
 
 Common rules (documented once here; each class repeats its own formulas):
 
@@ -256,6 +274,26 @@ class _FadedStallDelay:
     def _corrected(self, polar: Polar, station: RotatingStation, m: float, a0: float) -> Polar:
         raise NotImplementedError
 
+    def increment_table(self, polar: Polar, *, line_from: Polar | None = None):
+        """Increments per unit factor on the rows of ``polar``: (α deg, ΔC_L, ΔC_D).
+
+        ``polar`` is typically the full-range (extrapolated) 2-D table; the attached
+        lift line comes from ``line_from`` (the table as given; default ``polar``).
+        ``None`` for a section without an attached lift line (a cylinder).
+        """
+        line = _lift_line_or_none(line_from or polar, self.fit_deg, self.lift_slope)
+        if line is None:
+            return None
+        m, a0 = line
+        _check_fade(self.alpha_full_deg, self.alpha_zero_deg, a0, polar.source)
+        a = polar.alpha_rad
+        w = self._weight(a, a0) * (a <= np.radians(self.alpha_zero_deg))
+        dcl, dcd = self._increments(polar, a, w, m, a0, line_from or polar)
+        return polar.alpha_deg.copy(), dcl, dcd
+
+    def _increments(self, polar, a, w, m, a0, base):
+        raise NotImplementedError
+
     def _weight(self, a: np.ndarray, a0: float) -> np.ndarray:
         return stall_delay_weight(a, a0, alpha_full_deg=self.alpha_full_deg,
                                   alpha_zero_deg=self.alpha_zero_deg)
@@ -300,6 +338,14 @@ class Snel(_FadedStallDelay):
         return polar.with_table(polar.alpha_deg, polar.cl + dcl, polar.cd.copy(),
                                 None if polar.cm is None else polar.cm.copy(), note=note)
 
+    def _increments(self, polar, a, w, m, a0, base):
+        return w * (m * (a - a0) - polar.cl), np.zeros_like(a)
+
+    def operating_factors(self, *, chord_over_r, lambda_r, r_over_R):
+        """(f_L, f_D) = (coefficient (c/r)², 0): Snel et al. (1994) has no λ_r in it."""
+        f = self.coefficient * chord_over_r**2
+        return f, 0.0 * f
+
 
 def du_selig_factors(
     chord_over_r: float,
@@ -331,6 +377,29 @@ def du_selig_factors(
     f_l = (scale * (a - cr**e_l) / (b + cr**e_l) - 1.0) / lift_slope
     f_d = (scale * (a - cr**e_d) / (b + cr**e_d) - 1.0) / lift_slope
     return float(f_l), float(f_d)
+
+
+def du_selig_bracket(chord_over_r, lambda_r, r_over_R, *, a=1.0, b=1.0, d=1.0, clip=True):
+    """m f_L and m f_D of :func:`du_selig_factors` at the local speed ratio λ_r (symbolic).
+
+    Works on floats, arrays and CasADi symbols. (c/r)^e is written exp(min(e ln(c/r), 50))
+    so that a root section with c/r > 1 at λ_r → 0 stays finite, and λ_r is floored at
+    1e-6 (a parked rotor).
+    """
+    from .symbolic import ops
+
+    mm = ops(chord_over_r, lambda_r)
+    lam_r = mm.fmax(lambda_r, 1e-6)
+    lam = lam_r / r_over_R
+    e_l = d * mm.sqrt(1.0 + lam**2) / lam_r
+    log_cr = mm.log(chord_over_r)
+    scale = 1.6 * chord_over_r / 0.1267
+    out = []
+    for e in (e_l, 0.5 * e_l):
+        q = mm.exp(mm.fmin(e * log_cr, 50.0))
+        g = scale * (a - q) / (b + q) - 1.0
+        out.append(mm.fmax(g, 0.0) if clip else g)
+    return out[0], out[1]
 
 
 @dataclass(frozen=True)
@@ -392,6 +461,68 @@ class DuSelig(_FadedStallDelay):
         return polar.with_table(polar.alpha_deg, polar.cl + dcl, polar.cd + dcd,
                                 None if polar.cm is None else polar.cm.copy(), note=note)
 
+    def _increments(self, polar, a, w, m, a0, base):
+        # per unit of the factor g = m f (the bracket of du_selig_factors minus one)
+        dcl = w * (m * (a - a0) - polar.cl) / m
+        cd0 = float(np.interp(0.0, base.alpha_rad, base.cd))
+        d = polar.cd - cd0
+        dcd = w * (np.maximum(d, 0.0) if self.clip_negative else d) / m
+        return dcl, dcd
+
+    def operating_factors(self, *, chord_over_r, lambda_r, r_over_R):
+        """(g_L, g_D) = m (f_L, f_D) at the local speed ratio λ_r = Ω r / V (symbolic).
+
+        Λ = λ/√(1 + λ²) with λ = λ_r R/r, so the exponents are d √(1 + λ²)/λ_r
+        (lift) and half of it (drag); clipped at 0 with ``clip_negative``.
+        """
+        return du_selig_bracket(chord_over_r, lambda_r, r_over_R, a=self.a, b=self.b,
+                                d=self.d, clip=self.clip_negative)
+
+
+def eggers_drag_ratio(alpha):
+    """ΔC_D/ΔC_L = (sin α − 0.12 cos α)/(cos α + 0.12 sin α) (Eggers et al. 2003)."""
+    return (np.sin(alpha) - 0.12 * np.cos(alpha)) / (np.cos(alpha) + 0.12 * np.sin(alpha))
+
+
+@dataclass(frozen=True)
+class DuSeligEggers(DuSelig):
+    """Du–Selig's lift with Eggers et al. (2003)'s drag (CCBlade.jl's ``DuSeligEggers``).
+
+    ::
+
+        ΔC_L = w(α) f_L (C_L,pot − C_L,2D)        (as :class:`DuSelig`)
+        ΔC_D = ΔC_L (sin α − 0.12 cos α) / (cos α + 0.12 sin α)
+
+    Eggers' drag follows from the lift increment turning with the section's
+    force direction; it is negative below α = atan 0.12 = 6.84°. CCBlade.jl
+    evaluates it at φ instead of α and fades f_L linearly from 30° to
+    atan(1/0.12) − 5°; here the fade is the module's (30° → 50°, smoothstep),
+    which keeps the ratio's pole at 96.8° out of reach.
+    """
+
+    _model = "Du-Selig-Eggers"
+
+    def _corrected(self, polar: Polar, station: RotatingStation, m: float, a0: float) -> Polar:
+        f_l, _ = self.factors(polar, station)
+        a = polar.alpha_rad
+        w = self._weight(a, a0) * (a <= np.radians(self.alpha_zero_deg))
+        dcl = w * f_l * (m * (a - a0) - polar.cl)
+        dcd = dcl * eggers_drag_ratio(a)
+        note = (f"Du-Selig-Eggers stall delay c/r={station.chord_over_r:.4g}, "
+                f"r/R={station.r_over_R:.4g}, Lambda={station.Lambda:.4g}")
+        return polar.with_table(polar.alpha_deg, polar.cl + dcl, polar.cd + dcd,
+                                None if polar.cm is None else polar.cm.copy(), note=note)
+
+    def _increments(self, polar, a, w, m, a0, base):
+        dcl = w * (m * (a - a0) - polar.cl) / m
+        return dcl, dcl * eggers_drag_ratio(a)
+
+    def operating_factors(self, *, chord_over_r, lambda_r, r_over_R):
+        """Du-Selig's lift factor for both increments (the drag follows the lift increment)."""
+        g_l, _ = du_selig_bracket(chord_over_r, lambda_r, r_over_R, a=self.a, b=self.b,
+                                  d=self.d, clip=self.clip_negative)
+        return g_l, g_l
+
 
 def snel_correction(
     polar: Polar,
@@ -422,10 +553,13 @@ __all__ = [
     "LINEAR_FIT_DEG",
     "MIN_LIFT_SLOPE",
     "DuSelig",
+    "DuSeligEggers",
     "NoStallDelay",
     "RotatingStation",
     "Snel",
+    "du_selig_bracket",
     "du_selig_correction",
+    "eggers_drag_ratio",
     "du_selig_factors",
     "potential_lift_line",
     "snel_correction",

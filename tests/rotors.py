@@ -161,3 +161,40 @@ def read_aerodyn_rows(path) -> np.ndarray:
         except ValueError:
             continue
     return np.array(rows)
+
+
+PHASE6_HUB_RADIUS = 0.432
+PHASE6_TIP_RADIUS = 5.029
+PHASE6_RPM = 71.9
+PHASE6_PITCH_DEG = 4.815  # the "3 deg tip pitch" configuration (twist -1.815 deg at the tip)
+PHASE6_RHO = 1.246
+
+
+@lru_cache(maxsize=1)
+def _phase6_cached() -> Rotor:
+    from rotoropt.formats.aerodyn import read_aerodyn_polar
+    from rotoropt.rotor import Environment
+
+    blade_csv = shared_path("phase6", "blade.csv")
+    with open(blade_csv, newline="") as f:
+        rows = list(csv.DictReader(f))
+    s809 = read_aerodyn_polar(blade_csv.parent / "S809.dat", name="S809")
+    a = np.arange(-180.0, 180.1, 10.0)
+    cyl = Airfoil("cylinder", (Polar(a, 0.0 * a, 0.5 + 0.0 * a, source="cylinder"),),
+                  relative_thickness=1.0, source="cylinder")
+    # the cylinder and transition sections carry no lift (as in the public FAST model's root)
+    names = tuple((("S809" if r["section"] == "S809" else "cylinder", 1.0),) for r in rows)
+    blade = Blade(span=[float(r["r_m"]) for r in rows], chord=[float(r["chord_m"]) for r in rows],
+                  twist_deg=[float(r["twist_deg"]) for r in rows], airfoils=names,
+                  source="phase6/blade.csv")
+    return Rotor(n_blades=2, hub_radius=PHASE6_HUB_RADIUS, tip_radius=PHASE6_TIP_RADIUS,
+                 blade=blade, airfoils={"S809": s809, "cylinder": cyl}, hub_height=12.2,
+                 environment=Environment(rho=PHASE6_RHO), name="NREL Phase VI",
+                 source="phase6/blade.csv")
+
+
+def phase6_rotor() -> Rotor:
+    """NREL Phase VI (``../shared/data/phase6``): 2 blades, R 5.029 m, hub 0.432 m, S809 from
+    r/R 0.25, ρ 1.246; run it at 71.9 rpm and pitch 4.815° (tip at 3°). Skips when absent."""
+    shared_path("phase6", "blade.csv")
+    return _phase6_cached()

@@ -7,12 +7,15 @@ kinematics (A.11, A.16) and the tip-loss factors (A.41–A.43).
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 from rotors import station_namespace, synthetic_rotor
 
 from rotoropt import reference
 from rotoropt.bemt import (
+    SEED,
     Classical,
     Closure,
     NoLoss,
@@ -200,7 +203,8 @@ def test_swirl_closure_reduces_to_a76_in_light_loading(cone_deg, sigma_scale, mo
     λ_r = Ω s cos δ / V (A.13, A.16), which turns that into A.76 / A.74.
     """
     st, polar, _ = _light_loading_station(sigma_scale, cone_deg, loss)
-    closure = Closure(momentum=model, loss=loss)
+    # the seed's reading (its precone closure, drag-free induction): A.76 is its equation
+    closure = dataclasses.replace(SEED.closure, momentum=model, loss=loss)
     delta = np.radians(cone_deg)
     V, omega = 8.0, 7.0 * 8.0  # λ = 7 at s = R = 1 (rotor-plane λ_r below)
     vx = np.full(st.s.size, V * np.cos(delta))

@@ -203,12 +203,16 @@ def test_analyze_plot_writes_a_png(files, capsys, tmp_path):
     assert str(path) in err
 
 
-def test_ccblade_compatible_changes_the_closure_and_the_result(files, capsys):
+def test_model_preset_changes_the_closure_and_the_result(files, capsys):
+    """CCBlade's conventions are the default; ``--model seed`` is the seed's reading."""
     args = ["analyze", files["turbine"], "--wind", 8, "--rpm", 30, "--pitch", 0, "--json"]
-    _, out_seed, _ = run(capsys, *args)
-    code, out_cc, err = run(capsys, *args, "--ccblade-compatible")
+    _, out_seed, _ = run(capsys, *args, "--model", "seed")
+    code, out_cc, err = run(capsys, *args)
     assert code == 0, err
+    _, out_alias, _ = run(capsys, *args, "--model", "seed", "--ccblade-compatible")
+    assert json.loads(out_alias)["CP"] == pytest.approx(json.loads(out_cc)["CP"], rel=1e-12)
     seed, cc = json.loads(out_seed), json.loads(out_cc)
+    assert cc["model"]["preset"] == "ccblade" and seed["model"]["preset"] == "seed"
     assert cc["model"]["drag_in_induction"] is True
     assert cc["model"]["precone_closure"] == "ccblade"
     assert seed["model"]["drag_in_induction"] is False

@@ -83,8 +83,14 @@ def test_iea15_tip_radius_is_the_aerodyn_blade_length_and_its_cosine_the_file_di
     # 120.97 m is R_hub + blade length along z (what the OpenFAST model uses);
     # the assembly's 241.35 m diameter is 2 R cos(cone), the schema's definition.
     assert iea15.tip_radius == pytest.approx(3.97 + 117.0, abs=1e-12)
-    assert iea15.rotor_radius == pytest.approx(241.35064632 / 2, abs=1e-6)
+    assert iea15.tip_radius * np.cos(iea15.precone) == pytest.approx(241.35064632 / 2,
+                                                                      abs=1e-6)
     assert iea15.info["rotor_diameter"] == 241.35064632
+    # the swept disc of every coefficient adds the prebend's share (CCBlade's rotorR):
+    # R cos(cone) + precurve_tip sin(cone), the 4 m upwind prebend takes 0.28 m off
+    assert iea15.rotor_radius == pytest.approx(
+        241.35064632 / 2 + iea15.blade.precurve[-1] * np.sin(iea15.precone), abs=1e-6)
+    assert iea15.blade.precurve[-1] == pytest.approx(-4.0)
 
 
 def test_iea22_file_diameter_omits_the_cone_cosine():

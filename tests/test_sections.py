@@ -53,7 +53,10 @@ def test_short_tables_need_an_extrapolation():
 def test_stall_delay_raises_inboard_lift_in_stall_and_leaves_attached_flow():
     rotor = _rotor([(("thin", 1.0),)] * 5)
     plain = station_polars(rotor)
-    delayed = station_polars(rotor, PolarOptions(stall_delay=DuSelig()))
+    # the tables corrected once (correction3D's form); the operating-point form is tested
+    # in test_stall_delay_operating_point.py
+    delayed = station_polars(rotor, PolarOptions(stall_delay=DuSelig(),
+                                                 stall_delay_form="preprocessed"))
     stalled = np.radians(np.full(5, 20.0))
     attached = np.radians(np.full(5, 2.0))
     gain = delayed.cl(stalled) - plain.cl(stalled)
