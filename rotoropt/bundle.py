@@ -28,19 +28,59 @@ from __future__ import annotations
 import os
 import re
 import sys
+import textwrap
 from collections.abc import Sequence
+from dataclasses import dataclass, replace
 from pathlib import Path
+
+import yaml
 
 from .errors import RotoroptError
 from .formats.aerodyn import write_aerodyn_v15
 from .formats.turbine import WINDIO_EXAMPLES, windio_example_path
 from .formats.turbine_toml import write_turbine_toml
 from .formats.windio import read_windio
+from .rotor import Environment, Rotor
 
 __all__ = ["BUNDLED_TURBINES", "main", "repository_root", "write_bundled_turbine"]
 
 #: The turbines ``python -m rotoropt.bundle`` regenerates.
 BUNDLED_TURBINES = WINDIO_EXAMPLES
+
+
+@dataclass(frozen=True)
+class RepositoryData:
+    """What a turbine's own repository states and the windio package's example lacks.
+
+    ``environment`` fills the turbine's ``[environment]`` when the windIO example
+    has no ``environment`` block (a block in the example wins); ``control`` adds
+    ``max_tip_speed`` (m/s) and ``generator_efficiency`` to the written ``[info]``,
+    where ``from_turbine = true`` problem files read them. ``source`` is written
+    into the file beside the values.
+    """
+
+    source: str
+    environment: tuple[tuple[str, float], ...] = ()
+    control: tuple[tuple[str, float], ...] = ()
+
+
+#: Per bundled turbine. IEA-15-240-RWT: its repository's windIO file
+#: (IEAWindTask37/IEA-15-240-RWT, WT_Ontology/IEA-15-240-RWT.yaml) has
+#: ``environment: air_density 1.225, air_dyn_viscosity 1.81206e-5, shear_exp 0.12`` and
+#: ``control: supervisory: maxTS 95``; the generator efficiency 96.55 % is the turbine's
+#: definition report's (Gaertner et al. 2020, NREL/TP-5000-75698, Table 1), with which the
+#: published steady table's electrical power was computed. The gearbox efficiency is read
+#: from the windio example itself (``components.drivetrain.gearbox.efficiency``).
+REPOSITORY_DATA = {
+    "IEA-15-240-RWT": RepositoryData(
+        source="the IEA-15-240-RWT repository's windIO file (IEAWindTask37/IEA-15-240-RWT, "
+               "WT_Ontology/IEA-15-240-RWT.yaml: environment.air_density, air_dyn_viscosity, "
+               "shear_exp; control.supervisory.maxTS) and NREL/TP-5000-75698 Table 1 "
+               "(generator efficiency)",
+        environment=(("rho", 1.225), ("mu", 1.81206e-5), ("shear_exponent", 0.12)),
+        control=(("max_tip_speed", 95.0), ("generator_efficiency", 0.9655)),
+    ),
+}
 
 _SAFE = re.compile(r"[^A-Za-z0-9._-]+")
 # Rotor.info entries worth carrying into the TOML [info] table (plain metadata).
@@ -48,6 +88,27 @@ _INFO_KEYS = ("windio_version", "rotor_orientation", "rated_power", "cut_in_wind
               "cut_out_wind_speed", "rotor_diameter", "turbine_class", "turbulence_class",
               "drivetrain", "hub_diameter", "cone_angle_deg_windio", "uptilt_deg_windio",
               "reference_axis_arc_length", "airfoil_blend", "polar_configuration")
+
+
+def apply_repository_data(rotor: Rotor, name: str) -> Rotor:
+    """``rotor`` with :data:`REPOSITORY_DATA` of turbine ``name`` filled in.
+
+    The environment replaces the default one (a windIO file without an
+    ``environment`` block); the control values go into ``info`` beside their
+    source. Turbines without repository data are returned unchanged.
+    """
+    extra = REPOSITORY_DATA.get(name)
+    if extra is None:
+        return rotor
+    info = dict(rotor.info)
+    if extra.environment and rotor.environment == Environment():
+        rotor = replace(rotor, environment=Environment(**dict(extra.environment)))
+        info["environment_source"] = extra.source
+    for key, value in extra.control:
+        info[key] = value
+    if extra.control:
+        info["control_source"] = extra.source
+    return replace(rotor, info=info)
 
 
 def repository_root() -> Path:
@@ -83,7 +144,9 @@ def write_bundled_turbine(
     yaml_path = windio_example_path(name)
     canonical = yaml_path.stem
     where = f"the windIO package's examples/turbine/{yaml_path.name}"
-    rotor = read_windio(yaml_path)
+    rotor = apply_repository_data(read_windio(yaml_path), canonical)
+    with open(yaml_path, encoding="utf-8") as f:
+        doc = yaml.safe_load(f)
     af_dir = Path(out_dir_airfoils) / canonical
     af_dir.mkdir(parents=True, exist_ok=True)
     tdir = Path(out_dir_turbines)
@@ -115,6 +178,18 @@ def write_bundled_turbine(
     info["generated_by"] = "python -m rotoropt.bundle"
     if isinstance(rotor.info.get("control"), dict):
         info["control"] = rotor.info["control"]
+    gearbox = (((doc.get("components") or {}).get("drivetrain") or {}).get("gearbox") or {})
+    if isinstance(gearbox.get("efficiency"), (int, float)):
+        info["gearbox_efficiency"] = float(gearbox["efficiency"])
+    env_note = ""
+    for key in ("max_tip_speed", "generator_efficiency", "control_source",
+                "environment_source"):
+        if key in rotor.info:
+            info[key] = rotor.info[key]
+    if "environment_source" in rotor.info:
+        env_note = "\n" + "\n".join(textwrap.wrap(
+            "[environment] is not in the windIO example; it is taken from "
+            + rotor.info["environment_source"] + ".", 88))
     header = (f"{canonical}: rotoropt turbine file generated by `python -m rotoropt.bundle`\n"
               f"from {where} (windIO {rotor.info.get('windio_version')}).\n"
               "Do not edit by hand: rerun the command instead.\n"
@@ -122,7 +197,8 @@ def write_bundled_turbine(
               "precone_deg / tilt_deg in CCBlade's sign (= windIO cone_angle / uptilt for an\n"
               "upwind rotor); precurve = reference-axis x (positive downwind).\n"
               "Per-station airfoils: a name, or {name = weight, ...} blended by relative\n"
-              "thickness between the two neighbouring windIO airfoil positions.")
+              "thickness between the two neighbouring windIO airfoil positions."
+              + env_note)
     toml_path = write_turbine_toml(rotor, tdir / f"{canonical}.toml", airfoil_files=files,
                                    info=info, header=header)
     written.append(toml_path)

@@ -482,9 +482,16 @@ class ControlInput:
                           ("pitch_max_deg", "max_pitch_limit")):
             if name in control:
                 out[key] = float(control[name])
-        for key, name in (("cut_in", "cut_in_wind_speed"), ("cut_out", "cut_out_wind_speed")):
+        for key, name in (("cut_in", "cut_in_wind_speed"), ("cut_out", "cut_out_wind_speed"),
+                          ("max_tip_speed", "max_tip_speed")):
             if info.get(name) is not None:
                 out[key] = float(info[name])
+        # drivetrain efficiency = gearbox x generator, as the turbine file states them
+        # (the bundled IEA-15: gearbox 1.0 from windIO, generator 0.9655 from its report)
+        effs = [float(info[k]) for k in ("gearbox_efficiency", "generator_efficiency")
+                if isinstance(info.get(k), (int, float))]
+        if "generator_efficiency" in info and effs:
+            out["efficiency"] = float(np.prod(effs))
         missing = [k for k in ("rated_power", "rpm_min", "rpm_max") if k not in out
                    and k not in self.given()]
         if missing:

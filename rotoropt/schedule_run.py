@@ -82,7 +82,8 @@ __all__ = ["SCHEDULE_COLUMNS", "SCHEDULE_FILES", "ScheduleOutcome", "run_schedul
 
 #: Columns of ``schedule.csv`` (units in the names).
 SCHEDULE_COLUMNS = ("wind_m_s", "region", "status", "rotor_speed_rpm", "pitch_deg", "tsr",
-                    "tip_speed_m_s", "power_W", "electrical_power_W", "thrust_N", "torque_Nm",
+                    "tip_speed_m_s", "power_W", "aerodynamic_power_W", "electrical_power_W",
+                    "thrust_N", "torque_Nm",
                     "CP", "CT", "CQ", "root_flap_moment_Nm", "active_constraints",
                     "thrust_price_W_per_N", "tip_speed_price_W_per_m_s", "aep_weight_h",
                     "verified", "iterations")
@@ -342,7 +343,8 @@ def _schedule_record(points, winds, weights, dist, problem, spec, thrust_cap) ->
 def _point_dict(p: SchedulePoint, w: float, eff: float) -> dict:
     d = p.row()
     d.update({"solver_status": p.solver_status, "verified": p.verified,
-              "active_constraints": list(p.active), "electrical_power_W": p.power * eff,
+              "active_constraints": list(p.active), "aerodynamic_power_W": p.power,
+              "electrical_power_W": p.power * eff,
               "thrust_price_W_per_N": p.thrust_price,
               "tip_speed_price_W_per_m_s": p.tip_speed_price, "aep_weight_h": float(w)})
     return d
@@ -352,7 +354,8 @@ def _csv_rows(points, weights, eff: float):
     rows = []
     for p, w in zip(points, weights):
         r = p.row()
-        r.update({"electrical_power_W": p.power * eff, "thrust_price_W_per_N": p.thrust_price,
+        r.update({"aerodynamic_power_W": p.power, "electrical_power_W": p.power * eff,
+                  "thrust_price_W_per_N": p.thrust_price,
                   "tip_speed_price_W_per_m_s": p.tip_speed_price, "aep_weight_h": float(w),
                   "verified": "yes" if p.verified else "no"})
         rows.append([r[c] for c in SCHEDULE_COLUMNS])

@@ -255,10 +255,11 @@ def test_each_point_designs_go_to_their_own_folders(tmp_path):
 
 
 def test_bundled_glauert_problem_reaches_glauerts_optimum(tmp_path):
-    """λ = 7.5 of problems/glauert_ideal.toml: C_P within 1e-5 of the exact optimum.
+    """λ = 7.5 of problems/glauert_ideal.toml: C_P within 1e-7 below the exact optimum.
 
-    The model's C_P is the trapezoid sum over the 201 design stations; with these
-    stations it lies 5.3e-6 above the exact integral (airfoils/ideal/generate.py).
+    The problem integrates by the composite Simpson rule over the 201 design stations;
+    CCBlade's trapezoid rule lies 5.3e-6 above the exact integral on the same stations
+    (airfoils/ideal/generate.py).
     """
     p = load_problem(REPO / "problems" / "glauert_ideal.toml")
     p = dataclasses.replace(p, points=(p.points[3],), point_names=(p.point_names[3],),
@@ -266,7 +267,7 @@ def test_bundled_glauert_problem_reaches_glauerts_optimum(tmp_path):
     o = run_problem(p, tmp_path / "glauert")
     assert o.status == "optimal", o.describe()
     cp = o.summary["points"][0]["CP"]
-    assert abs(cp - glauert_cp(7.5)) < 1e-5
+    assert 0.0 <= glauert_cp(7.5) - cp < 1e-7
     assert cp == pytest.approx(0.5808, abs=1e-4)
     res = o.designs[0].analyses[0].stations
     inner = res["region"] == "windmill"

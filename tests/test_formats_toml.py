@@ -6,6 +6,7 @@ Every error test checks that the message names the TOML file and the key.
 from __future__ import annotations
 
 import csv
+import dataclasses
 import filecmp
 from pathlib import Path
 
@@ -13,11 +14,12 @@ import numpy as np
 import pytest
 from conftest import REPO, shared_path
 
-from rotoropt.bundle import write_bundled_turbine
+from rotoropt.bundle import REPOSITORY_DATA, write_bundled_turbine
 from rotoropt.errors import InputError
 from rotoropt.formats.turbine import list_bundled_turbines, load_turbine, resolve_turbine
 from rotoropt.formats.turbine_toml import read_turbine_toml
 from rotoropt.formats.windio import read_windio
+from rotoropt.rotor import Environment
 
 NREL_AIRFOILS = ["Cylinder1", "Cylinder2", "DU40_A17", "DU35_A17", "DU30_A17", "DU25_A17",
                  "DU21_A17", "NACA64_A17"]  # BlAFID order of the OpenFAST 5-MW model
@@ -313,7 +315,16 @@ def test_bundled_toml_equals_the_windio_file(name):
     toml = REPO / "problems" / "turbines" / f"{name}.toml"
     assert toml.is_file(), "run `python -m rotoropt.bundle`"
     from_toml = load_turbine(f"problems/turbines/{name}.toml" if Path.cwd() == REPO else toml)
-    _assert_same_rotor(read_windio(resolve_turbine(name)), from_toml)
+    windio = read_windio(resolve_turbine(name))
+    extra = REPOSITORY_DATA.get(name)
+    if extra is not None and extra.environment:
+        # the windio example has no environment block: the converter writes the turbine
+        # repository's (shear 0.12, rho, mu) and says so in the file
+        env = Environment(**dict(extra.environment))
+        assert windio.environment != env and from_toml.environment == env
+        assert "shear_exp" in from_toml.info["environment_source"]
+        windio = dataclasses.replace(windio, environment=env)
+    _assert_same_rotor(windio, from_toml)
     assert from_toml.info["converted_from"].endswith(f"{name}.yaml")
 
 

@@ -14,17 +14,18 @@ writes
   momentum balance.
 * ``problems/turbines/glauert_ideal.toml`` — a three-bladed, 50 m rotor with no
   precone, tilt, precurve or shear: 200 stations clustered towards the tip
-  (s = R_hub + (R − R_hub) sin(πt/2)), one more 1e-7 R inside the tip (the
-  trapezoid rule with the zero-load tip node then loses < 1e-8 of C_P), and the
-  two end stations at the hub (0.1 m) and tip radius that AeroDyn blade files have.
+  (s = R_hub + (R − R_hub) sin(πt/2)), one more 1e-8 R inside the tip (the
+  zero-load tip node then loses < 1e-8 of C_P), and the two end stations at the
+  hub (0.05 m) and tip radius that AeroDyn blade files have.
   The twist, frozen in the Glauert problem, is Glauert's inflow angle at λ = 7.5
   minus 8°, so that the angle of attack stays in the attached range at every λ in
   1…10; the chord is Glauert's optimum at λ = 7.5 for that twist (the starting
   blade).
 
-With these stations the trapezoid sum of Glauert's integrand (the C_P the model
-can reach) differs from the exact C_P,max(λ) by about +5e-6 (λ = 1..7.5, see
-``problems/glauert_ideal.toml``); the hub (0 < r < 0.1 m) is left out (< 1e-7).
+With these stations the composite Simpson sum of Glauert's integrand (the C_P the
+model can reach with ``integration = "simpson"``) lies 1e-8..5e-8 below the exact
+C_P,max(λ) at λ = 1..10 (the hub 0 < r < 0.05 m, left out, and the zero-load end
+nodes); the trapezoid sum (CCBlade's rule) lies about 5e-6 above it.
 Clustering the stations at the hub as well (a cosine mapping) halves that error
 but puts stations at λ_r ~ 0.002, where IPOPT did not converge (the residual
 scales like 1/λ_r and the objective hardly depends on those chords).
@@ -41,7 +42,10 @@ HERE = Path(__file__).resolve().parent
 TURBINE = HERE.parents[1] / "problems" / "turbines" / "glauert_ideal.toml"
 POLAR = HERE / "thin_2pi.csv"
 
-B, R_HUB, R_TIP = 3, 0.1, 50.0
+B, R_HUB, R_TIP = 3, 0.05, 50.0
+#: The last station lies this fraction of R inside the tip (the zero-load tip node then
+#: takes < 1e-8 of C_P).
+TIP_GAP = 1e-8
 N_STATIONS = 200
 TWIST_TSR, TWIST_ALPHA_DEG = 7.5, 8.0
 CHORD_TSR = 7.5
@@ -75,7 +79,7 @@ def polar_table() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 def stations() -> np.ndarray:
     t = np.arange(1, N_STATIONS + 1) / (N_STATIONS + 1)
     inner = R_HUB + (R_TIP - R_HUB) * np.sin(0.5 * np.pi * t)
-    return np.concatenate([[R_HUB], inner, [R_TIP * (1 - 1e-7)], [R_TIP]])
+    return np.concatenate([[R_HUB], inner, [R_TIP * (1 - TIP_GAP)], [R_TIP]])
 
 
 def blade() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -116,7 +120,7 @@ def main() -> None:
     lines = [
         "# Ideal rotor for the Glauert check (problems/glauert_ideal.toml), written by",
         "# airfoils/ideal/generate.py: do not edit by hand, rerun the script.",
-        f"# {N_STATIONS} stations clustered towards the tip, one 1e-7 R inside the tip, and",
+        f"# {N_STATIONS} stations clustered towards the tip, one {TIP_GAP:g} R inside the tip, and",
         "# end stations at the hub and tip radius. Twist = Glauert's inflow angle at TSR 7.5",
         "# minus 8 deg (held in the design); chord = Glauert's optimum at TSR 7.5 for that twist.",
         "format_version = 1",

@@ -172,8 +172,14 @@ def load_turbine(
     path = resolve_turbine(spec)
     suffix = path.suffix.lower()
     if suffix in _YAML_SUFFIXES:
-        return read_windio(path, n_stations=n_stations,
-                           airfoil_blend=airfoil_blend or "thickness")
+        rotor = read_windio(path, n_stations=n_stations,
+                            airfoil_blend=airfoil_blend or "thickness")
+        if not (isinstance(spec, os.PathLike) or _looks_like_path(str(spec))):
+            # a bundled name: the same environment and control data as the bundled TOML
+            from ..bundle import apply_repository_data
+
+            rotor = apply_repository_data(rotor, path.stem)
+        return rotor
     if suffix in _TOML_SUFFIXES:
         if n_stations is not None:
             raise InputError("n_stations resamples windIO blades only; a TOML turbine file "
