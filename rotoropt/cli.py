@@ -121,6 +121,16 @@ def shear_exponent(text: str) -> float:
     return v
 
 
+def _stall_window(text: str) -> tuple[float, float]:
+    try:
+        lo, hi = (float(x) for x in text.split(":"))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected LO:HI in deg, got {text!r}") from None
+    if not (math.isfinite(lo) and math.isfinite(hi) and -30.0 <= lo < hi <= 90.0):
+        raise argparse.ArgumentTypeError(f"need -30 <= LO < HI <= 90 deg, got {text!r}")
+    return lo, hi
+
+
 def nonnegative_number(text: str) -> float:
     v = _number(text, "value")
     if v < 0.0:
@@ -415,16 +425,19 @@ def cmd_polar(args) -> int:
             lines.append(f"    extended to -180..180 deg by flat-plate theory; "
                          f"{ext.alpha_deg.size} rows")
         fit = SplineTable.from_polar(ext, smoothing=args.smoothing, label=f"table {k}")
+        lo, hi = args.stall_window or STALL_SEARCH_DEG
+        if (lo, hi) != tuple(fit.stall_search_deg):
+            fit = dataclasses.replace(fit, stall_search_deg=(lo, hi), alpha_stall=None)
         a_s = float(np.degrees(fit.alpha_stall[0]))
         cl_max = float(fit.cl(np.radians([a_s]), np.array([0]))[0])
-        lo, hi = STALL_SEARCH_DEG
         win = (a >= -30.0) & (a <= 30.0)
         if win.any():
             i = int(np.flatnonzero(win)[np.argmin(p.cd[win])])
         else:
             i = int(np.argmin(p.cd))
         lines.append(f"    stall angle {a_s:.2f} deg, C_L,max = {cl_max:.4f} "
-                     f"(fitted spline, searched {lo:g}..{hi:g} deg)")
+                     f"(the largest C_L of the fitted spline in {lo:g}..{hi:g} deg; "
+                     f"--stall-window, or [polars] stall_angle_deg per airfoil)")
         lines.append(f"    C_D,min = {p.cd[i]:.5f} at {a[i]:g} deg (table"
                      f"{', -30..30 deg' if win.any() else ''})")
         fit_txt = f"smoothing spline, lambda = {args.smoothing:g}" if args.smoothing > 0 else \
@@ -727,6 +740,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="aspect ratio for Viterna's C_D,max = 1.11 + 0.018 AR (default: 2-D, 2.01)")
     p.add_argument("--smoothing", type=nonnegative_number, default=0.0, metavar="LAM",
                    help="smoothing-spline lambda (default 0: interpolate the table)")
+    p.add_argument("--stall-window", type=_stall_window, metavar="LO:HI",
+                   help="angles (deg) in which the stall angle is the angle of maximum C_L "
+                        "(default 0:30)")
     p.add_argument("--plot", metavar="FILE", help="write a figure (PNG) of data, table and fit")
     p.set_defaults(func=cmd_polar)
 
