@@ -481,7 +481,9 @@ def cmd_show(args) -> int:
         ("hub height", f"{rotor.hub_height:g} m"),
         ("air", f"rho {env.rho:g} kg/m^3, mu {env.mu:.4g} kg/(m s), "
                 f"shear exponent {env.shear_exponent:g}"),
-        ("swept area", f"{rotor.swept_area:.5g} m^2"),
+        ("swept area", f"{rotor.swept_area:.6g} m^2 = pi R_p^2, R_p = R cos(precone) + "
+                       f"precurve_tip sin(precone) = {rotor.rotor_radius:.4f} m (CCBlade's "
+                       f"rotorR; the area of every C_P, C_T and C_Q)"),
         ("stations", f"{b.n_stations}"),
     ]
     w = max(len(k) for k, _ in rows)

@@ -82,3 +82,44 @@ def test_bundled_schedule_reaches_the_published_rated_point(tmp_path):
     assert np.all(tip <= 95.0 * (1 + 1e-4))
     est = o.summary["rated_wind_speed_estimate_m_s"]
     assert est == pytest.approx(PUBLISHED_RATED_WIND, abs=0.05)
+
+
+def test_one_swept_area_for_show_coefficients_and_tables(iea15, capsys):
+    from rotoropt.cli import main
+
+    area = iea15.swept_area
+    assert area == pytest.approx(np.pi * (120.97 * np.cos(np.radians(4.0))
+                                          - 4.0 * np.sin(np.radians(4.0))) ** 2)
+    for opts in (AnalysisOptions(), AnalysisOptions(precurve=False, tilt=False, shear=False)):
+        assert BEMTModel(iea15, opts).area == area
+    assert main(["show", "IEA-15-240-RWT"]) == 0
+    assert f"{area:.6g} m^2" in capsys.readouterr().out
+    assert main(["analyze", "IEA-15-240-RWT", "--wind", "8", "--rpm", "6", "--pitch", "0",
+                 "--json", "--no-shear"]) == 0
+    import json
+
+    rec = json.loads(capsys.readouterr().out)
+    assert rec["model"]["swept_area_m2"] == pytest.approx(area)
+    q = 0.5 * 1.225 * 8.0**3 * area
+    assert rec["CP"] == pytest.approx(rec["power_W"] / q, rel=1e-12)
+
+
+def test_stall_delay_from_the_command_line(iea15, capsys):
+    import json
+
+    from rotoropt.cli import main
+
+    args = ["analyze", "IEA-15-240-RWT", "--wind", "20", "--rpm", "5", "--pitch", "0",
+            "--json", "--no-tilt", "--no-shear"]
+    out = {}
+    for name in ("none", "du-selig", "du-selig-eggers", "snel"):
+        assert main(args + ["--stall-delay", name]) == 0
+        out[name] = json.loads(capsys.readouterr().out)
+        assert out[name]["model"]["stall_delay"] == name
+    assert out["du-selig"]["CP"] > out["none"]["CP"] + 1e-3  # stalled inboard sections gain
+    assert out["du-selig-eggers"]["CP"] < out["du-selig"]["CP"]  # Eggers' drag
+    assert main(args + ["--stall-delay", "du-selig", "--stall-delay-form", "preprocessed"]) == 0
+    pre = json.loads(capsys.readouterr().out)
+    assert pre["model"]["stall_delay_form"] == "preprocessed"
+    assert pre["CP"] != pytest.approx(out["du-selig"]["CP"], rel=1e-6)
+    assert main(args + ["--shear", "1.5"]) == 2
