@@ -306,8 +306,11 @@ def test_schedule_run_is_optimal_and_complete(schedule_run_):
     assert c["rpm_max"] == pytest.approx(7.56, abs=1e-3) and c["pitch_min_deg"] == 0.0
     assert c["source_of_values"]["rated_power"] == "turbine file"
     assert c["source_of_values"]["branch"] == "default"
-    # AEP of the power curve with the class I distribution, in Wh and GWh
-    P = np.array([p["power_W"] for p in s["points"]])
+    # AEP of the (electrical) power curve with the class I distribution, in Wh and GWh; the
+    # bundled turbine file states the generator efficiency (96.55 %), so electrical < aero
+    assert c["efficiency"] == pytest.approx(0.9655)
+    assert c["source_of_values"]["efficiency"] == "turbine file"
+    P = np.array([p["electrical_power_W"] for p in s["points"]])
     assert s["aep_Wh"] == pytest.approx(annual_energy(WINDS, P, iec_class("I")), rel=1e-12)
     assert s["aep_GWh"] == pytest.approx(s["aep_Wh"] / 1e9, rel=1e-12)
     assert s["distribution"]["mean_m_s"] == 10.0
