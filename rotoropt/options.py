@@ -25,7 +25,7 @@ from __future__ import annotations
 from dataclasses import dataclass, fields, replace
 from typing import Any
 
-from .bemt import Closure
+from .bemt import Closure, model_preset
 from .errors import InputError
 from .operating import AnalysisOptions
 from .sections import PolarOptions
@@ -43,12 +43,16 @@ for _f in fields(AnalysisOptions):
         _KEYS[_f.name] = "analysis"
 
 
-def options(*, closure: Closure | None = None, polars: PolarOptions | None = None,
-            base: AnalysisOptions | None = None, **keys: Any) -> AnalysisOptions:
+def options(*, preset: str | None = None, closure: Closure | None = None,
+            polars: PolarOptions | None = None, base: AnalysisOptions | None = None,
+            **keys: Any) -> AnalysisOptions:
     """An :class:`~rotoropt.operating.AnalysisOptions` from flat keywords.
 
     Parameters
     ----------
+    preset
+        A named model preset (:data:`rotoropt.bemt.MODEL_PRESETS`: ``"ccblade"``, the
+        default, or ``"seed"``): the closure the other closure keys then modify.
     closure, polars
         Starting objects for the closure and polar groups (default: their defaults;
         for ``polars``: ``None``, i.e. the turbine file's table, unless a polar key is set).
@@ -75,6 +79,13 @@ def options(*, closure: Closure | None = None, polars: PolarOptions | None = Non
             raise InputError(f"unknown analysis option '{k}' (known: {', '.join(sorted(_KEYS))})",
                              field=k, value=v)
         groups[g][k] = v
+    if preset is not None and closure is not None:
+        raise InputError("give a preset or a closure, not both", field="preset", value=preset)
+    if preset is not None:
+        try:
+            closure = model_preset(preset).closure
+        except ValueError as exc:
+            raise InputError(str(exc), field="preset", value=preset) from exc
     cl = closure if closure is not None else base.closure
     if groups["closure"]:
         try:
@@ -96,9 +107,9 @@ class Options(AnalysisOptions):
     ``dataclasses.replace`` works on it); the keywords are those of :func:`options`.
     """
 
-    def __init__(self, *, closure: Closure | None = None, polars: PolarOptions | None = None,
-                 **keys: Any) -> None:
-        built = options(closure=closure, polars=polars, **keys)
+    def __init__(self, *, preset: str | None = None, closure: Closure | None = None,
+                 polars: PolarOptions | None = None, **keys: Any) -> None:
+        built = options(preset=preset, closure=closure, polars=polars, **keys)
         for f in fields(AnalysisOptions):
             object.__setattr__(self, f.name, getattr(built, f.name))
 

@@ -132,3 +132,16 @@ def test_reprs_are_short():
     assert "stations" in repr(rotor) and "B=3" in repr(rotor)
     fitted = ro.BEMTModel(rotor).polars
     assert len(repr(fitted)) < 200 and "sections" in repr(fitted)
+
+
+def test_options_preset_selects_the_named_closure():
+    from rotoropt.bemt import CCBLADE, SEED
+
+    assert ro.Options(preset="seed").closure == SEED.closure
+    assert ro.Options(preset="ccblade").closure == CCBLADE.closure
+    assert ro.Options().closure == CCBLADE.closure
+    seed_no_drag = ro.Options(preset="seed", drag_in_induction=True).closure
+    assert seed_no_drag.precone_closure == SEED.closure.precone_closure
+    assert seed_no_drag.drag_in_induction
+    with pytest.raises(ro.InputError, match="preset"):
+        ro.Options(preset="aerodyn15")
