@@ -34,8 +34,17 @@ leaves a complete-looking result:
   stall_margin_deg (α_stall − α of the fitted polar), Np_N_m, Tp_N_m, region
   (``blade_point<k>.csv`` for the other points of a multi-point design), from a
   fresh analysis of the optimised rotor;
-* ``blade_aerodyn15.dat`` — the optimised blade as an AeroDyn v15 blade file;
+* the optimised rotor as OpenFAST files
+  (:func:`~rotoropt.formats.openfast_writer.write_openfast_set`):
+  ``blade_aerodyn15.dat`` (AeroDyn v15 blade), ``design_AeroDyn15.dat``
+  (AeroDyn v15 primary file), ``Airfoils/design_AeroDyn15_Polar_NN.dat`` (one
+  polar per distinct station polar, blends and 3-D corrections included) and
+  ``design_ElastoDyn_rotor.dat`` (the ElastoDyn rotor lines); reading
+  ``design_AeroDyn15.dat`` back gives the fresh analysis's C_P;
 * ``blade_windio.yaml`` — windIO v2 ``outer_shape`` chord and twist (deg);
+* ``turbine_windio.yaml`` — when the turbine was read from a windIO file: that
+  whole file with the blade's chord and twist replaced
+  (:func:`~rotoropt.formats.windio_writer.write_windio_turbine`);
 * ``planform.png``, ``induction.png``, ``alpha_stall.png``, ``loads.png``.
 
 Designs, blade files and figures are written only for an ``optimal`` or
@@ -59,8 +68,9 @@ import numpy as np
 from . import reference
 from .bemt import solidity
 from .errors import InputError
-from .formats.aerodyn_blade_writer import write_rotor_aerodyn_blade
+from .formats.openfast_writer import write_openfast_set
 from .formats.turbine import load_turbine
+from .formats.windio_writer import windio_source, write_windio_turbine
 from .nlp import Constraint, DesignResult, OperatingSpec, SANDProblem
 from .operating import RPM, BEMTModel
 from .problem import Problem, load_problem
@@ -77,7 +87,8 @@ CP_TOLERANCE = 1e-6
 STATUS_ORDER = ("optimal", "acceptable", "infeasible", "failed")
 #: Files a design writes (removed from the folder before a run, so none is stale).
 DESIGN_FILES = ("blade.csv", "blade_aerodyn15.dat", "blade_windio.yaml", "planform.png",
-                "induction.png", "alpha_stall.png", "loads.png")
+                "induction.png", "alpha_stall.png", "loads.png", "design_AeroDyn15.dat",
+                "design_ElastoDyn_rotor.dat", "turbine_windio.yaml")
 BLADE_COLUMNS = ("r_m", "chord_m", "twist_deg", "a", "a_prime", "phi_deg", "alpha_deg", "cl",
                  "cd", "F", "stall_margin_deg", "Np_N_m", "Tp_N_m", "region")
 
@@ -306,6 +317,8 @@ def _blade_rows(rotor: Rotor, res: OperatingPointResult, alpha_stall: np.ndarray
 def _clean_folder(folder: Path, n_points: int) -> None:
     for name in DESIGN_FILES:
         (folder / name).unlink(missing_ok=True)
+    for p in (folder / "Airfoils").glob("design_AeroDyn15_Polar_*.dat"):
+        p.unlink(missing_ok=True)
     for k in range(1, max(n_points, 1)):
         (folder / f"blade_point{k}.csv").unlink(missing_ok=True)
 
@@ -528,14 +541,22 @@ def _write_design(rec: DesignRecord, problem: Problem, rotor: Rotor, model: BEMT
         name = "blade.csv" if k == 0 else f"blade_point{k}.csv"
         write_csv(folder / name, list(BLADE_COLUMNS), _blade_rows(opt, res, alpha_stall))
         rec.files.append(name)
-    path, names = write_rotor_aerodyn_blade(
-        opt, folder / "blade_aerodyn15.dat",
-        title=f"{problem.name}: {rotor.name}, optimised by rotoropt")
-    rec.files.append(path.name)
-    rec.aerodyn_airfoils = names
+    # the station polars a fresh analysis of the optimised rotor uses (blade.csv's)
+    of = write_openfast_set(opt, folder, stem="design", options=model.polar_options,
+                            closure=model.options.closure, blade_file="blade_aerodyn15.dat",
+                            title=f"{problem.name}: {rotor.name}, optimised by rotoropt")
+    rec.files += [of.blade.name, of.primary.name, of.elastodyn.name]
+    rec.files += [f"Airfoils/{p.name}" for p in of.airfoils]
+    rec.aerodyn_airfoils = tuple(p.stem for p in of.airfoils)
     atomic_write_text(folder / "blade_windio.yaml", windio_outer_shape_text(
         opt, comment=f"{problem.name}: optimised blade of {rotor.name} (rotoropt)"))
     rec.files.append("blade_windio.yaml")
+    source = windio_source(rotor)
+    if source is not None:
+        write_windio_turbine(opt, source, folder / "turbine_windio.yaml",
+                             comment=f"{problem.name}: {rotor.name} with the blade optimised "
+                                     f"by rotoropt (chord and twist replaced)")
+        rec.files.append("turbine_windio.yaml")
     if problem.figures:
         from . import design_plots as dp
 

@@ -123,7 +123,26 @@ def test_aerodyn_blade_file_reads_back_exactly(small_run):
     assert np.array_equal(table.curve_ac, b.precurve)
     assert np.array_equal(table.sweep_ac, b.presweep)
     assert np.all(table.af_id == 1)
-    assert o.summary["designs"][0]["aerodyn_airfoils"] == ["thin"]
+    # one airfoil and no stall delay: every station has the same polar, so one file
+    assert o.summary["designs"][0]["aerodyn_airfoils"] == ["design_AeroDyn15_Polar_01"]
+
+
+def test_openfast_set_of_the_design_reproduces_its_fresh_analysis(small_run):
+    """design_AeroDyn15.dat (+ its ElastoDyn rotor lines) read back gives blade.csv's C_P."""
+    from rotoropt.formats.turbine import load_turbine
+    from rotoropt.operating import BEMTModel
+    from rotoropt.sections import PolarOptions
+
+    o, out = small_run["outcome"], small_run["out"]
+    for name in ("design_AeroDyn15.dat", "design_ElastoDyn_rotor.dat",
+                 "Airfoils/design_AeroDyn15_Polar_01.dat"):
+        assert (out / name).is_file() and name in o.summary["files"], name
+    problem = load_problem(small_run["folder"] / "problem.toml")
+    back = load_turbine(out / "design_AeroDyn15.dat")
+    model = BEMTModel(back, problem.model.analysis_options(PolarOptions()))
+    ref = o.designs[0].analyses[0]
+    r = model.solve(ref.wind, ref.rotor_speed_rpm, ref.pitch_deg)
+    assert abs(r.cp - ref.cp) < 1e-6
 
 
 def test_windio_outer_shape_matches_the_blade(small_run):
@@ -169,7 +188,7 @@ def test_interrupted_write_leaves_no_summary(tmp_path, monkeypatch):
     def crash(*args, **kwargs):
         raise KeyboardInterrupt("interrupted while writing the blade file")
 
-    monkeypatch.setattr(design, "write_rotor_aerodyn_blade", crash)
+    monkeypatch.setattr(design, "write_openfast_set", crash)
     with pytest.raises(KeyboardInterrupt):
         run_problem(path, out)
     assert (out / "blade.csv").is_file()  # written before the interruption

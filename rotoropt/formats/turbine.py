@@ -7,8 +7,14 @@
   package at run time) and the TOML files in ``problems/turbines/`` (looked up
   beside the rotoropt package, i.e. in the repository, and in the current
   directory);
-* a path to a windIO file (``.yaml`` / ``.yml``, v1 or v2 detected) or to a
-  rotoropt TOML turbine file (``.toml``).
+* a path to a windIO file (``.yaml`` / ``.yml``, v1 or v2 detected), to a
+  rotoropt TOML turbine file (``.toml``), to an AeroDyn v15 primary input file
+  (``.dat``, with its ElastoDyn file beside it) or to an OpenFAST ``.fst``
+  file (:mod:`rotoropt.formats.openfast`).
+
+The windIO examples are offered only when the optional ``windIO`` package is
+installed (``pip install "rotoropt[windio]"``); without it the same names
+resolve to the bundled TOML files, which give the same rotors.
 
 A name that is both a windIO example and a bundled TOML file (the converter in
 :mod:`rotoropt.bundle` writes the IEA turbines as TOML) resolves to the windIO
@@ -41,6 +47,7 @@ WINDIO_EXAMPLES = ("IEA-15-240-RWT", "IEA-22-280-RWT")
 
 _YAML_SUFFIXES = (".yaml", ".yml")
 _TOML_SUFFIXES = (".toml",)
+_OPENFAST_SUFFIXES = (".dat", ".fst")
 
 
 def _windio_examples_dir() -> Path | None:
@@ -111,7 +118,8 @@ def list_bundled_turbines() -> tuple[str, ...]:
 
 def _looks_like_path(spec: str) -> bool:
     p = Path(spec)
-    return (p.suffix.lower() in _YAML_SUFFIXES + _TOML_SUFFIXES or os.sep in spec
+    return (p.suffix.lower() in _YAML_SUFFIXES + _TOML_SUFFIXES + _OPENFAST_SUFFIXES
+            or os.sep in spec
             or "/" in spec or p.is_file())
 
 
@@ -180,6 +188,17 @@ def load_turbine(
                              "lists its own stations", source=os.fspath(path),
                              field="n_stations", value=n_stations)
         return read_turbine_toml(path, airfoil_blend=airfoil_blend)
-    raise InputError("unknown turbine file type: expected .yaml/.yml (windIO) or .toml "
-                     "(rotoropt turbine file)", source=os.fspath(path), field="turbine",
+    if suffix in _OPENFAST_SUFFIXES:
+        from .openfast import read_aerodyn_primary, read_openfast
+
+        if n_stations is not None:
+            raise InputError("n_stations resamples windIO blades only; an AeroDyn blade file "
+                             "lists its own nodes", source=os.fspath(path),
+                             field="n_stations", value=n_stations)
+        if not path.is_file():
+            raise InputError("file not found", source=os.fspath(path), field="turbine")
+        return read_openfast(path) if suffix == ".fst" else read_aerodyn_primary(path)
+    raise InputError("unknown turbine file type: expected .yaml/.yml (windIO), .toml "
+                     "(rotoropt turbine file), .dat (AeroDyn v15 primary file) or .fst "
+                     "(OpenFAST)", source=os.fspath(path), field="turbine",
                      value=path.suffix or os.fspath(path))
