@@ -304,6 +304,14 @@ def test_bundled_iea15_problems_are_optimal(tmp_path):
     chord_cap = next(c for c in s["constraints"] if c["kind"] == "max_chord")
     assert chord_cap["bound"] == pytest.approx(5.764836827022541)
     assert chord_cap["satisfied"]
+    # the full windIO turbine: the input file with the optimised chord and twist
+    from rotoropt.formats.windio import read_windio
+
+    back = read_windio(tmp_path / "max_cp" / "turbine_windio.yaml")
+    designed = o.designs[0].rotor.blade
+    np.testing.assert_allclose(back.blade.chord, designed.chord, rtol=1e-12)
+    np.testing.assert_allclose(back.blade.twist_deg, designed.twist_deg, rtol=0, atol=1e-12)
+    assert back.info["rated_power"] == o.designs[0].rotor.info["rated_power"]
 
     p = load_problem(REPO / "problems" / "iea15_thrust_capped.toml")
     o = run_problem(dataclasses.replace(p, figures=False), tmp_path / "capped")
