@@ -465,14 +465,95 @@ def cmd_show(args) -> int:
 # --------------------------------------------------------------------------- analyze
 
 
-def cmd_analyze(args) -> int:
-    _check_plot(args.plot)
+def _check_point_options(args) -> None:
+    """--table excludes the single-point options; without it --wind, --pitch and --rpm/--tsr."""
+    if getattr(args, "table", None):
+        given = [f"--{k}" for k in ("wind", "rpm", "tsr", "pitch", "plot")
+                 if getattr(args, k, None) is not None]
+        if given:
+            raise InputError(f"--table gives the operating points; {', '.join(given)} cannot "
+                             "be combined with it (see 'rotoropt analyze --help')",
+                             field="--table")
+        return
+    if getattr(args, "out", None):
+        raise InputError("--out goes with --table (see 'rotoropt analyze --help')",
+                         field="--out")
+    missing = [k for k, v in (("--wind", args.wind), ("--pitch", args.pitch)) if v is None]
+    if args.rpm is None and args.tsr is None:
+        missing.append("--rpm or --tsr")
+    if missing:
+        raise InputError(f"the following arguments are required: {', '.join(missing)} (or "
+                         "--table; see 'rotoropt analyze --help')", field="analyze")
+
+
+def cmd_analyze_table(args) -> int:
+    """``analyze --table``: every row solved by one batch solve, totals to CSV or JSON."""
+    from .formats.operating_table import read_operating_table, totals_table
     from .operating import BEMTModel
+    from .results import atomic_write_text, write_csv
+
+    out = Path(args.out) if args.out else None
+    if out is not None and out.suffix.lower() not in (".csv", ".json"):
+        raise InputError("--out must end in .csv or .json", field="--out", value=args.out)
+    table = read_operating_table(args.table)
+    rotor = _load_rotor(args)
+    model = BEMTModel(rotor, _analysis_options(args, rotor))
+    rpm = table.rotor_speed_rpm(model.rotor_radius)
+    progress = Progress(f"analyze {len(table.lines)} points", len(table.lines),
+                        enabled=len(table.lines) > 1)
+    try:
+        batch = model.solve_many(table.wind, rpm, table.pitch_deg, progress=progress)
+    finally:
+        progress.close()
+    header, rows = totals_table(table, batch, model.rotor_radius)
+    as_json = args.json or (out is not None and out.suffix.lower() == ".json")
+    if as_json:
+        record = {"turbine": rotor.name, "table": args.table, "columns_read": table.columns,
+                  "model": _model_options_dict(args, model),
+                  "points": [dict(zip(header, r)) for r in rows]}
+        text = json.dumps(_finite_json(record), indent=2, allow_nan=False) + "\n"
+    if out is not None:
+        try:
+            if as_json:
+                atomic_write_text(out, text)
+            else:
+                write_csv(out, header, rows)
+        except OSError as exc:
+            raise InputError(f"cannot write the file ({exc.strerror or exc})",
+                             source=args.out, field="--out") from None
+        _info(f"wrote {out} ({len(rows)} points; columns read: "
+              + ", ".join(f"{k} <- '{v}'" for k, v in table.columns.items()) + ")")
+    elif as_json:
+        _out(text.rstrip("\n"))
+    else:
+        buf = io.StringIO()
+        import csv
+
+        w = csv.writer(buf, lineterminator="\n")
+        w.writerow(header)
+        w.writerows([[f"{v:.10g}" if isinstance(v, float) else v for v in r] for r in rows])
+        _out(buf.getvalue().rstrip("\n"))
+    bad = [table.lines[k] for k in np.flatnonzero(~batch.converged)]
+    if bad:
+        _info(f"{PROG}: error: no BEMT solution at {len(bad)} row(s) of {args.table} (lines "
+              f"{', '.join(map(str, bad[:10]))}{' ...' if len(bad) > 10 else ''}); their "
+              "converged column is false")
+        return EXIT_FAILURE
+    return EXIT_OK
+
+
+def cmd_analyze(args) -> int:
+    _check_point_options(args)
+    if args.table:
+        return cmd_analyze_table(args)
+    _check_plot(args.plot)
+    from .operating import RPM, BEMTModel
     from .results import stations_table
 
     rotor = _load_rotor(args)
     model = BEMTModel(rotor, _analysis_options(args, rotor))
-    result = model.solve(args.wind, args.rpm, args.pitch)
+    rpm = args.rpm if args.rpm is not None else args.tsr * args.wind / model.rotor_radius / RPM
+    result = model.solve(args.wind, rpm, args.pitch)
     if args.json:
         record = {"turbine": rotor.name, **result.to_dict(),
                   "model": _model_options_dict(args, model)}
@@ -572,6 +653,17 @@ def cmd_surface(args) -> int:
         written.append(path)
     if not args.no_plot:
         written.append(plot_surface(surf, out / "surface.png", title=rotor.name))
+    if args.rosco:
+        import warnings
+
+        from .formats.rosco import surface_to_rosco
+
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            surface_to_rosco(surf, args.rosco, title=rotor.name)
+        for w in caught:
+            _info(f"{PROG}: warning: {args.rosco}: {w.message}")
+        written.append(Path(args.rosco))
     best = surface_maximum(surf)
     n_bad = int(np.count_nonzero(~surf.converged))
     n_brake = int(np.count_nonzero(surf.converged & ~surf.windmill))
@@ -685,16 +777,35 @@ def build_parser() -> argparse.ArgumentParser:
                        description="Solve the BEMT equations at one operating point and print "
                                    "the rotor totals and the station table (or JSON).")
     _add_turbine(p)
-    g = p.add_argument_group("operating point")
-    g.add_argument("--wind", type=wind_speed, required=True, metavar="M_S",
+    g = p.add_argument_group("operating point (or --table)")
+    g.add_argument("--wind", type=wind_speed, metavar="M_S",
                    help="hub-height wind speed (m/s, > 0)")
-    g.add_argument("--rpm", type=rotor_speed, required=True, metavar="RPM",
-                   help="rotor speed (rpm, >= 0)")
-    g.add_argument("--pitch", type=pitch_angle, required=True, metavar="DEG",
+    speed = g.add_mutually_exclusive_group()
+    speed.add_argument("--rpm", type=rotor_speed, metavar="RPM", help="rotor speed (rpm, >= 0)")
+    speed.add_argument("--tsr", type=nonnegative_number, metavar="TSR",
+                       help="tip-speed ratio (>= 0) instead of --rpm: rotor speed = "
+                            "TSR x wind / rotor-plane tip radius")
+    g.add_argument("--pitch", type=pitch_angle, metavar="DEG",
                    help="blade pitch (deg, positive toward feather)")
+    t = p.add_argument_group("batch analysis")
+    t.add_argument("--table", metavar="CSV",
+                   help="analyse every row of a CSV table in one run (instead of --wind/--rpm/"
+                        "--pitch); header names, case-insensitive, unit after '_' or in "
+                        "brackets: wind (wind, wind_speed, v, u, ws; m_s/mps), rotor speed "
+                        "(rpm, rotor_speed, omega; rpm or rad_s) or tip-speed ratio (tsr, "
+                        "lambda, tip_speed_ratio), pitch (pitch, blade_pitch, theta; deg or "
+                        "rad), e.g. 'wind_m_s,rpm,pitch_deg' or 'U_mps,rotor_speed_rpm,"
+                        "pitch_deg'; other columns are ignored")
+    t.add_argument("--out", metavar="FILE",
+                   help="with --table: write the totals to FILE (.csv or .json; default: CSV "
+                        "on stdout, or JSON with --json). Columns: row (line in the table), "
+                        "wind_m_s, rotor_speed_rpm, tsr, pitch_deg, power_W, thrust_N, "
+                        "torque_Nm, root_flap_moment_Nm, CP, CT, CQ, converged, windmill (as the "
+                        "single-point JSON)")
     _add_model_options(p)
     p.add_argument("--json", action="store_true",
-                   help="print one JSON object (totals and stations) instead of tables")
+                   help="print one JSON object (totals and stations; with --table: the rows) "
+                        "instead of tables")
     p.add_argument("--plot", metavar="FILE", help="write a figure (PNG) of the spanwise results")
     p.set_defaults(func=cmd_analyze)
 
@@ -714,6 +825,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default=os.path.join("results", "surface"), metavar="DIR",
                    help="output folder (default results/surface)")
     p.add_argument("--no-plot", action="store_true", help="do not write surface.png")
+    p.add_argument("--rosco", metavar="FILE",
+                   help="also write the surface as ROSCO's rotor-performance file "
+                        "(Cp_Ct_Cq.txt layout: pitch columns, TSR rows, at --wind); grid "
+                        "values keep 4 significant digits there")
     p.add_argument("--quiet", action="store_true", help="no progress line on stderr")
     p.set_defaults(func=cmd_surface)
 
