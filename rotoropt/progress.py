@@ -1,124 +1,74 @@
-"""Progress lines on stderr for long sweeps: the command line's (:class:`Progress`) and a
-study's (:class:`StudyProgress`); redrawn in place on a terminal, a few plain lines otherwise."""
+"""Progress bars on stderr for long sweeps: the command line's (:class:`Progress`) and a
+study's (:class:`StudyProgress`), both drawn by ``tqdm`` (redrawn in place on a terminal;
+in a log file at most every few seconds).
+
+The two small classes only keep the call signatures the rest of rotoropt uses
+(``progress(done, total)`` callbacks and ``update(ok)``); drawing, rates and the time
+left are tqdm's.
+"""
 
 from __future__ import annotations
 
-import math
 import sys
-import time
+
+from tqdm import tqdm
 
 __all__ = ["Progress", "StudyProgress"]
 
-
-def _bar(frac: float, width: int) -> str:
-    fill = int(round(width * frac))
-    return "#" * fill + "-" * (width - fill)
+# In a log (stderr not a terminal) a redraw every 0.1 s would flood it.
+_LOG_INTERVAL_S = 5.0
 
 
-class _ProgressLine:
-    """What both progress lines share: label, total, stream, clock and the time left."""
+def _bar(label: str, total: int, stream, enabled: bool, unit: str) -> tqdm:
+    stream = sys.stderr if stream is None else stream
+    tty = bool(getattr(stream, "isatty", lambda: False)())
+    return tqdm(total=total, desc=label, file=stream, disable=not enabled, unit=unit,
+                dynamic_ncols=tty, ncols=None if tty else 100, ascii=not tty,
+                mininterval=0.1 if tty else _LOG_INTERVAL_S, leave=True)
+
+
+class Progress:
+    """A progress bar for ``progress(done, total)`` callbacks (grid sweeps, batch solves)."""
 
     def __init__(self, label: str, total: int, *, stream=None, enabled: bool = True) -> None:
         self.label = label
-        self.total = total
-        self.stream = sys.stderr if stream is None else stream
-        self.enabled = enabled
-        self.tty = bool(getattr(self.stream, "isatty", lambda: False)())
-        self.t0 = time.perf_counter()
+        self._bar = _bar(label, max(int(total), 1), stream, enabled, "pt")
 
-    def _eta(self, elapsed: float, done: int) -> str:
-        left = elapsed / done * (self.total - done) if done else float("nan")
-        return f", ~{left:.0f} s left" if done < self.total and math.isfinite(left) else ""
-
-
-class Progress(_ProgressLine):
-    """A progress line on stderr: redrawn in place on a terminal, a few plain lines otherwise."""
-
-    def __init__(self, label: str, total: int, *, stream=None, enabled: bool = True) -> None:
-        super().__init__(label, max(int(total), 1), stream=stream, enabled=enabled)
-        self._last_draw = 0.0
-        self._next_quarter = 1
-        self._drawn = False
-
-    def _line(self, done: int) -> str:
-        frac = done / self.total
-        bar = _bar(frac, 28)
-        elapsed = time.perf_counter() - self.t0
-        eta = self._eta(elapsed, done)
-        return (f"{self.label} [{bar}] {100 * frac:3.0f}% {done}/{self.total} "
-                f"{elapsed:.1f} s{eta}")
+    @property
+    def total(self) -> int:
+        return int(self._bar.total)
 
     def __call__(self, done: int, total: int | None = None) -> None:
-        if not self.enabled:
-            return
-        if total is not None:
-            self.total = max(int(total), 1)
-        now = time.perf_counter()
-        if self.tty:
-            if done < self.total and now - self._last_draw < 0.1:
-                return
-            self._last_draw = now
-            self.stream.write("\r" + self._line(done) + "\x1b[K")
-            self._drawn = True
-            if done >= self.total:
-                self.stream.write("\n")
-                self._drawn = False
-            self.stream.flush()
-        else:
-            while self._next_quarter <= 4 and done >= self._next_quarter * self.total / 4:
-                self._next_quarter += 1
-                if done >= self.total and self._next_quarter <= 4:
-                    continue
-                self.stream.write(self._line(done) + "\n")
-                self.stream.flush()
+        if total is not None and int(total) != self._bar.total:
+            self._bar.total = max(int(total), 1)
+        step = int(done) - self._bar.n
+        if step > 0:
+            self._bar.update(step)
 
     def close(self) -> None:
-        if self.enabled and self.tty and self._drawn:
-            self.stream.write("\n")
-            self.stream.flush()
-            self._drawn = False
+        self._bar.close()
 
 
-class StudyProgress(_ProgressLine):
-    """A progress bar on stderr: points done, failed, time left."""
+class StudyProgress:
+    """A study's progress bar: points done, how many were not optimal, time left."""
 
     def __init__(self, label: str, total: int, *, stream=None, enabled: bool = True) -> None:
-        super().__init__(label, max(int(total), 0), stream=stream, enabled=enabled)
+        self.label = label
+        self.total = max(int(total), 0)
         self.done = 0
         self.failed = 0
-        self._last = 0.0
-        self._tenth = 0
+        self._bar = _bar(label, self.total, stream, enabled, "point")
+        self._bar.set_postfix_str("0 not optimal", refresh=False)
 
     def line(self) -> str:
-        n = max(self.total, 1)
-        bar = _bar(self.done / n, 24)
-        el = time.perf_counter() - self.t0
-        eta = self._eta(el, self.done)
-        return (f"{self.label} [{bar}] {self.done}/{self.total} done, {self.failed} not "
-                f"optimal, {el:.1f} s{eta}")
+        """The bar as text (what is drawn)."""
+        return str(self._bar)
 
     def update(self, ok: bool) -> None:
         self.done += 1
         self.failed += 0 if ok else 1
-        if not self.enabled:
-            return
-        now = time.perf_counter()
-        if self.tty:
-            if self.done < self.total and now - self._last < 0.1:
-                return
-            self._last = now
-            self.stream.write("\r" + self.line() + "\x1b[K")
-            if self.done >= self.total:
-                self.stream.write("\n")
-        else:
-            tenth = int(10 * self.done / max(self.total, 1))
-            if tenth <= self._tenth and self.done < self.total:
-                return
-            self._tenth = tenth
-            self.stream.write(self.line() + "\n")
-        self.stream.flush()
+        self._bar.set_postfix_str(f"{self.failed} not optimal", refresh=False)
+        self._bar.update(1)
 
     def close(self) -> None:
-        if self.enabled and self.tty and 0 < self.done < self.total:
-            self.stream.write("\n")
-            self.stream.flush()
+        self._bar.close()

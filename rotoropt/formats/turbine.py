@@ -70,7 +70,8 @@ def windio_example_path(name: str) -> Path:
     """
     folder = _windio_examples_dir()
     if folder is None:
-        raise InputError("the windIO package is not installed (pip install windIO)",
+        raise InputError("the windIO package is not installed (it is optional: pip install "
+                         "\"rotoropt[windio]\" or pip install windIO)",
                          field="turbine", value=name)
     for known in WINDIO_EXAMPLES:
         if known.lower() == name.lower():
