@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import importlib.util
 import os
+import sys
 from pathlib import Path
 
 from ..errors import InputError
@@ -85,11 +86,14 @@ def windio_example_path(name: str) -> Path:
 def bundled_turbine_dirs() -> list[Path]:
     """Folders searched for bundled TOML turbines, existing ones only, without repeats.
 
-    ``problems/turbines`` beside the rotoropt package (the repository layout)
-    and ``problems/turbines`` in the current directory.
+    ``problems/turbines`` beside the rotoropt package (the repository layout),
+    ``problems/turbines`` in the current directory and ``<sys.prefix>/share/rotoropt/
+    problems/turbines`` (where ``pip install .`` puts the bundled files).
     """
     candidates = [Path(__file__).resolve().parents[2] / "problems" / "turbines",
-                  Path.cwd() / "problems" / "turbines"]
+                  Path.cwd() / "problems" / "turbines",
+                  # a non-editable install puts them here (pyproject's data-files)
+                  Path(sys.prefix) / "share" / "rotoropt" / "problems" / "turbines"]
     seen: list[Path] = []
     for c in candidates:
         if c.is_dir() and all(c.resolve() != s.resolve() for s in seen):
