@@ -4,7 +4,9 @@ Run from anywhere::
 
     python -m rotoropt.bundle
 
-It reads the windIO package's IEA-15-240-RWT and IEA-22-280-RWT example files
+It needs the optional windIO package (``pip install -e ".[windio]"``), the one
+place rotoropt uses it besides the schema validator. It reads the windIO package's
+IEA-15-240-RWT and IEA-22-280-RWT example files
 with :func:`~rotoropt.formats.windio.read_windio`, and writes, in the
 repository beside the rotoropt package,
 
