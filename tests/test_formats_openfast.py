@@ -198,6 +198,9 @@ def test_primary_file_reads_the_openfast_deck(tmp_path):
     assert rotor.environment.mu == pytest.approx(1.225 * 1.464e-05, rel=1e-15)
     assert rotor.blade.n_stations == 50 and len(rotor.airfoils) == 50
     assert rotor.info["aerodyn"]["AIDrag"] == "True"
+    # a second deck's ElastoDyn file in the folder: the one named like the AeroDyn file wins
+    (tmp_path / "other_ElastoDyn.dat").write_text("2 NumBl\n50.0 TipRad\n1.0 HubRad\n")
+    assert find_elastodyn(primary) == tmp_path / "IEA-15-240-RWT_ElastoDyn.dat"
     twin = load_turbine(_toml_twin(tmp_path))
     assert np.array_equal(rotor.blade.span, twin.blade.span)
     assert rotor.blade.airfoils == twin.blade.airfoils
@@ -225,6 +228,10 @@ def test_missing_elastodyn_is_a_clear_error(tmp_path):
     with pytest.raises(InputError, match="no ElastoDyn file found") as err:
         load_turbine(primary)
     assert str(primary) in str(err.value)
+    for name in ("a_ElastoDyn.dat", "b_ElastoDyn.dat"):
+        (tmp_path / name).write_text("3 NumBl\n100.0 TipRad\n2.0 HubRad\n")
+    with pytest.raises(InputError, match="several ElastoDyn files .*a_ElastoDyn.dat"):
+        load_turbine(primary)
     # and an explicit one is used
     ed = tmp_path / "elsewhere"
     ed.mkdir()

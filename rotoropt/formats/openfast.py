@@ -194,15 +194,25 @@ def find_elastodyn(primary: str | os.PathLike[str]) -> Path | None:
                     return ed
         except InputError:
             continue
+    found = _elastodyn_candidates(p)
+    if len(found) > 1:
+        # several decks in one folder: the one named like the AeroDyn file
+        prefix = re.sub(r"_?aerodyn(15)?$", "", p.stem, flags=re.I).lower()
+        found = [c for c in found if prefix and c.name.lower().startswith(prefix)]
+    return found[0] if len(found) == 1 else None
+
+
+def _elastodyn_candidates(primary: Path) -> list[Path]:
+    """Files beside ``primary`` whose name contains 'ElastoDyn' and that have a HubRad line."""
     found = []
-    for cand in sorted(folder.iterdir()):
-        if cand.is_file() and "elastodyn" in cand.name.lower() and cand.resolve() != p:
+    for cand in sorted(primary.parent.iterdir()):
+        if cand.is_file() and "elastodyn" in cand.name.lower() and cand.resolve() != primary:
             try:
                 if _KeywordFile(cand).has("HubRad"):
                     found.append(cand)
             except InputError:
                 continue
-    return found[0] if len(found) == 1 else None
+    return found
 
 
 def _fst_environment(fst: _KeywordFile | None) -> tuple[float | None, float | None]:
@@ -288,6 +298,12 @@ def read_aerodyn_primary(
     if ed_path is None:
         ed_path = find_elastodyn(path)
     if ed_path is None:
+        several = _elastodyn_candidates(Path(path).resolve())
+        if len(several) > 1:
+            raise InputError(
+                "several ElastoDyn files beside this AeroDyn file ("
+                + ", ".join(c.name for c in several) + "): give the .fst file that names "
+                "both as the turbine", source=src, field="ElastoDyn")
         raise InputError(
             "no ElastoDyn file found beside this AeroDyn file, and AeroDyn files do not give "
             "the blade count, hub radius, precone or tilt: put the ElastoDyn file (or an .fst "
