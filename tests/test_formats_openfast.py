@@ -22,6 +22,7 @@ import numpy as np
 import pytest
 from conftest import REPO, shared_path
 
+from rotoropt.bemt import Closure
 from rotoropt.errors import InputError
 from rotoropt.formats.openfast import find_elastodyn, read_aerodyn_primary
 from rotoropt.formats.openfast_writer import station_polar_tables, write_openfast_set
@@ -55,7 +56,11 @@ def test_bundled_rotor_round_trips_through_aerodyn(tmp_path):
     assert back.environment.mu == pytest.approx(rotor.environment.mu, rel=1e-15)
     np.testing.assert_allclose(back.blade.span, rotor.blade.span, rtol=1e-15)
     assert np.array_equal(back.blade.chord, rotor.blade.chord)
+    # the station t/c travels as RelThickness (the cascade correction uses it)
+    assert np.array_equal(back.blade.relative_thickness, rotor.blade.relative_thickness)
     np.testing.assert_allclose(_cps(back), _cps(rotor), rtol=0, atol=1e-6)
+    cascade = AnalysisOptions(closure=Closure(cascade=True))
+    np.testing.assert_allclose(_cps(back, cascade), _cps(rotor, cascade), rtol=0, atol=1e-6)
     # the thickness blend is kept: the nearest-airfoil rotor differs by far more
     nearest = load_turbine(IEA15_TOML, airfoil_blend="nearest")
     assert np.max(np.abs(_cps(nearest) - _cps(rotor))) > 1e-4

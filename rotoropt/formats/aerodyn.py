@@ -565,6 +565,7 @@ def write_aerodyn_v15(
     path: str | os.PathLike[str],
     *,
     comment: str = "",
+    relative_thickness: bool = False,
 ) -> Path:
     """Write an airfoil as an AeroDyn v15 AirfoilInfo file.
 
@@ -580,6 +581,10 @@ def write_aerodyn_v15(
         Output file (overwritten).
     comment
         Extra text for the comment lines at the top (may span several lines).
+    relative_thickness
+        Also write the airfoil's t/c as the optional ``RelThickness`` line
+        after ``InterpOrd`` (where AeroDyn's AirfoilInfo looks for it; the
+        reader gives it back as ``Airfoil.relative_thickness``).
 
     Returns
     -------
@@ -615,6 +620,11 @@ def write_aerodyn_v15(
         "! ------------------------------------------------------------------------------",
         kw('"DEFAULT"', "InterpOrd", "Interpolation order for table lookup {1=linear; "
            '3=cubic spline; "default"} [default=3]'),
+    ]
+    if relative_thickness and airfoil.relative_thickness is not None:
+        lines.append(kw(repr(float(airfoil.relative_thickness)), "RelThickness",
+                        "The non-dimensional thickness of the airfoil (thickness/chord) (-)"))
+    lines += [
         kw("1", "NonDimArea", "The non-dimensional area of the airfoil (area/chord^2)"),
         kw("0", "NumCoords", "The number of coordinates in the airfoil shape file"),
         kw('"unused"', "BL_file", "The file name with the boundary-layer characteristics"),

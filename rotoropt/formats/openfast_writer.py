@@ -7,7 +7,8 @@
   of the analysis (Prandtl tip/hub loss, drag in the induction);
 * ``<stem>_AeroDyn15_blade.dat``: the blade (:mod:`.aerodyn_blade_writer`);
 * ``Airfoils/<stem>_AeroDyn15_Polar_NN.dat``: one AeroDyn v15 polar per
-  *distinct station polar* — the full-range table the solver fits at that
+  *distinct station polar* (with the station's t/c as ``RelThickness`` when the
+  blade gives one) — the full-range table the solver fits at that
   station, after Reynolds selection, aspect-ratio and 3-D stall-delay
   corrections, extrapolation and the relative-thickness blend. Stations whose
   tables are equal share a file. The table is tabulated on the solver's own α
@@ -32,7 +33,7 @@ say so in their header.
 from __future__ import annotations
 
 import os
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -58,6 +59,7 @@ class StationPolar:
     label: str
     stations: tuple[int, ...]
     re: float
+    relative_thickness: float | None = None
 
 
 @dataclass(frozen=True)
@@ -111,6 +113,7 @@ def station_polar_tables(rotor: Rotor, options=None, *, polars=None) -> list[Sta
     grid = np.asarray(table.alpha_nodes_deg, float)
     a = np.radians(grid)
     res = _station_reynolds(rotor, options)
+    tc = rotor.blade.relative_thickness
     out: list[StationPolar] = []
     seen: dict[bytes, int] = {}
     for j in range(n):
@@ -118,15 +121,16 @@ def station_polar_tables(rotor: Rotor, options=None, *, polars=None) -> list[Sta
         cl = table.cl(a, sec)
         cd = table.cd(a, sec)
         cm = table.cm(a, sec)
-        key = cl.tobytes() + cd.tobytes() + cm.tobytes()
+        t = None if tc is None else float(tc[j])
+        # the station's t/c goes into the file too (RelThickness), so it is part of the key
+        key = cl.tobytes() + cd.tobytes() + cm.tobytes() + repr(t).encode()
         if key in seen:
             k = seen[key]
             prev = out[k]
-            out[k] = StationPolar(prev.alpha_deg, prev.cl, prev.cd, prev.cm, prev.label,
-                                  prev.stations + (j,), prev.re)
+            out[k] = replace(prev, stations=prev.stations + (j,))
             continue
         seen[key] = len(out)
-        out.append(StationPolar(grid, cl, cd, cm, table.labels[j], (j,), float(res[j])))
+        out.append(StationPolar(grid, cl, cd, cm, table.labels[j], (j,), float(res[j]), t))
     return out
 
 
@@ -371,8 +375,8 @@ def write_openfast_set(
                    "Re is the station's design Reynolds number (AFTabMod = 1 uses this table).")
         af = Airfoil(name=path.stem, polars=(Polar(sp.alpha_deg, sp.cl, sp.cd, sp.cm, re=sp.re,
                                                    source=os.fspath(path)),),
-                     source=os.fspath(path))
-        write_aerodyn_v15(af, path, comment=comment)
+                     relative_thickness=sp.relative_thickness, source=os.fspath(path))
+        write_aerodyn_v15(af, path, comment=comment, relative_thickness=True)
         af_paths.append(path)
         rel.append(f"Airfoils/{path.name}")
     b = rotor.blade
