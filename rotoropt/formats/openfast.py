@@ -36,7 +36,7 @@ from __future__ import annotations
 
 import os
 import re
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -152,32 +152,44 @@ def is_aerodyn_primary(path: str | os.PathLike[str]) -> bool:
         return False
 
 
+@dataclass(frozen=True)
 class ElastoDynRotor:
-    """The rotor numbers of an ElastoDyn file (ElastoDyn's signs, as written)."""
+    """The rotor numbers of an ElastoDyn file, in ElastoDyn's signs (as written).
 
-    def __init__(self, path: str | os.PathLike[str]) -> None:
-        f = _KeywordFile(path)
-        self.source = f.source
-        if not f.has("HubRad"):
-            raise InputError("not an ElastoDyn primary file: no 'HubRad' line", source=f.source,
-                             field="HubRad")
-        self.n_blades = f.integer("NumBl", minimum=1)
-        self.hub_radius = f.number("HubRad")
-        self.tip_radius = f.number("TipRad")
-        self.precone_deg = f.number("PreCone(1)", required=False, default=0.0)
-        self.shaft_tilt_deg = f.number("ShftTilt", required=False, default=0.0)
-        parts = [f.number(k, required=False) for k in ("TowerHt", "Twr2Shft", "OverHang")]
-        self.hub_height = (None if any(p is None for p in parts) else
-                           parts[0] + parts[1] + parts[2] * np.sin(np.radians(self.shaft_tilt_deg)))
-        others = [f.number(k, required=False) for k in ("PreCone(2)", "PreCone(3)")]
-        self.notes: list[str] = []
-        if any(o is not None and o != self.precone_deg for o in others[: self.n_blades - 1]):
-            self.notes.append(f"{f.source}: the blades have different PreCone; PreCone(1) is used")
+    ``hub_height`` is ``TowerHt + Twr2Shft + OverHang sin(ShftTilt)`` (None if a
+    term is missing).
+    """
+
+    n_blades: int
+    hub_radius: float
+    tip_radius: float
+    precone_deg: float
+    shaft_tilt_deg: float
+    hub_height: float | None
+    source: str
+    notes: tuple[str, ...] = ()
 
 
 def read_elastodyn_rotor(path: str | os.PathLike[str]) -> ElastoDynRotor:
     """NumBl, HubRad, TipRad, PreCone(1), ShftTilt and the hub height of an ElastoDyn file."""
-    return ElastoDynRotor(path)
+    f = _KeywordFile(path)
+    if not f.has("HubRad"):
+        raise InputError("not an ElastoDyn primary file: no 'HubRad' line", source=f.source,
+                         field="HubRad")
+    n_blades = f.integer("NumBl", minimum=1)
+    precone = f.number("PreCone(1)", required=False, default=0.0)
+    tilt = f.number("ShftTilt", required=False, default=0.0)
+    parts = [f.number(k, required=False) for k in ("TowerHt", "Twr2Shft", "OverHang")]
+    hub_height = (None if any(p is None for p in parts) else
+                  parts[0] + parts[1] + parts[2] * float(np.sin(np.radians(tilt))))
+    others = [f.number(k, required=False) for k in ("PreCone(2)", "PreCone(3)")]
+    notes = ()
+    if any(o is not None and o != precone for o in others[: n_blades - 1]):
+        notes = (f"{f.source}: the blades have different PreCone; PreCone(1) is used",)
+    return ElastoDynRotor(n_blades=n_blades, hub_radius=f.number("HubRad"),
+                          tip_radius=f.number("TipRad"), precone_deg=precone,
+                          shaft_tilt_deg=tilt, hub_height=hub_height, source=f.source,
+                          notes=notes)
 
 
 def find_elastodyn(primary: str | os.PathLike[str]) -> Path | None:
