@@ -123,7 +123,26 @@ def test_aerodyn_blade_file_reads_back_exactly(small_run):
     assert np.array_equal(table.curve_ac, b.precurve)
     assert np.array_equal(table.sweep_ac, b.presweep)
     assert np.all(table.af_id == 1)
-    assert o.summary["designs"][0]["aerodyn_airfoils"] == ["thin"]
+    # one airfoil and no stall delay: every station has the same polar, so one file
+    assert o.summary["designs"][0]["aerodyn_airfoils"] == ["design_AeroDyn15_Polar_01"]
+
+
+def test_openfast_set_of_the_design_reproduces_its_fresh_analysis(small_run):
+    """design_AeroDyn15.dat (+ its ElastoDyn rotor lines) read back gives blade.csv's C_P."""
+    from rotoropt.formats.turbine import load_turbine
+    from rotoropt.operating import BEMTModel
+    from rotoropt.sections import PolarOptions
+
+    o, out = small_run["outcome"], small_run["out"]
+    for name in ("design_AeroDyn15.dat", "design_ElastoDyn_rotor.dat",
+                 "Airfoils/design_AeroDyn15_Polar_01.dat"):
+        assert (out / name).is_file() and name in o.summary["files"], name
+    problem = load_problem(small_run["folder"] / "problem.toml")
+    back = load_turbine(out / "design_AeroDyn15.dat")
+    model = BEMTModel(back, problem.model.analysis_options(PolarOptions()))
+    ref = o.designs[0].analyses[0]
+    r = model.solve(ref.wind, ref.rotor_speed_rpm, ref.pitch_deg)
+    assert abs(r.cp - ref.cp) < 1e-6
 
 
 def test_windio_outer_shape_matches_the_blade(small_run):
@@ -170,7 +189,7 @@ def test_interrupted_write_leaves_no_summary(tmp_path, monkeypatch):
     def crash(*args, **kwargs):
         raise KeyboardInterrupt("interrupted while writing the blade file")
 
-    monkeypatch.setattr(design, "write_rotor_aerodyn_blade", crash)
+    monkeypatch.setattr(design, "write_openfast_set", crash)
     with pytest.raises(KeyboardInterrupt):
         run_problem(path, out)
     # blade.csv was written before the interruption: removed, no partial result survives
@@ -289,6 +308,14 @@ def test_bundled_iea15_problems_are_optimal(tmp_path):
     chord_cap = next(c for c in s["constraints"] if c["kind"] == "max_chord")
     assert chord_cap["bound"] == pytest.approx(5.764836827022541)
     assert chord_cap["satisfied"]
+    # the full windIO turbine: the input file with the optimised chord and twist
+    from rotoropt.formats.windio import read_windio
+
+    back = read_windio(tmp_path / "max_cp" / "turbine_windio.yaml")
+    designed = o.designs[0].rotor.blade
+    np.testing.assert_allclose(back.blade.chord, designed.chord, rtol=1e-12)
+    np.testing.assert_allclose(back.blade.twist_deg, designed.twist_deg, rtol=0, atol=1e-12)
+    assert back.info["rated_power"] == o.designs[0].rotor.info["rated_power"]
 
     p = load_problem(REPO / "problems" / "iea15_thrust_capped.toml")
     o = run_problem(dataclasses.replace(p, figures=False), tmp_path / "capped")

@@ -7,8 +7,14 @@
   package at run time) and the TOML files in ``problems/turbines/`` (looked up
   beside the rotoropt package, i.e. in the repository, and in the current
   directory);
-* a path to a windIO file (``.yaml`` / ``.yml``, v1 or v2 detected) or to a
-  rotoropt TOML turbine file (``.toml``).
+* a path to a windIO file (``.yaml`` / ``.yml``, v1 or v2 detected), to a
+  rotoropt TOML turbine file (``.toml``), to an AeroDyn v15 primary input file
+  (``.dat``, with its ElastoDyn file beside it) or to an OpenFAST ``.fst``
+  file (:mod:`rotoropt.formats.openfast`).
+
+The windIO examples are offered only when the optional ``windIO`` package is
+installed (``pip install "rotoropt[windio]"``); without it the same names
+resolve to the bundled TOML files, which give the same rotors.
 
 A name that is both a windIO example and a bundled TOML file (the converter in
 :mod:`rotoropt.bundle` writes the IEA turbines as TOML) resolves to the windIO
@@ -20,6 +26,7 @@ from __future__ import annotations
 
 import importlib.util
 import os
+import sys
 from pathlib import Path
 
 from ..errors import InputError
@@ -41,6 +48,7 @@ WINDIO_EXAMPLES = ("IEA-15-240-RWT", "IEA-22-280-RWT")
 
 _YAML_SUFFIXES = (".yaml", ".yml")
 _TOML_SUFFIXES = (".toml",)
+_OPENFAST_SUFFIXES = (".dat", ".fst")
 
 
 def _windio_examples_dir() -> Path | None:
@@ -63,7 +71,8 @@ def windio_example_path(name: str) -> Path:
     """
     folder = _windio_examples_dir()
     if folder is None:
-        raise InputError("the windIO package is not installed (pip install windIO)",
+        raise InputError("the windIO package is not installed (it is optional: pip install "
+                         "\"rotoropt[windio]\" or pip install windIO)",
                          field="turbine", value=name)
     for known in WINDIO_EXAMPLES:
         if known.lower() == name.lower():
@@ -77,11 +86,14 @@ def windio_example_path(name: str) -> Path:
 def bundled_turbine_dirs() -> list[Path]:
     """Folders searched for bundled TOML turbines, existing ones only, without repeats.
 
-    ``problems/turbines`` beside the rotoropt package (the repository layout)
-    and ``problems/turbines`` in the current directory.
+    ``problems/turbines`` beside the rotoropt package (the repository layout),
+    ``problems/turbines`` in the current directory and ``<sys.prefix>/share/rotoropt/
+    problems/turbines`` (where ``pip install .`` puts the bundled files).
     """
     candidates = [Path(__file__).resolve().parents[2] / "problems" / "turbines",
-                  Path.cwd() / "problems" / "turbines"]
+                  Path.cwd() / "problems" / "turbines",
+                  # a non-editable install puts them here (pyproject's data-files)
+                  Path(sys.prefix) / "share" / "rotoropt" / "problems" / "turbines"]
     seen: list[Path] = []
     for c in candidates:
         if c.is_dir() and all(c.resolve() != s.resolve() for s in seen):
@@ -111,7 +123,8 @@ def list_bundled_turbines() -> tuple[str, ...]:
 
 def _looks_like_path(spec: str) -> bool:
     p = Path(spec)
-    return (p.suffix.lower() in _YAML_SUFFIXES + _TOML_SUFFIXES or os.sep in spec
+    return (p.suffix.lower() in _YAML_SUFFIXES + _TOML_SUFFIXES + _OPENFAST_SUFFIXES
+            or os.sep in spec
             or "/" in spec or p.is_file())
 
 
@@ -186,6 +199,17 @@ def load_turbine(
                              "lists its own stations", source=os.fspath(path),
                              field="n_stations", value=n_stations)
         return read_turbine_toml(path, airfoil_blend=airfoil_blend)
-    raise InputError("unknown turbine file type: expected .yaml/.yml (windIO) or .toml "
-                     "(rotoropt turbine file)", source=os.fspath(path), field="turbine",
+    if suffix in _OPENFAST_SUFFIXES:
+        from .openfast import read_aerodyn_primary, read_openfast
+
+        if n_stations is not None:
+            raise InputError("n_stations resamples windIO blades only; an AeroDyn blade file "
+                             "lists its own nodes", source=os.fspath(path),
+                             field="n_stations", value=n_stations)
+        if not path.is_file():
+            raise InputError("file not found", source=os.fspath(path), field="turbine")
+        return read_openfast(path) if suffix == ".fst" else read_aerodyn_primary(path)
+    raise InputError("unknown turbine file type: expected .yaml/.yml (windIO), .toml "
+                     "(rotoropt turbine file), .dat (AeroDyn v15 primary file) or .fst "
+                     "(OpenFAST)", source=os.fspath(path), field="turbine",
                      value=path.suffix or os.fspath(path))
