@@ -99,7 +99,10 @@ def test_geometry_of_all_stations_is_accepted_and_ends_ignored():
 
 
 def test_no_derivatives_off_the_windmill_state():
-    m = ro.BEMTModel(synthetic_rotor(n_stations=8))
+    # the seed's drag-free induction: far above the design TSR with fine pitch the inboard
+    # stations have no windmill root (with drag in the induction, CCBlade's default,
+    # the windmill branch keeps a root there)
+    m = ro.BEMTModel(synthetic_rotor(n_stations=8), ro.Options(preset="seed"))
+    assert not m.solve(3.0, 60.0, -10.0).windmill
     with pytest.raises(ro.SolverError):
-        # far above the design TSR with fine pitch: the propeller-brake state inboard
         ro.evaluate(m, 3.0, 60.0, -10.0)
