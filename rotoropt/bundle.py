@@ -69,18 +69,21 @@ class RepositoryData:
 #: Per bundled turbine. IEA-15-240-RWT: its repository's windIO file
 #: (IEAWindTask37/IEA-15-240-RWT, WT_Ontology/IEA-15-240-RWT.yaml) has
 #: ``environment: air_density 1.225, air_dyn_viscosity 1.81206e-5, shear_exp 0.12`` and
-#: ``control: supervisory: maxTS 95``; the generator efficiency 96.55 % is the turbine's
-#: definition report's (Gaertner et al. 2020, NREL/TP-5000-75698, Table 1), with which the
-#: published steady table's electrical power was computed. The gearbox efficiency is read
-#: from the windio example itself (``components.drivetrain.gearbox.efficiency``).
+#: ``control: supervisory: maxTS 95``; the generator efficiency 95.756 % is the one its
+#: published steady performance table was computed with (performance/
+#: performance_ccblade.dat: 15.000 MW electrical for 15.665 MW aerodynamic above rated)
+#: and its OpenFAST ServoDyn file's ``GenEff``. (The definition report, NREL/TP-5000-75698
+#: Table 1, states 96.55 %.) The gearbox efficiency is read from the windio example
+#: itself (``components.drivetrain.gearbox.efficiency``).
 REPOSITORY_DATA = {
     "IEA-15-240-RWT": RepositoryData(
         source="the IEA-15-240-RWT repository's windIO file (IEAWindTask37/IEA-15-240-RWT, "
                "WT_Ontology/IEA-15-240-RWT.yaml: environment.air_density, air_dyn_viscosity, "
-               "shear_exp; control.supervisory.maxTS) and NREL/TP-5000-75698 Table 1 "
-               "(generator efficiency)",
+               "shear_exp; control.supervisory.maxTS) and its published performance table "
+               "(performance/performance_ccblade.dat; OpenFAST ServoDyn GenEff) for the "
+               "generator efficiency",
         environment=(("rho", 1.225), ("mu", 1.81206e-5), ("shear_exponent", 0.12)),
-        control=(("max_tip_speed", 95.0), ("generator_efficiency", 0.9655)),
+        control=(("max_tip_speed", 95.0), ("generator_efficiency", 0.95756)),
     ),
 }
 

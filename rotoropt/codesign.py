@@ -76,7 +76,7 @@ def design_with_schedule(model: BEMTModel, spec: ControlSpec, winds, distributio
     om_lo = spec.rpm_min * RPM
     om_hi = spec.rpm_max * RPM
     if spec.max_tip_speed is not None:
-        om_hi = min(om_hi, spec.max_tip_speed / R)
+        om_hi = min(om_hi, spec.max_tip_speed / model.rotor.tip_radius)
     points = []
     for p, w in zip(ref.points, weights):
         V = p.wind

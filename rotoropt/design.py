@@ -229,6 +229,7 @@ def _reference_speed(sp: OperatingSpec, R: float) -> float:
 
 def _load_value(kind: str, *, thrust: float, ct: float, flap: float, power: float,
                 omega: float, R: float) -> float:
+    """The constrained quantity; a tip speed is Ω times the blade tip radius ``R``."""
     return {"thrust": thrust, "ct": ct, "root_flap_moment": flap, "power_min": power,
             "power_max": power, "tip_speed": omega * R}[kind]
 
@@ -354,7 +355,6 @@ def _resolve_reference_bounds(problem: Problem, model: BEMTModel, refs) -> dict[
     out: dict[int, dict] = {}
     idx = model.interior
     chord = model.rotor.blade.chord[idx]
-    R = model.rotor_radius
     lo, hi = problem.design.chord_bounds
     for i, c in enumerate(problem.constraints):
         if c.bound_from != "reference":
@@ -383,7 +383,7 @@ def _resolve_reference_bounds(problem: Problem, model: BEMTModel, refs) -> dict[
                                  source=problem.source, field=where, value=c.fraction)
             vals[k] = c.fraction * _load_value(
                 c.kind, thrust=r.thrust, ct=r.ct, flap=r.root_flap_moment, power=r.power,
-                omega=r.rotor_speed_rpm * RPM, R=R)
+                omega=r.rotor_speed_rpm * RPM, R=model.rotor.tip_radius)
         out[i] = vals
     return out
 
@@ -400,7 +400,7 @@ def _check_fixed_speed(problem: Problem, model: BEMTModel, ref_bounds) -> None:
             if sp.tsr_bounds is not None:
                 continue
             bound = c.bound if c.bound_from == "value" else ref_bounds[i][k]
-            speed = _reference_speed(sp, R) * RPM * R
+            speed = _reference_speed(sp, R) * RPM * model.rotor.tip_radius
             if speed > bound * (1 + 1e-12):
                 key = "bound" if c.bound_from == "value" else "bound_fraction_of_reference"
                 raise InputError(f"points[{k}] has a fixed rotor speed with tip speed "

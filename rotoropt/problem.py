@@ -488,7 +488,7 @@ class ControlInput:
             if info.get(name) is not None:
                 out[key] = float(info[name])
         # drivetrain efficiency = gearbox x generator, as the turbine file states them
-        # (the bundled IEA-15: gearbox 1.0 from windIO, generator 0.9655 from its report)
+        # (the bundled IEA-15: gearbox 1.0 from windIO, generator 0.95756 from its published table)
         effs = [float(info[k]) for k in ("gearbox_efficiency", "generator_efficiency")
                 if isinstance(info.get(k), (int, float))]
         if "generator_efficiency" in info and effs:

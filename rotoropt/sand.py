@@ -288,7 +288,7 @@ def _constraint_rows(m, c, pts, cv, tv, x, chord, scales) -> list[dict]:
             elif c.kind == "power_max":
                 add(p["P"], "P", "W", point=k, suffix=suf)
             elif c.kind == "tip_speed":
-                add(p["omega"] * m.rotor_radius, 100.0, "m/s", point=k, suffix=suf)
+                add(p["omega"] * m.rotor.tip_radius, 100.0, "m/s", point=k, suffix=suf)
             elif c.kind == "stall_margin":
                 # margin = α_stall − α (deg) ≥ bound, at the lifting sections only
                 lifting = np.flatnonzero(m.polars.lifting[m.point_station])

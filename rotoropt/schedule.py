@@ -186,12 +186,18 @@ class Schedule:
 
 
 def omega_limits(model: BEMTModel, spec: ControlSpec) -> tuple[float, float, bool]:
-    """(Ω_min, Ω_max) in rad/s, Ω_max = min(rpm_max, v_tip / R), and whether the tip
-    speed sets Ω_max."""
+    """(Ω_min, Ω_max) in rad/s, Ω_max = min(rpm_max, v_tip / R_tip), and whether the tip
+    speed sets Ω_max.
+
+    The tip speed is Ω times the blade's tip radius (``Rotor.tip_radius``, along the
+    blade), as WISDEM and ROSCO take it: the IEA-15's published rated speed 7.4992 rpm
+    is its 95 m/s over 120.97 m, not over the 120.40 m rotor-plane radius of a coned,
+    prebent blade.
+    """
     rpm_max = spec.rpm_max * RPM
     om_max = rpm_max
     if spec.max_tip_speed is not None:
-        om_max = min(om_max, spec.max_tip_speed / model.rotor_radius)
+        om_max = min(om_max, spec.max_tip_speed / model.rotor.tip_radius)
     tip = spec.max_tip_speed is not None and om_max < rpm_max - 1e-12
     return spec.rpm_min * RPM, om_max, tip
 
@@ -341,16 +347,16 @@ class ScheduleOptimizer:
         if "tip speed" in active or "max rotor speed" in active:
             # the bound's multiplier (on λ = ΩR/V: per rad/s of Ω multiply by R/V) is
             # dP/dΩ_max / P_s plus the tie-break's own share TIE_BREAK / Ω_max (which is
-            # no power); per m/s of tip speed divide by R
+            # no power); per m/s of tip speed divide by the tip radius (v_tip = Ω R_tip)
             mult = abs(float(lam_x[b.xs["tsr0"]][0])) * R / V
             net = mult - TIE_BREAK / self.omega_bounds[1]
-            tip_price = max(0.0, net) * self.P_scale / R
+            tip_price = max(0.0, net) * self.P_scale / m.rotor.tip_radius
             if net < 1e-3 * TIE_BREAK / self.omega_bounds[1]:
                 tip_price = 0.0  # what is left of the tie-break's share is IPOPT's tolerance
         region = control_region(active)
         pt = SchedulePoint(
             wind=V, status=status, solver_status=status_raw, iterations=int(st.get("iter_count", -1)),
-            rpm=om / RPM, pitch_deg=float(np.degrees(th)), tsr=om * R / V, tip_speed=om * R,
+            rpm=om / RPM, pitch_deg=float(np.degrees(th)), tsr=om * R / V, tip_speed=om * m.rotor.tip_radius,
             power=P, thrust=T, torque=Q, cp=P / (q * V), ct=T / q, cq=Q / (q * R),
             root_flap_moment=Mf, region=region, active=active, thrust_price=thrust_price,
             tip_speed_price=tip_price, phi=x[:n].copy(),
@@ -435,12 +441,17 @@ class ScheduleOptimizer:
             x0 = x_start
             lam0 = None
             # the branch reference: the pitch of the last optimal point below rated; above it
-            # the feather branch may not pitch below it, the stall branch not above it
+            # the stall branch may not pitch above it, and past the first rated point the
+            # feather branch not below it. Not before: in region 2.5 the best pitch can fall
+            # with the wind, and the first rated point is reached from its warm start, on the
+            # feather side of the power maximum
             theta_ref = None
+            rated_seen = False
             ks = range(k0, winds.size) if direction == 1 else range(k0 - 1, -1, -1)
             for k in ks:
                 V = float(winds[k])
-                pb = self._branch_bounds(theta_ref) if direction == 1 else None
+                bounded = direction == 1 and (rated_seen or self.spec.branch == "stall")
+                pb = self._branch_bounds(theta_ref) if bounded else None
                 x, lam, st, outs, n, bounds = self.solve_point(V, x0, lam0, pb, thrust_cap)
                 pt = self._point(V, x, lam, st, outs, n, bounds, thrust_cap)
                 if pt.status != "optimal" and lam0 is not None:
@@ -456,6 +467,8 @@ class ScheduleOptimizer:
                     x0, lam0 = x, lam
                     if "rated power" not in pt.active:
                         theta_ref = x[n + 1]
+                    else:
+                        rated_seen = True
         ordered = [pts[k] for k in range(winds.size)]
         return Schedule(points=ordered, spec=self.spec, thrust_cap=thrust_cap,
                         solve_time=time.perf_counter() - t0)

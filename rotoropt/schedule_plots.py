@@ -268,9 +268,12 @@ def plot_speed_pitch(points, path, *, rpm_limits: tuple[float, float],
                      pitch_limits: tuple[float, float], others=None,
                      title: str = "Rotor speed and pitch schedule",
                      rotor_radius: float | None = None, max_tip_speed: float | None = None,
-                     published: ReferenceCurve | None = None) -> Path:
+                     published: ReferenceCurve | None = None,
+                     tip_radius: float | None = None) -> Path:
     """Ω(V) (rpm) with its limits, θ(V) (deg) with the fine pitch, λ(V) and the tip speed
-    (m/s) with its limit."""
+    (m/s) with its limit. λ = Ω R / V on ``rotor_radius``; the tip speed is Ω
+    ``tip_radius`` (default ``rotor_radius``)."""
+    tip_radius = tip_radius or rotor_radius
     fig = Figure(figsize=(11.0, 7.6), layout="constrained")
     (ax_o, ax_t), (ax_l, ax_v) = fig.subplots(2, 2, sharex=True)
     fig.suptitle(title, fontsize="medium")
@@ -286,13 +289,15 @@ def plot_speed_pitch(points, path, *, rpm_limits: tuple[float, float],
         # a published curve with rotor speed but no tip speed or TSR: derive them
         rpm = published.get("rpm")
         if rpm is not None:
-            v_tip = rpm * (2 * np.pi / 60) * rotor_radius
+            omega = rpm * (2 * np.pi / 60)
             if published.get("tip_speed") is None:
                 _draw_reference(ax_v, ReferenceCurve(published.label, published.wind,
-                                                     {"tip_speed": v_tip}), "tip_speed")
+                                                     {"tip_speed": omega * tip_radius}),
+                                "tip_speed")
             if published.get("tsr") is None:
                 _draw_reference(ax_l, ReferenceCurve(published.label, published.wind,
-                                                     {"tsr": v_tip / published.wind}), "tsr")
+                                                     {"tsr": omega * rotor_radius
+                                                      / published.wind}), "tsr")
     lo, hi = rpm_limits
     ax_o.axhline(lo, color="0.4", ls=":", lw=1.0, label=f"limits {lo:.3g}, {hi:.3g} rpm")
     ax_o.axhline(hi, color="0.4", ls=":", lw=1.0)
@@ -302,7 +307,7 @@ def plot_speed_pitch(points, path, *, rpm_limits: tuple[float, float],
         ax_v.axhline(max_tip_speed, color=_FAIL, ls="-.", lw=1.0,
                      label=f"tip-speed limit {max_tip_speed:g} m/s")
     elif rotor_radius:
-        ax_v.axhline(hi * (2 * np.pi / 60) * rotor_radius, color="0.4", ls=":", lw=1.0,
+        ax_v.axhline(hi * (2 * np.pi / 60) * tip_radius, color="0.4", ls=":", lw=1.0,
                      label="at the rotor-speed limit")
     labels = {ax_o: ("rotor speed Ω (rpm)", "rotor speed"), ax_t: ("blade pitch θ (deg)", "pitch"),
               ax_l: ("tip-speed ratio λ (–)", "tip-speed ratio"),

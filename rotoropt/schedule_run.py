@@ -222,7 +222,8 @@ def _nlp_points(model: BEMTModel, spec: ControlSpec, res: DesignResult, winds: n
         pts.append(SchedulePoint(
             wind=float(V), status=res.status, solver_status=res.solver_status,
             iterations=res.iterations, rpm=om / RPM, pitch_deg=math.degrees(th),
-            tsr=om * R / V, tip_speed=om * R, power=P, thrust=T, torque=P / om if om else 0.0,
+            tsr=om * R / V, tip_speed=om * model.rotor.tip_radius, power=P, thrust=T,
+            torque=P / om if om else 0.0,
             cp=float(res.cp[k]), ct=float(res.ct[k]), cq=(P / om) / (q * R) if om else 0.0,
             root_flap_moment=float(res.root_flap_moment[k]), region=control_region(active),
             active=active, thrust_price=price if thrust_cap is not None else 0.0,
@@ -697,7 +698,8 @@ def _figures(problem, rotor, model, spec, sched, free, reference, cap, surf, out
                         rpm_limits=(om_lo / RPM, om_hi / RPM),
                         pitch_limits=(spec.pitch_min_deg, spec.pitch_max_deg), others=others,
                         title=f"{name}: rotor speed and pitch schedule",
-                        rotor_radius=model.rotor_radius, max_tip_speed=spec.max_tip_speed,
+                        rotor_radius=model.rotor_radius, tip_radius=model.rotor.tip_radius,
+                        max_tip_speed=spec.max_tip_speed,
                         published=published)
     sp.plot_thrust(sched.points, out / "thrust.png", cap=cap, others=others,
                    title=f"{name}: rotor thrust", published=published)

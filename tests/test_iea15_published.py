@@ -3,7 +3,11 @@
 Published steady table (IEA-15-240-RWT documentation, computed with WISDEM/CCBlade):
 region-2 point 10.20965 m/s, 7.253489 rpm, pitch 0 → aerodynamic C_P 0.46363; rated
 wind speed 10.66 m/s; rated electrical power 15 MW. The environment (shear 0.12), tip-speed
-limit (95 m/s) and generator efficiency (96.55 %) come from the bundled turbine file.
+limit (95 m/s) and generator efficiency (95.756 %) come from the bundled turbine file.
+
+``PUBLISHED_TABLE`` holds rows of the turbine repository's
+``performance/performance_ccblade.dat`` (IEAWindTask37/IEA-15-240-RWT): wind (m/s), rotor
+speed (rpm), pitch (deg), aerodynamic power (W), thrust (N), aerodynamic C_P, C_T.
 """
 
 from __future__ import annotations
@@ -23,6 +27,15 @@ from rotoropt.schedule_run import run_schedule_problem
 
 PUBLISHED_REGION2 = dict(wind=10.20965, rpm=7.253489, pitch=0.0, cp=0.46363)
 PUBLISHED_RATED_WIND = 10.66
+PUBLISHED_TABLE = {
+    "region 2": [(7.5009, 5.3290, 0.0, 5.4581e6, 1.2175e6, 0.46369, 0.77583),
+                 (10.210, 7.2535, 0.0, 1.3764e7, 2.2556e6, 0.46369, 0.77583)],
+    "rated": [(10.659, 7.4992, 0.0, 1.5665e7, 2.4376e6, 0.46376, 0.76922)],
+    "region 3": [(11.699, 7.4992, 5.4014, 1.5665e7, 1.7623e6, 0.35072, 0.46163),
+                 (13.465, 7.4992, 9.1026, 1.5665e7, 1.4207e6, 0.23004, 0.28093),
+                 (17.674, 7.4992, 15.058, 1.5665e7, 1.0451e6, 0.10172, 0.11995),
+                 (25.0, 7.4992, 22.813, 1.5665e7, 7.7104e5, 0.035944, 0.044230)],
+}
 
 
 @pytest.fixture(scope="module")
@@ -37,7 +50,7 @@ def test_bundled_turbine_carries_the_repository_environment_and_control(iea15):
         assert rotor.environment.shear_exponent == 0.12
         assert (rotor.environment.rho, rotor.environment.mu) == (1.225, 1.81206e-5)
         assert rotor.info["max_tip_speed"] == 95.0
-        assert rotor.info["generator_efficiency"] == 0.9655
+        assert rotor.info["generator_efficiency"] == 0.95756
         assert "IEA-15-240-RWT" in rotor.info["environment_source"]
 
 
@@ -63,7 +76,7 @@ def test_bundled_schedule_reaches_the_published_rated_point(tmp_path):
     pytest.importorskip("windIO")
     p = load_problem(REPO / "problems" / "iea15_pitch_schedule.toml")
     spec = p.control.spec(load_turbine(p.turbine).info, p.source)
-    assert spec.max_tip_speed == 95.0 and spec.efficiency == pytest.approx(0.9655)
+    assert spec.max_tip_speed == 95.0 and spec.efficiency == pytest.approx(0.95756)
     # region 2, the last point below rated and two above (the whole curve is the bundled run)
     p = dataclasses.replace(p, wind=WindSpec(speeds=(8.0, 10.5, 11.0, 13.0)), figures=False,
                             surface=dataclasses.replace(p.surface, enabled=False))
@@ -74,14 +87,45 @@ def test_bundled_schedule_reaches_the_published_rated_point(tmp_path):
     assert cp[8.0] == pytest.approx(PUBLISHED_REGION2["cp"], rel=0.01)
     for r in rows:
         assert float(r["aerodynamic_power_W"]) == float(r["power_W"])
-        assert float(r["electrical_power_W"]) == pytest.approx(0.9655 * float(r["power_W"]))
+        assert float(r["electrical_power_W"]) == pytest.approx(0.95756 * float(r["power_W"]))
     elec = {float(r["wind_m_s"]): float(r["electrical_power_W"]) for r in rows}
     assert elec[11.0] == pytest.approx(15e6, rel=1e-6)
     assert elec[13.0] == pytest.approx(15e6, rel=1e-6)
     tip = np.array([float(r["tip_speed_m_s"]) for r in rows])
     assert np.all(tip <= 95.0 * (1 + 1e-4))
+    # above rated the rotor turns at the published 7.4992 rpm: 95 m/s on the 120.97 m blade
+    rpm = {float(r["wind_m_s"]): float(r["rotor_speed_rpm"]) for r in rows}
+    assert rpm[13.0] == pytest.approx(7.4992, abs=2e-4)
     est = o.summary["rated_wind_speed_estimate_m_s"]
     assert est == pytest.approx(PUBLISHED_RATED_WIND, abs=0.05)
+
+
+@pytest.mark.parametrize("region", list(PUBLISHED_TABLE))
+def test_default_analysis_follows_the_published_table(iea15, region):
+    """At the published (V, Ω, θ): region 2 and rated within 1 % in C_P and power and
+    1.5 % in thrust; region 3 within 1 % up to 13.5 m/s. Higher up the power is steep in
+    pitch, so there the stated tolerance is the pitch that gives the published power:
+    within 0.3° (measured 0.2° at 25 m/s, where power at the published pitch is −4.3 %)."""
+    model = BEMTModel(iea15)
+    for V, rpm, pitch, P, T, cp, ct in PUBLISHED_TABLE[region]:
+        r = model.solve(V, rpm, pitch)
+        assert r.converged
+        if V < 14.0:
+            assert r.cp == pytest.approx(cp, rel=0.01), V
+            assert r.power == pytest.approx(P, rel=0.01), V
+            assert r.thrust == pytest.approx(T, rel=0.015), V
+            assert r.ct == pytest.approx(ct, rel=0.015), V
+            continue
+        # secant on pitch for the published aerodynamic power
+        th0, th1 = pitch, pitch - 0.5
+        f0, f1 = r.power / P - 1.0, model.solve(V, rpm, th1).power / P - 1.0
+        for _ in range(8):
+            th0, th1, f0 = th1, th1 - f1 * (th1 - th0) / (f1 - f0), f1
+            f1 = model.solve(V, rpm, th1).power / P - 1.0
+            if abs(f1) < 1e-6:
+                break
+        assert abs(f1) < 1e-4
+        assert abs(th1 - pitch) < 0.3, (V, th1, pitch)
 
 
 def test_one_swept_area_for_show_coefficients_and_tables(iea15, capsys):

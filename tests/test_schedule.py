@@ -167,7 +167,7 @@ def test_rotor_speed_within_its_limits(feather, spec, model):
     rpm = feather.column("rpm")
     assert np.all(rpm >= spec.rpm_min * (1 - BOUND_REL))
     assert np.all(rpm <= spec.rpm_max * (1 + BOUND_REL))
-    v_max = spec.rpm_max * RPM * model.rotor_radius
+    v_max = spec.rpm_max * RPM * model.rotor.tip_radius  # tip speed on the blade tip radius
     assert np.all(feather.column("tip_speed") <= v_max * (1 + BOUND_REL))
     # the tie-break holds Ω at its limit above rated (to IPOPT's barrier: ~1e-5 relative)
     np.testing.assert_allclose(rpm[above_rated(feather)], spec.rpm_max, rtol=1e-4)

@@ -309,8 +309,8 @@ def test_schedule_run_is_optimal_and_complete(schedule_run_):
     assert c["source_of_values"]["rated_power"] == "turbine file"
     assert c["source_of_values"]["branch"] == "default"
     # AEP of the (electrical) power curve with the class I distribution, in Wh and GWh; the
-    # bundled turbine file states the generator efficiency (96.55 %), so electrical < aero
-    assert c["efficiency"] == pytest.approx(0.9655)
+    # bundled turbine file states the generator efficiency (95.756 %), so electrical < aero
+    assert c["efficiency"] == pytest.approx(0.95756)
     assert c["source_of_values"]["efficiency"] == "turbine file"
     P = np.array([p["electrical_power_W"] for p in s["points"]])
     assert s["aep_Wh"] == pytest.approx(annual_energy(WINDS, P, iec_class("I")), rel=1e-12)
