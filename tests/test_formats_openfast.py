@@ -14,6 +14,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import textwrap
 from pathlib import Path
@@ -74,9 +75,13 @@ def test_stall_delay_is_written_into_the_tables(tmp_path):
     opts = PolarOptions(stall_delay=Snel())
     files = write_openfast_set(rotor, tmp_path, options=opts)
     back = load_turbine(files.primary)
-    # read back with no correction: the written tables already carry it
+    # read back with no correction: the written tables already carry it (Snel follows c/r
+    # only, so its tables at the design TSR are the operating-point correction)
     with_delay = _cps(rotor, AnalysisOptions(polars=opts))
     np.testing.assert_allclose(_cps(back), with_delay, rtol=0, atol=1e-6)
+    pre = dataclasses.replace(opts, stall_delay_form="preprocessed")
+    np.testing.assert_allclose(_cps(rotor, AnalysisOptions(polars=pre)), with_delay, rtol=0,
+                               atol=1e-6)
     assert np.max(np.abs(with_delay - _cps(rotor))) > 1e-5  # the correction matters here
     text = files.airfoils[-1].read_text()
     assert "stall delay Snel" in text and "do not apply them again" in text

@@ -18,6 +18,7 @@ import os
 import signal
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -58,20 +59,36 @@ def reference(folder):
             "study": read_table(folder / "ref_study" / "study.csv")}
 
 
-def _interrupt(argv, cwd: Path, *, after: str, sig: int, delay: float = 0.0):
+def _interrupt(argv, cwd: Path, *, sig: int, after: str | None = None,
+               stored: Path | None = None, delay: float = 0.0):
     """Start ``rotoropt ARGV``, send ``sig`` ``delay`` s after a stderr line containing
-    ``after``; returns (exit status, stderr)."""
+    ``after`` or after the first record in the store ``stored`` (the progress bar is
+    redrawn only every few seconds in a log, so a study is watched through its store);
+    returns (exit status, stderr)."""
     proc = subprocess.Popen([sys.executable, "-m", "rotoropt", *argv], cwd=cwd,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    lines = []
+    lines: list[str] = []
+    reader = threading.Thread(target=lambda: lines.extend(proc.stderr), daemon=True)
+    reader.start()
+
+    def ready() -> bool:
+        if after is not None and any(after in line for line in list(lines)):
+            return True
+        if stored is not None and stored.is_file():
+            return stored.read_text(encoding="utf-8").count("\n") >= 1
+        return False
+
     sent = False
-    for line in proc.stderr:
-        lines.append(line)
-        if not sent and after in line:
+    deadline = time.monotonic() + 300
+    while proc.poll() is None and time.monotonic() < deadline:
+        if ready():
             time.sleep(delay)
             proc.send_signal(sig)
             sent = True
+            break
+        time.sleep(0.01)
     code = proc.wait(timeout=300)
+    reader.join(timeout=10)
     proc.stdout.close()
     proc.stderr.close()
     assert sent, "".join(lines)
@@ -113,7 +130,7 @@ def test_interrupted_study_keeps_its_store_and_resumes(folder, reference, execut
     extra = ["--executor", "process", "--workers", "2", "--chunks", "1"] \
         if executor == "process" else []
     code, err = _interrupt(["study", "study.toml", "--out", str(out), *extra], folder,
-                           after="1/4 done", sig=sig)
+                           stored=out / "points.jsonl", sig=sig)
     assert code == (130 if sig == signal.SIGINT else 143), err
     assert "interrupted" in err and "Traceback" not in err
     _nothing_finished(out, "study.csv")

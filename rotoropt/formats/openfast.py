@@ -227,6 +227,30 @@ def _elastodyn_candidates(primary: Path) -> list[Path]:
     return found
 
 
+def find_inflowwind_shear(primary: Path, fst: _KeywordFile | None) -> float | None:
+    """``PLExp`` of the InflowWind file: the ``.fst``'s ``InflowFile``, else the one file
+    beside ``primary`` named like ``*InflowWind*`` with a ``PLExp`` line; None without one."""
+    cands: list[Path] = []
+    if fst is not None:
+        iw = fst.path("InflowFile", required=False)
+        if iw is not None and iw.is_file():
+            cands = [iw]
+    if not cands:
+        cands = [c for c in sorted(primary.parent.iterdir())
+                 if c.is_file() and "inflowwind" in c.name.lower()]
+    found = []
+    for c in cands:
+        try:
+            f = _KeywordFile(c)
+        except InputError:
+            continue
+        if f.has("PLExp"):
+            found.append(f)
+    if len(found) != 1:
+        return None
+    return found[0].number("PLExp")
+
+
 def _fst_environment(fst: _KeywordFile | None) -> tuple[float | None, float | None]:
     if fst is None:
         return None, None
@@ -373,6 +397,9 @@ def read_aerodyn_primary(
     if rho is None or nu is None:
         notes.append(f"{src}: AirDens/KinVisc are 'default' and no .fst value is known; "
                      "rotoropt's air properties are used for what is missing")
+    shear = find_inflowwind_shear(Path(path).resolve(), fst_file)
+    if shear is not None:
+        env_kw["shear_exponent"] = shear
     try:
         env = Environment(**env_kw)
     except InputError as exc:

@@ -71,10 +71,12 @@ class OpenFASTSet:
     airfoils: tuple[Path, ...]
     elastodyn: Path
     af_id: tuple[int, ...]  # BlAFID of every station (1-based into ``airfoils``)
+    inflowwind: Path | None = None
 
     @property
     def files(self) -> tuple[Path, ...]:
-        return (self.primary, self.blade, self.elastodyn) + self.airfoils
+        extra = (self.inflowwind,) if self.inflowwind is not None else ()
+        return (self.primary, self.blade, self.elastodyn) + extra + self.airfoils
 
 
 def _station_reynolds(rotor: Rotor, options) -> np.ndarray:
@@ -136,6 +138,8 @@ def station_polar_tables(rotor: Rotor, options=None, *, polars=None) -> list[Sta
 
 def _describe_options(options) -> str:
     delay = type(options.stall_delay).__name__ if options.stall_delay is not None else "none"
+    if options.stall_delay is not None:
+        delay += f" at the design TSR {options.design_tsr:g}"
     return (f"extrapolation {options.extrapolation}, stall delay {delay}, aspect-ratio "
             f"correction {'on' if options.aspect_ratio_correction else 'off'}, Reynolds "
             f"{options.reynolds}, blend {options.blend}")
@@ -307,6 +311,24 @@ def _elastodyn_text(rotor: Rotor) -> str:
     ]) + "\n"
 
 
+def _inflowwind_text(rotor: Rotor) -> str:
+    # wind shear is InflowWind's in OpenFAST (steady power law, WindType = 1)
+    def kw(value, key: str, text: str) -> str:
+        v = str(value) if isinstance(value, int) else repr(float(value))
+        return f"{v:<24s} {key:<12s} - {text}"
+
+    return "\n".join([
+        "------- INFLOWWIND LINES written by rotoropt -------------------------------------------",
+        f"{rotor.name}: NOT a complete InflowWind file, only the lines of the steady power-law "
+        "wind rotoropt analyses (copy them into the turbine's InflowWind file)",
+        "================== Parameters for Steady Wind Conditions [used only for WindType = 1] ==",
+        kw(1, "WindType", "switch for wind file type (1=steady)"),
+        kw(rotor.hub_height, "RefHt", "Reference height for horizontal wind speed (m) (the hub "
+           "height)"),
+        kw(rotor.environment.shear_exponent, "PLExp", "Power law exponent (-)"),
+    ]) + "\n"
+
+
 def write_openfast_set(
     rotor: Rotor,
     folder: str | os.PathLike[str],
@@ -318,7 +340,8 @@ def write_openfast_set(
     title: str = "",
     blade_file: str | None = None,
 ) -> OpenFASTSet:
-    """Write a rotor as AeroDyn 15 primary + blade + polar files and the ElastoDyn rotor lines.
+    """Write a rotor as AeroDyn 15 primary + blade + polar files and the ElastoDyn rotor lines
+    (and, for a sheared inflow, the InflowWind lines with ``PLExp``).
 
     Parameters
     ----------
@@ -360,6 +383,10 @@ def write_openfast_set(
     for old in (out / "Airfoils").glob(f"{stem}_AeroDyn15_Polar_*.dat"):
         old.unlink(missing_ok=True)  # a previous set may have had more distinct polars
     opts = options or rotor.info.get("polar_options") or PolarOptions()
+    if opts.stall_delay is not None and opts.stall_delay_form != "preprocessed":
+        # a table cannot follow the operating point: AeroDyn gets the correction at the
+        # design tip-speed ratio (for Snel, which follows c/r only, the same correction)
+        opts = replace(opts, stall_delay_form="preprocessed")
     tables = station_polar_tables(rotor, opts, polars=polars)
     af_id = np.zeros(rotor.blade.n_stations, dtype=int)
     af_paths: list[Path] = []
@@ -389,5 +416,9 @@ def write_openfast_set(
     atomic_write_text(primary, _primary_text(rotor, head, blade_name, rel, closure))
     ed = out / f"{stem}_ElastoDyn_rotor.dat"
     atomic_write_text(ed, _elastodyn_text(rotor))
+    iw = None
+    if rotor.environment.shear_exponent != 0.0:
+        iw = out / f"{stem}_InflowWind_shear.dat"
+        atomic_write_text(iw, _inflowwind_text(rotor))
     return OpenFASTSet(primary=primary, blade=blade_path, airfoils=tuple(af_paths), elastodyn=ed,
-                       af_id=tuple(int(x) for x in af_id))
+                       af_id=tuple(int(x) for x in af_id), inflowwind=iw)
