@@ -71,7 +71,15 @@ from .errors import InputError
 from .formats.openfast_writer import write_openfast_set
 from .formats.turbine import load_turbine
 from .formats.windio_writer import windio_source, write_windio_turbine
-from .nlp import Constraint, DesignResult, OperatingSpec, SANDProblem
+from .nlp import (
+    GAUGE_MESSAGE,
+    Constraint,
+    DesignResult,
+    DesignVariables,
+    OperatingSpec,
+    SANDProblem,
+    has_pitch_twist_gauge,
+)
 from .operating import RPM, BEMTModel
 from .outfolder import open_folder
 from .problem import Problem, load_problem
@@ -234,11 +242,30 @@ def _load_value(kind: str, *, thrust: float, ct: float, flap: float, power: floa
 
 
 def _rotor_with_design(rotor: Rotor, model: BEMTModel, chord, twist_deg) -> Rotor:
+    """The rotor with the designed chord and twist at the interior stations.
+
+    The end stations (hub and tip nodes) carry no load, so the NLP does not design them;
+    keeping the reference values there would leave a kink in the exported blade where the
+    design moved the adjacent station (e.g. a designed −6° next to the reference's −1.2°
+    tip twist). End treatment: the twist continues the design linearly through the two
+    nearest interior stations (no change of slope), and the chord keeps the reference
+    blade's end taper, scaled by the design's change at the nearest interior station
+    (c_end = c_ref,end · c_design/c_ref there), so it stays positive.
+    """
     b = rotor.blade
     c = b.chord.copy()
     t = b.twist_deg.copy()
-    c[model.interior] = chord
-    t[model.interior] = twist_deg
+    idx = np.flatnonzero(model.interior)
+    c[idx] = chord
+    t[idx] = twist_deg
+    s = b.span
+    if idx.size >= 2:
+        for end in [j for j in np.flatnonzero(~model.interior) if j < idx[0] or j > idx[-1]]:
+            near, other = (idx[0], idx[1]) if end < idx[0] else (idx[-1], idx[-2])
+            slope = (t[near] - t[other]) / (s[near] - s[other])
+            t[end] = t[near] + slope * (s[end] - s[near])
+            if b.chord[near] > 0:
+                c[end] = b.chord[end] * c[near] / b.chord[near]
     return rotor.with_blade(chord=c, twist_deg=t)
 
 
@@ -342,11 +369,95 @@ def _prepare(problem: Problem):
     if (d.chord_points or d.twist_points) and n_int < 4:
         raise InputError(f"the blade has {n_int} interior stations; a design needs >= 4",
                          source=problem.source, field="turbine", value=problem.turbine)
+    if has_pitch_twist_gauge(problem.points, d):
+        raise InputError(GAUGE_MESSAGE, source=problem.source, field="design.freeze_root_twist",
+                         value=False)
     R = model.rotor_radius
     refs = []
     for sp in problem.points:
         refs.append(model.solve(sp.wind, _reference_speed(sp, R), sp.pitch_deg))
     return rotor, model, refs
+
+
+#: constraints that bind the operation of a frozen blade (the rest constrain the blade only)
+_OPERATING_KINDS = ("thrust", "ct", "root_flap_moment", "power_min", "power_max", "stall_margin",
+                    "max_induction", "tip_speed", "pitch_monotonic")
+
+
+def _free_operation(sp: OperatingSpec) -> bool:
+    return sp.tsr_bounds is not None or sp.pitch_bounds is not None
+
+
+def _objective_value(kind: str, results, specs) -> float:
+    """The objective of ``kind`` on float analyses (larger is better)."""
+    w = [sp.weight for sp in specs]
+    if kind == "max_cp":
+        return sum(wi * r.cp for wi, r in zip(w, results))
+    if kind in ("max_power", "max_energy"):
+        return sum(wi * r.power for wi, r in zip(w, results))
+    if kind == "min_thrust":
+        return -sum(wi * r.thrust for wi, r in zip(w, results))
+    return -sum(wi * r.root_flap_moment for wi, r in zip(w, results))
+
+
+def _optimise_reference(problem: Problem, model: BEMTModel, refs, progress) -> list[str]:
+    """The reference blade re-optimised on the design's free operating variables.
+
+    Where a design point frees the tip-speed ratio or the pitch, the design is compared
+    with the reference blade at *its* best rotor speed and pitch on the same problem (same
+    objective, weights, solver settings and the operating constraints with given bounds),
+    not at the design's starting values: otherwise the reported gain includes what
+    re-scheduling the reference blade alone would give. ``refs`` is updated in place (the
+    float solver's analysis at the optimum); the messages say what was done.
+    """
+    messages: list[str] = []
+    frozen = DesignVariables(chord_points=0, twist_points=0)
+    for g in problem.design_points():
+        if not any(_free_operation(problem.points[k]) for k in g):
+            continue
+        specs = [problem.points[k] for k in g]
+        if problem.each_point:
+            specs = [replace(sp, weight=1.0) for sp in specs]
+        cons = []
+        for c in problem.constraints:
+            if c.kind not in _OPERATING_KINDS or c.bound_from != "value":
+                continue
+            if c.point is not None and c.point not in g:
+                continue
+            cons.append(c.constraint(point=None if c.point is None else g.index(c.point)))
+        where = ", ".join(str(k) for k in g)
+        _progress(progress, f"reference blade: optimising its operation at point(s) {where}")
+        res = SANDProblem(model, specs, frozen, problem.objective, cons, problem.solver).solve()
+        if res.status != "optimal":
+            messages.append(f"the reference blade's operation at point(s) {where} could not be "
+                            f"optimised ({res.status}: {res.message or res.solver_status}); it "
+                            "is reported at the design's starting tip-speed ratio and pitch, "
+                            "so the gain over it includes re-operating the reference blade")
+            continue
+        start = [refs[k] for k in g]
+        best = [model.solve(sp.wind, float(res.rpm[i]), float(res.pitch_deg[i]))
+                for i, sp in enumerate(specs)]
+        if _objective_value(problem.objective, start, specs) > \
+                _objective_value(problem.objective, best, specs):
+            # the starting values violate a constraint of the problem (typically the
+            # induction safeguard a <= a_max) and do better without it: keep the better
+            # baseline, so that the gain is never overstated
+            messages.append(f"the reference blade's operation at point(s) {where} re-optimised "
+                            "under the problem's constraints does worse than at the starting "
+                            "values (which violate one of them); the gains are against the "
+                            "starting values")
+            continue
+        start_cp = [r.cp for r in start]
+        for i, k in enumerate(g):
+            refs[k] = best[i]
+        messages.append(
+            f"reference blade re-optimised on the design's free operating variables at point(s) "
+            f"{where}: " + ", ".join(f"TSR {res.tsr[i]:.4f}, pitch {res.pitch_deg[i]:.3f} deg"
+                                     for i in range(len(g)))
+            + "; C_P " + ", ".join(f"{refs[k].cp:.6f}" for k in g)
+            + " against " + ", ".join(f"{x:.6f}" for x in start_cp)
+            + " at the starting values (the gains are against the re-optimised reference)")
+    return messages
 
 
 def _resolve_reference_bounds(problem: Problem, model: BEMTModel, refs) -> dict[int, dict]:
@@ -800,9 +911,9 @@ def _run_problem(path_or_problem, out_dir, *, progress, published, force: bool,
                          "problem", source=problem.source, field="--reference")
     _progress(progress, f"{problem.name}: loading {problem.turbine}")
     rotor, model, refs = _prepare(problem)
+    messages: list[str] = _optimise_reference(problem, model, refs, progress)
     ref_bounds = _resolve_reference_bounds(problem, model, refs)
     _check_fixed_speed(problem, model, ref_bounds)
-    messages: list[str] = []
     for k, r in enumerate(refs):
         if not (r.converged and r.windmill):
             messages.append(f"the reference blade is not fully in the windmill state at point "

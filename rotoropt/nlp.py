@@ -147,6 +147,24 @@ class DesignVariables:
                              value=self.twist_bounds_deg)
 
 
+GAUGE_MESSAGE = ("pitch and twist share a gauge: with the pitch free at every operating point "
+                 "and every twist control point free, a constant added to the twist and taken "
+                 "from every pitch leaves the rotor unchanged, so the optimum is not unique (the "
+                 "pitch drifts to a bound); hold the root twist (freeze_root_twist = true) or "
+                 "fix the pitch at one point")
+
+
+def has_pitch_twist_gauge(points, variables: DesignVariables) -> bool:
+    """True when twist + c, pitch_k − c (every k) is an exact symmetry of the problem.
+
+    That is when the twist is designed with its root control point free and the pitch
+    is a variable at every operating point (a clamped B-spline reproduces a constant
+    shift exactly; one fixed pitch or one held control point pins the gauge).
+    """
+    return (bool(points) and variables.twist_points > 0 and not variables.freeze_root_twist
+            and all(sp.pitch_bounds is not None for sp in points))
+
+
 @dataclass(frozen=True)
 class Constraint:
     """A named design constraint.
@@ -290,6 +308,8 @@ class SANDProblem:
                 raise InputError(f"constraint '{c.name}' names operating point {c.point}, but "
                                  f"there are {len(points)}", field="constraints.point",
                                  value=c.point)
+        if has_pitch_twist_gauge(points, variables):
+            raise InputError(GAUGE_MESSAGE, field="design.freeze_root_twist", value=False)
         self.model = model
         self.points = list(points)
         self.variables = variables

@@ -104,10 +104,12 @@ def test_blade_csv_holds_every_station(small_run):
     stall = (col["alpha_deg"] + col["stall_margin_deg"])[inner]
     np.testing.assert_allclose(stall, stall[0], rtol=1e-9)
     assert 10.0 < stall[0] < 20.0
-    # the reference blade's end stations keep their chord and twist
+    # the end stations keep the reference blade's end taper, scaled by the design's change
+    # at the adjacent station (test_design_baselines.py checks the twist)
     b0 = design.load_turbine(small_run["folder"] / "turbine.toml").blade
-    assert col["chord_m"][0] == pytest.approx(b0.chord[0]) and \
-        col["chord_m"][-1] == pytest.approx(b0.chord[-1])
+    for end, near in ((0, 1), (-1, -2)):
+        assert col["chord_m"][end] == pytest.approx(
+            b0.chord[end] * col["chord_m"][near] / b0.chord[near], rel=1e-8)
 
 
 def test_aerodyn_blade_file_reads_back_exactly(small_run):
