@@ -66,7 +66,10 @@ def design_with_schedule(model: BEMTModel, spec: ControlSpec, winds, distributio
     if winds.ndim != 1 or winds.size < 2 or np.any(np.diff(winds) <= 0):
         raise InputError("wind speeds must be an increasing list of at least two", field="winds")
     weights = energy_weights(winds, distribution, annual_energy)
-    ref = ScheduleOptimizer(model, spec).run(winds, thrust_cap=spec.thrust_cap)
+    # the reference blade on the same schedule problem: the schedule optimiser with this
+    # problem's solver settings (as a kind = "schedule" problem runs it)
+    opt_kw = {} if settings is None else dict(tol=settings.tol, max_iter=settings.max_iter)
+    ref = ScheduleOptimizer(model, spec, **opt_kw).run(winds, thrust_cap=spec.thrust_cap)
     if not ref.ok:
         bad = [p.wind for p in ref.points if p.status != "optimal"]
         raise InputError("the reference blade has no optimal schedule at some wind speeds",

@@ -665,6 +665,14 @@ def _solve_and_write(problem, rotor, model, spec, origin, winds, dist, messages,
         write_csv(out / "schedule_reference.csv", list(SCHEDULE_COLUMNS),
                   _csv_rows(reference.points, weights, eff))
         files.append("schedule_reference.csv")
+    unsafe = None
+    if problem.kind == "design+schedule" and spec.a_max is not None:
+        # the design safeguard a <= a_max binds on the reference blade too; a fixed blade is
+        # scheduled without it (iea15_pitch_schedule.toml): that baseline shows how much of
+        # the gain is the design relieving a bound the reference blade does not need
+        unsafe = _run(_optimizer(model, replace(_cap_spec(spec, cap), a_max=None), problem),
+                      winds, progress, "reference blade without the induction safeguard", cap)
+
     if problem.figures:
         files += _figures(problem, rotor, model, spec, sched, free, reference, cap, surf, out,
                           published=published)
@@ -672,6 +680,16 @@ def _solve_and_write(problem, rotor, model, spec, origin, winds, dist, messages,
     summary = _summary(problem, rotor, model, spec, origin, winds, dist, weights, sched, free,
                        reference, cap, codesign, verification, (blade, labels),
                        continuation_check, surf, messages, solve_time, time.perf_counter() - t0)
+    if unsafe is not None:
+        rec_u = _schedule_record(unsafe.points, winds, weights, dist, problem, spec, cap)
+        rec_u["what"] = ("the reference blade on its own optimal schedule without the induction "
+                         "safeguard a <= a_max (as a fixed blade is scheduled)")
+        summary["reference_without_a_max"] = rec_u
+        summary["aep_gain_over_reference_without_a_max"] = \
+            summary["aep_Wh"] / rec_u["aep_Wh"] - 1.0
+        if _status_of(unsafe) != "optimal":
+            summary["messages"].append("the reference blade's schedule without the induction "
+                                       f"safeguard ended {_status_of(unsafe)}")
     summary["files"] = ["summary.json"] + files
     write_json(out / "summary.json", summary)
     return ScheduleOutcome(problem=problem, out_dir=out, status=summary["status"],
@@ -859,7 +877,14 @@ def describe_schedule_summary(s: dict) -> str:
     if "reference" in s:
         r = s["reference"]
         lines.append(f"  reference blade on its own optimal schedule: AEP {r['aep_GWh']:.4f} GWh"
-                     f"; the design gains {100 * s['aep_gain_over_reference']:.3f} %")
+                     f"; the design gains {100 * s['aep_gain_over_reference']:.3f} %"
+                     + (" (same problem, a <= a_max on both)"
+                        if "reference_without_a_max" in s else ""))
+    if "reference_without_a_max" in s:
+        r = s["reference_without_a_max"]
+        lines.append(f"  reference blade scheduled without a <= a_max: AEP {r['aep_GWh']:.4f} GWh"
+                     f"; the design gains {100 * s['aep_gain_over_reference_without_a_max']:.3f}"
+                     " %")
     if "nlp" in s:
         n = s["nlp"]
         parts = [f"{g['name']} ({g['rows']} row{'s' if g['rows'] > 1 else ''}: "

@@ -442,12 +442,26 @@ def test_joint_schedule_agrees_with_continuation(tmp_path, schedule_run_):
         assert p["power_W"] == pytest.approx(q["power_W"], rel=1e-5, abs=1.0)
 
 
-def test_design_with_schedule_beats_the_reference_blade(tmp_path):
+def test_design_with_schedule_beats_the_reference_blade(tmp_path, schedule_run_):
     o = _run_nlp(tmp_path, codesign_doc())
     s = o.summary
     assert o.status == "optimal", o.describe()
     assert s["kind"] == "design+schedule"
     assert s["aep_Wh"] >= s["reference"]["aep_Wh"] and s["aep_gain_over_reference"] >= 0
+    # the baseline is the reference blade on the same schedule problem: what kind =
+    # "schedule" gives with the same model, control, wind grid and energy tables
+    same = schedule_run_["outcome"].summary
+    assert s["reference"]["aep_Wh"] == pytest.approx(same["aep_Wh"], rel=1e-8)
+    # and without the design's induction safeguard, as a fixed blade is scheduled
+    free = _run(tmp_path, schedule_doc(name="no_a_max", control={"from_turbine": True,
+                                                                  "a_max": False},
+                                       surface={"enabled": False})).summary
+    u = s["reference_without_a_max"]
+    assert u["aep_Wh"] == pytest.approx(free["aep_Wh"], rel=1e-8)
+    assert u["aep_Wh"] >= s["reference"]["aep_Wh"] * (1 - 1e-9)  # one bound fewer
+    assert s["aep_gain_over_reference_without_a_max"] == pytest.approx(
+        s["aep_Wh"] / u["aep_Wh"] - 1.0, rel=1e-12)
+    assert "without a <= a_max" in o.describe()
     assert s["reference"]["status"] == "optimal"
     # the optimised blade re-scheduled by continuation finds the joint NLP's AEP
     assert abs(s["continuation_check"]["relative_difference_to_joint"]) < 1e-6
