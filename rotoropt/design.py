@@ -4,7 +4,14 @@
 :class:`~rotoropt.problem.Problem` and
 
 1. loads the turbine, builds the :class:`~rotoropt.operating.BEMTModel` and
-   analyses the reference blade at every operating point;
+   analyses the reference blade at every operating point. Where a point frees the
+   tip-speed ratio or the pitch, the reference blade's operation is optimised on the
+   same problem first (same objective, weights, solver settings and operating
+   constraints with given bounds; the blade frozen), so the gains compare like with
+   like; if its starting values do better (they violate a constraint of the problem,
+   e.g. a ≤ a_max), they stay the baseline. Free pitch at every point with every
+   twist control point free is refused: pitch and twist share a gauge (twist + c,
+   pitch − c leaves the rotor unchanged); hold the root twist or fix one pitch;
 2. resolves every constraint's bound (given, a fraction of the reference blade's
    value, or a fraction of the unconstrained optimum's — the latter solves the
    problem once without those constraints first);
@@ -33,7 +40,10 @@ leaves a complete-looking result:
   point: r_m, chord_m, twist_deg, a, a_prime, phi_deg, alpha_deg, cl, cd, F,
   stall_margin_deg (α_stall − α of the fitted polar), Np_N_m, Tp_N_m, region
   (``blade_point<k>.csv`` for the other points of a multi-point design), from a
-  fresh analysis of the optimised rotor;
+  fresh analysis of the optimised rotor. The end stations (hub and tip nodes)
+  carry no load and are not designed; they continue the design (twist linearly
+  through the two nearest stations, chord with the reference's end taper scaled by
+  the design's change next to it), so exported blades have no kink there;
 * the optimised rotor as OpenFAST files
   (:func:`~rotoropt.formats.openfast_writer.write_openfast_set`):
   ``blade_aerodyn15.dat`` (AeroDyn v15 blade), ``design_AeroDyn15.dat``
