@@ -29,6 +29,7 @@ from types import SimpleNamespace
 
 import casadi as ca
 import numpy as np
+from scipy.interpolate import BSpline, PPoly
 
 from . import reference
 from .bemt import (
@@ -42,12 +43,14 @@ from .bemt import (
     wind_components,
 )
 from .errors import InputError
-from .polarfit import SplineTable
+from .polarfit import DEGREE, SplineTable, wrap_angle
 from .results import OperatingPointResult
 from .rotor import Rotor
 from .sections import PolarOptions, station_polars
 
 RPM = 2.0 * np.pi / 60.0
+#: Unknowns (φ of every point, sector and station) solved together by a batch chunk.
+_BATCH_UNKNOWNS = 16384
 
 
 @dataclass(frozen=True)
@@ -111,22 +114,66 @@ class Stations:
         return replace(self, **sel)
 
 
+class _PiecewiseCubic:
+    """The C_L and log C_D splines of a SplineTable as cubic polynomials per knot interval.
+
+    The same functions as :meth:`SplineTable.evaluate` (to rounding), evaluated by one
+    interval search and Horner's rule instead of de Boor's recursion: about three
+    times faster, which is most of the float residual's cost in batches.
+    """
+
+    def __init__(self, table: SplineTable) -> None:
+        def pieces(coef):
+            return np.stack([PPoly.from_spline(BSpline(table.knots, c, DEGREE)).c
+                             for c in coef], 0)  # (section, power, interval)
+
+        left = table.knots[:-1]
+        keep = np.diff(table.knots) > 0  # repeated end knots give empty intervals
+        both = np.stack([pieces(table.cl_coef), pieces(table.logcd_coef)], -1)[:, :, keep]
+        self.left = left[keep]
+        n_sec, n_pow, n_int, _ = both.shape
+        self.n_int = n_int
+        # one flat array per (output, power), indexed by section × interval: np.take on
+        # 1-D arrays is several times faster than gathering rows of a 3-D array
+        flat = both.transpose(3, 1, 0, 2).reshape(2, n_pow, n_sec * n_int)
+        self.cl_pow = [np.ascontiguousarray(c) for c in flat[0]]  # highest power first
+        self.lcd_pow = [np.ascontiguousarray(c) for c in flat[1]]
+        self.drag_factor = table.drag_factor
+
+    def __call__(self, alpha, sections):
+        alpha = np.asarray(alpha, float)
+        x = wrap_angle(alpha).reshape(-1)
+        i = np.clip(np.searchsorted(self.left, x, side="right") - 1, 0, self.n_int - 1)
+        d = x - self.left[i]
+        row = np.broadcast_to(sections, alpha.shape).reshape(-1) * self.n_int + i
+        cl = self.cl_pow[0].take(row)
+        lcd = self.lcd_pow[0].take(row)
+        for c_cl, c_lcd in zip(self.cl_pow[1:], self.lcd_pow[1:]):
+            cl = cl * d + c_cl.take(row)
+            lcd = lcd * d + c_lcd.take(row)
+        return cl.reshape(alpha.shape), self.drag_factor * np.exp(lcd).reshape(alpha.shape)
+
+
 class _NumpyPolar:
     """α → (C_L, C_D) for given sections of a SplineTable, numpy."""
 
-    def __init__(self, table: SplineTable, index: np.ndarray) -> None:
+    def __init__(self, table: SplineTable, index: np.ndarray,
+                 pieces: _PiecewiseCubic | None = None) -> None:
         self.table = table
         self.index = np.asarray(index, int)
         self.stall_delay = table.stall_delay  # operating-point stall delay, or None
+        self.pieces = pieces
 
     def __call__(self, alpha):
+        if self.pieces is not None:
+            return self.pieces(alpha, self.index)
         return self.table.evaluate(alpha, sections=self.index)
 
     def increments(self, alpha):
         return self.table.increments(alpha, sections=self.index)
 
     def subset(self, mask):
-        return _NumpyPolar(self.table, self.index[mask])
+        return _NumpyPolar(self.table, self.index[mask], self.pieces)
 
 
 def _check_operating_point(wind, rpm, pitch_deg):
@@ -211,7 +258,8 @@ class BEMTModel:
         self._wQ = np.tile(w_int * z_az[ii], self.n_sectors) / self.n_sectors
         flap = flap_moment_matrix(arc)  # rows: full nodes; columns: full nodes
         self._flap = flap[:, ii]
-        self._np_polar = _NumpyPolar(self.polars, ps)
+        self._pieces = _PiecewiseCubic(self.polars)
+        self._np_polar = _NumpyPolar(self.polars, ps, self._pieces)
         self._last_phi = None
 
     # ------------------------------------------------------------- kinematics
@@ -423,11 +471,15 @@ class BEMTModel:
         return self._mapped[key]
 
     def solve_many(self, wind, rpm, pitch_deg, *, chunk: int = 128, progress=None) -> BatchResult:
-        """Many operating points: one mapped Newton call per chunk, every point verified.
+        """Many operating points: a vectorised float Newton per chunk, every point verified.
 
-        Each point is checked as :meth:`solve` checks it (CasADi residual and
-        largest-root scan, then the float residual); points that fail are re-solved
-        by :meth:`solve`, which brackets. The result has no per-station detail: use
+        All unknowns of a chunk — every (point, sector, station) φ — are solved at
+        once by :func:`rotoropt.reference.newton_phi` from the a = 1/3 guess, then
+        the rejected points again from their nearest accepted neighbour. A point is
+        accepted when every root has a float residual below ``residual_tol`` and
+        passes :func:`rotoropt.reference.largest_root_check` (the largest-φ windmill
+        root on the bracketing solver's grid); every other point is re-solved by
+        :meth:`solve`, which brackets. The result has no per-station detail: use
         :meth:`solve` for that.
         """
         wind = np.asarray(wind, float).ravel()
@@ -444,10 +496,12 @@ class BEMTModel:
         rechecked = 0
         m = self.stations.s.size
         phis = np.zeros((m, n))
+        # the largest-root proof evaluates up to 48 angles per unknown: bound the unknowns
+        chunk = max(1, min(int(chunk), _BATCH_UNKNOWNS // m))
         for start in range(0, n, chunk):
             idx = np.arange(start, min(n, start + chunk))
             guess = np.stack([self.cold_guess(wind[i], rpm[i] * RPM) for i in idx], 1)
-            ok, phi, tot = self._batch(idx, guess, wind, rpm, pitch_deg)
+            ok, phi, tot = self._batch_float(idx, guess, wind, rpm, pitch_deg)
             phis[:, idx] = phi
             T[idx], Q[idx], P[idx], M[idx] = tot
             conv[idx] = wm[idx] = ok
@@ -458,9 +512,12 @@ class BEMTModel:
         good = np.flatnonzero(conv)
         if bad.size and good.size:
             near = good[np.argmin(np.abs(bad[:, None] - good[None, :]), axis=1)]
-            ok, phi, tot = self._batch(bad, phis[:, near], wind, rpm, pitch_deg)
-            T[bad], Q[bad], P[bad], M[bad] = tot
-            conv[bad] = wm[bad] = ok
+            for start in range(0, bad.size, chunk):
+                sel = slice(start, start + chunk)
+                ok, phi, tot = self._batch_float(bad[sel], phis[:, near[sel]], wind, rpm,
+                                                 pitch_deg)
+                T[bad[sel]], Q[bad[sel]], P[bad[sel]], M[bad[sel]] = tot
+                conv[bad[sel]] = wm[bad[sel]] = ok
         # last resort, one by one with bracketing (this also reports the branch of each station)
         for i in np.flatnonzero(~conv):
             r = self.solve(wind[i], rpm[i], pitch_deg[i], bracket=rpm[i] > 0)
@@ -472,6 +529,60 @@ class BEMTModel:
                            root_flap_moment=M, cp=P / (q * wind), ct=T / q,
                            cq=Q / (q * self.rotor_radius), converged=conv, windmill=wm,
                            rechecked=rechecked)
+
+    def _batch_context(self, wind, omega, pitch):
+        """station_state keywords for the points (wind, ω, pitch), flattened point by point."""
+        k = np.size(wind)
+        m = self.stations.s.size
+        vx, vy = zip(*(self._vxvy(wind[j], omega[j]) for j in range(k)))
+        ps = np.tile(np.arange(m), k)
+        return dict(st=self.stations.subset(ps),
+                    polar=_NumpyPolar(self.polars, self.point_station[ps], self._pieces),
+                    closure=self.options.closure, pitch=np.repeat(pitch, m),
+                    vx=np.concatenate(vx), vy=np.concatenate(vy))
+
+    def _batch_float(self, idx, guess, wind, rpm, pitch_deg):
+        """Float Newton from ``guess`` for the points ``idx``: (accepted, φ, totals).
+
+        The float counterpart of :meth:`_batch`: Newton, acceptance and totals all in
+        numpy on every unknown of the chunk at once.
+        """
+        m = self.stations.s.size
+        k = idx.size
+        om = rpm[idx] * RPM
+        th = np.radians(pitch_deg[idx])
+        ctx = self._batch_context(wind[idx], om, th)
+        sol = reference.newton_phi(ctx, np.asarray(guess, float).T.ravel())
+        flat = sol.phi
+        with np.errstate(invalid="ignore"):
+            small = (np.abs(sol.residual) < self.options.residual_tol).reshape(k, m).all(axis=1)
+        ok = small & (om > 0)
+        if ok.any():
+            cols = np.flatnonzero(ok)
+            sel = (cols[:, None] * m + np.arange(m)[None, :]).ravel()
+            good = reference.largest_root_check(reference._subset(ctx, sel), flat[sel],
+                                                tol=self._float_tol)
+            ok[cols] = good.reshape(cols.size, m).all(axis=1)
+        phi = flat.reshape(k, m).T
+        return ok, phi, self._float_totals(flat, ctx, om, th)
+
+    def _float_totals(self, flat, ctx, omega, pitch):
+        """(T, Q, P, M_flap) per point from the flattened roots, in numpy (as _totals_expr)."""
+        m = self.stations.s.size
+        k = omega.size
+        with np.errstate(all="ignore"):
+            st = station_state(flat, **ctx)
+        Np, Tp = distributed_loads(self.rho, st.W, ctx["st"].chord, st.cl, st.cd, flat)
+        Np, Tp = Np.reshape(k, m), Tp.reshape(k, m)
+        B = self.rotor.n_blades
+        T = B * (Np @ self._wT)
+        Q = B * (Tp @ self._wQ)
+        b = self.rotor.blade
+        xi = np.radians(b.twist_deg[0]) + np.radians(b.elastic_twist_deg[0]) + pitch
+        row = np.tile(self._flap[0], self.n_sectors) / self.n_sectors
+        Mf = (Np @ row) * np.cos(xi) + (Tp @ row) * np.sin(xi)
+        out = np.stack([T, Q, omega * Q, Mf])
+        return np.where(np.isfinite(out), out, 0.0)
 
     def _batch(self, idx, guess, wind, rpm, pitch_deg):
         """Mapped Newton from ``guess`` for the points ``idx``: (accepted, φ, totals)."""
@@ -496,7 +607,7 @@ class BEMTModel:
         vx, vy = zip(*(self._vxvy(wind[j], omega[j]) for j in cols))
         ps = np.tile(np.arange(m), cols.size)
         st = self.stations.subset(ps)
-        ctx = dict(st=st, polar=_NumpyPolar(self.polars, self.point_station[ps]),
+        ctx = dict(st=st, polar=_NumpyPolar(self.polars, self.point_station[ps], self._pieces),
                    closure=self.options.closure, pitch=np.repeat(pitch[cols], m),
                    vx=np.concatenate(vx), vy=np.concatenate(vy))
         good = reference.largest_root_check(ctx, phi[:, cols].T.ravel(), tol=self._float_tol)

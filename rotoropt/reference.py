@@ -195,3 +195,60 @@ def largest_root_check(ctx, phi, *, tol: float = 1e-9, n_scan: int = 48) -> np.n
     change = (np.sign(vals[:, :-1]) * np.sign(vals[:, 1:]) <= 0) & fin[:, :-1] & fin[:, 1:]
     ok &= ~change.any(axis=1) & np.isfinite(r0) & (r0 != 0)
     return ok if m else np.zeros(0, bool)
+
+
+#: Largest Newton step (rad) of :func:`newton_phi`: a step past a nearby pole of R(φ) is cut.
+MAX_STEP = 0.2
+
+
+def newton_phi(ctx, phi0, *, tol: float = 1e-13, max_iter: int = 30,
+               h: float = 1e-7) -> SimpleNamespace:
+    """Float Newton on every station's windmill residual at once, from ``phi0``.
+
+    Each station's R(φ) depends on its own φ only, so the Jacobian is diagonal;
+    dR/dφ is a forward difference (one extra vectorised evaluation per iteration).
+    The step is limited to ``MAX_STEP`` and kept inside (0, π/2] by halving the
+    distance to the nearer end. Stations leave the iteration once |R| < ``tol``
+    (or the step falls below 1e-15 rad); a non-finite residual or slope stops
+    that station. Nothing here proves the branch: the caller checks the roots
+    with :func:`largest_root_check` and brackets whatever fails.
+
+    Returns ``phi`` and ``residual`` (the float residual at ``phi``).
+    """
+    x = np.asarray(phi0, float).copy()
+    x = np.clip(np.where(np.isfinite(x), x, np.pi / 4), EPS, np.pi / 2)
+    res = np.full(x.size, np.inf)
+    active = np.arange(x.size)
+    sub = ctx
+    r = _residual(WINDMILL, x, ctx)
+    for it in range(max_iter + 1):
+        res[active] = r
+        keep = np.isfinite(r) & ~(np.abs(r) < tol)
+        if not keep.any() or it == max_iter:
+            break
+        if not keep.all():
+            active, r = active[keep], r[keep]
+            sub = _subset(sub, keep)
+        xa = x[active]
+        dh = np.where(xa + h <= np.pi / 2, h, -h)
+        with np.errstate(all="ignore"):
+            slope = (_residual(WINDMILL, xa + dh, sub) - r) / dh
+            dx = np.clip(-r / slope, -MAX_STEP, MAX_STEP)
+        bad = ~np.isfinite(dx)
+        dx = np.where(bad, 0.0, dx)
+        xn = xa + dx
+        xn = np.where(xn <= 0.0, 0.5 * xa, xn)
+        xn = np.where(xn > np.pi / 2, 0.5 * (xa + np.pi / 2), xn)
+        x[active] = xn
+        r = _residual(WINDMILL, xn, sub)
+        # a station with no usable slope, or whose step has vanished, stops here
+        r = np.where(bad, np.nan, r)
+        tiny = np.abs(dx) < 1e-15
+        if tiny.any():
+            res[active[tiny]] = r[tiny]
+            keep = ~tiny
+            if not keep.any():
+                break
+            active, r = active[keep], r[keep]
+            sub = _subset(sub, keep)
+    return SimpleNamespace(phi=x, residual=res)
