@@ -18,6 +18,11 @@ the bracketing solver's own scan grid (:func:`rotoropt.reference.largest_root_ch
 A station that Newton put on a wrong root, or that did not converge, is re-solved by bracketing, and
 Newton is run again from there; a station with no windmill root is reported
 with its region. Nothing is silently zeroed and no NaN reaches the result.
+
+:meth:`BEMTModel.solve_many` (and :func:`surface`) solve whole grids in numpy: one
+float Newton on every (point, sector, station) φ of a chunk at once
+(:func:`rotoropt.reference.newton_phi`), the same largest-root proof, and the points
+that fail it solved by :meth:`BEMTModel.solve` with bracketing.
 """
 
 from __future__ import annotations
@@ -460,17 +465,7 @@ class BEMTModel:
         return out, ref.region, bool(np.any(wind & ~good))
 
     # ---------------------------------------------------------------- batches
-    @cached_property
-    def _mapped(self):
-        return {}
-
-    def _map(self, name: str, k: int) -> ca.Function:
-        key = (name, k)
-        if key not in self._mapped:
-            self._mapped[key] = getattr(self, name).map(k)
-        return self._mapped[key]
-
-    def solve_many(self, wind, rpm, pitch_deg, *, chunk: int = 128, progress=None) -> BatchResult:
+    def solve_many(self, wind, rpm, pitch_deg, *, chunk: int = 1024, progress=None) -> BatchResult:
         """Many operating points: a vectorised float Newton per chunk, every point verified.
 
         All unknowns of a chunk — every (point, sector, station) φ — are solved at
@@ -497,7 +492,9 @@ class BEMTModel:
         m = self.stations.s.size
         phis = np.zeros((m, n))
         # the largest-root proof evaluates up to 48 angles per unknown: bound the unknowns
-        chunk = max(1, min(int(chunk), _BATCH_UNKNOWNS // m))
+        # (four times more where points of one pitch share that work, see _batch_float)
+        shared = reference._shares_prefix(self.numeric_context(1.0, 1.0, 0.0))
+        chunk = max(1, min(int(chunk), (4 if shared else 1) * _BATCH_UNKNOWNS // m))
         for start in range(0, n, chunk):
             idx = np.arange(start, min(n, start + chunk))
             guess = np.stack([self.cold_guess(wind[i], rpm[i] * RPM) for i in idx], 1)
@@ -544,8 +541,7 @@ class BEMTModel:
     def _batch_float(self, idx, guess, wind, rpm, pitch_deg):
         """Float Newton from ``guess`` for the points ``idx``: (accepted, φ, totals).
 
-        The float counterpart of :meth:`_batch`: Newton, acceptance and totals all in
-        numpy on every unknown of the chunk at once.
+        Newton, acceptance and totals all in numpy, on every unknown of the chunk at once.
         """
         m = self.stations.s.size
         k = idx.size
@@ -560,8 +556,11 @@ class BEMTModel:
         if ok.any():
             cols = np.flatnonzero(ok)
             sel = (cols[:, None] * m + np.arange(m)[None, :]).ravel()
+            # stations of equal index and pitch differ only in their inflow: share the rest
+            _, pid = np.unique(th, return_inverse=True)
+            groups = (np.repeat(pid.ravel(), m) * m + np.tile(np.arange(m), k))[sel]
             good = reference.largest_root_check(reference._subset(ctx, sel), flat[sel],
-                                                tol=self._float_tol)
+                                                tol=self._float_tol, groups=groups)
             ok[cols] = good.reshape(cols.size, m).all(axis=1)
         phi = flat.reshape(k, m).T
         return ok, phi, self._float_totals(flat, ctx, om, th)
@@ -583,37 +582,6 @@ class BEMTModel:
         Mf = (Np @ row) * np.cos(xi) + (Tp @ row) * np.sin(xi)
         out = np.stack([T, Q, omega * Q, Mf])
         return np.where(np.isfinite(out), out, 0.0)
-
-    def _batch(self, idx, guess, wind, rpm, pitch_deg):
-        """Mapped Newton from ``guess`` for the points ``idx``: (accepted, φ, totals)."""
-        k = idx.size
-        om = rpm[idx] * RPM
-        th = np.radians(pitch_deg[idx])
-        par = np.stack([self.parameters(wind[i], om[j], th[j]) for j, i in enumerate(idx)], 1)
-        phi = np.array(self._map("rootfinder", k)(guess, par))
-        res, a = (np.array(x) for x in self._map("check_function", k)(phi, par))
-        with np.errstate(invalid="ignore"):
-            ok = (np.all(np.isfinite(phi), 0) & np.all(np.abs(res) < self.options.residual_tol, 0)
-                  & np.all(a < 1.0, 0) & np.all((phi > 0) & (phi <= np.pi / 2), 0) & (om > 0))
-        if ok.any():
-            ok &= self._float_check(phi, wind[idx], om, th, ok)
-        tot = np.array(self._map("totals_function", k)(phi, par))
-        return ok, phi, tot
-
-    def _float_check(self, phi, wind, omega, pitch, ok) -> np.ndarray:
-        """The float proof (:func:`rotoropt.reference.largest_root_check`), all points at once."""
-        m, k = phi.shape
-        cols = np.flatnonzero(ok)
-        vx, vy = zip(*(self._vxvy(wind[j], omega[j]) for j in cols))
-        ps = np.tile(np.arange(m), cols.size)
-        st = self.stations.subset(ps)
-        ctx = dict(st=st, polar=_NumpyPolar(self.polars, self.point_station[ps], self._pieces),
-                   closure=self.options.closure, pitch=np.repeat(pitch[cols], m),
-                   vx=np.concatenate(vx), vy=np.concatenate(vy))
-        good = reference.largest_root_check(ctx, phi[:, cols].T.ravel(), tol=self._float_tol)
-        out = np.zeros(k, bool)
-        out[cols] = good.reshape(cols.size, m).all(axis=1)
-        return out
 
     # -------------------------------------------------------------- results
     def _result(self, V, omega, pitch, phi, region, ctx, elapsed, fell_back, p):
@@ -778,7 +746,7 @@ class Surface:
 def surface(model: BEMTModel, tsr, pitch_deg, wind: float, *, progress=None) -> Surface:
     """C_P/C_T/C_Q surfaces over a tip-speed-ratio × pitch grid at one wind speed.
 
-    The grid is solved by :meth:`BEMTModel.solve_many` (mapped Newton solves, every
+    The grid is solved by :meth:`BEMTModel.solve_many` (vectorised float Newton, every
     point verified; points that fail the check are re-solved one by one with
     bracketing). ``progress`` is an optional callable ``progress(done, total)``.
     """

@@ -159,7 +159,8 @@ def is_windmill_root(ctx, phi, *, tol: float = 1e-9, n_check: int = 8) -> np.nda
 ABOVE_ROOT = 1e-6
 
 
-def largest_root_check(ctx, phi, *, tol: float = 1e-9, n_scan: int = 48) -> np.ndarray:
+def largest_root_check(ctx, phi, *, tol: float = 1e-9, n_scan: int = 48,
+                       groups: np.ndarray | None = None) -> np.ndarray:
     """Per station: φ is a windmill root of the float residual, the one bracketing picks.
 
     The proof that a root found elsewhere (a CasADi Newton solve) is the largest-φ
@@ -173,15 +174,22 @@ def largest_root_check(ctx, phi, *, tol: float = 1e-9, n_scan: int = 48) -> np.n
 
     Vectorised: one float evaluation of every (station, angle) pair at once.
     Stations that fail need the full bracketing of :func:`solve_phi`.
+
+    ``groups`` (optional, one integer per station) labels stations with the same
+    station data and pitch, which may differ only in the inflow (vx, vy) — the points
+    of a C_P surface at one pitch. Without cascade correction and operating-point stall
+    delay, everything in R(φ) but its last term is then the same within a group at a
+    grid angle, so it is evaluated once per (group, angle) (:func:`_grid_residuals`).
     """
     phi = np.asarray(phi, float)
     m = phi.size
     grid = np.linspace(EPS, np.pi / 2, n_scan)
     x0 = np.minimum(np.where(np.isfinite(phi), phi, 0.0) + ABOVE_ROOT, np.pi / 2)
     jj, gg = np.nonzero(grid[None, :] > x0[:, None])
+    shared = groups is not None and _shares_prefix(ctx)
     # one float evaluation: the roots, the points just above them, the grid above them
-    idx = np.concatenate([np.arange(m), np.arange(m), jj])
-    x = np.concatenate([phi, x0, grid[gg]])
+    idx = np.concatenate([np.arange(m), np.arange(m)] + ([] if shared else [jj]))
+    x = np.concatenate([phi, x0] + ([] if shared else [grid[gg]]))
     with np.errstate(all="ignore"):
         st = station_state(x, **_subset(ctx, idx))
         res = st.residual
@@ -189,12 +197,39 @@ def largest_root_check(ctx, phi, *, tol: float = 1e-9, n_scan: int = 48) -> np.n
               & (st.a[:m] < 1.0))
         r0 = res[m:2 * m]
         vals = np.repeat(r0[:, None], n_scan, axis=1)
-        vals[jj, gg] = res[2 * m:]
+        vals[jj, gg] = (_grid_residuals(ctx, grid, jj, gg, np.asarray(groups), n_scan)
+                        if shared else res[2 * m:])
     # as _scan: a change between neighbours that are both finite (poles of R are no roots)
     fin = np.isfinite(vals)
     change = (np.sign(vals[:, :-1]) * np.sign(vals[:, 1:]) <= 0) & fin[:, :-1] & fin[:, 1:]
     ok &= ~change.any(axis=1) & np.isfinite(r0) & (r0 != 0)
     return ok if m else np.zeros(0, bool)
+
+
+def _shares_prefix(ctx) -> bool:
+    """R(φ) depends on the inflow only through its last term λ_r = vy/vx (no cascade
+    correction, no operating-point stall delay): see :func:`rotoropt.bemt.station_state`."""
+    return not ctx["closure"].cascade and getattr(ctx["polar"], "stall_delay", None) is None
+
+
+def _grid_residuals(ctx, grid, jj, gg, groups, n_scan):
+    """R(grid[gg]) at stations jj, the inflow-free part evaluated once per (group, angle).
+
+    The last line of ``rotoropt.bemt._state`` (Ning's residual
+    sin φ/(1 − a) − cos φ (1 − a'/(1 + a'))/λ_r), evaluated per station with that
+    station's λ_r from the group's k, k', F and a (tested to agree with station_state).
+    """
+    key = groups[jj] * n_scan + gg
+    _, first, inv = np.unique(key, return_index=True, return_inverse=True)
+    su = station_state(grid[gg[first]], **_subset(ctx, jj[first]))
+    closure = ctx["closure"]
+    mom = closure.momentum
+    inv_1ma = mom.one_minus_a_inverse(su.k, su.F)[inv]
+    frac = (mom.swirl_fraction(su.kp, su.a, su.F) if closure.wake_rotation
+            else 0.0 * su.kp)[inv]
+    x = grid[gg]
+    lam = ctx["vy"][jj] / ctx["vx"][jj]
+    return np.sin(x) * inv_1ma - np.cos(x) * (1.0 - frac) / lam
 
 
 #: Largest Newton step (rad) of :func:`newton_phi`: a step past a nearby pole of R(φ) is cut.
