@@ -9,7 +9,8 @@ Cases (issue "one compiled, reusable BEMT/SAND core"):
 
 For each: one operating point (TSR 7.55 at 10 m/s, pitch 0) and the 26 × 36 ROSCO C_P
 surface (TSR 2…14.5 × pitch −5…30° at 10 m/s) — CCBlade one ``evaluate`` per grid point
-as ROSCO/WISDEM call it, rotoropt ``surface`` (one mapped batch, every root verified).
+as ROSCO/WISDEM call it, rotoropt ``surface`` (the vectorised float Newton of
+``solve_many`` over the whole grid, every root proven the largest-φ windmill root).
 Both codes are timed in this process in interleaved rounds (order shuffled per round),
 with the 1-minute load average before and after. The first run of a model (build and
 first solve) is reported separately as the cold start.

@@ -1,7 +1,7 @@
 """Operating points over arrays: :func:`solve` broadcasts wind, rotor speed (or TSR) and pitch.
 
 A thin layer over :meth:`BEMTModel.solve_many <rotoropt.operating.BEMTModel.solve_many>`
-(mapped Newton solves, every point verified, failures re-solved by bracketing): the
+(vectorised float Newton, every point verified, failures re-solved by bracketing): the
 inputs are broadcast against each other as numpy does, solved as one flat batch and
 returned in the broadcast shape, under the same names as a single
 :class:`~rotoropt.results.OperatingPointResult` (and, through :meth:`ArrayResult.columns`,
