@@ -159,7 +159,8 @@ def is_windmill_root(ctx, phi, *, tol: float = 1e-9, n_check: int = 8) -> np.nda
 ABOVE_ROOT = 1e-6
 
 
-def largest_root_check(ctx, phi, *, tol: float = 1e-9, n_scan: int = 48) -> np.ndarray:
+def largest_root_check(ctx, phi, *, tol: float = 1e-9, n_scan: int = 48,
+                       groups: np.ndarray | None = None) -> np.ndarray:
     """Per station: φ is a windmill root of the float residual, the one bracketing picks.
 
     The proof that a root found elsewhere (a CasADi Newton solve) is the largest-φ
@@ -173,15 +174,22 @@ def largest_root_check(ctx, phi, *, tol: float = 1e-9, n_scan: int = 48) -> np.n
 
     Vectorised: one float evaluation of every (station, angle) pair at once.
     Stations that fail need the full bracketing of :func:`solve_phi`.
+
+    ``groups`` (optional, one integer per station) labels stations with the same
+    station data and pitch, which may differ only in the inflow (vx, vy) — the points
+    of a C_P surface at one pitch. Without cascade correction and operating-point stall
+    delay, everything in R(φ) but its last term is then the same within a group at a
+    grid angle, so it is evaluated once per (group, angle) (:func:`_grid_residuals`).
     """
     phi = np.asarray(phi, float)
     m = phi.size
     grid = np.linspace(EPS, np.pi / 2, n_scan)
     x0 = np.minimum(np.where(np.isfinite(phi), phi, 0.0) + ABOVE_ROOT, np.pi / 2)
     jj, gg = np.nonzero(grid[None, :] > x0[:, None])
+    shared = groups is not None and _shares_prefix(ctx)
     # one float evaluation: the roots, the points just above them, the grid above them
-    idx = np.concatenate([np.arange(m), np.arange(m), jj])
-    x = np.concatenate([phi, x0, grid[gg]])
+    idx = np.concatenate([np.arange(m), np.arange(m)] + ([] if shared else [jj]))
+    x = np.concatenate([phi, x0] + ([] if shared else [grid[gg]]))
     with np.errstate(all="ignore"):
         st = station_state(x, **_subset(ctx, idx))
         res = st.residual
@@ -189,9 +197,93 @@ def largest_root_check(ctx, phi, *, tol: float = 1e-9, n_scan: int = 48) -> np.n
               & (st.a[:m] < 1.0))
         r0 = res[m:2 * m]
         vals = np.repeat(r0[:, None], n_scan, axis=1)
-        vals[jj, gg] = res[2 * m:]
+        vals[jj, gg] = (_grid_residuals(ctx, grid, jj, gg, np.asarray(groups), n_scan)
+                        if shared else res[2 * m:])
     # as _scan: a change between neighbours that are both finite (poles of R are no roots)
     fin = np.isfinite(vals)
     change = (np.sign(vals[:, :-1]) * np.sign(vals[:, 1:]) <= 0) & fin[:, :-1] & fin[:, 1:]
     ok &= ~change.any(axis=1) & np.isfinite(r0) & (r0 != 0)
     return ok if m else np.zeros(0, bool)
+
+
+def _shares_prefix(ctx) -> bool:
+    """R(φ) depends on the inflow only through its last term λ_r = vy/vx (no cascade
+    correction, no operating-point stall delay): see :func:`rotoropt.bemt.station_state`."""
+    return not ctx["closure"].cascade and getattr(ctx["polar"], "stall_delay", None) is None
+
+
+def _grid_residuals(ctx, grid, jj, gg, groups, n_scan):
+    """R(grid[gg]) at stations jj, the inflow-free part evaluated once per (group, angle).
+
+    The last line of ``rotoropt.bemt._state`` (Ning's residual
+    sin φ/(1 − a) − cos φ (1 − a'/(1 + a'))/λ_r), evaluated per station with that
+    station's λ_r from the group's k, k', F and a (tested to agree with station_state).
+    """
+    key = groups[jj] * n_scan + gg
+    _, first, inv = np.unique(key, return_index=True, return_inverse=True)
+    su = station_state(grid[gg[first]], **_subset(ctx, jj[first]))
+    closure = ctx["closure"]
+    mom = closure.momentum
+    inv_1ma = mom.one_minus_a_inverse(su.k, su.F)[inv]
+    frac = (mom.swirl_fraction(su.kp, su.a, su.F) if closure.wake_rotation
+            else 0.0 * su.kp)[inv]
+    x = grid[gg]
+    lam = ctx["vy"][jj] / ctx["vx"][jj]
+    return np.sin(x) * inv_1ma - np.cos(x) * (1.0 - frac) / lam
+
+
+#: Largest Newton step (rad) of :func:`newton_phi`: a step past a nearby pole of R(φ) is cut.
+MAX_STEP = 0.2
+
+
+def newton_phi(ctx, phi0, *, tol: float = 1e-13, max_iter: int = 30,
+               h: float = 1e-7) -> SimpleNamespace:
+    """Float Newton on every station's windmill residual at once, from ``phi0``.
+
+    Each station's R(φ) depends on its own φ only, so the Jacobian is diagonal;
+    dR/dφ is a forward difference (one extra vectorised evaluation per iteration).
+    The step is limited to ``MAX_STEP`` and kept inside (0, π/2] by halving the
+    distance to the nearer end. Stations leave the iteration once |R| < ``tol``
+    (or the step falls below 1e-15 rad); a non-finite residual or slope stops
+    that station. Nothing here proves the branch: the caller checks the roots
+    with :func:`largest_root_check` and brackets whatever fails.
+
+    Returns ``phi`` and ``residual`` (the float residual at ``phi``).
+    """
+    x = np.asarray(phi0, float).copy()
+    x = np.clip(np.where(np.isfinite(x), x, np.pi / 4), EPS, np.pi / 2)
+    res = np.full(x.size, np.inf)
+    active = np.arange(x.size)
+    sub = ctx
+    r = _residual(WINDMILL, x, ctx)
+    for it in range(max_iter + 1):
+        res[active] = r
+        keep = np.isfinite(r) & ~(np.abs(r) < tol)
+        if not keep.any() or it == max_iter:
+            break
+        if not keep.all():
+            active, r = active[keep], r[keep]
+            sub = _subset(sub, keep)
+        xa = x[active]
+        dh = np.where(xa + h <= np.pi / 2, h, -h)
+        with np.errstate(all="ignore"):
+            slope = (_residual(WINDMILL, xa + dh, sub) - r) / dh
+            dx = np.clip(-r / slope, -MAX_STEP, MAX_STEP)
+        bad = ~np.isfinite(dx)
+        dx = np.where(bad, 0.0, dx)
+        xn = xa + dx
+        xn = np.where(xn <= 0.0, 0.5 * xa, xn)
+        xn = np.where(xn > np.pi / 2, 0.5 * (xa + np.pi / 2), xn)
+        x[active] = xn
+        r = _residual(WINDMILL, xn, sub)
+        # a station with no usable slope, or whose step has vanished, stops here
+        r = np.where(bad, np.nan, r)
+        tiny = np.abs(dx) < 1e-15
+        if tiny.any():
+            res[active[tiny]] = r[tiny]
+            keep = ~tiny
+            if not keep.any():
+                break
+            active, r = active[keep], r[keep]
+            sub = _subset(sub, keep)
+    return SimpleNamespace(phi=x, residual=res)
