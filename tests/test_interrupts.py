@@ -106,7 +106,8 @@ def _nothing_finished(out: Path, *tables: str) -> None:
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("sig, delay", [(signal.SIGINT, 0.0), (signal.SIGTERM, 0.3)],
+# the small design solves in well under a second: the SIGTERM lands 20 ms into it
+@pytest.mark.parametrize("sig, delay", [(signal.SIGINT, 0.0), (signal.SIGTERM, 0.02)],
                          ids=["sigint-as-ipopt-starts", "sigterm-during-the-solve"])
 def test_interrupted_design_run_leaves_no_result_and_reruns(folder, reference, sig, delay,
                                                             capsys):

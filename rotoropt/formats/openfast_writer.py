@@ -285,11 +285,14 @@ def _primary_text(rotor: Rotor, title: str, blade_file: str, af_files: list[str]
     return "\n".join(lines) + "\n"
 
 
-def _elastodyn_text(rotor: Rotor) -> str:
-    def kw(value: float | int, key: str, text: str) -> str:
-        v = str(value) if isinstance(value, int) else repr(float(value))
-        return f"{v:<24s} {key:<12s} - {text}"
+def _number_line(value: float | int, key: str, text: str) -> str:
+    """One ``value key - text`` line of an OpenFAST input file (floats exact by repr)."""
+    v = str(value) if isinstance(value, int) else repr(float(value))
+    return f"{v:<24s} {key:<12s} - {text}"
 
+
+def _elastodyn_text(rotor: Rotor) -> str:
+    kw = _number_line
     pc = -rotor.precone_deg
     return "\n".join([
         "------- ELASTODYN ROTOR LINES written by rotoropt -------------------------------------",
@@ -313,10 +316,7 @@ def _elastodyn_text(rotor: Rotor) -> str:
 
 def _inflowwind_text(rotor: Rotor) -> str:
     # wind shear is InflowWind's in OpenFAST (steady power law, WindType = 1)
-    def kw(value, key: str, text: str) -> str:
-        v = str(value) if isinstance(value, int) else repr(float(value))
-        return f"{v:<24s} {key:<12s} - {text}"
-
+    kw = _number_line
     return "\n".join([
         "------- INFLOWWIND LINES written by rotoropt -------------------------------------------",
         f"{rotor.name}: NOT a complete InflowWind file, only the lines of the steady power-law "
