@@ -490,6 +490,21 @@ def station_state(phi, *, st, polar, closure: Closure, pitch, vx, vy):
     return state
 
 
+def ning_residual(m, phi, k, kp, a, F, closure: Closure, lam):
+    """Ning's one-unknown residual R(φ) = sin φ/(1 − a) − cos φ (1 − a'/(1 + a'))/λ_r
+    from the induction parameters k, k′ (A.44/A.45 through ``closure.momentum``), the
+    axial induction a and the loss factor F; returns (R, a'/(1 + a')).
+
+    ``m`` gives sin and cos: :func:`rotoropt.symbolic.ops` of the arguments (floats or
+    CasADi symbols), or ``numpy``. Written once for the solvers and for the largest-root
+    proof, which re-evaluates it at many λ_r.
+    """
+    mom = closure.momentum
+    inv_1ma = mom.one_minus_a_inverse(k, F)
+    frac = mom.swirl_fraction(kp, a, F) if closure.wake_rotation else 0.0 * kp  # a'/(1 + a')
+    return m.sin(phi) * inv_1ma - m.cos(phi) * (1.0 - frac) / lam, frac
+
+
 def _state(m, phi, st, polar, closure, pitch, vx, vy, delta_alpha):
     alpha = angle_of_attack(phi, st.twist, pitch, st.elastic_twist, delta_alpha)
     cl, cd = polar(alpha)
@@ -511,16 +526,9 @@ def _state(m, phi, st, polar, closure, pitch, vx, vy, delta_alpha):
         kt, kq = 1.0, 1.0
     k = st.sigma * cn * kt / (4.0 * F * sp * sp)
     kp = st.sigma * ct * kq / (4.0 * F * sp * cp)
-    mom = closure.momentum
-    a = mom.axial_induction(k, F)
-    inv_1ma = mom.one_minus_a_inverse(k, F)
-    if closure.wake_rotation:
-        frac = mom.swirl_fraction(kp, a, F)  # a'/(1 + a')
-    else:
-        frac = 0.0 * kp
+    a = closure.momentum.axial_induction(k, F)
+    residual, frac = ning_residual(m, phi, k, kp, a, F, closure, vy / vx)
     ap = frac / (1.0 - frac)
-    lam = vy / vx
-    residual = sp * inv_1ma - cp * (1.0 - frac) / lam
     W = m.sqrt((vx * (1.0 - a)) ** 2 + (vy * (1.0 + ap)) ** 2)
     return SimpleNamespace(
         residual=residual, a=a, ap=ap, F=F, k=k, kp=kp, alpha=alpha, cl=cl, cd=cd, W=W, phi=phi

@@ -22,7 +22,7 @@ from types import SimpleNamespace
 
 import numpy as np
 
-from .bemt import station_state
+from .bemt import ning_residual, station_state
 
 EPS = 1e-7
 #: Region codes, as stored in results.
@@ -213,23 +213,16 @@ def _shares_prefix(ctx) -> bool:
 
 
 def _grid_residuals(ctx, grid, jj, gg, groups, n_scan):
-    """R(grid[gg]) at stations jj, the inflow-free part evaluated once per (group, angle).
-
-    The last line of ``rotoropt.bemt._state`` (Ning's residual
-    sin φ/(1 − a) − cos φ (1 − a'/(1 + a'))/λ_r), evaluated per station with that
-    station's λ_r from the group's k, k', F and a (tested to agree with station_state).
-    """
+    """R(grid[gg]) at stations jj, the inflow-free part evaluated once per (group, angle):
+    k, k', a and F of the group's first station, then :func:`rotoropt.bemt.ning_residual`
+    with each station's own λ_r."""
     key = groups[jj] * n_scan + gg
     _, first, inv = np.unique(key, return_index=True, return_inverse=True)
     su = station_state(grid[gg[first]], **_subset(ctx, jj[first]))
-    closure = ctx["closure"]
-    mom = closure.momentum
-    inv_1ma = mom.one_minus_a_inverse(su.k, su.F)[inv]
-    frac = (mom.swirl_fraction(su.kp, su.a, su.F) if closure.wake_rotation
-            else 0.0 * su.kp)[inv]
-    x = grid[gg]
     lam = ctx["vy"][jj] / ctx["vx"][jj]
-    return np.sin(x) * inv_1ma - np.cos(x) * (1.0 - frac) / lam
+    res, _ = ning_residual(np, grid[gg], su.k[inv], su.kp[inv], su.a[inv], su.F[inv],
+                           ctx["closure"], lam)
+    return res
 
 
 #: Largest Newton step (rad) of :func:`newton_phi`: a step past a nearby pole of R(φ) is cut.
