@@ -490,19 +490,19 @@ def station_state(phi, *, st, polar, closure: Closure, pitch, vx, vy):
     return state
 
 
-def ning_residual(m, phi, k, kp, a, F, closure: Closure, lam):
+def ning_residual(sin_phi, cos_phi, k, kp, a, F, closure: Closure, lam):
     """Ning's one-unknown residual R(φ) = sin φ/(1 − a) − cos φ (1 − a'/(1 + a'))/λ_r
     from the induction parameters k, k′ (A.44/A.45 through ``closure.momentum``), the
     axial induction a and the loss factor F; returns (R, a'/(1 + a')).
 
-    ``m`` gives sin and cos: :func:`rotoropt.symbolic.ops` of the arguments (floats or
-    CasADi symbols), or ``numpy``. Written once for the solvers and for the largest-root
-    proof, which re-evaluates it at many λ_r.
+    Works on floats and CasADi symbols alike (sin φ and cos φ are passed in, so a
+    symbolic φ keeps one node each). Written once for the solvers and for the
+    largest-root proof, which re-evaluates it at many λ_r.
     """
     mom = closure.momentum
     inv_1ma = mom.one_minus_a_inverse(k, F)
     frac = mom.swirl_fraction(kp, a, F) if closure.wake_rotation else 0.0 * kp  # a'/(1 + a')
-    return m.sin(phi) * inv_1ma - m.cos(phi) * (1.0 - frac) / lam, frac
+    return sin_phi * inv_1ma - cos_phi * (1.0 - frac) / lam, frac
 
 
 def _state(m, phi, st, polar, closure, pitch, vx, vy, delta_alpha):
@@ -527,7 +527,7 @@ def _state(m, phi, st, polar, closure, pitch, vx, vy, delta_alpha):
     k = st.sigma * cn * kt / (4.0 * F * sp * sp)
     kp = st.sigma * ct * kq / (4.0 * F * sp * cp)
     a = closure.momentum.axial_induction(k, F)
-    residual, frac = ning_residual(m, phi, k, kp, a, F, closure, vy / vx)
+    residual, frac = ning_residual(sp, cp, k, kp, a, F, closure, vy / vx)
     ap = frac / (1.0 - frac)
     W = m.sqrt((vx * (1.0 - a)) ** 2 + (vy * (1.0 + ap)) ** 2)
     return SimpleNamespace(

@@ -220,7 +220,8 @@ def _grid_residuals(ctx, grid, jj, gg, groups, n_scan):
     _, first, inv = np.unique(key, return_index=True, return_inverse=True)
     su = station_state(grid[gg[first]], **_subset(ctx, jj[first]))
     lam = ctx["vy"][jj] / ctx["vx"][jj]
-    res, _ = ning_residual(np, grid[gg], su.k[inv], su.kp[inv], su.a[inv], su.F[inv],
+    x = grid[gg]
+    res, _ = ning_residual(np.sin(x), np.cos(x), su.k[inv], su.kp[inv], su.a[inv], su.F[inv],
                            ctx["closure"], lam)
     return res
 
