@@ -43,7 +43,7 @@ def nrel5mw_model(n: int, *, example: bool = True, airfoils=None, smoothing: flo
     ``example=True``: CCBlade's example settings (precone 2.5, tilt 5, shear 0.2, hub
     height 90, 4 azimuth sectors); ``False``: flat (no precone, tilt or shear, 1 sector).
     """
-    from rotoropt.operating import BEMTModel
+    from rotoropt.analysis.operating import BEMTModel
 
     st0 = common.nrel5mw_stations()
     st = common.resample(st0, n)
@@ -73,10 +73,10 @@ def time_point(model, *, repeats: int, U: float = POINT["U"], pitch: float = POI
 
     *cold* starts Newton from rotoropt's a = 1/3 guess; *warm* from the solution of the
     neighbouring point of the ROSCO grid (pitch + 1°), as ``surface`` does; *reference*
-    is the float bracketing solve ``rotoropt.reference.solve_phi`` alone (no result).
+    is the float bracketing solve ``rotoropt.analysis.reference.solve_phi`` alone (no result).
     ``extra`` callables (e.g. CCBlade's evaluate) are timed in the same rounds.
     """
-    from rotoropt import reference
+    from rotoropt.analysis import reference
 
     rpm = point_rpm(model.rotor_radius, U)
     t0 = time.perf_counter()
@@ -94,14 +94,14 @@ def time_point(model, *, repeats: int, U: float = POINT["U"], pitch: float = POI
 
 
 def time_surface(model, *, tsr=ROSCO_TSR, pitch=ROSCO_PITCH, wind: float = SURFACE_WIND):
-    """Solve the surface once (``rotoropt.operating.surface``, i.e. ``model.solve_many``).
+    """Solve the surface once (``rotoropt.analysis.operating.surface``, i.e. ``model.solve_many``).
 
     Counts come from the batch itself: ``accept_calls`` points accepted by the batch
     check (Newton root, CasADi residual, float largest-root proof), ``rejected``
     re-solved one by one with bracketing. ``records`` lists the grid's points for
     :func:`recheck`.
     """
-    from rotoropt.operating import RPM, surface
+    from rotoropt.analysis.operating import RPM, surface
 
     captured = {}
     solve_many = model.solve_many
@@ -129,7 +129,7 @@ def time_surface(model, *, tsr=ROSCO_TSR, pitch=ROSCO_PITCH, wind: float = SURFA
 
 def recheck(model, records, k: int, seed: int = 1):
     """Re-solve ``k`` random surface points by ``solve`` and by full float bracketing; max |Δφ|."""
-    from rotoropt import reference
+    from rotoropt.analysis import reference
 
     rng = np.random.default_rng(seed)
     pick = rng.choice(len(records), size=min(k, len(records)), replace=False)
@@ -264,7 +264,7 @@ def main(argv=None) -> int:
         model.solve(POINT["U"], rpm, 0.0)
         print(profile(lambda: [model.solve(POINT["U"], rpm, 0.0) for _ in range(100)],
                       label=f"100 cold solves, N={n}"))
-        from rotoropt.operating import surface
+        from rotoropt.analysis.operating import surface
 
         print(profile(lambda: surface(model, ROSCO_TSR[::3], ROSCO_PITCH[::3], SURFACE_WIND),
                       label=f"surface {ROSCO_TSR[::3].size} x {ROSCO_PITCH[::3].size}, N={n}"))

@@ -44,7 +44,7 @@ def iea15_case(cc, tilted: bool):
                 rho=common.IEA15["rho"], mu=common.IEA15["mu"], shear=0.0)
     t0 = time.perf_counter()
     rot = common.rotoropt_rotor(sti, airfoils=raf, precone=cone, tilt=tilt, name="IEA-15", **base)
-    from rotoropt.operating import BEMTModel
+    from rotoropt.analysis.operating import BEMTModel
 
     model = BEMTModel(rot, common.ccblade_compatible_options(n_sectors=nsec))
     build = time.perf_counter() - t0
@@ -83,7 +83,7 @@ def ccblade_surface(ccr, tsr, pitch, wind):
 
 def run_case(label, model, ccr, build, args):
     from rotoropt import compiled
-    from rotoropt.operating import surface
+    from rotoropt.analysis.operating import surface
 
     print(f"\n{label}: {model.n_interior} stations x {model.n_sectors} sector(s)")
     U, tsr, pitch = bop.POINT["U"], bop.POINT["tsr"], bop.POINT["pitch"]

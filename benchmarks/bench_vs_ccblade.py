@@ -85,7 +85,7 @@ class Case:
     # polar variants that isolate the fit
     def variants(self, cl_from: str, cd_from: str):
         """rotoropt Airfoils with C_L and C_D each from ``"rotoropt"``'s fit or ``"ccblade"``'s."""
-        from rotoropt.polar import Airfoil, Polar
+        from rotoropt.polars.table import Airfoil, Polar
 
         alpha = np.arange(-180.0, 180.0 + 1e-9, 0.25)
         a = np.radians(alpha)
@@ -380,16 +380,16 @@ IEA15_POINTS = [(5.0, 5.0, 0.0), (8.0, 5.70, 0.0), (10.59, 7.56, 0.0), (13.0, 7.
 
 def diagnose_precurve(build, ccr) -> None:
     """Re-run rotoropt (CCBlade polars) with the local cone of the precurved blade computed as
-    CCBlade does, by swapping ``rotoropt.operating.curvature`` in this process only.
+    CCBlade does, by swapping ``rotoropt.analysis.operating.curvature`` in this process only.
 
     CCBlade: cone = atan2(−Δx_az, Δz_az) (segment angles averaged), i.e. precone − atan(dx/ds)
     with x_az = −s sin δ + x cos δ; rotoropt's ``bemt.curvature``: precone + atan(dx/ds).
     """
-    import rotoropt.operating as op
+    import rotoropt.analysis.operating as op
 
     orig = getattr(op, "curvature", None)
     if orig is None:
-        print("  [precurve diagnosis skipped: rotoropt.operating has no `curvature`]")
+        print("  [precurve diagnosis skipped: rotoropt.analysis.operating has no `curvature`]")
         return
 
     def ccblade_cone(span, precurve, presweep, precone):
@@ -416,7 +416,7 @@ def diagnose_precurve(build, ccr) -> None:
 
 def iea15(cc, repeats: int, summary: dict) -> None:
     hr("3. IEA-15-240-RWT: the 50-node AeroDyn v15 blade and its 50 polars in both codes")
-    from rotoropt.operating import BEMTModel
+    from rotoropt.analysis.operating import BEMTModel
 
     st, blade, raf = common.iea15_stations()
     Rhub, Rtip = common.IEA15["Rhub"], 120.97

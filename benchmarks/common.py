@@ -260,7 +260,7 @@ def read_v15_table(path: Path) -> Table:
 
 
 def tables_from_rotoropt(airfoil) -> Table:
-    """The first (only) table of a rotoropt :class:`~rotoropt.polar.Airfoil` as a :class:`Table`."""
+    """The first (only) table of a rotoropt :class:`~rotoropt.polars.table.Airfoil` as a :class:`Table`."""
     p = airfoil.polars[0]
     cm = p.cm if p.cm is not None else np.zeros_like(p.cl)
     return Table(np.asarray(p.alpha_deg), np.asarray(p.cl), np.asarray(p.cd), np.asarray(cm),
@@ -283,7 +283,7 @@ def ccblade_sampled_airfoils(ccairfoils: dict, step_deg: float = 0.25):
     Run through rotoropt (which interpolates its tables with a cubic spline), these give
     rotoropt CCBlade's smoothed polars to ~1e-5, which isolates every other difference.
     """
-    from rotoropt.polar import Airfoil, Polar
+    from rotoropt.polars.table import Airfoil, Polar
 
     alpha = np.arange(-180.0, 180.0 + 1e-9, step_deg)
     out = {}
@@ -312,8 +312,8 @@ def rotoropt_rotor(st: Stations, *, airfoils: dict, B: int, Rhub: float, Rtip: f
 
 def ccblade_compatible_options(*, n_sectors: int | None, smoothing: float = 0.0):
     """rotoropt options that match CCBlade's defaults (Prandtl tip + hub, Buhl, usecd=True)."""
+    from rotoropt.analysis.operating import AnalysisOptions
     from rotoropt.bemt import Closure
-    from rotoropt.operating import AnalysisOptions
     from rotoropt.sections import PolarOptions
 
     return AnalysisOptions(closure=Closure(drag_in_induction=True, precone_closure="ccblade"),

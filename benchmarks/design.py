@@ -8,7 +8,7 @@ The problem (the same in both codes)
     IEA-15-240-RWT from its windIO file, resampled to N stations; design tip-speed
     ratio 9.0 (windIO ``control.optimal_tsr``), wind 10 m/s, pitch 0; maximise C_P over
     8 chord + 8 twist control points of the clamped cubic B-spline of
-    :func:`rotoropt.nlp.bspline_basis` on the interior stations; control-point bounds
+    :func:`rotoropt.nlp.spec.bspline_basis` on the interior stations; control-point bounds
     chord 0.05..20 m, twist -20..45 deg (``DesignVariables`` defaults); the root chord
     control point frozen at its reference value (``freeze_root_chord``, rotoropt's
     default); chord <= the reference maximum chord at every station.
@@ -69,9 +69,10 @@ import warnings
 
 import numpy as np
 
+from rotoropt.analysis.operating import RPM, AnalysisOptions, BEMTModel
 from rotoropt.bemt import Closure
 from rotoropt.formats.turbine import load_turbine
-from rotoropt.nlp import (
+from rotoropt.nlp.spec import (
     Constraint,
     DesignVariables,
     OperatingSpec,
@@ -79,7 +80,6 @@ from rotoropt.nlp import (
     SolverSettings,
     bspline_basis,
 )
-from rotoropt.operating import RPM, AnalysisOptions, BEMTModel
 
 TURBINE = "IEA-15-240-RWT"
 WIND = 10.0

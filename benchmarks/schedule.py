@@ -5,7 +5,7 @@ Run ``python benchmarks/schedule.py`` (``--help`` for the options; ``--no-ccblad
 rotoropt part only). It prints
 
 1. rotoropt: the schedule on 45 wind speeds (3–25 m/s) at N = 30 stations
-   (:class:`rotoropt.schedule.ScheduleOptimizer`, one parametric IPOPT problem re-solved
+   (:class:`rotoropt.schedule.optimal.ScheduleOptimizer`, one parametric IPOPT problem re-solved
    along the wind speeds): the cold run (building the CasADi/IPOPT problem included)
    and the median of warm runs; total IPOPT iterations; the time per wind speed split
    into IPOPT and re-analysis; and a cProfile of one warm run (top functions);
@@ -19,7 +19,7 @@ rotoropt part only). It prints
    speed's solution and from a fresh start, the better kept; above rated the pitch
    may not fall below the previous point's (rotoropt's feather rule);
 3. the time ratio and the differences: power curve, rotor speed, pitch, AEP
-   (Rayleigh, mean 10 m/s, :mod:`rotoropt.aep`), and CCBlade evaluated at rotoropt's
+   (Rayleigh, mean 10 m/s, :mod:`rotoropt.schedule.aep`), and CCBlade evaluated at rotoropt's
    (Ω, θ) to separate the model difference from the optimiser difference.
 
 A benchmark, not a test: no time is asserted. Shared 2-core machines vary up to 2x
@@ -46,11 +46,11 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import common  # noqa: E402
 
-from rotoropt.aep import Rayleigh, annual_energy  # noqa: E402
+from rotoropt.analysis.operating import RPM, AnalysisOptions, BEMTModel  # noqa: E402
 from rotoropt.bemt import Closure  # noqa: E402
 from rotoropt.formats.turbine import load_turbine  # noqa: E402
-from rotoropt.operating import RPM, AnalysisOptions, BEMTModel  # noqa: E402
-from rotoropt.schedule import TIE_BREAK, ControlSpec, ScheduleOptimizer  # noqa: E402
+from rotoropt.schedule.aep import Rayleigh, annual_energy  # noqa: E402
+from rotoropt.schedule.optimal import TIE_BREAK, ControlSpec, ScheduleOptimizer  # noqa: E402
 
 
 def hr(title: str) -> None:

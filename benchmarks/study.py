@@ -51,8 +51,8 @@ STUDY = REPO / "problems" / "iea15_thrust_cap_study.toml"
 
 
 def make_study(n_points: int):
-    from rotoropt.formats.tomlfile import read_toml
-    from rotoropt.study import study_from_dict
+    from rotoropt.files.tomlfile import read_toml
+    from rotoropt.study.driver import study_from_dict
 
     doc = read_toml(STUDY, what="study file")
     doc["sweep"][0]["num"] = n_points
@@ -62,7 +62,7 @@ def make_study(n_points: int):
 
 
 def run(study, out: Path, **kw):
-    from rotoropt.study import run_study
+    from rotoropt.study.driver import run_study
 
     t0 = time.perf_counter()
     o = run_study(study, out, figures=False, fresh=True, **kw)

@@ -29,11 +29,11 @@ from pathlib import Path
 import numpy as np
 
 import rotoropt as ro
-from rotoropt.aep import annual_energy, iec_class
 from rotoropt.formats.rosco import read_rosco_table, surface_to_rosco
-from rotoropt.plots import plot_operating_point, plot_surface
-from rotoropt.schedule import ControlSpec, ScheduleOptimizer
-from rotoropt.schedule_plots import plot_power_curve, plot_speed_pitch
+from rotoropt.plots.operating import plot_operating_point, plot_surface
+from rotoropt.plots.schedule import plot_power_curve, plot_speed_pitch
+from rotoropt.schedule.aep import annual_energy, iec_class
+from rotoropt.schedule.optimal import ControlSpec, ScheduleOptimizer
 
 
 def main(argv: list[str] | None = None) -> int:

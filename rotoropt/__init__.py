@@ -9,24 +9,24 @@ The flat public API, ``import rotoropt as ro``::
     d = ro.evaluate(model, 10.0, 7.0, 0.0)          # totals and exact derivatives
 
 The flow of the package: a problem or turbine file (:mod:`rotoropt.formats`) gives a
-:class:`~rotoropt.rotor.Rotor` with its :class:`~rotoropt.polar.Airfoil` tables; the
-polars are corrected and fitted (:mod:`rotoropt.poststall`, :mod:`rotoropt.stall_delay`,
-:mod:`rotoropt.polarfit`); the BEMT equations (:mod:`rotoropt.bemt`) are solved by
-:mod:`rotoropt.operating`; results go to tables and figures. OpenMDAO components live
+:class:`~rotoropt.rotor.Rotor` with its :class:`~rotoropt.polars.table.Airfoil` tables; the
+polars are corrected and fitted (:mod:`rotoropt.polars.poststall`, :mod:`rotoropt.polars.stall_delay`,
+:mod:`rotoropt.polars.fit`); the BEMT equations (:mod:`rotoropt.bemt`) are solved by
+:mod:`rotoropt.analysis.operating`; results go to tables and figures. OpenMDAO components live
 in :mod:`rotoropt.openmdao` (``pip install -e ".[openmdao]"``), imported on demand.
 """
 
-from .bemt import Classical, Closure, NoLoss, Prandtl, WilsonWalker, Xu
-from .derivatives import Derivatives, evaluate
-from .errors import InputError, RotoroptError, SolverError
-from .formats.turbine import load_turbine
-from .operating import AnalysisOptions, BEMTModel, Surface, surface
-from .options import Options, options
-from .polar import Airfoil, Polar
-from .results import OperatingPointResult
-from .rotor import Blade, Environment, Rotor
-from .sections import PolarOptions
-from .vectorised import ArrayResult, solve
+from rotoropt.analysis.derivatives import Derivatives, evaluate
+from rotoropt.analysis.operating import AnalysisOptions, BEMTModel, Surface, surface
+from rotoropt.analysis.options import Options, options
+from rotoropt.analysis.results import OperatingPointResult
+from rotoropt.analysis.vectorised import ArrayResult, solve
+from rotoropt.bemt import Classical, Closure, NoLoss, Prandtl, WilsonWalker, Xu
+from rotoropt.errors import InputError, RotoroptError, SolverError
+from rotoropt.formats.turbine import load_turbine
+from rotoropt.polars.table import Airfoil, Polar
+from rotoropt.rotor import Blade, Environment, Rotor
+from rotoropt.sections import PolarOptions
 
 __all__ = [
     "Airfoil",

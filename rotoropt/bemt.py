@@ -29,7 +29,7 @@ from types import SimpleNamespace
 
 import numpy as np
 
-from .symbolic import ops, smooth_step
+from rotoropt.symbolic import ops, smooth_step
 
 # --------------------------------------------------------------------------
 # Tip and hub loss (A.31, A.41–A.43)
@@ -461,7 +461,7 @@ def station_state(phi, *, st, polar, closure: Closure, pitch, vx, vy):
     phi
         Inflow angle (rad), one per station (array or CasADi column).
     st
-        Station data (:class:`rotoropt.operating.Stations`-like namespace with
+        Station data (:class:`rotoropt.analysis.operating.Stations`-like namespace with
         ``B, s, R, R_hub, chord, twist, elastic_twist, sigma, cone, alpha_stall,
         thickness``).
     polar

@@ -37,12 +37,12 @@ from pathlib import Path
 
 import yaml
 
-from .errors import RotoroptError
-from .formats.aerodyn import write_aerodyn_v15
-from .formats.turbine import WINDIO_EXAMPLES, windio_example_path
-from .formats.turbine_toml import write_turbine_toml
-from .formats.windio import read_windio
-from .rotor import Environment, Rotor
+from rotoropt.errors import RotoroptError
+from rotoropt.formats.aerodyn import write_aerodyn_v15
+from rotoropt.formats.turbine import WINDIO_EXAMPLES, windio_example_path
+from rotoropt.formats.turbine_toml import write_turbine_toml
+from rotoropt.formats.windio import read_windio
+from rotoropt.rotor import Environment, Rotor
 
 __all__ = ["BUNDLED_TURBINES", "main", "repository_root", "write_bundled_turbine"]
 

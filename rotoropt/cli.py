@@ -15,7 +15,7 @@ Every problem with the input (an :class:`~rotoropt.errors.InputError`, a bad
 option) ends the run with one line ``rotoropt: error: ...`` on stderr and exit
 status 2; a solver failure or an environment fault (a read-only or full disk,
 named by its path) with status 1; Ctrl-C with 130 and SIGTERM with 143, leaving
-no result behind (:mod:`rotoropt.interrupts`, :mod:`rotoropt.outfolder`). An
+no result behind (:mod:`rotoropt.runtime.interrupts`, :mod:`rotoropt.files.outfolder`). An
 unexpected exception also prints one line (``--debug`` shows the traceback).
 Progress of long sweeps goes to stderr, results to stdout.
 """
@@ -36,9 +36,8 @@ from pathlib import Path
 
 import numpy as np
 
-from . import __version__, interrupts
-from .errors import EnvironmentFault, InputError, RotoroptError, SolverError
-from .limits import (
+from rotoropt import __version__
+from rotoropt.analysis.limits import (
     MAX_ASPECT_RATIO,
     MAX_RPM,
     MAX_SECTORS,
@@ -48,7 +47,9 @@ from .limits import (
     MAX_WIND,
     MIN_WIND,
 )
-from .progress import Progress
+from rotoropt.errors import EnvironmentFault, InputError, RotoroptError, SolverError
+from rotoropt.runtime import interrupts
+from rotoropt.runtime.progress import Progress
 
 PROG = "rotoropt"
 EXIT_OK = 0
@@ -271,19 +272,19 @@ def _out(text: str = "") -> None:
 
 def _check_plot(path) -> None:
     if path:
-        from .plots import check_image_path
+        from rotoropt.plots.operating import check_image_path
 
         check_image_path(path)
 
 
 def _load_rotor(args):
-    from .formats.turbine import load_turbine
+    from rotoropt.formats.turbine import load_turbine
 
     return load_turbine(args.turbine, n_stations=getattr(args, "stations", None))
 
 
 def _closure(args):
-    from .bemt import Classical, NoLoss, Prandtl, WilsonWalker, Xu, model_preset
+    from rotoropt.bemt import Classical, NoLoss, Prandtl, WilsonWalker, Xu, model_preset
 
     preset = model_preset("ccblade" if args.ccblade_compatible else args.model).closure
     momentum = Classical() if args.momentum == "classical" else WilsonWalker()
@@ -305,15 +306,15 @@ def _analysis_options(args, rotor):
     Polar options not given on the command line are left to the model, which
     takes the turbine file's own ``[polars]`` table if it has one.
     """
-    from .operating import AnalysisOptions
-    from .sections import PolarOptions
+    from rotoropt.analysis.operating import AnalysisOptions
+    from rotoropt.sections import PolarOptions
 
     changes = {k: v for k, v in (("extrapolation", args.extrapolation),
                                  ("aspect_ratio", args.aspect_ratio),
                                  ("smoothing", args.smoothing),
                                  ("stall_delay_form", args.stall_delay_form)) if v is not None}
     if args.stall_delay is not None:
-        from .sections import stall_delay_model
+        from rotoropt.sections import stall_delay_model
 
         changes["stall_delay"] = stall_delay_model(args.stall_delay)
     polars = None
@@ -348,7 +349,7 @@ def _describe_model(args, model) -> str:
 
 
 def _stall_delay_name(po) -> str:
-    from .sections import STALL_DELAYS, stall_delay_model
+    from rotoropt.sections import STALL_DELAYS, stall_delay_model
 
     for name in STALL_DELAYS:
         if stall_delay_model(name) == po.stall_delay:
@@ -358,7 +359,7 @@ def _stall_delay_name(po) -> str:
 
 def _polar_options(model):
     """The polar options the model used (its own choice when the CLI gave none)."""
-    from .sections import PolarOptions
+    from rotoropt.sections import PolarOptions
 
     return (getattr(model, "polar_options", None) or model.options.polars or PolarOptions())
 
@@ -440,9 +441,9 @@ def _blend_text(station) -> str:
 
 def cmd_polar(args) -> int:
     _check_plot(args.plot)
-    from . import poststall
-    from .formats.polarfile import detect_polar_format, load_text, read_polar_file
-    from .polarfit import STALL_SEARCH_DEG, SplineTable
+    from rotoropt.formats.polarfile import detect_polar_format, load_text, read_polar_file
+    from rotoropt.polars import poststall
+    from rotoropt.polars.fit import STALL_SEARCH_DEG, SplineTable
 
     airfoil = read_polar_file(args.file)
     fmt = {"aerodyn15": "AeroDyn v15", "aerodyn13": "AeroDyn v13", "csv": "CSV"}.get(
@@ -507,7 +508,7 @@ def cmd_polar(args) -> int:
         lines.extend(f"    - {n}" for n in airfoil.notes)
     _out("\n".join(lines))
     if args.plot:
-        from .plots import plot_polar
+        from rotoropt.plots.operating import plot_polar
 
         path = plot_polar(raws, args.plot, extended=exts, fit=fits,
                           title=f"{airfoil.name}: data, "
@@ -553,7 +554,7 @@ def cmd_show(args) -> int:
         out.append(f"    {nm}: {tcs}, Re {res}, {n_rows} rows, alpha {rng[0]:g}..{rng[-1]:g} deg")
     header = ["#", "span_m", "r/R", "chord_m", "twist_deg", "t/c", "precurve_m", "airfoils"]
     fmts = ["d", ".3f", ".4f", ".4f", ".3f", ".4f", ".4f", ""]
-    from .plots import station_thickness
+    from rotoropt.plots.operating import station_thickness
 
     tc = station_thickness(rotor)
     tc = np.full(b.n_stations, np.nan) if tc is None else tc
@@ -563,7 +564,7 @@ def cmd_show(args) -> int:
     out.append(_table(header, trows, fmts))
     _out("\n".join(out))
     if args.plot:
-        from .plots import plot_rotor
+        from rotoropt.plots.operating import plot_rotor
 
         path = plot_rotor(rotor, args.plot)
         _info(f"wrote {path}")
@@ -611,9 +612,9 @@ def _check_point_options(args) -> None:
 
 def cmd_analyze_table(args) -> int:
     """``analyze --table``: every row solved by one batch solve, totals to CSV or JSON."""
-    from .formats.operating_table import read_operating_table, totals_table
-    from .operating import BEMTModel
-    from .results import atomic_write_text, write_csv
+    from rotoropt.analysis.operating import BEMTModel
+    from rotoropt.analysis.results import atomic_write_text, write_csv
+    from rotoropt.formats.operating_table import read_operating_table, totals_table
 
     out = Path(args.out) if args.out else None
     if out is not None and out.suffix.lower() not in (".csv", ".json"):
@@ -670,8 +671,8 @@ def cmd_analyze(args) -> int:
     if args.table:
         return cmd_analyze_table(args)
     _check_plot(args.plot)
-    from .operating import RPM, BEMTModel
-    from .results import stations_table
+    from rotoropt.analysis.operating import RPM, BEMTModel
+    from rotoropt.analysis.results import stations_table
 
     rotor = _load_rotor(args)
     model = BEMTModel(rotor, _analysis_options(args, rotor))
@@ -719,7 +720,7 @@ def cmd_analyze(args) -> int:
         lines.append(_table(keep, [[r[i] for i in idx] for r in rows], [fmt[k] for k in keep]))
         _out("\n".join(lines))
     if args.plot:
-        from .plots import plot_operating_point
+        from rotoropt.plots.operating import plot_operating_point
 
         path = plot_operating_point(result, args.plot, title=rotor.name, rotor=rotor)
         _info(f"wrote {path}")
@@ -735,7 +736,7 @@ def cmd_analyze(args) -> int:
 
 
 def _write_grid(path: Path, tsr, pitch, values) -> None:
-    from .results import write_csv
+    from rotoropt.analysis.results import write_csv
 
     header = ["tsr\\pitch_deg"] + [f"{p:g}" for p in pitch]
     rows = [[float(t)] + [float(v) for v in row] for t, row in zip(tsr, values)]
@@ -747,9 +748,9 @@ def _write_grid(path: Path, tsr, pitch, values) -> None:
 
 
 def cmd_surface(args) -> int:
-    from .operating import BEMTModel, surface
-    from .outfolder import check_out_arg, open_folder
-    from .plots import plot_surface, surface_maximum
+    from rotoropt.analysis.operating import BEMTModel, surface
+    from rotoropt.files.outfolder import check_out_arg, open_folder
+    from rotoropt.plots.operating import plot_surface, surface_maximum
 
     check_out_arg(args.out)
     out = Path(args.out)
@@ -785,7 +786,7 @@ def cmd_surface(args) -> int:
         if args.rosco:
             import warnings
 
-            from .formats.rosco import surface_to_rosco
+            from rotoropt.formats.rosco import surface_to_rosco
 
             with warnings.catch_warnings(record=True) as caught:
                 warnings.simplefilter("always")
@@ -819,13 +820,13 @@ def cmd_surface(args) -> int:
 
 def cmd_run(args) -> int:
     """Run a problem file: a design, a schedule or a design+schedule (its ``kind``)."""
-    from .design import run_problem
-    from .outfolder import check_out_arg
+    from rotoropt.files.outfolder import check_out_arg
+    from rotoropt.runs.design import run_problem
 
     check_out_arg(args.out)
     published = None
     if getattr(args, "reference", None):
-        from .schedule_plots import read_reference_curve
+        from rotoropt.plots.schedule import read_reference_curve
 
         published = read_reference_curve(args.reference)  # a bad file fails before the solve
     say = None if args.quiet else _info
@@ -1030,7 +1031,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--force", action="store_true", help=_FORCE_HELP)
     p.set_defaults(func=cmd_run)
 
-    from .study import add_study_parser
+    from rotoropt.study.driver import add_study_parser
 
     add_study_parser(sub, parents=[common])
     return parser
@@ -1092,7 +1093,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         return int(exc.code or 0) if not isinstance(exc.code, str) else EXIT_USAGE
     debug = debug or getattr(args, "debug", False)
     if getattr(args, "no_compile", False):
-        from . import compiled
+        from rotoropt import compiled
 
         compiled.set_enabled(False)
     if getattr(args, "func", None) is None:

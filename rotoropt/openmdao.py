@@ -3,7 +3,7 @@
 Needs the optional extra: ``pip install -e ".[openmdao]"``.
 
 :class:`BEMTAnalysis` is an ``ExplicitComponent`` built on one
-:class:`~rotoropt.operating.BEMTModel` (polars fitted once, CasADi functions built
+:class:`~rotoropt.analysis.operating.BEMTModel` (polars fitted once, CasADi functions built
 once). Inputs and outputs, with the units declared to OpenMDAO (which converts to
 whatever the connected components use):
 
@@ -23,7 +23,7 @@ C_P       (none)      power coefficient P / (½ ρ V³ π R²)
 ========  ==========  =====================================================
 
 The partials are exact (implicit-function theorem through the BEMT solve,
-:func:`rotoropt.derivatives.evaluate`), computed in the same call as the outputs and
+:func:`rotoropt.analysis.derivatives.evaluate`), computed in the same call as the outputs and
 reused by ``compute_partials``. The hub and tip nodes carry no load and are not
 inputs; the polars stay those fitted for the model's blade (as in the design NLP).
 Each evaluation starts Newton from the previous solution, so an optimiser that moves
@@ -40,13 +40,13 @@ try:
 except ImportError as exc:  # pragma: no cover - exercised only without the extra
     raise ImportError('rotoropt.openmdao needs OpenMDAO: pip install -e ".[openmdao]"') from exc
 
-from .derivatives import OUTPUTS, evaluate
-from .errors import RotoroptError
-from .operating import RPM, BEMTModel
+from rotoropt.analysis.derivatives import OUTPUTS, evaluate
+from rotoropt.analysis.operating import RPM, BEMTModel
+from rotoropt.errors import RotoroptError
 
 __all__ = ["BEMTAnalysis"]
 
-#: Output name of the component for each row of :data:`rotoropt.derivatives.OUTPUTS`.
+#: Output name of the component for each row of :data:`rotoropt.analysis.derivatives.OUTPUTS`.
 _OUT = {"power": ("P", "W"), "thrust": ("T", "N"), "torque": ("Q", "N*m"),
         "root_flap_moment": ("M_flap", "N*m"), "cp": ("C_P", None)}
 _DEG = np.pi / 180.0
@@ -58,7 +58,7 @@ class BEMTAnalysis(om.ExplicitComponent):
     Options
     -------
     model
-        The :class:`~rotoropt.operating.BEMTModel` (required).
+        The :class:`~rotoropt.analysis.operating.BEMTModel` (required).
     """
 
     def initialize(self) -> None:

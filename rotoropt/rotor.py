@@ -25,8 +25,8 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from .errors import InputError
-from .polar import Airfoil
+from rotoropt.errors import InputError
+from rotoropt.polars.table import Airfoil
 
 StationAirfoils = tuple[tuple[str, float], ...]
 
@@ -199,7 +199,7 @@ class Rotor:
     blade
         The stations; all must lie in [R_hub, R].
     airfoils
-        Mapping name → :class:`~rotoropt.polar.Airfoil` for every name the
+        Mapping name → :class:`~rotoropt.polars.table.Airfoil` for every name the
         blade uses.
     precone_deg
         Precone δ (deg, CCBlade's sign: positive tips upwind).

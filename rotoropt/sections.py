@@ -10,7 +10,7 @@ The preparation chain, per station:
 3. optional 3-D rotational augmentation (Snel, Du–Selig, Du–Selig–Eggers). By
    default it follows the operating point: the increments ΔC_L(α), ΔC_D(α) are
    fitted per station on the same grid (step 6) and the factor f(c/r, λ_r) is
-   evaluated inside the BEMT residual (:mod:`rotoropt.stall_delay`);
+   evaluated inside the BEMT residual (:mod:`rotoropt.polars.stall_delay`);
    ``stall_delay_form = "preprocessed"`` corrects the tables once at
    ``design_tsr`` instead (AirfoilPrep's and CCBlade's ``correction3D``);
 4. extrapolation to −180…180° (Viterna–Corrigan or flat plate) unless the
@@ -18,7 +18,7 @@ The preparation chain, per station:
 5. resampling on a grid shared by all stations and blending by the blade's
    weights (relative thickness);
 6. one C² spline fit per station on the shared knots
-   (:class:`rotoropt.polarfit.SplineTable`).
+   (:class:`rotoropt.polars.fit.SplineTable`).
 """
 
 from __future__ import annotations
@@ -30,10 +30,10 @@ from typing import Any
 
 import numpy as np
 
-from .errors import InputError
-from .polar import Airfoil, Polar
-from .polarfit import STALL_SEARCH_DEG, SplineTable, resample, union_grid
-from .rotor import Rotor
+from rotoropt.errors import InputError
+from rotoropt.polars.fit import STALL_SEARCH_DEG, SplineTable, resample, union_grid
+from rotoropt.polars.table import Airfoil, Polar
+from rotoropt.rotor import Rotor
 
 EXTRAPOLATIONS = ("viterna", "flat-plate", "none")
 REYNOLDS_MODES = ("nearest", "interpolate")
@@ -55,7 +55,7 @@ class PolarOptions:
     aspect_ratio_correction
         Apply A.60–A.62 (default False: 2-D data with a tip-loss factor, not both).
     stall_delay
-        ``None`` or a stall-delay object (``rotoropt.stall_delay``) applied per station.
+        ``None`` or a stall-delay object (``rotoropt.polars.stall_delay``) applied per station.
     stall_delay_form
         ``"operating-point"`` (default: the factor is evaluated at the local speed
         ratio and chord of the point being solved) or ``"preprocessed"`` (tables
@@ -180,7 +180,7 @@ def blade_aspect_ratio(rotor: Rotor) -> float:
 def _extrapolate(polar: Polar, options: PolarOptions, aspect_ratio: float) -> Polar:
     if polar.is_full_range or options.extrapolation == "none":
         return polar
-    from . import poststall
+    from rotoropt.polars import poststall
 
     if options.extrapolation == "viterna":
         # as CCBlade and AirfoilPrep: keep every data row and start Viterna at the last one
@@ -227,7 +227,7 @@ def station_polars(rotor: Rotor, options: PolarOptions | None = None) -> SplineT
                 continue
             p = table
             if options.aspect_ratio_correction:
-                from . import poststall
+                from rotoropt.polars import poststall
 
                 p = poststall.aspect_ratio_correction(p, ar)
             given = p
@@ -312,7 +312,7 @@ STALL_DELAYS = ("none", "snel", "du-selig", "du-selig-eggers")
 
 def stall_delay_model(name: str):
     """The stall-delay object called ``name`` (one of :data:`STALL_DELAYS`; ``none`` → None)."""
-    from . import stall_delay as sd
+    from rotoropt.polars import stall_delay as sd
 
     models = {"none": None, "snel": sd.Snel(), "du-selig": sd.DuSelig(),
               "du-selig-eggers": sd.DuSeligEggers()}

@@ -20,8 +20,8 @@ from functools import lru_cache
 import numpy as np
 from conftest import shared_path
 
-from rotoropt.operating import Stations
-from rotoropt.polar import Airfoil, Polar
+from rotoropt.analysis.operating import Stations
+from rotoropt.polars.table import Airfoil, Polar
 from rotoropt.rotor import Blade, Rotor
 
 NREL5MW_HUB_RADIUS = 1.5
@@ -128,7 +128,7 @@ def station_namespace(*, s, chord, twist=0.0, B: int = 3, R: float = 1.0, R_hub:
 
     ``alpha_stall`` (rad, default 0.25 ≈ 14°) only matters for Xu's tip loss.
 
-    Per-station fields of :class:`rotoropt.operating.Stations` not named here (and not
+    Per-station fields of :class:`rotoropt.analysis.operating.Stations` not named here (and not
     in ``extra``) are zero.
     """
     s = np.atleast_1d(np.asarray(s, float))

@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 from scipy import integrate
 
-from rotoropt.aep import (
+from rotoropt.errors import InputError
+from rotoropt.schedule.aep import (
     HOURS_PER_YEAR,
     Rayleigh,
     Weibull,
@@ -16,7 +17,6 @@ from rotoropt.aep import (
     energy_in,
     iec_class,
 )
-from rotoropt.errors import InputError
 
 
 def test_constant_power_gives_power_times_hours_times_probability():

@@ -10,8 +10,8 @@ import pytest
 from rotors import synthetic_rotor
 
 import rotoropt as ro
-from rotoropt.options import flatten
-from rotoropt.results import STATION_COLUMNS
+from rotoropt.analysis.options import flatten
+from rotoropt.analysis.results import STATION_COLUMNS
 
 
 @pytest.fixture(scope="module")

@@ -1,8 +1,8 @@
 """The batch path of solve_many/surface: vectorised float Newton, same roots as solve().
 
 ``BEMTModel.solve_many`` solves every (point, sector, station) φ of a chunk at once
-with :func:`rotoropt.reference.newton_phi` and accepts a point only when every root
-passes :func:`rotoropt.reference.largest_root_check`. These tests hold it to the
+with :func:`rotoropt.analysis.reference.newton_phi` and accepts a point only when every root
+passes :func:`rotoropt.analysis.reference.largest_root_check`. These tests hold it to the
 single-point path (CasADi Newton, else bracketing) and to bracketing itself on the
 bundled IEA-15 rotor, and check the pieces it is built from.
 """
@@ -14,10 +14,10 @@ import pytest
 from conftest import REPO
 from rotors import synthetic_rotor
 
-from rotoropt import reference
+from rotoropt.analysis import reference
+from rotoropt.analysis.operating import RPM, AnalysisOptions, BEMTModel, _PiecewiseCubic, surface
 from rotoropt.bemt import Closure, station_state
 from rotoropt.formats.turbine import load_turbine
-from rotoropt.operating import RPM, AnalysisOptions, BEMTModel, _PiecewiseCubic, surface
 
 IEA15_TOML = REPO / "problems" / "turbines" / "IEA-15-240-RWT.toml"
 WIND = 10.0

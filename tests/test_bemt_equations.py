@@ -13,7 +13,8 @@ import numpy as np
 import pytest
 from rotors import station_namespace, synthetic_rotor
 
-from rotoropt import reference
+from rotoropt.analysis import reference
+from rotoropt.analysis.operating import AnalysisOptions, BEMTModel
 from rotoropt.bemt import (
     SEED,
     Classical,
@@ -26,7 +27,6 @@ from rotoropt.bemt import (
     station_state,
     wind_components,
 )
-from rotoropt.operating import AnalysisOptions, BEMTModel
 
 F_VALUES = (0.2, 0.35, 0.5, 0.75, 0.9, 1.0)
 MODELS = (WilsonWalker(a_c=0.4), Classical(a_c=0.4), WilsonWalker(a_c=0.3), Classical(a_c=0.25))

@@ -7,8 +7,8 @@ from conftest import REPO
 from test_problem_file import write_problem
 from test_schedule_run import schedule_doc
 
-from rotoropt import schedule_plots
 from rotoropt.cli import main
+from rotoropt.plots import schedule as schedule_plots
 
 REF = "U_mps,rotor_speed_rpm,pitch_deg,ref_P_kW,ref_T_kN\n5,5.0,0,1500,600\n9,7.0,0,9000,1500\n"
 

@@ -8,7 +8,7 @@ import pytest
 from rotors import synthetic_rotor
 
 import rotoropt as ro
-from rotoropt.derivatives import OUTPUTS
+from rotoropt.analysis.derivatives import OUTPUTS
 
 V, RPM_, PITCH = 9.0, 14.0, 1.0
 NAMES = [n for n, _ in OUTPUTS]

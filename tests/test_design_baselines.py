@@ -1,5 +1,5 @@
 """Fair design baselines: the pitch-twist gauge, the reference blade on the design's free
-operating variables, and the end stations of exported blades (:mod:`rotoropt.design`).
+operating variables, and the end stations of exported blades (:mod:`rotoropt.runs.design`).
 
 The synthetic 40 m rotor of ``test_problem_file.py`` (12 design stations plus hub and tip
 nodes) keeps every solve well under a second.
@@ -14,13 +14,13 @@ import pytest
 from rotors import synthetic_rotor
 from test_problem_file import base_problem, write_problem, write_turbine
 
-from rotoropt import design
-from rotoropt.design import run_problem
+from rotoropt.analysis.operating import RPM, BEMTModel
 from rotoropt.errors import InputError
 from rotoropt.formats.turbine import load_turbine
-from rotoropt.nlp import DesignVariables, OperatingSpec, SANDProblem, has_pitch_twist_gauge
-from rotoropt.operating import RPM, BEMTModel
-from rotoropt.problem import load_problem
+from rotoropt.nlp.spec import DesignVariables, OperatingSpec, SANDProblem, has_pitch_twist_gauge
+from rotoropt.problem.problemfile import load_problem
+from rotoropt.runs import design
+from rotoropt.runs.design import run_problem
 
 
 @pytest.fixture(scope="module")

@@ -1,4 +1,4 @@
-"""Checks the SAND design NLP (:mod:`rotoropt.nlp`) must pass.
+"""Checks the SAND design NLP (:mod:`rotoropt.nlp.spec`) must pass.
 
 1. Glauert's optimum by design: a drag-free, loss-free, light-loading rotor with one
    free chord per station and frozen twist reaches the analytic optimum rotor.
@@ -20,18 +20,18 @@ import pytest
 from rotors import linear_lift_polar, nrel5mw_rotor, synthetic_rotor
 from test_glauert import BETZ, IDEAL, glauert_cp, glauert_design
 
-from rotoropt import reference
+from rotoropt.analysis import reference
+from rotoropt.analysis.operating import RPM, AnalysisOptions, BEMTModel
 from rotoropt.bemt import solidity, trapezoid_weights
 from rotoropt.errors import InputError
-from rotoropt.nlp import (
+from rotoropt.nlp.spec import (
     Constraint,
     DesignVariables,
     OperatingSpec,
     SANDProblem,
     bspline_basis,
 )
-from rotoropt.operating import RPM, AnalysisOptions, BEMTModel
-from rotoropt.polar import Airfoil
+from rotoropt.polars.table import Airfoil
 from rotoropt.rotor import Blade, Rotor
 from rotoropt.sections import PolarOptions
 

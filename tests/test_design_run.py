@@ -1,4 +1,4 @@
-"""Design runs end to end (:mod:`rotoropt.design`): solve, verify, write, and the bundled problems.
+"""Design runs end to end (:mod:`rotoropt.runs.design`): solve, verify, write, and the bundled problems.
 
 A small synthetic rotor (12 design stations, the helpers of ``test_problem_file.py``)
 is designed into ``tmp_path``; the files are read back (JSON, CSV, the AeroDyn blade
@@ -20,11 +20,12 @@ from conftest import REPO
 from test_glauert import glauert_cp, glauert_design
 from test_problem_file import base_problem, write_problem, write_turbine
 
-from rotoropt import design, nlp
-from rotoropt.design import BLADE_COLUMNS, CP_TOLERANCE, run_problem, windio_outer_shape_text
 from rotoropt.formats.aerodyn import read_aerodyn_blade
 from rotoropt.formats.aerodyn_blade_writer import write_aerodyn_blade
-from rotoropt.problem import load_problem
+from rotoropt.nlp import spec as nlp
+from rotoropt.problem.problemfile import load_problem
+from rotoropt.runs import design
+from rotoropt.runs.design import BLADE_COLUMNS, CP_TOLERANCE, run_problem, windio_outer_shape_text
 
 FIGURES = ("planform.png", "induction.png", "alpha_stall.png", "loads.png")
 
@@ -131,8 +132,8 @@ def test_aerodyn_blade_file_reads_back_exactly(small_run):
 
 def test_openfast_set_of_the_design_reproduces_its_fresh_analysis(small_run):
     """design_AeroDyn15.dat (+ its ElastoDyn rotor lines) read back gives blade.csv's C_P."""
+    from rotoropt.analysis.operating import BEMTModel
     from rotoropt.formats.turbine import load_turbine
-    from rotoropt.operating import BEMTModel
     from rotoropt.sections import PolarOptions
 
     o, out = small_run["outcome"], small_run["out"]

@@ -7,11 +7,14 @@ import numpy as np
 import pytest
 from rotors import nrel5mw_rotor
 
-from rotoropt import design_plots, plots, schedule_plots, study_plots
+from rotoropt.analysis.operating import Surface
 from rotoropt.errors import InputError
-from rotoropt.nlp import bspline_basis
-from rotoropt.operating import Surface
-from rotoropt.schedule import SchedulePoint
+from rotoropt.nlp.spec import bspline_basis
+from rotoropt.plots import design as design_plots
+from rotoropt.plots import operating as plots
+from rotoropt.plots import schedule as schedule_plots
+from rotoropt.plots import study as study_plots
+from rotoropt.schedule.optimal import SchedulePoint
 
 
 @pytest.fixture
@@ -196,7 +199,7 @@ def test_planform_draws_control_points_and_bounds(figures, tmp_path):
 def test_induction_and_loads_have_titles_and_legends_on_every_panel(figures, tmp_path):
     from rotors import synthetic_rotor
 
-    from rotoropt.operating import BEMTModel
+    from rotoropt.analysis.operating import BEMTModel
 
     m = BEMTModel(synthetic_rotor(n_stations=10, with_end_stations=True))
     r = [m.solve(8.0, 14.0, 0.0)]

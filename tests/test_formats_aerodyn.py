@@ -25,7 +25,7 @@ from rotoropt.formats.aerodyn import (
 )
 from rotoropt.formats.csvpolar import read_csv_polar
 from rotoropt.formats.polarfile import read_polar_file
-from rotoropt.polar import Airfoil, Polar
+from rotoropt.polars.table import Airfoil, Polar
 
 NREL_POLARS = ("Cylinder1", "Cylinder2", "DU21_A17", "DU25_A17", "DU30_A17", "DU35_A17",
                "DU40_A17", "NACA64_A17")

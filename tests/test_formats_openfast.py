@@ -23,12 +23,12 @@ import numpy as np
 import pytest
 from conftest import REPO, shared_path
 
+from rotoropt.analysis.operating import AnalysisOptions, BEMTModel
 from rotoropt.bemt import Closure
 from rotoropt.errors import InputError
 from rotoropt.formats.openfast import find_elastodyn, read_aerodyn_primary
 from rotoropt.formats.openfast_writer import station_polar_tables, write_openfast_set
 from rotoropt.formats.turbine import load_turbine
-from rotoropt.operating import AnalysisOptions, BEMTModel
 from rotoropt.sections import PolarOptions
 
 IEA15_TOML = REPO / "problems" / "turbines" / "IEA-15-240-RWT.toml"
@@ -70,7 +70,7 @@ def test_bundled_rotor_round_trips_through_aerodyn(tmp_path):
 @pytest.mark.slow
 def test_stall_delay_is_written_into_the_tables(tmp_path):
     rotor = load_turbine(IEA15_TOML)
-    from rotoropt.stall_delay import Snel
+    from rotoropt.polars.stall_delay import Snel
 
     opts = PolarOptions(stall_delay=Snel())
     files = write_openfast_set(rotor, tmp_path, options=opts)

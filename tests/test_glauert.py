@@ -17,10 +17,10 @@ from rotors import linear_lift_polar, station_namespace
 from scipy.integrate import quad
 from scipy.optimize import brentq
 
-from rotoropt import reference
+from rotoropt.analysis import reference
+from rotoropt.analysis.operating import RPM, AnalysisOptions, BEMTModel
 from rotoropt.bemt import Closure, NoLoss, WilsonWalker, station_state, trapezoid_weights
-from rotoropt.operating import RPM, AnalysisOptions, BEMTModel
-from rotoropt.polar import Airfoil
+from rotoropt.polars.table import Airfoil
 from rotoropt.rotor import Blade, Rotor
 from rotoropt.sections import PolarOptions
 

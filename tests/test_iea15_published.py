@@ -19,11 +19,11 @@ import numpy as np
 import pytest
 from conftest import REPO
 
+from rotoropt.analysis.operating import AnalysisOptions, BEMTModel
 from rotoropt.bemt import SEED
 from rotoropt.formats.turbine import load_turbine
-from rotoropt.operating import AnalysisOptions, BEMTModel
-from rotoropt.problem import WindSpec, load_problem
-from rotoropt.schedule_run import run_schedule_problem
+from rotoropt.problem.problemfile import WindSpec, load_problem
+from rotoropt.runs.schedule import run_schedule_problem
 
 PUBLISHED_REGION2 = dict(wind=10.20965, rpm=7.253489, pitch=0.0, cp=0.46363)
 PUBLISHED_RATED_WIND = 10.66

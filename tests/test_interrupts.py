@@ -27,8 +27,12 @@ from test_problem_file import base_problem, dump_toml, write_turbine
 from test_schedule_run import schedule_doc
 from test_study import _same_objectives, _same_table
 
-from rotoropt import cli, interrupts, nlp, schedule_run, study
-from rotoropt.study import read_store, read_table, run_study
+from rotoropt import cli
+from rotoropt.nlp import spec as nlp
+from rotoropt.runs import schedule as schedule_run
+from rotoropt.runtime import interrupts
+from rotoropt.study import driver as study
+from rotoropt.study.driver import read_store, read_table, run_study
 
 SWEEP = ('[[sweep]]\nparameter = "constraints.thrust cap.bound_fraction_of_reference"\n'
          "values = [0.97, 0.95, 0.93, 0.91]\n[output]\nfigures = false\n")
@@ -229,7 +233,7 @@ def test_a_schedule_that_swallowed_ctrl_c_is_not_reported_optimal(folder, monkey
 def test_an_interrupted_surface_writes_no_table(tmp_path, monkeypatch, capsys):
     from test_cli import write_small_turbine
 
-    from rotoropt import operating
+    from rotoropt.analysis import operating
 
     turbine = write_small_turbine(tmp_path)
     real = operating.surface

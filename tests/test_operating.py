@@ -9,10 +9,10 @@ import numpy as np
 import pytest
 from rotors import nrel5mw_rotor, synthetic_rotor, thin_airfoil_polar
 
-from rotoropt import reference
+from rotoropt.analysis import reference
+from rotoropt.analysis.operating import RPM, BEMTModel
 from rotoropt.bemt import station_state
-from rotoropt.operating import RPM, BEMTModel
-from rotoropt.polar import Airfoil
+from rotoropt.polars.table import Airfoil
 
 TSR_GRID = (3.0, 4.5, 6.0, 7.5, 9.0, 11.0)
 PITCH_GRID_DEG = (-2.0, 0.0, 3.0, 8.0)

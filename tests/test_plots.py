@@ -13,11 +13,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from rotoropt import plots
+from rotoropt.analysis.operating import BEMTModel, Surface
 from rotoropt.errors import InputError
-from rotoropt.operating import BEMTModel, Surface
-from rotoropt.polar import Airfoil, Polar
-from rotoropt.polarfit import SplineTable
+from rotoropt.plots import operating as plots
+from rotoropt.polars.fit import SplineTable
+from rotoropt.polars.table import Airfoil, Polar
 from rotoropt.rotor import Blade, Rotor
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"

@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 from rotoropt.errors import InputError
-from rotoropt.polar import Airfoil, Polar
-from rotoropt.polarfit import SplineTable, resample, union_grid
+from rotoropt.polars.fit import SplineTable, resample, union_grid
+from rotoropt.polars.table import Airfoil, Polar
 from rotoropt.sections import select_table
 
 

@@ -8,8 +8,7 @@ from conftest import shared_path
 from rotors import read_aerodyn_rows
 
 from rotoropt.errors import InputError
-from rotoropt.polar import Polar
-from rotoropt.poststall import (
+from rotoropt.polars.poststall import (
     aspect_ratio_correction,
     flat_plate_cn90,
     flat_plate_coefficients,
@@ -18,6 +17,7 @@ from rotoropt.poststall import (
     viterna_coefficients,
     viterna_extrapolate,
 )
+from rotoropt.polars.table import Polar
 
 DENSE = np.arange(-180.0, 180.0 + 1e-9, 0.1)
 

@@ -1,7 +1,7 @@
-"""Problem files (:mod:`rotoropt.problem`): every bad input is refused before any solve.
+"""Problem files (:mod:`rotoropt.problem.problemfile`): every bad input is refused before any solve.
 
 Each rejection test writes a small problem next to a small synthetic turbine, calls
-:func:`rotoropt.design.run_problem` and checks that the InputError names the problem
+:func:`rotoropt.runs.design.run_problem` and checks that the InputError names the problem
 file and the key, that no results folder was created and that no SAND solve started.
 The helpers here (``write_turbine``, ``base_problem``, ``write_problem``) are shared
 with ``test_design_run.py``.
@@ -17,11 +17,12 @@ import pytest
 from conftest import REPO
 from rotors import synthetic_rotor
 
-from rotoropt import design, nlp
-from rotoropt.design import run_problem
 from rotoropt.errors import InputError
 from rotoropt.formats.turbine_toml import write_turbine_toml
-from rotoropt.problem import PER_STATION, load_problem, problem_from_dict
+from rotoropt.nlp import spec as nlp
+from rotoropt.problem.problemfile import PER_STATION, load_problem, problem_from_dict
+from rotoropt.runs import design
+from rotoropt.runs.design import run_problem
 
 # --------------------------------------------------------------------------- helpers
 

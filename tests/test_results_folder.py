@@ -2,7 +2,7 @@
 
 The two-writers test starts a real ``rotoropt study`` and, while it runs, a second
 study into the same ``--out`` (refused, exit 2); the first one ends with a table and
-a definition of the same points. The folder policy itself (:mod:`rotoropt.outfolder`)
+a definition of the same points. The folder policy itself (:mod:`rotoropt.files.outfolder`)
 is tested directly: stale locks, a user's files, ``--force``, stale ``point_k/``
 folders of an earlier run, the manifest, an interrupted writer.
 """
@@ -21,10 +21,10 @@ from test_interrupts import SWEEP
 from test_problem_file import base_problem, dump_toml, write_turbine
 
 from rotoropt import cli
-from rotoropt.atomicfile import atomic_write_text
 from rotoropt.errors import InputError
-from rotoropt.outfolder import LOCK_NAME, MANIFEST_NAME, open_folder
-from rotoropt.study import read_table
+from rotoropt.files.atomicfile import atomic_write_text
+from rotoropt.files.outfolder import LOCK_NAME, MANIFEST_NAME, open_folder
+from rotoropt.study.driver import read_table
 
 
 def _dead_pid() -> int:

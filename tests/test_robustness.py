@@ -15,9 +15,9 @@ import numpy as np
 import pytest
 from rotors import nrel5mw_rotor, synthetic_rotor
 
-from rotoropt import reference
+from rotoropt.analysis import reference
+from rotoropt.analysis.operating import RPM, BEMTModel
 from rotoropt.bemt import station_state
-from rotoropt.operating import RPM, BEMTModel
 
 TSRS = np.geomspace(0.5, 25.0, 12)
 PITCHES = np.linspace(-5.0, 30.0, 8)

@@ -14,10 +14,10 @@ import pytest
 from conftest import shared_path
 from rotors import synthetic_rotor, thin_airfoil_polar
 
-from rotoropt import reference
+from rotoropt.analysis import reference
+from rotoropt.analysis.operating import RPM, AnalysisOptions, BEMTModel
 from rotoropt.bemt import Closure, Prandtl, WilsonWalker, station_state
-from rotoropt.operating import RPM, AnalysisOptions, BEMTModel
-from rotoropt.polar import Airfoil, Polar
+from rotoropt.polars.table import Airfoil, Polar
 from rotoropt.rotor import Blade, Rotor
 
 #: The closure of the regression case, spelled out so that a change of defaults keeps it.

@@ -8,6 +8,7 @@ import re
 import numpy as np
 import pytest
 
+from rotoropt.analysis.operating import Surface
 from rotoropt.errors import InputError
 from rotoropt.formats.rosco import (
     RoscoTable,
@@ -15,7 +16,6 @@ from rotoropt.formats.rosco import (
     surface_to_rosco,
     write_rosco_table,
 )
-from rotoropt.operating import Surface
 
 DATE = datetime.date(2019, 10, 30)
 PITCH = np.array([-1.0, 0.0, 2.5])
@@ -190,7 +190,7 @@ def test_final_blank_line_may_be_missing(tmp_path):
 def test_surface_to_rosco(tmp_path):
     from rotors import synthetic_rotor
 
-    from rotoropt.operating import BEMTModel, surface
+    from rotoropt.analysis.operating import BEMTModel, surface
 
     s = surface(BEMTModel(synthetic_rotor()), [4.0, 6.0, 8.0], [-1.0, 0.0, 2.0], 8.0)
     path = tmp_path / "Cp_Ct_Cq.txt"

@@ -1,7 +1,7 @@
 """One SAND problem, built once per model and structure, re-solved with new numbers.
 
 Wind speed, tip-speed ratio, pitch, design-variable bounds and constraint bounds are
-numbers passed to the built problem (:class:`rotoropt.nlp.BuiltProblem`); re-solving it
+numbers passed to the built problem (:class:`rotoropt.nlp.spec.BuiltProblem`); re-solving it
 must give the same optimum as a problem built afresh, and a primal-dual warm start from
 a neighbouring optimum must reach the same optimum too.
 """
@@ -12,9 +12,9 @@ import numpy as np
 import pytest
 from rotors import synthetic_rotor
 
-from rotoropt import nlp
-from rotoropt.nlp import Constraint, DesignVariables, OperatingSpec, SANDProblem
-from rotoropt.operating import BEMTModel
+from rotoropt.analysis.operating import BEMTModel
+from rotoropt.nlp import spec as nlp
+from rotoropt.nlp.spec import Constraint, DesignVariables, OperatingSpec, SANDProblem
 
 
 @pytest.fixture(scope="module")

@@ -1,4 +1,4 @@
-"""Operating schedules (:mod:`rotoropt.schedule`): the limits hold, the optimum is the
+"""Operating schedules (:mod:`rotoropt.schedule.optimal`): the limits hold, the optimum is the
 C_P maximum, the thrust cap holds and its shadow price is the slope of the AEP, every
 point is re-analysed, and the two regulation branches differ as they should.
 
@@ -14,11 +14,11 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from rotoropt import reference
-from rotoropt.aep import HOURS_PER_YEAR, Rayleigh, annual_energy, iec_class
+from rotoropt.analysis import reference
+from rotoropt.analysis.operating import RPM, AnalysisOptions, BEMTModel, surface
 from rotoropt.errors import InputError
-from rotoropt.operating import RPM, AnalysisOptions, BEMTModel, surface
-from rotoropt.schedule import ControlSpec, ScheduleOptimizer, optimise_schedule
+from rotoropt.schedule.aep import HOURS_PER_YEAR, Rayleigh, annual_energy, iec_class
+from rotoropt.schedule.optimal import ControlSpec, ScheduleOptimizer, optimise_schedule
 
 WINDS = np.arange(3.0, 25.0 + 1e-9, 1.0)
 #: Relative tolerance on "power equals rated" and "thrust below the cap": IPOPT's tol is 1e-10
@@ -95,7 +95,7 @@ def above_rated(sched) -> np.ndarray:
 
 
 def aep_weights(winds, distribution) -> np.ndarray:
-    """∂AEP/∂P_i (Wh per W) of :func:`rotoropt.aep.annual_energy`.
+    """∂AEP/∂P_i (Wh per W) of :func:`rotoropt.schedule.aep.annual_energy`.
 
     AEP = 8760 h Σ_i ½ (P_i + P_{i+1}) (F_{i+1} − F_i), so P_i appears in the two
     trapezoids beside V_i: ∂AEP/∂P_i = 8760 h · ½ (F_{i+1} − F_{i−1}), with F_{−1} = F_0

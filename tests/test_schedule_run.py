@@ -1,5 +1,5 @@
-"""Schedule problem files and runs (:mod:`rotoropt.schedule_run` through
-:func:`rotoropt.design.run_problem`): parsing, results on disk, peak shaving, the joint
+"""Schedule problem files and runs (:mod:`rotoropt.runs.schedule` through
+:func:`rotoropt.runs.design.run_problem`): parsing, results on disk, peak shaving, the joint
 NLP against continuation, and design+schedule against the reference blade.
 
 Every run uses the IEA-15-240-RWT from the windIO example resampled to 12 stations
@@ -21,14 +21,17 @@ import pytest
 from conftest import REPO
 from test_problem_file import write_problem, write_turbine
 
-from rotoropt import nlp, operating, schedule, schedule_run
-from rotoropt.aep import annual_energy, iec_class
+from rotoropt.analysis import operating
 from rotoropt.cli import main
-from rotoropt.design import run_problem
 from rotoropt.errors import InputError
 from rotoropt.formats.rosco import read_rosco_table
-from rotoropt.problem import load_problem
-from rotoropt.schedule_run import SCHEDULE_COLUMNS
+from rotoropt.nlp import spec as nlp
+from rotoropt.problem.problemfile import load_problem
+from rotoropt.runs import schedule as schedule_run
+from rotoropt.runs.design import run_problem
+from rotoropt.runs.schedule import SCHEDULE_COLUMNS
+from rotoropt.schedule import optimal as schedule
+from rotoropt.schedule.aep import annual_energy, iec_class
 
 pytest.importorskip("windIO")
 
@@ -40,7 +43,7 @@ PITCH = [-2.0, 0.0, 2.0, 4.0, 6.0, 8.0, 10.0, 12.0, 14.0, 16.0, 18.0, 20.0]
 #: Seen: 3e-10 relative; allowed 1e-6.
 JOINT_AEP_RTOL = 1e-6
 #: The codesign weakness this suite works around, see _codesign_bug.
-CODESIGN_BUG = ("rotoropt.codesign hands the reference schedule's Ω and θ, which IPOPT returns "
+CODESIGN_BUG = ("rotoropt.schedule.codesign hands the reference schedule's Ω and θ, which IPOPT returns "
                 "up to its bound relaxation (1e-8) outside their bounds, to OperatingSpec, "
                 "which refuses them since commit 91447b4: clip them into the bounds in "
                 "codesign.design_with_schedule")

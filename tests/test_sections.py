@@ -7,10 +7,10 @@ import pytest
 
 from rotoropt.errors import InputError
 from rotoropt.formats.turbine_toml import read_turbine_toml
-from rotoropt.polar import Airfoil, Polar
+from rotoropt.polars.stall_delay import DuSelig
+from rotoropt.polars.table import Airfoil, Polar
 from rotoropt.rotor import Blade, Rotor
 from rotoropt.sections import PolarOptions, polar_options_from_table, station_polars
-from rotoropt.stall_delay import DuSelig
 
 
 def _airfoil(name, scale, full=True):

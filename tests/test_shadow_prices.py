@@ -1,6 +1,6 @@
 """Shadow prices of the design NLP against finite differences of the optimum.
 
-For a constraint G ≤ b the price reported by :class:`rotoropt.nlp.ConstraintReport` is
+For a constraint G ≤ b the price reported by :class:`rotoropt.nlp.spec.ConstraintReport` is
 dJ*/db (J the objective: C_P per unit of b, and for C_P objectives also W of power
 per unit of b). Each check re-solves the design with the bound moved by ±δ and
 compares the central difference (J*(b + δ) − J*(b − δ)) / 2δ with the price.
@@ -16,8 +16,8 @@ import numpy as np
 import pytest
 from rotors import synthetic_rotor
 
-from rotoropt.nlp import Constraint, DesignVariables, OperatingSpec, SANDProblem
-from rotoropt.operating import BEMTModel
+from rotoropt.analysis.operating import BEMTModel
+from rotoropt.nlp.spec import Constraint, DesignVariables, OperatingSpec, SANDProblem
 
 WIND, TSR = 10.0, 7.0
 REL_STEP = 5e-3

@@ -9,7 +9,7 @@ from rotors import synthetic_rotor, thin_airfoil_polar
 
 from rotoropt.errors import InputError
 from rotoropt.formats.aerodyn import read_aerodyn_polar
-from rotoropt.polarfit import STALL_SEARCH_DEG, SplineTable
+from rotoropt.polars.fit import STALL_SEARCH_DEG, SplineTable
 from rotoropt.sections import PolarOptions, polar_options_from_table, station_polars
 
 

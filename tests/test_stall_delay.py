@@ -8,8 +8,7 @@ from conftest import shared_path
 from rotors import read_aerodyn_rows
 
 from rotoropt.errors import InputError
-from rotoropt.polar import Polar
-from rotoropt.stall_delay import (
+from rotoropt.polars.stall_delay import (
     DuSelig,
     NoStallDelay,
     RotatingStation,
@@ -19,6 +18,7 @@ from rotoropt.stall_delay import (
     potential_lift_line,
     snel_correction,
 )
+from rotoropt.polars.table import Polar
 
 SLOPE = 2.0 * np.pi
 ALPHA0_DEG = -2.0

@@ -22,10 +22,8 @@ from rotors import (
     synthetic_rotor,
 )
 
-from rotoropt.operating import RPM, AnalysisOptions, BEMTModel
-from rotoropt.polar import Polar
-from rotoropt.sections import PolarOptions, stall_delay_model, station_polars
-from rotoropt.stall_delay import (
+from rotoropt.analysis.operating import RPM, AnalysisOptions, BEMTModel
+from rotoropt.polars.stall_delay import (
     DuSelig,
     DuSeligEggers,
     Snel,
@@ -33,6 +31,8 @@ from rotoropt.stall_delay import (
     du_selig_factors,
     eggers_drag_ratio,
 )
+from rotoropt.polars.table import Polar
+from rotoropt.sections import PolarOptions, stall_delay_model, station_polars
 
 OPTIONS = ("none", "snel", "du-selig", "du-selig-eggers")
 

@@ -15,9 +15,9 @@ import shutil
 import pytest
 from test_problem_file import base_problem, dump_toml, write_turbine
 
-from rotoropt import study
-from rotoropt.pointstore import SET_ASIDE_NAME, check_record
-from rotoropt.study import read_store, run_study
+from rotoropt.study import driver as study
+from rotoropt.study.driver import read_store, run_study
+from rotoropt.study.store import SET_ASIDE_NAME, check_record
 
 STUDY = ('name = "s"\nbase = "base.toml"\n[[sweep]]\nparameter = "constraints.thrust cap.'
          'bound_fraction_of_reference"\nvalues = [0.97, 0.94]\n[output]\nfigures = false\n')

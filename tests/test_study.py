@@ -1,4 +1,4 @@
-"""Constraint studies (:mod:`rotoropt.study`): sweeps, fronts, executors, resuming, infeasibility.
+"""Constraint studies (:mod:`rotoropt.study.driver`): sweeps, fronts, executors, resuming, infeasibility.
 
 Every study here runs on the small synthetic turbine of ``test_problem_file.py`` (12
 stations, one azimuth sector, ~0.05-0.1 s a solve): maximum C_P at TSR 7 with a chord
@@ -32,9 +32,10 @@ import numpy as np
 import pytest
 from test_problem_file import base_problem, dump_toml, write_turbine
 
-from rotoropt import nlp, study
 from rotoropt.errors import InputError
-from rotoropt.study import (
+from rotoropt.nlp import spec as nlp
+from rotoropt.study import driver as study
+from rotoropt.study.driver import (
     VOLATILE_COLUMNS,
     load_study,
     parse_path,
@@ -415,8 +416,8 @@ def test_two_dimensional_sweep_in_snake_order_with_contour(folder):
 
 
 def test_schedule_study_sweeps_the_thrust_cap(tmp_path):
-    """A schedule problem (rotoropt.schedule_run) along a thrust cap: AEP front, Wh per N."""
-    pytest.importorskip("rotoropt.schedule_run")
+    """A schedule problem (rotoropt.runs.schedule) along a thrust cap: AEP front, Wh per N."""
+    pytest.importorskip("rotoropt.runs.schedule")
     sched = {"name": "sched", "kind": "schedule", "turbine": "IEA-15-240-RWT", "n_stations": 20,
              "model": {"tilt": False, "n_sectors": 1},
              "control": {"from_turbine": True, "thrust_cap": 2.0e6, "a_max": False},

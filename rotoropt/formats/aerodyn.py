@@ -14,7 +14,7 @@ alpha at minimum Cd, minimum Cd) and rows up to a line ``EOT``.
 
 Every problem is raised as an :class:`~rotoropt.errors.InputError` naming the
 file, the 1-based line and the field; the table checks themselves (finite,
-increasing alpha, cd >= 0) are :class:`~rotoropt.polar.Polar`'s, fed with the
+increasing alpha, cd >= 0) are :class:`~rotoropt.polars.table.Polar`'s, fed with the
 line number of each row so its messages point into the file.
 """
 
@@ -28,10 +28,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ..atomicfile import atomic_write_text
-from ..errors import InputError
-from ..polar import Airfoil, Polar
-from .polarfile import (
+from rotoropt.errors import InputError
+from rotoropt.files.atomicfile import atomic_write_text
+from rotoropt.formats.polarfile import (
     TextFile,
     detect_polar_format,
     find_v13_table_count_line,
@@ -42,6 +41,7 @@ from .polarfile import (
     split_tokens,
     unquote,
 )
+from rotoropt.polars.table import Airfoil, Polar
 
 __all__ = [
     "AeroDynBladeTable",

@@ -23,9 +23,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import InputError
-from ..results import atomic_write_text
-from ..rotor import Rotor
+from rotoropt.analysis.results import atomic_write_text
+from rotoropt.errors import InputError
+from rotoropt.rotor import Rotor
 
 __all__ = ["blade_airfoil_ids", "write_aerodyn_blade", "write_rotor_aerodyn_blade"]
 

@@ -20,9 +20,9 @@ import os
 
 import numpy as np
 
-from ..errors import InputError
-from ..polar import Airfoil, Polar
-from .polarfile import ALPHA_NAMES, TextFile, is_number, load_text, parse_float, unquote
+from rotoropt.errors import InputError
+from rotoropt.formats.polarfile import ALPHA_NAMES, TextFile, is_number, load_text, parse_float, unquote
+from rotoropt.polars.table import Airfoil, Polar
 
 __all__ = ["read_csv_polar"]
 
@@ -58,7 +58,7 @@ def read_csv_polar(
     InputError
         For an unreadable file, a missing column, a row with the wrong number
         of fields, a value that is not a number, or a table
-        :class:`~rotoropt.polar.Polar` refuses (NaN, alpha not increasing,
+        :class:`~rotoropt.polars.table.Polar` refuses (NaN, alpha not increasing,
         cd < 0 ...), always naming the file and line.
     """
     return _read_csv_text(load_text(path), name=name, re=re, duplicates=duplicates)

@@ -41,10 +41,10 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import InputError
-from ..polar import Airfoil
-from ..rotor import Blade, Environment, Rotor
-from .polarfile import load_text, parse_float, parse_int, split_tokens, unquote
+from rotoropt.errors import InputError
+from rotoropt.formats.polarfile import load_text, parse_float, parse_int, split_tokens, unquote
+from rotoropt.polars.table import Airfoil
+from rotoropt.rotor import Blade, Environment, Rotor
 
 __all__ = [
     "ElastoDynRotor",
@@ -314,7 +314,7 @@ def read_aerodyn_primary(
         whose BlAFID exceeds ``NumAFfiles``, no ElastoDyn file, or anything the
         blade and polar readers refuse.
     """
-    from .aerodyn import read_aerodyn_blade, read_aerodyn_polar
+    from rotoropt.formats.aerodyn import read_aerodyn_blade, read_aerodyn_polar
 
     f = _KeywordFile(path)
     src = f.source

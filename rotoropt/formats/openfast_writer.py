@@ -13,7 +13,7 @@
   corrections, extrapolation and the relative-thickness blend. Stations whose
   tables are equal share a file. The table is tabulated on the solver's own α
   nodes (the union of every input table's angles plus a 5° fill, see
-  :func:`rotoropt.polarfit.union_grid`), which are the nodes of the spline the
+  :func:`rotoropt.polars.fit.union_grid`), which are the nodes of the spline the
   solver uses, so nothing between nodes is lost when rotoropt reads it back;
 * ``<stem>_ElastoDyn_rotor.dat``: *not* a complete ElastoDyn file but the
   ElastoDyn lines that define the rotor (``NumBl``, ``TipRad``, ``HubRad``,
@@ -38,12 +38,12 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import InputError
-from ..polar import Airfoil, Polar
-from ..results import atomic_write_text
-from ..rotor import Rotor
-from .aerodyn import write_aerodyn_v15
-from .aerodyn_blade_writer import write_aerodyn_blade
+from rotoropt.analysis.results import atomic_write_text
+from rotoropt.errors import InputError
+from rotoropt.formats.aerodyn import write_aerodyn_v15
+from rotoropt.formats.aerodyn_blade_writer import write_aerodyn_blade
+from rotoropt.polars.table import Airfoil, Polar
+from rotoropt.rotor import Rotor
 
 __all__ = ["OpenFASTSet", "StationPolar", "station_polar_tables", "write_openfast_set"]
 
@@ -98,12 +98,12 @@ def station_polar_tables(rotor: Rotor, options=None, *, polars=None) -> list[Sta
         The rotor.
     options
         :class:`~rotoropt.sections.PolarOptions`; default the rotor file's
-        ``[polars]`` table, else the defaults (as :class:`~rotoropt.operating.BEMTModel`).
+        ``[polars]`` table, else the defaults (as :class:`~rotoropt.analysis.operating.BEMTModel`).
     polars
-        A :class:`~rotoropt.polarfit.SplineTable` with one section per station
+        A :class:`~rotoropt.polars.fit.SplineTable` with one section per station
         to write instead of fitting (e.g. ``model.polars`` of a design run).
     """
-    from ..sections import PolarOptions, station_polars
+    from rotoropt.sections import PolarOptions, station_polars
 
     if options is None:
         options = rotor.info.get("polar_options") or PolarOptions()
@@ -356,7 +356,7 @@ def write_openfast_set(
         The :class:`~rotoropt.sections.PolarOptions` whose station polars are
         written (default: the rotor's own, else the defaults).
     polars
-        A ready :class:`~rotoropt.polarfit.SplineTable` (one section per
+        A ready :class:`~rotoropt.polars.fit.SplineTable` (one section per
         station) to write instead, e.g. the polars a design was optimised with.
     closure
         The analysis :class:`~rotoropt.bemt.Closure`, for the primary file's
@@ -367,7 +367,7 @@ def write_openfast_set(
     blade_file
         Blade file name (default ``<stem>_AeroDyn15_blade.dat``).
     """
-    from ..sections import PolarOptions
+    from rotoropt.sections import PolarOptions
 
     out = Path(folder)
     if not stem:

@@ -24,7 +24,7 @@ other columns (reference values, notes) are ignored. Every problem is an
 
 :func:`totals_table` gives the header and rows of the results (one row per
 operating point, SI units in the column names), written by
-:func:`~rotoropt.results.write_csv` or as JSON.
+:func:`~rotoropt.analysis.results.write_csv` or as JSON.
 """
 
 from __future__ import annotations
@@ -37,7 +37,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import InputError
+from rotoropt.errors import InputError
 
 __all__ = ["OperatingTable", "TOTALS_COLUMNS", "read_operating_table", "totals_table"]
 
@@ -187,7 +187,7 @@ def read_operating_table(path: str | os.PathLike[str]) -> OperatingTable:
 def totals_table(table: OperatingTable, batch, rotor_radius: float) -> tuple[list[str], list[list]]:
     """Header and rows of the totals, one row per operating point (SI units, pitch in deg).
 
-    ``batch`` is the :class:`~rotoropt.operating.BatchResult` of the table's points.
+    ``batch`` is the :class:`~rotoropt.analysis.operating.BatchResult` of the table's points.
     """
     rows = []
     for k, line in enumerate(table.lines):

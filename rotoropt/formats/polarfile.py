@@ -18,8 +18,8 @@ import re as _re
 from dataclasses import dataclass
 from pathlib import Path
 
-from ..errors import InputError
-from ..polar import Airfoil
+from rotoropt.errors import InputError
+from rotoropt.polars.table import Airfoil
 
 __all__ = [
     "ALPHA_NAMES",
@@ -93,7 +93,7 @@ def load_text(path: str | os.PathLike[str]) -> TextFile:
     """
     p = Path(path)
     source = os.fspath(path)
-    from ..inputfile import read_input_bytes
+    from rotoropt.files.inputfile import read_input_bytes
 
     raw = read_input_bytes(p, source)  # regular files of sane size only
     if not raw.strip():
@@ -273,8 +273,8 @@ def read_polar_file(
         For an unreadable file, an unknown format or any bad value.
     """
     # Imported here, not at the top: both readers import this module's helpers.
-    from .aerodyn import _read_v13_text, _read_v15_text
-    from .csvpolar import _read_csv_text
+    from rotoropt.formats.aerodyn import _read_v13_text, _read_v15_text
+    from rotoropt.formats.csvpolar import _read_csv_text
 
     text = load_text(path)
     if Path(path).suffix.lower() == ".csv":

@@ -57,9 +57,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import InputError
-from ..results import atomic_write_text
-from .polarfile import load_text, parse_float
+from rotoropt.analysis.results import atomic_write_text
+from rotoropt.errors import InputError
+from rotoropt.formats.polarfile import load_text, parse_float
 
 __all__ = ["RoscoTable", "read_rosco_table", "surface_to_rosco", "write_rosco_table"]
 
@@ -307,7 +307,7 @@ def _table(pitch, tsr, wind, mats, header, source) -> RoscoTable:
 
 def surface_to_rosco(surface, path: str | os.PathLike[str], *, title: str = "rotoropt",
                      date: str | datetime.date | None = None) -> RoscoTable:
-    """Write a :class:`rotoropt.operating.Surface` as a ROSCO performance file.
+    """Write a :class:`rotoropt.analysis.operating.Surface` as a ROSCO performance file.
 
     The surface's rows (TSR) and columns (pitch) are ROSCO's rows and columns.
     A warning names the number of grid points that did not converge (their

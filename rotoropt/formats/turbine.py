@@ -29,10 +29,10 @@ import os
 import sys
 from pathlib import Path
 
-from ..errors import InputError
-from ..rotor import Rotor
-from .turbine_toml import read_turbine_toml
-from .windio import read_windio
+from rotoropt.errors import InputError
+from rotoropt.formats.turbine_toml import read_turbine_toml
+from rotoropt.formats.windio import read_windio
+from rotoropt.rotor import Rotor
 
 __all__ = [
     "WINDIO_EXAMPLES",
@@ -189,7 +189,7 @@ def load_turbine(
                             airfoil_blend=airfoil_blend or "thickness")
         if not (isinstance(spec, os.PathLike) or _looks_like_path(str(spec))):
             # a bundled name: the same environment and control data as the bundled TOML
-            from ..bundle import apply_repository_data
+            from rotoropt.bundle import apply_repository_data
 
             rotor = apply_repository_data(rotor, path.stem)
         return rotor
@@ -200,7 +200,7 @@ def load_turbine(
                              field="n_stations", value=n_stations)
         return read_turbine_toml(path, airfoil_blend=airfoil_blend)
     if suffix in _OPENFAST_SUFFIXES:
-        from .openfast import read_aerodyn_primary, read_openfast
+        from rotoropt.formats.openfast import read_aerodyn_primary, read_openfast
 
         if n_stations is not None:
             raise InputError("n_stations resamples windIO blades only; an AeroDyn blade file "

@@ -90,11 +90,11 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import InputError
-from ..polar import Airfoil
-from ..rotor import Blade, Environment, Rotor, StationAirfoils
-from ..sections import polar_options_from_table
-from .tomlfile import read_toml
+from rotoropt.errors import InputError
+from rotoropt.files.tomlfile import read_toml
+from rotoropt.polars.table import Airfoil
+from rotoropt.rotor import Blade, Environment, Rotor, StationAirfoils
+from rotoropt.sections import polar_options_from_table
 
 __all__ = [
     "FORMAT_VERSION",
@@ -210,7 +210,7 @@ class _Reader:
 
 def _read_polar(path: Path, name: str | None, key: str, rd: _Reader) -> Airfoil:
     # Imported here: polarfile imports the AeroDyn and CSV readers lazily too.
-    from .polarfile import read_polar_file
+    from rotoropt.formats.polarfile import read_polar_file
 
     try:
         return read_polar_file(path, name=name)
@@ -293,7 +293,7 @@ def _environment(doc: Mapping, rd: _Reader) -> Environment:
 
 def _aerodyn_blade(blade: Mapping, hub_radius: float, rd: _Reader
                    ) -> tuple[dict[str, Any], dict[str, Airfoil]]:
-    from .aerodyn import read_aerodyn_blade
+    from rotoropt.formats.aerodyn import read_aerodyn_blade
 
     table = read_aerodyn_blade(rd.path(blade["aerodyn_blade"], "blade.aerodyn_blade"))
     rd.notes.extend(table.notes)

@@ -76,7 +76,7 @@ interpolation of the airfoils' t/c over their positions (WISDEM's v1 way).
 
 Only polars of the ``configuration`` asked for (``"default"``, else the first
 set) are read; each Reynolds-number table becomes one
-:class:`~rotoropt.polar.Polar` of the :class:`~rotoropt.polar.Airfoil`.
+:class:`~rotoropt.polars.table.Polar` of the :class:`~rotoropt.polars.table.Airfoil`.
 """
 
 from __future__ import annotations
@@ -91,9 +91,9 @@ import numpy as np
 import yaml
 from scipy.interpolate import PchipInterpolator
 
-from ..errors import InputError
-from ..polar import Airfoil, Polar
-from ..rotor import Blade, Environment, Rotor, StationAirfoils
+from rotoropt.errors import InputError
+from rotoropt.polars.table import Airfoil, Polar
+from rotoropt.rotor import Blade, Environment, Rotor, StationAirfoils
 
 __all__ = [
     "AIRFOIL_BLENDS",
@@ -257,7 +257,7 @@ def load_yaml(path: str | os.PathLike[str], *, source: str | None = None) -> dic
         mapping.
     """
     src = os.fspath(path) if source is None else source
-    from ..inputfile import read_input_bytes
+    from rotoropt.files.inputfile import read_input_bytes
 
     raw = read_input_bytes(path, src)  # regular files of sane size only
     try:

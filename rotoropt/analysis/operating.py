@@ -1,0 +1,786 @@
+"""Operating-point analysis: the BEMT equations solved by CasADi, checked by the float solver.
+
+:class:`BEMTModel` is built once per rotor and set of options. It holds
+
+* the station data (geometry, solidity, cone, fitted polars),
+* a CasADi residual R(φ; V, Ω, θ, chord, twist) for every station and azimuth
+  sector, written with the same functions of :mod:`rotoropt.bemt` as the float
+  solver, and a Newton ``rootfinder`` on it (diagonal Jacobian: each station
+  is its own equation),
+* CasADi functions of the rotor totals whose derivatives with respect to the
+  operating point, chord and twist come from the implicit-function theorem
+  through the rootfinder.
+
+:meth:`BEMTModel.solve` warm-starts Newton from the previous solution (or from a
+coarse bracket scan), then verifies every station against the float residual
+and proves the physical branch — no sign change of R between the root and π/2 on
+the bracketing solver's own scan grid (:func:`rotoropt.analysis.reference.largest_root_check`).
+A station that Newton put on a wrong root, or that did not converge, is re-solved by bracketing, and
+Newton is run again from there; a station with no windmill root is reported
+with its region. Nothing is silently zeroed and no NaN reaches the result.
+
+:meth:`BEMTModel.solve_many` (and :func:`surface`) solve whole grids in numpy: one
+float Newton on every (point, sector, station) φ of a chunk at once
+(:func:`rotoropt.analysis.reference.newton_phi`), the same largest-root proof, and the points
+that fail it solved by :meth:`BEMTModel.solve` with bracketing.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field, replace
+from functools import cached_property
+from types import SimpleNamespace
+
+import casadi as ca
+import numpy as np
+from scipy.interpolate import BSpline, PPoly
+
+from rotoropt.analysis import reference
+from rotoropt.analysis.results import OperatingPointResult
+from rotoropt.bemt import (
+    Closure,
+    curvature,
+    distributed_loads,
+    flap_moment_matrix,
+    integration_weights,
+    solidity,
+    station_state,
+    wind_components,
+)
+from rotoropt.errors import InputError
+from rotoropt.polars.fit import DEGREE, SplineTable, wrap_angle
+from rotoropt.rotor import Rotor
+from rotoropt.sections import PolarOptions, station_polars
+
+RPM = 2.0 * np.pi / 60.0
+#: Unknowns (φ of every point, sector and station) solved together by a batch chunk.
+_BATCH_UNKNOWNS = 16384
+
+
+@dataclass(frozen=True)
+class AnalysisOptions:
+    """Model and solver choices for an analysis.
+
+    closure
+        Momentum model, loss model, drag in the induction, precone closure.
+    yaw_deg
+        Yaw misalignment γ (deg).
+    n_sectors
+        Azimuth sectors for averaging; ``None`` means 1 for an axisymmetric
+        inflow and 4 (CCBlade's default) when yaw, tilt or shear are present.
+    tilt, shear, precurve
+        Include the rotor's shaft tilt, the environment's wind shear, the
+        blade's precurve/presweep (all default True; switch off to compare with
+        codes that omit them).
+    shear_exponent, rho, hub_height
+        Override the environment's values (hub height: the rotor's).
+    polars
+        :class:`~rotoropt.sections.PolarOptions`; ``None`` takes the turbine file's
+        ``[polars]`` table if it has one, else the defaults.
+    verify
+        Re-check every station with the float residual (default True).
+    """
+
+    closure: Closure = field(default_factory=Closure)
+    yaw_deg: float = 0.0
+    n_sectors: int | None = None
+    tilt: bool = True
+    shear: bool = True
+    precurve: bool = True
+    shear_exponent: float | None = None
+    rho: float | None = None
+    polars: PolarOptions | None = None
+    verify: bool = True
+    hub_height: float | None = None
+    residual_tol: float = 1e-10
+
+
+@dataclass(frozen=True)
+class Stations:
+    """Per-point station data in the form :func:`rotoropt.bemt.station_state` reads."""
+
+    B: int
+    R: float
+    R_hub: float
+    s: np.ndarray
+    chord: np.ndarray
+    twist: np.ndarray
+    elastic_twist: np.ndarray
+    sigma: np.ndarray
+    cone: np.ndarray
+    alpha_stall: np.ndarray
+    thickness: np.ndarray
+
+    def subset(self, mask) -> Stations:
+        sel = {k: getattr(self, k)[mask] for k in
+               ("s", "chord", "twist", "elastic_twist", "sigma", "cone", "alpha_stall",
+                "thickness")}
+        return replace(self, **sel)
+
+
+class _PiecewiseCubic:
+    """The C_L and log C_D splines of a SplineTable as cubic polynomials per knot interval.
+
+    The same functions as :meth:`SplineTable.evaluate` (to rounding), evaluated by one
+    interval search and Horner's rule instead of de Boor's recursion: about three
+    times faster, which is most of the float residual's cost in batches.
+    """
+
+    def __init__(self, table: SplineTable) -> None:
+        def pieces(coef):
+            return np.stack([PPoly.from_spline(BSpline(table.knots, c, DEGREE)).c
+                             for c in coef], 0)  # (section, power, interval)
+
+        left = table.knots[:-1]
+        keep = np.diff(table.knots) > 0  # repeated end knots give empty intervals
+        both = np.stack([pieces(table.cl_coef), pieces(table.logcd_coef)], -1)[:, :, keep]
+        self.left = left[keep]
+        n_sec, n_pow, n_int, _ = both.shape
+        self.n_int = n_int
+        # one flat array per (output, power), indexed by section × interval: np.take on
+        # 1-D arrays is several times faster than gathering rows of a 3-D array
+        flat = both.transpose(3, 1, 0, 2).reshape(2, n_pow, n_sec * n_int)
+        self.cl_pow = [np.ascontiguousarray(c) for c in flat[0]]  # highest power first
+        self.lcd_pow = [np.ascontiguousarray(c) for c in flat[1]]
+        self.drag_factor = table.drag_factor
+
+    def __call__(self, alpha, sections):
+        alpha = np.asarray(alpha, float)
+        x = wrap_angle(alpha).reshape(-1)
+        i = np.clip(np.searchsorted(self.left, x, side="right") - 1, 0, self.n_int - 1)
+        d = x - self.left[i]
+        row = np.broadcast_to(sections, alpha.shape).reshape(-1) * self.n_int + i
+        cl = self.cl_pow[0].take(row)
+        lcd = self.lcd_pow[0].take(row)
+        for c_cl, c_lcd in zip(self.cl_pow[1:], self.lcd_pow[1:]):
+            cl = cl * d + c_cl.take(row)
+            lcd = lcd * d + c_lcd.take(row)
+        return cl.reshape(alpha.shape), self.drag_factor * np.exp(lcd).reshape(alpha.shape)
+
+
+class _NumpyPolar:
+    """α → (C_L, C_D) for given sections of a SplineTable, numpy."""
+
+    def __init__(self, table: SplineTable, index: np.ndarray,
+                 pieces: _PiecewiseCubic | None = None) -> None:
+        self.table = table
+        self.index = np.asarray(index, int)
+        self.stall_delay = table.stall_delay  # operating-point stall delay, or None
+        self.pieces = pieces
+
+    def __call__(self, alpha):
+        if self.pieces is not None:
+            return self.pieces(alpha, self.index)
+        return self.table.evaluate(alpha, sections=self.index)
+
+    def increments(self, alpha):
+        return self.table.increments(alpha, sections=self.index)
+
+    def subset(self, mask):
+        return _NumpyPolar(self.table, self.index[mask], self.pieces)
+
+
+def _check_operating_point(wind, rpm, pitch_deg):
+    for name, v in (("wind", wind), ("rotor speed", rpm), ("pitch", pitch_deg)):
+        if not isinstance(v, (int, float, np.floating, np.integer)) or not np.isfinite(v):
+            raise InputError(f"{name} must be a finite number", field=name, value=v)
+    if wind <= 0:
+        raise InputError("wind speed must be > 0 m/s", field="wind", value=wind)
+    if rpm < 0:
+        raise InputError("rotor speed must be >= 0 rpm", field="rotor speed", value=rpm)
+    if abs(pitch_deg) > 180:
+        raise InputError("pitch must lie within ±180 deg", field="pitch", value=pitch_deg)
+
+
+class BEMTModel:
+    """A rotor ready to be analysed: build once, solve many operating points."""
+
+    def __init__(self, rotor: Rotor, options: AnalysisOptions | None = None) -> None:
+        self.rotor = rotor
+        self.options = options = options or AnalysisOptions()
+        b = rotor.blade
+        env = rotor.environment
+        self.rho = options.rho if options.rho is not None else env.rho
+        self.shear = (options.shear_exponent if options.shear_exponent is not None
+                      else env.shear_exponent) if options.shear else 0.0
+        self.hub_height = (options.hub_height if options.hub_height is not None
+                           else rotor.hub_height)
+        self.tilt = rotor.tilt if options.tilt else 0.0
+        self.yaw = np.radians(options.yaw_deg)
+        axisym = self.shear == 0.0 and self.tilt == 0.0 and self.yaw == 0.0
+        n_sec = options.n_sectors or (1 if axisym else 4)
+        self.n_sectors = int(n_sec)
+        polar_options = options.polars or rotor.info.get("polar_options") or PolarOptions()
+        self.polar_options = polar_options
+        self.polars = station_polars(rotor, polar_options)
+
+        # Integration nodes: hub, stations, tip, with zero load at both ends (as CCBlade/AeroDyn).
+        tol = 1e-9 * rotor.tip_radius
+        s = b.span
+        self.interior = (s > rotor.hub_radius + tol) & (s < rotor.tip_radius - tol)
+        if not self.interior.any():
+            raise InputError("no blade station lies strictly between hub and tip",
+                             source=rotor.source, field="span")
+        pc = b.precurve if options.precurve else np.zeros_like(s)
+        sw = b.presweep if options.precurve else np.zeros_like(s)
+        nodes = s[self.interior]
+        full = np.concatenate([[rotor.hub_radius], nodes, [rotor.tip_radius]])
+        pc_full = np.interp(full, s, pc)
+        sw_full = np.interp(full, s, sw)
+        x_az, y_az, z_az, cone, arc = curvature(full, pc_full, sw_full, rotor.precone)
+        self.full_span = full
+        self.arc = arc
+        self.z_az_full = z_az
+        w = integration_weights(arc, options.closure.integration)
+        ii = slice(1, -1)
+        self._geo = dict(x_az=x_az[ii], y_az=y_az[ii], z_az=z_az[ii], cone=cone[ii])
+        # one swept area for every coefficient and table: the rotor's (precone and prebend)
+        self.rotor_radius = rotor.rotor_radius
+        self.area = rotor.swept_area
+        idx = np.flatnonzero(self.interior)
+        n_int = idx.size
+        self.n_interior = n_int
+        # Flattened (sector, station) points
+        self.azimuths = 2 * np.pi * np.arange(self.n_sectors) / self.n_sectors
+        self.point_station = np.tile(idx, self.n_sectors)
+        self.point_sector = np.repeat(np.arange(self.n_sectors), n_int)
+        ps = self.point_station
+        cone_int = np.tile(cone[ii], self.n_sectors)
+        self.stations = Stations(
+            B=rotor.n_blades, R=rotor.tip_radius, R_hub=rotor.hub_radius, s=s[ps],
+            chord=b.chord[ps].copy(), twist=np.radians(b.twist_deg)[ps],
+            elastic_twist=np.radians(b.elastic_twist_deg)[ps],
+            sigma=solidity(rotor.n_blades, b.chord[ps], s[ps]), cone=cone_int,
+            alpha_stall=self.polars.alpha_stall[ps],
+            # t/c for the cascade correction's thickness term; 0 where the blade gives none
+            thickness=(b.relative_thickness[ps] if b.relative_thickness is not None
+                       else np.zeros(ps.size)),
+        )
+        # Constant integration weights over the flattened points (per blade, sector mean).
+        w_int = w[ii]
+        self._wT = np.tile(w_int * np.cos(cone[ii]), self.n_sectors) / self.n_sectors
+        self._wQ = np.tile(w_int * z_az[ii], self.n_sectors) / self.n_sectors
+        flap = flap_moment_matrix(arc)  # rows: full nodes; columns: full nodes
+        self._flap = flap[:, ii]
+        self._pieces = _PiecewiseCubic(self.polars)
+        self._np_polar = _NumpyPolar(self.polars, ps, self._pieces)
+        self._last_phi = None
+
+    # ------------------------------------------------------------- kinematics
+    def _vxvy(self, V, omega, chord=None):
+        g = self._geo
+        vx, vy = [], []
+        for psi in self.azimuths:
+            x, y = wind_components(V, omega, psi, x_az=g["x_az"], y_az=g["y_az"], z_az=g["z_az"],
+                                   cone=g["cone"], tilt=self.tilt, yaw=self.yaw,
+                                   hub_height=self.hub_height, shear=self.shear)
+            vx.append(x)
+            vy.append(y)
+        if isinstance(vx[0], (ca.MX, ca.SX)):
+            return ca.vertcat(*vx), ca.vertcat(*vy)
+        return np.concatenate(vx), np.concatenate(vy)
+
+    def numeric_context(self, V, omega, pitch, st=None):
+        vx, vy = self._vxvy(V, omega)
+        return dict(st=st or self.stations, polar=self._np_polar, closure=self.options.closure,
+                    pitch=pitch, vx=vx, vy=vy)
+
+    # ----------------------------------------------------------------- CasADi
+    @cached_property
+    def _symbols(self):
+        n = self.n_interior
+        m = n * self.n_sectors
+        phi = ca.MX.sym("phi", m)
+        V = ca.MX.sym("V")
+        omega = ca.MX.sym("omega")
+        pitch = ca.MX.sym("pitch")
+        chord = ca.MX.sym("chord", n)
+        twist = ca.MX.sym("twist", n)
+        p = ca.vertcat(V, omega, pitch, chord, twist)
+        rep = [chord] * self.n_sectors
+        chord_pts = ca.vertcat(*rep)
+        twist_pts = ca.vertcat(*([twist] * self.n_sectors))
+        st = self.stations
+        st_sym = _SymStations(st, chord_pts, twist_pts)
+        vx, vy = self._vxvy(V, omega)
+        polar = self.polars.subset(self.point_station).casadi_polar()
+        state = station_state(phi, st=st_sym, polar=polar, closure=self.options.closure,
+                              pitch=pitch, vx=vx, vy=vy)
+        return dict(phi=phi, p=p, state=state, vx=vx, vy=vy, chord_pts=chord_pts,
+                    twist_pts=twist_pts, twist=twist, pitch=pitch, omega=omega, V=V)
+
+    @cached_property
+    def residual_function(self) -> ca.Function:
+        s = self._symbols
+        return ca.Function("bemt_residual", [s["phi"], s["p"]], [s["state"].residual],
+                           ["phi", "p"], ["R"])
+
+    @cached_property
+    def outputs_function(self) -> ca.Function:
+        """(φ, p) → every station quantity the result reports, in one call."""
+        s = self._symbols
+        st = s["state"]
+        names = ["residual", "a", "ap", "F", "k", "alpha", "cl", "cd", "W"]
+        return ca.Function("bemt_outputs", [s["phi"], s["p"]], [getattr(st, n) for n in names],
+                           ["phi", "p"], names)
+
+    @cached_property
+    def rootfinder(self) -> ca.Function:
+        # Newton converges in 4–8 steps from a fair start; a solve that has not by 20 is
+        # bracketed instead (fast failure matters in batches)
+        opts = {"abstol": 1e-13, "abstolStep": 1e-15, "max_iter": 20, "error_on_fail": False,
+                "print_iteration": False, "show_eval_warnings": False}
+        return ca.rootfinder("bemt_newton", "newton", self.residual_function, opts)
+
+    def _totals_expr(self, phi, p_syms):
+        """Thrust, torque, power and root flap moment as CasADi expressions of φ and p."""
+        s = self._symbols
+        st = s["state"]
+        Np, Tp = distributed_loads(self.rho, st.W, s["chord_pts"], st.cl, st.cd, phi)
+        B = self.rotor.n_blades
+        T = B * ca.dot(ca.DM(self._wT), Np)
+        Q = B * ca.dot(ca.DM(self._wQ), Tp)
+        P = s["omega"] * Q
+        b = self.rotor.blade
+        # ξ = φ − α = β₀ + β_e + θ at the root node (A.81); the hub node takes the first
+        # station's twist, a design variable when that station is interior
+        root_twist = s["twist"][0] if self.interior[0] else np.radians(b.twist_deg[0])
+        xi = root_twist + np.radians(b.elastic_twist_deg[0]) + s["pitch"]
+        row = np.tile(self._flap[0], self.n_sectors) / self.n_sectors
+        Mf = ca.dot(ca.DM(row), Np * ca.cos(xi) + Tp * ca.sin(xi))
+        return T, Q, P, Mf
+
+    @cached_property
+    def totals_function(self) -> ca.Function:
+        """(φ, p) → (thrust, torque, power, root flap moment)."""
+        s = self._symbols
+        T, Q, P, Mf = self._totals_expr(s["phi"], s["p"])
+        return ca.Function("bemt_totals", [s["phi"], s["p"]], [T, Q, P, Mf],
+                           ["phi", "p"], ["thrust", "torque", "power", "root_flap_moment"])
+
+    @cached_property
+    def point_function(self) -> ca.Function:
+        """(φ, p) → residual, totals and the station quantities design constraints need.
+
+        The building block of the SAND problem (:mod:`rotoropt.nlp.spec`): the same
+        equations as the analysis, with φ a variable of the optimiser.
+        """
+        s = self._symbols
+        st = s["state"]
+        T, Q, P, Mf = self._totals_expr(s["phi"], s["p"])
+        names = ["residual", "thrust", "torque", "power", "root_flap_moment", "alpha", "a", "cl"]
+        outs = [st.residual, T, Q, P, Mf, st.alpha, st.a, st.cl]
+        return ca.Function("bemt_point", [s["phi"], s["p"]], outs, ["phi", "p"], names)
+
+    @cached_property
+    def sensitivity_function(self) -> ca.Function:
+        """(φ guess, p) → totals and their Jacobians d(T, Q, P, M)/dp through the solve."""
+        p = ca.MX.sym("p", self._symbols["p"].shape[0])
+        g = ca.MX.sym("phi0", self._symbols["phi"].shape[0])
+        phi = self.rootfinder(g, p)
+        out = ca.vertcat(*self.totals_function(phi, p))
+        return ca.Function("bemt_sensitivity", [g, p], [out, ca.jacobian(out, p)],
+                           ["phi0", "p"], ["totals", "jacobian"])
+
+    def parameters(self, V, omega, pitch, chord=None, twist=None) -> np.ndarray:
+        b = self.rotor.blade
+        idx = np.flatnonzero(self.interior)
+        c = b.chord[idx] if chord is None else np.asarray(chord, float)
+        t = np.radians(b.twist_deg[idx]) if twist is None else np.asarray(twist, float)
+        return np.concatenate([[V, omega, pitch], c, t])
+
+    # ------------------------------------------------------------------ solve
+    def cold_guess(self, V, omega) -> np.ndarray:
+        """φ with a = 1/3, a' = 0: the optimum-rotor induction, a good windmill start."""
+        vx, vy = self._vxvy(V, omega)
+        return np.arctan2(vx * (2.0 / 3.0), vy)
+
+    def solve(self, wind: float, rotor_speed_rpm: float, pitch_deg: float, *,
+              warm_start: np.ndarray | None = None, bracket: bool = False) -> OperatingPointResult:
+        """Solve one operating point (wind m/s, rotor speed rpm, pitch deg).
+
+        ``warm_start`` is the ``phi_points`` of a neighbouring result; ``bracket=True``
+        skips the first Newton attempt and brackets every station (then polishes).
+        """
+        _check_operating_point(wind, rotor_speed_rpm, pitch_deg)
+        t0 = time.perf_counter()
+        V = float(wind)
+        omega = float(rotor_speed_rpm) * RPM
+        pitch = np.radians(float(pitch_deg))
+        ctx = self.numeric_context(V, omega, pitch)
+        p = self.parameters(V, omega, pitch)
+        fell_back = False
+        if omega == 0.0:
+            # parked: a' = ∞·0 is undefined; the rotor induces nothing, the blade sees V
+            phi = np.arctan2(ctx["vx"], ctx["vy"])
+            region = np.full(phi.size, reference.PARKED, dtype=object)
+            return self._result(V, omega, pitch, phi, region, ctx, time.perf_counter() - t0, False,
+                                p)
+        if bracket:
+            phi, region, fell_back = self._bracket_and_polish(ctx, p)
+        else:
+            guess = (self.cold_guess(V, omega) if warm_start is None
+                     else np.asarray(warm_start, float))
+            phi = np.array(self.rootfinder(guess, p)).ravel()
+            region = np.full(phi.size, reference.WINDMILL, dtype=object)
+            if not self._accept(phi, ctx, p):
+                phi, region, fell_back = self._bracket_and_polish(ctx, p)
+        return self._result(V, omega, pitch, phi, region, ctx, time.perf_counter() - t0,
+                            fell_back, p)
+
+    @cached_property
+    def check_function(self) -> ca.Function:
+        """(φ, p) → residual and a at φ (CasADi's side of the acceptance check)."""
+        s = self._symbols
+        return ca.Function("bemt_check", [s["phi"], s["p"]], [s["state"].residual, s["state"].a])
+
+    def _accept(self, phi, ctx, p) -> bool:
+        """Newton's roots are on the physical branch: finite, tiny residual, windmill, largest φ.
+
+        CasADi's residual and a, then the float proof of
+        :func:`rotoropt.analysis.reference.largest_root_check` (independent of CasADi).
+        """
+        if not np.all(np.isfinite(phi)) or np.any(phi <= 0) or np.any(phi > np.pi / 2):
+            return False
+        res, a = (np.array(x).ravel() for x in self.check_function(phi, p))
+        if not (np.all(np.abs(res) < self.options.residual_tol) and np.all(a < 1.0)):
+            return False
+        return bool(np.all(reference.largest_root_check(ctx, phi, tol=self._float_tol)))
+
+    @property
+    def _float_tol(self) -> float:
+        # verify=False: the float proof checks the branch only, not the residual's size
+        return 10 * self.options.residual_tol if self.options.verify else np.inf
+
+    def _bracket_and_polish(self, ctx, p):
+        """Float bracketing for every station, then Newton (CasADi) from the bracketed roots."""
+        ref = reference.solve_phi(ctx)
+        phi = np.array(self.rootfinder(ref.phi, p)).ravel()
+        wind = ref.region == reference.WINDMILL
+        good = np.isfinite(phi) & (np.abs(phi - ref.phi) < 1e-8)
+        polished = wind & good
+        # non-windmill stations keep the bracketed root of their own residual
+        out = np.where(polished, phi, ref.phi)
+        return out, ref.region, bool(np.any(wind & ~good))
+
+    # ---------------------------------------------------------------- batches
+    def solve_many(self, wind, rpm, pitch_deg, *, chunk: int = 1024, progress=None) -> BatchResult:
+        """Many operating points: a vectorised float Newton per chunk, every point verified.
+
+        All unknowns of a chunk — every (point, sector, station) φ — are solved at
+        once by :func:`rotoropt.analysis.reference.newton_phi` from the a = 1/3 guess, then
+        the rejected points again from their nearest accepted neighbour. A point is
+        accepted when every root has a float residual below ``residual_tol`` and
+        passes :func:`rotoropt.analysis.reference.largest_root_check` (the largest-φ windmill
+        root on the bracketing solver's grid); every other point is re-solved by
+        :meth:`solve`, which brackets. The result has no per-station detail: use
+        :meth:`solve` for that.
+        """
+        wind = np.asarray(wind, float).ravel()
+        rpm = np.asarray(rpm, float).ravel()
+        pitch_deg = np.asarray(pitch_deg, float).ravel()
+        if not (wind.size == rpm.size == pitch_deg.size):
+            raise InputError("wind, rpm and pitch need one value per point", field="points")
+        for v, r, p in zip(wind, rpm, pitch_deg):
+            _check_operating_point(float(v), float(r), float(p))
+        n = wind.size
+        T, Q, P, M = (np.zeros(n) for _ in range(4))
+        conv = np.zeros(n, bool)
+        wm = np.zeros(n, bool)
+        rechecked = 0
+        m = self.stations.s.size
+        phis = np.zeros((m, n))
+        # the largest-root proof evaluates up to 48 angles per unknown: bound the unknowns
+        # (four times more where points of one pitch share that work, see _batch_float)
+        shared = reference._shares_prefix(self.numeric_context(1.0, 1.0, 0.0))
+        chunk = max(1, min(int(chunk), (4 if shared else 1) * _BATCH_UNKNOWNS // m))
+        for start in range(0, n, chunk):
+            idx = np.arange(start, min(n, start + chunk))
+            guess = np.stack([self.cold_guess(wind[i], rpm[i] * RPM) for i in idx], 1)
+            ok, phi, tot = self._batch_float(idx, guess, wind, rpm, pitch_deg)
+            phis[:, idx] = phi
+            T[idx], Q[idx], P[idx], M[idx] = tot
+            conv[idx] = wm[idx] = ok
+            if progress is not None:
+                progress(int(idx[-1]) + 1, n)
+        # second pass: start the rejected points from their nearest accepted neighbour
+        bad = np.flatnonzero(~conv & (rpm > 0))
+        good = np.flatnonzero(conv)
+        if bad.size and good.size:
+            near = good[np.argmin(np.abs(bad[:, None] - good[None, :]), axis=1)]
+            for start in range(0, bad.size, chunk):
+                sel = slice(start, start + chunk)
+                ok, phi, tot = self._batch_float(bad[sel], phis[:, near[sel]], wind, rpm,
+                                                 pitch_deg)
+                T[bad[sel]], Q[bad[sel]], P[bad[sel]], M[bad[sel]] = tot
+                conv[bad[sel]] = wm[bad[sel]] = ok
+        # last resort, one by one with bracketing (this also reports the branch of each station)
+        for i in np.flatnonzero(~conv):
+            r = self.solve(wind[i], rpm[i], pitch_deg[i], bracket=rpm[i] > 0)
+            T[i], Q[i], P[i], M[i] = r.thrust, r.torque, r.power, r.root_flap_moment
+            conv[i], wm[i] = r.converged, r.windmill
+            rechecked += 1
+        q = 0.5 * self.rho * wind**2 * self.area
+        return BatchResult(wind=wind, rpm=rpm, pitch_deg=pitch_deg, power=P, thrust=T, torque=Q,
+                           root_flap_moment=M, cp=P / (q * wind), ct=T / q,
+                           cq=Q / (q * self.rotor_radius), converged=conv, windmill=wm,
+                           rechecked=rechecked)
+
+    def _batch_context(self, wind, omega, pitch):
+        """station_state keywords for the points (wind, ω, pitch), flattened point by point."""
+        k = np.size(wind)
+        m = self.stations.s.size
+        vx, vy = zip(*(self._vxvy(wind[j], omega[j]) for j in range(k)))
+        ps = np.tile(np.arange(m), k)
+        return dict(st=self.stations.subset(ps),
+                    polar=_NumpyPolar(self.polars, self.point_station[ps], self._pieces),
+                    closure=self.options.closure, pitch=np.repeat(pitch, m),
+                    vx=np.concatenate(vx), vy=np.concatenate(vy))
+
+    def _batch_float(self, idx, guess, wind, rpm, pitch_deg):
+        """Float Newton from ``guess`` for the points ``idx``: (accepted, φ, totals).
+
+        Newton, acceptance and totals all in numpy, on every unknown of the chunk at once.
+        """
+        m = self.stations.s.size
+        k = idx.size
+        om = rpm[idx] * RPM
+        th = np.radians(pitch_deg[idx])
+        ctx = self._batch_context(wind[idx], om, th)
+        sol = reference.newton_phi(ctx, np.asarray(guess, float).T.ravel())
+        flat = sol.phi
+        with np.errstate(invalid="ignore"):
+            small = (np.abs(sol.residual) < self.options.residual_tol).reshape(k, m).all(axis=1)
+        ok = small & (om > 0)
+        if ok.any():
+            cols = np.flatnonzero(ok)
+            sel = (cols[:, None] * m + np.arange(m)[None, :]).ravel()
+            # stations of equal index and pitch differ only in their inflow: share the rest
+            _, pid = np.unique(th, return_inverse=True)
+            groups = (np.repeat(pid.ravel(), m) * m + np.tile(np.arange(m), k))[sel]
+            good = reference.largest_root_check(reference._subset(ctx, sel), flat[sel],
+                                                tol=self._float_tol, groups=groups)
+            ok[cols] = good.reshape(cols.size, m).all(axis=1)
+        phi = flat.reshape(k, m).T
+        return ok, phi, self._float_totals(flat, ctx, om, th)
+
+    def _float_totals(self, flat, ctx, omega, pitch):
+        """(T, Q, P, M_flap) per point from the flattened roots, in numpy (as _totals_expr)."""
+        m = self.stations.s.size
+        k = omega.size
+        with np.errstate(all="ignore"):
+            st = station_state(flat, **ctx)
+        Np, Tp = distributed_loads(self.rho, st.W, ctx["st"].chord, st.cl, st.cd, flat)
+        Np, Tp = Np.reshape(k, m), Tp.reshape(k, m)
+        B = self.rotor.n_blades
+        T = B * (Np @ self._wT)
+        Q = B * (Tp @ self._wQ)
+        b = self.rotor.blade
+        xi = np.radians(b.twist_deg[0]) + np.radians(b.elastic_twist_deg[0]) + pitch
+        row = np.tile(self._flap[0], self.n_sectors) / self.n_sectors
+        Mf = (Np @ row) * np.cos(xi) + (Tp @ row) * np.sin(xi)
+        out = np.stack([T, Q, omega * Q, Mf])
+        return np.where(np.isfinite(out), out, 0.0)
+
+    # -------------------------------------------------------------- results
+    def _result(self, V, omega, pitch, phi, region, ctx, elapsed, fell_back, p):
+        outs = self.outputs_function.call({"phi": phi, "p": p})
+        st = SimpleNamespace(**{k: np.array(v).ravel() for k, v in outs.items()})
+        if region is None:
+            region = np.full(phi.size, reference.WINDMILL, dtype=object)
+        brake = region == reference.BRAKE
+        if brake.any():
+            # in the propeller-brake state CCBlade's induction is a = k/(k − 1)
+            st.a = np.where(brake, st.k / (st.k - 1.0), st.a)
+            st.W = np.sqrt((ctx["vx"] * (1 - st.a)) ** 2 + (ctx["vy"] * (1 + st.ap)) ** 2)
+        parked = region == reference.PARKED
+        if parked.any():
+            st.a = np.where(parked, 0.0, st.a)
+            st.ap = np.where(parked, 0.0, st.ap)
+            st.F = np.where(parked, 1.0, st.F)
+            st.W = np.where(parked, np.hypot(ctx["vx"], ctx["vy"]), st.W)
+        no_root = region == reference.NO_ROOT
+        Np, Tp = distributed_loads(self.rho, st.W, self.stations.chord, st.cl, st.cd, phi)
+        B = self.rotor.n_blades
+        T = B * float(self._wT @ Np)
+        Q = B * float(self._wQ @ Tp)
+        P = omega * Q
+        b = self.rotor.blade
+        xi_full = np.radians(np.interp(self.full_span, b.span, b.twist_deg + b.elastic_twist_deg)) \
+            + pitch
+        nsec = self.n_sectors
+        n = self.n_interior
+        # sector means of the station quantities
+        def mean(x):
+            return np.asarray(x, float).reshape(nsec, n).mean(axis=0)
+        Np_m, Tp_m = mean(Np), mean(Tp)
+        flap = (self._flap @ Np_m) * np.cos(xi_full) + (self._flap @ Tp_m) * np.sin(xi_full)
+        q = 0.5 * self.rho * V**2
+        A = self.area
+        converged = not no_root.any()
+        z = self._geo["z_az"]
+        local_ct = B * Np_m * np.cos(self._geo["cone"]) / (q * 2 * np.pi * z)
+        reg_m = (np.full(n, reference.WINDMILL, dtype=object)
+                 if np.all(region == reference.WINDMILL) else _worst_region(region.reshape(nsec, n)))
+        out = dict(
+            wind=V, rotor_speed_rpm=omega / RPM, pitch_deg=float(np.degrees(pitch)),
+            tsr=omega * self.rotor_radius / V, power=P, thrust=T, torque=Q,
+            cp=P / (q * V * A), ct=T / (q * A), cq=Q / (q * A * self.rotor_radius),
+            root_flap_moment=float(flap[0]), converged=converged,
+            windmill=bool(np.all(region == reference.WINDMILL)),
+            parked=bool(np.all(parked)),
+            solve_time=elapsed, fallback=fell_back,
+        )
+        n_all = self.rotor.blade.n_stations
+        interior = self.interior
+
+        def full(x, fill=0.0):
+            arr = np.full(n_all, fill, dtype=float)
+            arr[interior] = x
+            return arr
+
+        # end nodes: zero load, no induction, geometric inflow
+        s_all = self.rotor.blade.span
+        regions_all = np.full(n_all, reference.END, dtype=object)
+        regions_all[interior] = reg_m
+        vx_m, vy_m = mean(ctx["vx"]), mean(ctx["vy"])
+        phi_end = np.arctan2(np.interp(s_all, s_all[interior], vx_m),
+                             np.interp(s_all, s_all[interior], vy_m))
+        twist_all = np.radians(self.rotor.blade.twist_deg + self.rotor.blade.elastic_twist_deg)
+        alpha_end = phi_end - twist_all - pitch
+        cl_end, cd_end = self.polars.evaluate(alpha_end)
+        phi_all = np.where(interior, full(mean(phi)), phi_end)
+        stations = dict(
+            r=s_all, a=full(mean(st.a)), ap=full(mean(st.ap)), phi=phi_all,
+            alpha=np.where(interior, full(mean(st.alpha)), alpha_end),
+            cl=np.where(interior, full(mean(st.cl)), cl_end),
+            cd=np.where(interior, full(mean(st.cd)), cd_end),
+            F=full(mean(st.F)), W=full(mean(st.W)), Np=full(Np_m), Tp=full(Tp_m),
+            local_ct=full(local_ct), region=regions_all,
+            flap_moment=np.interp(s_all, self.full_span, flap),
+        )
+        for k, v in list(stations.items()):
+            if k != "region" and not np.all(np.isfinite(v)):
+                bad = ~np.isfinite(v)
+                stations[k] = np.where(bad, 0.0, v)
+                regions_all[bad] = reference.NO_ROOT
+                out["converged"] = False
+        return OperatingPointResult(**out, stations=stations, phi_points=np.asarray(phi))
+
+
+def _worst_region(reg2d):
+    order = [reference.NO_ROOT, reference.REVERSED, reference.BRAKE, reference.PARKED,
+             reference.WINDMILL]
+    out = np.full(reg2d.shape[1], reference.WINDMILL, dtype=object)
+    for j in range(reg2d.shape[1]):
+        col = set(reg2d[:, j])
+        for r in order:
+            if r in col:
+                out[j] = r
+                break
+    return out
+
+
+class _SymStations:
+    """Stations with chord and twist replaced by CasADi symbols."""
+
+    def __init__(self, st: Stations, chord, twist):
+        self.B, self.R, self.R_hub = st.B, st.R, st.R_hub
+        self.s = st.s
+        self.chord = chord
+        self.twist = twist
+        self.elastic_twist = st.elastic_twist
+        self.sigma = st.B * chord / (2.0 * np.pi * st.s)
+        self.cone = st.cone
+        self.alpha_stall = st.alpha_stall
+        self.thickness = st.thickness
+
+
+_MODEL_CACHE: dict = {}
+
+
+def solve_operating_point(rotor: Rotor, wind: float, rotor_speed: float, pitch: float,
+                          options: AnalysisOptions | None = None) -> OperatingPointResult:
+    """Analyse one operating point.
+
+    Parameters
+    ----------
+    rotor
+        The rotor.
+    wind
+        Hub-height wind speed (m/s).
+    rotor_speed
+        Rotor speed (rpm).
+    pitch
+        Blade pitch (deg, positive toward feather).
+    options
+        :class:`AnalysisOptions`.
+
+    The model (fitted polars and CasADi functions) is cached per rotor and options.
+    """
+    key = (id(rotor), options)
+    model = _MODEL_CACHE.get(key)
+    if model is None:
+        model = BEMTModel(rotor, options)
+        _MODEL_CACHE.clear()
+        _MODEL_CACHE[key] = model
+    return model.solve(wind, rotor_speed, pitch)
+
+
+@dataclass(frozen=True)
+class Surface:
+    """C_P, C_T, C_Q over a grid of tip-speed ratio (rows) and pitch (columns) at one wind speed."""
+
+    tsr: np.ndarray
+    pitch_deg: np.ndarray
+    wind: float
+    cp: np.ndarray
+    ct: np.ndarray
+    cq: np.ndarray
+    converged: np.ndarray
+    windmill: np.ndarray
+    solve_time: float
+
+
+def surface(model: BEMTModel, tsr, pitch_deg, wind: float, *, progress=None) -> Surface:
+    """C_P/C_T/C_Q surfaces over a tip-speed-ratio × pitch grid at one wind speed.
+
+    The grid is solved by :meth:`BEMTModel.solve_many` (vectorised float Newton, every
+    point verified; points that fail the check are re-solved one by one with
+    bracketing). ``progress`` is an optional callable ``progress(done, total)``.
+    """
+    tsr = np.asarray(tsr, float)
+    pitch_deg = np.asarray(pitch_deg, float)
+    if tsr.ndim != 1 or pitch_deg.ndim != 1 or tsr.size == 0 or pitch_deg.size == 0:
+        raise InputError("tsr and pitch must be non-empty 1-D grids", field="tsr/pitch")
+    if np.any(tsr < 0) or not np.all(np.isfinite(tsr)):
+        raise InputError("tip-speed ratios must be >= 0", field="tsr", value=float(tsr.min()))
+    t0 = time.perf_counter()
+    lam, th = np.meshgrid(tsr, pitch_deg, indexing="ij")
+    rpm = lam.ravel() * wind / model.rotor_radius / RPM
+    out = model.solve_many(np.full(rpm.size, float(wind)), rpm, th.ravel(), progress=progress)
+    shape = (tsr.size, pitch_deg.size)
+    return Surface(tsr=tsr, pitch_deg=pitch_deg, wind=float(wind), cp=out.cp.reshape(shape),
+                   ct=out.ct.reshape(shape), cq=out.cq.reshape(shape),
+                   converged=out.converged.reshape(shape), windmill=out.windmill.reshape(shape),
+                   solve_time=time.perf_counter() - t0)
+
+
+@dataclass(frozen=True)
+class BatchResult:
+    """Rotor totals of many operating points (arrays, one entry per point)."""
+
+    wind: np.ndarray
+    rpm: np.ndarray
+    pitch_deg: np.ndarray
+    power: np.ndarray
+    thrust: np.ndarray
+    torque: np.ndarray
+    root_flap_moment: np.ndarray
+    cp: np.ndarray
+    ct: np.ndarray
+    cq: np.ndarray
+    converged: np.ndarray
+    windmill: np.ndarray
+    rechecked: int  # points that failed the batch check and were re-solved one by one

@@ -1,0 +1,283 @@
+"""The float reference solver: Ning's bracketing on the φ residual, vectorised over stations.
+
+This is the independent check of every CasADi solve and its fallback. For each
+station it looks for a sign change of R(φ) (:func:`rotoropt.bemt.station_state`)
+
+1. in the windmill region 0 < φ ≤ π/2 — the physical branch; where several
+   roots exist (stalled stations can have three) the one at the *largest* φ,
+   i.e. the lowest induction, is taken, which keeps away from the spurious
+   a → 1, φ → 0 branch;
+2. failing that, in the propeller-brake region −π/4 ≤ φ < 0 (CCBlade's
+   residual sin φ (1 − k) − cos φ (1 − k')/λ_r);
+3. failing that, in the reversed-flow region π/2 < φ < π;
+
+and refines the bracket with the Anderson–Björck variant of regula falsi to a
+tolerance of 1e-13 rad. Stations where no bracket exists are reported with
+region ``"no-root"``; nothing is silently zeroed.
+"""
+
+from __future__ import annotations
+
+from types import SimpleNamespace
+
+import numpy as np
+
+from rotoropt.bemt import ning_residual, station_state
+
+EPS = 1e-7
+#: Region codes, as stored in results.
+WINDMILL, BRAKE, REVERSED, NO_ROOT, END = "windmill", "propeller-brake", "reversed", "no-root", "end"
+#: A parked (Ω = 0) rotor: no induction, geometric inflow.
+PARKED = "parked"
+
+
+def brake_residual(phi, state, vx, vy):
+    """CCBlade's propeller-brake residual: sin φ (1 − k) − cos φ (1 − k')/λ_r."""
+    frac = state.kp
+    return np.sin(phi) * (1.0 - state.k) - np.cos(phi) * (1.0 - frac) / (vy / vx)
+
+
+def _residual(region, phi, ctx):
+    with np.errstate(all="ignore"):
+        # scans cross poles of R(φ) (cos φ → 0, F → 0); non-finite values are discarded
+        stt = station_state(phi, **ctx)
+        if region == BRAKE:
+            return brake_residual(phi, stt, ctx["vx"], ctx["vy"])
+        return stt.residual
+
+
+def _scan(region, lo, hi, n, ctx, pick_largest=True):
+    """Find a bracket per station on a grid of n angles; return (found, a, b, fa, fb)."""
+    grid = np.linspace(lo, hi, n)
+    m = ctx["vx"].size
+    vals = np.empty((n, m))
+    for i, g in enumerate(grid):
+        vals[i] = _residual(region, np.full(m, g), ctx)
+    vals = np.where(np.isfinite(vals), vals, np.nan)
+    sign_change = (np.sign(vals[:-1]) * np.sign(vals[1:]) <= 0) & np.isfinite(vals[:-1]) & \
+        np.isfinite(vals[1:])
+    found = sign_change.any(axis=0)
+    if pick_largest:
+        idx = n - 2 - np.argmax(sign_change[::-1], axis=0)
+    else:
+        idx = np.argmax(sign_change, axis=0)
+    cols = np.arange(m)
+    return found, grid[idx], grid[idx + 1], vals[idx, cols], vals[idx + 1, cols]
+
+
+def _refine(region, a, b, fa, fb, ctx, tol=1e-13, maxiter=200):
+    """Anderson–Björck regula falsi, vectorised; every station keeps a valid bracket."""
+    a, b, fa, fb = a.copy(), b.copy(), fa.copy(), fb.copy()
+    x = 0.5 * (a + b)
+    for _ in range(maxiter):
+        done = (np.abs(b - a) < tol) | (fa == 0) | (fb == 0)
+        if done.all():
+            break
+        denom = fb - fa
+        x = np.where(denom != 0, b - fb * (b - a) / np.where(denom != 0, denom, 1.0), 0.5 * (a + b))
+        # guard: stay strictly inside the bracket, else bisect
+        inside = (x > np.minimum(a, b)) & (x < np.maximum(a, b))
+        x = np.where(inside, x, 0.5 * (a + b))
+        fx = _residual(region, x, ctx)
+        same = np.sign(fx) == np.sign(fb)
+        # root between a and x when f(x) has the sign of f(b)
+        m_ab = 1.0 - fx / np.where(fb != 0, fb, 1.0)
+        m_ab = np.where(m_ab > 0, m_ab, 0.5)
+        fa_new = np.where(same, fa * m_ab, fb)
+        a_new = np.where(same, a, b)
+        b_new, fb_new = x, fx
+        a = np.where(done, a, a_new)
+        fa = np.where(done, fa, fa_new)
+        b = np.where(done, b, b_new)
+        fb = np.where(done, fb, fb_new)
+    pick_a = np.abs(fa) < np.abs(fb)
+    return np.where(pick_a, a, b)
+
+
+def solve_phi(ctx, *, n_scan: int = 48) -> SimpleNamespace:
+    """Solve every station's φ by bracketing. ``ctx`` holds the station_state keywords.
+
+    Returns ``phi`` and ``region`` (one string per station).
+    """
+    m = ctx["vx"].size
+    phi = np.zeros(m)
+    region = np.full(m, NO_ROOT, dtype=object)
+    todo = np.ones(m, dtype=bool)
+    for reg, lo, hi, largest in (
+        (WINDMILL, EPS, np.pi / 2, True),
+        (BRAKE, -np.pi / 4, -EPS, True),
+        (REVERSED, np.pi / 2 + EPS, np.pi - EPS, False),
+    ):
+        if not todo.any():
+            break
+        sub = _subset(ctx, todo)
+        found, a, b, fa, fb = _scan(reg, lo, hi, n_scan, sub, pick_largest=largest)
+        if found.any():
+            sub2 = _subset(sub, found)
+            root = _refine(reg, a[found], b[found], fa[found], fb[found], sub2)
+            idx = np.flatnonzero(todo)[found]
+            phi[idx] = root
+            region[idx] = reg
+        todo[np.flatnonzero(todo)[found]] = False
+    return SimpleNamespace(phi=phi, region=region)
+
+
+def _subset(ctx, mask):
+    st = ctx["st"]
+    out = dict(ctx)
+    out["st"] = st.subset(mask)
+    out["vx"] = ctx["vx"][mask]
+    out["vy"] = ctx["vy"][mask]
+    pol = ctx["polar"]
+    out["polar"] = pol.subset(mask) if hasattr(pol, "subset") else pol
+    pitch = ctx.get("pitch")
+    if np.ndim(pitch) == 1 and np.size(pitch) == ctx["vx"].size:  # one pitch per station
+        out["pitch"] = np.asarray(pitch)[mask]
+    return out
+
+
+def is_windmill_root(ctx, phi, *, tol: float = 1e-9, n_check: int = 8) -> np.ndarray:
+    """Per station: φ is a root of the float residual on the windmill branch, the largest one.
+
+    The cheap check of a solution found elsewhere (a CasADi solve): |R(φ)| < tol,
+    0 < φ ≤ π/2, a < 1, and no sign change of R between φ and π/2 on ``n_check``
+    angles. Stations that fail it need the full bracketing of :func:`solve_phi`.
+    """
+    phi = np.asarray(phi, float)
+    with np.errstate(all="ignore"):
+        st = station_state(phi, **ctx)
+        ok = (np.abs(st.residual) < tol) & (phi > 0) & (phi <= np.pi / 2) & (st.a < 1.0)
+        gap = np.pi / 2 - phi
+        base = np.sign(station_state(phi + 1e-3 * gap + 1e-9, **ctx).residual)
+        for f in np.linspace(0.05, 0.999, n_check):
+            r = station_state(phi + f * gap, **ctx).residual
+            ok &= ~(np.sign(r) * base < 0)
+    return ok
+
+
+#: Offset (rad) above a root where the sign of R(φ) that the scan compares with is taken.
+ABOVE_ROOT = 1e-6
+
+
+def largest_root_check(ctx, phi, *, tol: float = 1e-9, n_scan: int = 48,
+                       groups: np.ndarray | None = None) -> np.ndarray:
+    """Per station: φ is a windmill root of the float residual, the one bracketing picks.
+
+    The proof that a root found elsewhere (a CasADi Newton solve) is the largest-φ
+    windmill root: |R(φ)| < ``tol``, 0 < φ ≤ π/2, a < 1, and no sign change of R
+    between φ and π/2 on the angles :func:`solve_phi` scans — the sign just above φ
+    (``ABOVE_ROOT``) followed by every angle of its ``n_scan``-point grid that lies
+    above φ, compared pairwise as the scan compares them. If bracketing finds a sign
+    change above φ, so does this check, however close the roots lie to each other
+    (the scan of fixed fractions of π/2 − φ it replaces stepped over a pair of roots
+    0.66° and 2.3° above the smallest, on the Phase VI blade at 19 m/s).
+
+    Vectorised: one float evaluation of every (station, angle) pair at once.
+    Stations that fail need the full bracketing of :func:`solve_phi`.
+
+    ``groups`` (optional, one integer per station) labels stations with the same
+    station data and pitch, which may differ only in the inflow (vx, vy) — the points
+    of a C_P surface at one pitch. Without cascade correction and operating-point stall
+    delay, everything in R(φ) but its last term is then the same within a group at a
+    grid angle, so it is evaluated once per (group, angle) (:func:`_grid_residuals`).
+    """
+    phi = np.asarray(phi, float)
+    m = phi.size
+    grid = np.linspace(EPS, np.pi / 2, n_scan)
+    x0 = np.minimum(np.where(np.isfinite(phi), phi, 0.0) + ABOVE_ROOT, np.pi / 2)
+    jj, gg = np.nonzero(grid[None, :] > x0[:, None])
+    shared = groups is not None and _shares_prefix(ctx)
+    # one float evaluation: the roots, the points just above them, the grid above them
+    idx = np.concatenate([np.arange(m), np.arange(m)] + ([] if shared else [jj]))
+    x = np.concatenate([phi, x0] + ([] if shared else [grid[gg]]))
+    with np.errstate(all="ignore"):
+        st = station_state(x, **_subset(ctx, idx))
+        res = st.residual
+        ok = (np.isfinite(phi) & (phi > 0) & (phi <= np.pi / 2) & (np.abs(res[:m]) < tol)
+              & (st.a[:m] < 1.0))
+        r0 = res[m:2 * m]
+        vals = np.repeat(r0[:, None], n_scan, axis=1)
+        vals[jj, gg] = (_grid_residuals(ctx, grid, jj, gg, np.asarray(groups), n_scan)
+                        if shared else res[2 * m:])
+    # as _scan: a change between neighbours that are both finite (poles of R are no roots)
+    fin = np.isfinite(vals)
+    change = (np.sign(vals[:, :-1]) * np.sign(vals[:, 1:]) <= 0) & fin[:, :-1] & fin[:, 1:]
+    ok &= ~change.any(axis=1) & np.isfinite(r0) & (r0 != 0)
+    return ok if m else np.zeros(0, bool)
+
+
+def _shares_prefix(ctx) -> bool:
+    """R(φ) depends on the inflow only through its last term λ_r = vy/vx (no cascade
+    correction, no operating-point stall delay): see :func:`rotoropt.bemt.station_state`."""
+    return not ctx["closure"].cascade and getattr(ctx["polar"], "stall_delay", None) is None
+
+
+def _grid_residuals(ctx, grid, jj, gg, groups, n_scan):
+    """R(grid[gg]) at stations jj, the inflow-free part evaluated once per (group, angle):
+    k, k', a and F of the group's first station, then :func:`rotoropt.bemt.ning_residual`
+    with each station's own λ_r."""
+    key = groups[jj] * n_scan + gg
+    _, first, inv = np.unique(key, return_index=True, return_inverse=True)
+    su = station_state(grid[gg[first]], **_subset(ctx, jj[first]))
+    lam = ctx["vy"][jj] / ctx["vx"][jj]
+    x = grid[gg]
+    res, _ = ning_residual(np.sin(x), np.cos(x), su.k[inv], su.kp[inv], su.a[inv], su.F[inv],
+                           ctx["closure"], lam)
+    return res
+
+
+#: Largest Newton step (rad) of :func:`newton_phi`: a step past a nearby pole of R(φ) is cut.
+MAX_STEP = 0.2
+
+
+def newton_phi(ctx, phi0, *, tol: float = 1e-13, max_iter: int = 30,
+               h: float = 1e-7) -> SimpleNamespace:
+    """Float Newton on every station's windmill residual at once, from ``phi0``.
+
+    Each station's R(φ) depends on its own φ only, so the Jacobian is diagonal;
+    dR/dφ is a forward difference (one extra vectorised evaluation per iteration).
+    The step is limited to ``MAX_STEP`` and kept inside (0, π/2] by halving the
+    distance to the nearer end. Stations leave the iteration once |R| < ``tol``
+    (or the step falls below 1e-15 rad); a non-finite residual or slope stops
+    that station. Nothing here proves the branch: the caller checks the roots
+    with :func:`largest_root_check` and brackets whatever fails.
+
+    Returns ``phi`` and ``residual`` (the float residual at ``phi``).
+    """
+    x = np.asarray(phi0, float).copy()
+    x = np.clip(np.where(np.isfinite(x), x, np.pi / 4), EPS, np.pi / 2)
+    res = np.full(x.size, np.inf)
+    active = np.arange(x.size)
+    sub = ctx
+    r = _residual(WINDMILL, x, ctx)
+    for it in range(max_iter + 1):
+        res[active] = r
+        keep = np.isfinite(r) & ~(np.abs(r) < tol)
+        if not keep.any() or it == max_iter:
+            break
+        if not keep.all():
+            active, r = active[keep], r[keep]
+            sub = _subset(sub, keep)
+        xa = x[active]
+        dh = np.where(xa + h <= np.pi / 2, h, -h)
+        with np.errstate(all="ignore"):
+            slope = (_residual(WINDMILL, xa + dh, sub) - r) / dh
+            dx = np.clip(-r / slope, -MAX_STEP, MAX_STEP)
+        bad = ~np.isfinite(dx)
+        dx = np.where(bad, 0.0, dx)
+        xn = xa + dx
+        xn = np.where(xn <= 0.0, 0.5 * xa, xn)
+        xn = np.where(xn > np.pi / 2, 0.5 * (xa + np.pi / 2), xn)
+        x[active] = xn
+        r = _residual(WINDMILL, xn, sub)
+        # a station with no usable slope, or whose step has vanished, stops here
+        r = np.where(bad, np.nan, r)
+        tiny = np.abs(dx) < 1e-15
+        if tiny.any():
+            res[active[tiny]] = r[tiny]
+            keep = ~tiny
+            if not keep.any():
+                break
+            active, r = active[keep], r[keep]
+            sub = _subset(sub, keep)
+    return SimpleNamespace(phi=x, residual=res)

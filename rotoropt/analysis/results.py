@@ -1,0 +1,200 @@
+"""Result records and their tables: what a solve returns and what a run writes.
+
+Output names carry their units (``power_W``, ``r_m``, ``phi_deg``) so a table
+read months later still says what it holds.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+from dataclasses import dataclass, field
+
+import numpy as np
+
+#: Station columns of a table: (result key, column name, scale).
+STATION_COLUMNS = (
+    ("r", "r_m", 1.0),
+    ("a", "a", 1.0),
+    ("ap", "a_prime", 1.0),
+    ("phi", "phi_deg", 180.0 / np.pi),
+    ("alpha", "alpha_deg", 180.0 / np.pi),
+    ("cl", "cl", 1.0),
+    ("cd", "cd", 1.0),
+    ("F", "F", 1.0),
+    ("W", "W_m_s", 1.0),
+    ("Np", "Np_N_m", 1.0),
+    ("Tp", "Tp_N_m", 1.0),
+    ("local_ct", "local_CT", 1.0),
+    ("flap_moment", "flap_moment_Nm", 1.0),
+)
+
+#: Rotor totals: (result attribute, name in the files and ``to_dict``).
+TOTAL_COLUMNS = (
+    ("wind", "wind_m_s"), ("rotor_speed_rpm", "rotor_speed_rpm"), ("pitch_deg", "pitch_deg"),
+    ("tsr", "tsr"), ("power", "power_W"), ("thrust", "thrust_N"), ("torque", "torque_Nm"),
+    ("cp", "CP"), ("ct", "CT"), ("cq", "CQ"), ("root_flap_moment", "root_flap_moment_Nm"),
+)
+_TOTAL_ALIASES = {col: key for key, col in TOTAL_COLUMNS if col != key}
+_STATION_ALIASES = {col: (key, scale) for key, col, scale in STATION_COLUMNS if col != key}
+
+
+class StationTable(dict):
+    """The station arrays of a result, under the solver's names (``ap``, ``phi`` in rad)
+    and, read-only, under the files' names and units (``a_prime``, ``phi_deg``, ``r_m``).
+
+    Iteration and ``keys()`` give the solver's names only, as before; ``st["phi_deg"]``
+    is ``degrees(st["phi"])``.
+    """
+
+    def __missing__(self, name):
+        if name in _STATION_ALIASES:
+            key, scale = _STATION_ALIASES[name]
+            if dict.__contains__(self, key):
+                return np.asarray(dict.__getitem__(self, key), float) * scale
+        raise KeyError(name)
+
+    def __contains__(self, name) -> bool:
+        return dict.__contains__(self, name) or (
+            name in _STATION_ALIASES and dict.__contains__(self, _STATION_ALIASES[name][0]))
+
+    def get(self, name, default=None):
+        return self[name] if name in self else default
+
+    def columns(self) -> dict[str, np.ndarray]:
+        """Every station column under its file name and unit (as ``blade.csv``, ``--json``)."""
+        out = {col: np.asarray(self[key]) * scale for key, col, scale in STATION_COLUMNS
+               if dict.__contains__(self, key)}
+        if dict.__contains__(self, "region"):
+            out["region"] = np.asarray(self["region"], dtype=object)
+        return out
+
+    def __reduce__(self):
+        return (StationTable, (dict(self),))
+
+
+@dataclass(frozen=True)
+class OperatingPointResult:
+    """One analysed operating point.
+
+    Rotor totals are SI (W, N, N m); ``stations`` holds per-station arrays in SI
+    and radians (``r, a, ap, phi, alpha, cl, cd, F, W, Np, Tp, local_ct,
+    flap_moment``) and ``region`` (``windmill``, ``propeller-brake``,
+    ``reversed``, ``no-root``, ``parked``, ``end``). ``converged`` is False if any station
+    has no root; ``windmill`` is True only if every interior station is on the
+    windmill branch.
+    """
+
+    wind: float
+    rotor_speed_rpm: float
+    pitch_deg: float
+    tsr: float
+    power: float
+    thrust: float
+    torque: float
+    cp: float
+    ct: float
+    cq: float
+    root_flap_moment: float
+    converged: bool
+    windmill: bool
+    parked: bool
+    solve_time: float
+    fallback: bool
+    stations: dict = field(repr=False)
+    phi_points: np.ndarray = field(repr=False)
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.stations, StationTable):
+            object.__setattr__(self, "stations", StationTable(self.stations))
+
+    def __getattr__(self, name):
+        # the files' names of the totals (``power_W``, ``CP``) as read-only aliases
+        if name in _TOTAL_ALIASES:
+            return getattr(self, _TOTAL_ALIASES[name])
+        raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
+
+    @property
+    def rpm(self) -> float:
+        return self.rotor_speed_rpm
+
+    def failed_stations(self) -> list[tuple[float, str]]:
+        """(r, region) of every station not on the windmill branch (ends excluded)."""
+        reg = self.stations["region"]
+        return [(float(r), str(g)) for r, g in zip(self.stations["r"], reg)
+                if g not in ("windmill", "end", "parked")]
+
+    def to_dict(self) -> dict:
+        """The JSON record the CLI prints."""
+        s = self.stations
+        return {
+            "converged": bool(self.converged),
+            "windmill_state": bool(self.windmill),
+        "parked": bool(self.parked),
+            "wind_m_s": self.wind,
+            "rotor_speed_rpm": self.rotor_speed_rpm,
+            "pitch_deg": self.pitch_deg,
+            "tsr": self.tsr,
+            "power_W": self.power,
+            "thrust_N": self.thrust,
+            "torque_Nm": self.torque,
+            "CP": self.cp,
+            "CT": self.ct,
+            "CQ": self.cq,
+            "root_flap_moment_Nm": self.root_flap_moment,
+            "solve_time_s": self.solve_time,
+            "failed_stations": [{"r_m": r, "region": g} for r, g in self.failed_stations()],
+            "stations": {
+                **{col: (np.asarray(s[key]) * scale).tolist() for key, col, scale in
+                   STATION_COLUMNS},
+                "region": [str(x) for x in s["region"]],
+            },
+        }
+
+
+class RunOutcome:
+    """The shared part of what a run returns (:class:`~rotoropt.runs.design.DesignOutcome`,
+    :class:`~rotoropt.runs.schedule.ScheduleOutcome`): a subclass has ``status``,
+    ``summary`` and ``describe()``."""
+
+    @property
+    def optimal(self) -> bool:
+        return self.status == "optimal"
+
+    @property
+    def exit_code(self) -> int:
+        """0 for an optimal run (a schedule: every wind speed optimal and re-analysed),
+        1 otherwise (acceptable, infeasible, failed)."""
+        return 0 if self.optimal else 1
+
+
+def atomic_write_text(path: str | os.PathLike, text: str) -> None:
+    """Write a file so that an interrupted run never leaves half of it
+    (:func:`rotoropt.files.atomicfile.atomic_write_text`)."""
+    from rotoropt.files.atomicfile import atomic_write_text as write
+
+    write(path, text)
+
+
+def write_json(path, data) -> None:
+    atomic_write_text(path, json.dumps(data, indent=2) + "\n")
+
+
+def write_csv(path, header: list[str], rows) -> None:
+    import io
+
+    buf = io.StringIO()
+    w = csv.writer(buf)
+    w.writerow(header)
+    for row in rows:
+        w.writerow([f"{x:.10g}" if isinstance(x, (float, np.floating)) else x for x in row])
+    atomic_write_text(path, buf.getvalue())
+
+
+def stations_table(result: OperatingPointResult) -> tuple[list[str], list[list]]:
+    s = result.stations
+    header = [col for _, col, _ in STATION_COLUMNS] + ["region"]
+    cols = [np.asarray(s[k]) * sc for k, _, sc in STATION_COLUMNS]
+    rows = [[float(c[i]) for c in cols] + [str(s["region"][i])] for i in range(len(s["r"]))]
+    return header, rows

@@ -1,0 +1,350 @@
+"""The symbolic SAND problem of :mod:`rotoropt.nlp.spec`, built once per model and structure.
+
+:class:`BuiltProblem` holds the CasADi variables, parameters, objective and rows of one
+problem structure, with a structured id ``(kind, point, row)`` for every row, and makes
+IPOPT solvers on it; :func:`built_problem` keeps one per model and structure so that a
+new :class:`~rotoropt.nlp.spec.SANDProblem` with new numbers re-solves it. :func:`activity`
+is the one rule for active constraints and the multipliers that are shadow prices.
+"""
+
+from __future__ import annotations
+
+import threading
+import weakref
+from typing import TYPE_CHECKING
+
+import casadi as ca
+import numpy as np
+from scipy.interpolate import BSpline
+
+if TYPE_CHECKING:
+    from rotoropt.nlp.spec import SANDProblem
+
+
+def bspline_basis(x: np.ndarray, n_points: int, degree: int = 3) -> np.ndarray:
+    """Matrix A with A @ c = the clamped cubic B-spline with n control points at x."""
+    x = np.asarray(x, float)
+    lo, hi = x[0], x[-1]
+    n_inner = n_points - degree - 1
+    inner = np.linspace(lo, hi, n_inner + 2)[1:-1] if n_inner > 0 else np.array([])
+    t = np.concatenate([[lo] * (degree + 1), inner, [hi] * (degree + 1)])
+    A = np.zeros((x.size, n_points))
+    for j in range(n_points):
+        c = np.zeros(n_points)
+        c[j] = 1.0
+        A[:, j] = BSpline(t, c, degree, extrapolate=False)(x)
+    A[-1] = 0.0
+    A[-1, -1] = 1.0  # the clamped spline ends exactly at the last control point
+    return np.nan_to_num(A)
+
+
+class Distribution:
+    """A design distribution along the interior stations: control points or frozen values.
+
+    Numbers only (basis, scaling, start, bounds); the symbols live in :class:`BuiltProblem`.
+    A frozen distribution is a parameter of the built problem, so the same problem
+    serves any blade (a schedule is the design problem with the blade frozen).
+    """
+
+    def __init__(self, x, ref, n_points, bounds, freeze_root):
+        self.ref = np.asarray(ref, float)
+        self.n = n_points
+        self.frozen = n_points == 0
+        self.scale = float(np.max(np.abs(self.ref))) or 1.0
+        if self.frozen:
+            self.basis = None
+            self.size = 0
+            return
+        self.basis = np.eye(x.size) if n_points >= x.size else bspline_basis(x, n_points)
+        self.ctrl0, *_ = np.linalg.lstsq(self.basis, self.ref, rcond=None)
+        self.size = self.basis.shape[1]
+        self.lo = np.full(self.size, bounds[0] / self.scale)
+        self.hi = np.full(self.size, bounds[1] / self.scale)
+        self.freeze_root = freeze_root
+        self.root = self.ctrl0[0] / self.scale
+
+    def bounds(self, simple: bool) -> tuple[np.ndarray, np.ndarray]:
+        """(lo, hi) of the scaled control points; with simple bounds a frozen root point
+        is a fixed variable (lo = hi), which IPOPT takes out of its KKT system."""
+        lo, hi = self.lo.copy(), self.hi.copy()
+        if simple and self.freeze_root:
+            lo[0] = hi[0] = self.root
+        return lo, hi
+
+    def start(self) -> np.ndarray:
+        """Station values of the start blade (the least-squares fit of the reference)."""
+        return self.ref.copy() if self.frozen else self.basis @ self.ctrl0
+
+
+def activity(g: np.ndarray, gb: float, upper: bool, lam: np.ndarray,
+             optimal: bool) -> tuple[int, bool, float, np.ndarray]:
+    """The one rule for activity and shadow prices of a (scaled) constraint block.
+
+    ``g`` are the scaled rows, ``gb`` the scaled bound, ``lam`` IPOPT's multipliers.
+    Returns (row nearest its bound, active, Σ|λ| over the rows at their bound, slack).
+    Active means at the bound within 1e-6 (interior-point multipliers of slack rows are
+    not zero); the multiplier sum is the price only at an optimum, else 0.
+    """
+    slack = (gb - g) if upper else (g - gb)
+    i = int(np.argmin(slack))
+    tol = ACTIVE_TOL * max(1.0, abs(gb))
+    active = bool(slack[i] < tol)
+    lam_sum = float(np.sum(np.abs(lam[slack < tol]))) if (active and optimal) else 0.0
+    return i, active, lam_sum, slack
+
+
+#: Relative distance to its bound within which a constraint counts as active.
+ACTIVE_TOL = 1e-6
+
+_IPOPT_BASE = {"sb": "yes", "mu_strategy": "adaptive"}
+#: Options of a primal-dual warm start (continuation along a schedule or a study).
+WARM_START = {"warm_start_init_point": "yes", "warm_start_bound_push": 1e-9,
+              "warm_start_mult_bound_push": 1e-9}
+
+
+class BuiltProblem:
+    """The symbolic SAND problem of one structure, built once per model and re-solved.
+
+    Variables x: chord and twist control points (scaled), then per point φ (all
+    stations and sectors), λ if free, θ if free. Parameters p: per point V, the fixed λ
+    and θ, the residual row scales and the objective weight; the frozen chord/twist;
+    the reference scales of the objective and the load constraints; the tie-break.
+    Rows g carry structured ids ``(kind, point, row)``.
+    """
+
+    def __init__(self, prob: SANDProblem, chord: Distribution, twist: Distribution):
+        from rotoropt.nlp.spec import Constraint
+
+        m = prob.model
+        R = m.rotor_radius
+        q_area = 0.5 * m.rho * m.area
+        self.xs: dict[str, slice] = {}
+        self.ps: dict[str, slice] = {}
+        xsyms, psyms = [], []
+        rows, ids = [], []
+        self.bound_rows = prob.bound_rows
+        #: (row, x index) of every bound row; the rows that hold a frozen root point
+        self.bound_map: list[tuple[int, int]] = []
+        self.freeze_rows: dict[str, int] = {}
+
+        def nrows():
+            return sum(r.shape[0] for r in rows)
+
+        def var(name, n=1):
+            s = ca.MX.sym(name, n)
+            off = sum(v.shape[0] for v in xsyms)
+            self.xs[name] = slice(off, off + n)
+            xsyms.append(s)
+            if self.bound_rows:
+                # lo ≤ x ≤ hi as rows of g (IPOPT's slack form) rather than simple bounds,
+                # in the order every design result so far was computed with; on hard starts
+                # (a start that violates a ≤ a_max) it is the more robust of the two
+                r0 = nrows()
+                self.bound_map.extend((r0 + i, off + i) for i in range(n))
+                rows.append(s)
+                ids.extend(("bound", None, off + i) for i in range(n))
+            return s
+
+        def par(name, n=1):
+            s = ca.MX.sym(name, n)
+            off = sum(v.shape[0] for v in psyms)
+            self.ps[name] = slice(off, off + n)
+            psyms.append(s)
+            return s
+
+        def values(dist, name):
+            if dist.frozen:
+                return par(name, dist.ref.size)
+            c = var(name, dist.size)
+            if self.bound_rows and dist.freeze_root:
+                self.freeze_rows[name] = nrows()
+                rows.append(c[0])
+                ids.append(("freeze", None, 0))
+            # a dense DM would make every station depend on every control point structurally
+            return ca.mtimes(ca.sparsify(ca.DM(dist.basis)), c * dist.scale)
+
+        cv = values(chord, "chord")
+        tv = values(twist, "twist")
+        n = m.stations.s.size
+        self.n_phi = n
+        pts = []
+        for k, sp in enumerate(prob.points):
+            V = par(f"V{k}")
+            if sp.tsr_bounds is not None:
+                lam = var(f"tsr{k}")
+                tie = lam * par(f"inv_tsr_hi{k}")
+            else:
+                lam = par(f"tsr{k}")
+                tie = 0.0
+            omega = lam * V / R
+            pitch = var(f"pitch{k}") if sp.pitch_bounds is not None else par(f"pitch{k}")
+            phi = var(f"phi{k}", n)
+            rs = par(f"rowscale{k}", n)
+            w = par(f"w{k}")
+            res, T, Q, P, Mf, alpha, a, _cl = m.point_function(
+                phi, ca.vertcat(V, omega, pitch, cv, tv))
+            rows.append(res * rs)
+            ids.extend(("bemt", k, i) for i in range(n))
+            pts.append(dict(V=V, omega=omega, pitch=pitch, T=T, Q=Q, P=P, Mf=Mf, alpha=alpha,
+                            a=a, q=q_area * V**2, w=w, tie=tie))
+        scales = {"T": par("T_ref"), "P": par("P_ref"), "M": par("M_ref")}
+        E_ref = par("E_ref")
+        tie_break = par("tie_break")
+        kind = prob.objective_kind
+        if kind == "max_cp":
+            J = sum(p["w"] * p["P"] / (p["q"] * p["V"]) for p in pts)
+        elif kind == "max_energy":
+            J = sum(p["w"] * p["P"] for p in pts) / E_ref
+        elif kind == "max_power":
+            J = sum(p["w"] * p["P"] for p in pts) / scales["P"]
+        elif kind == "min_thrust":
+            J = -sum(p["w"] * p["T"] for p in pts) / scales["T"]
+        else:
+            J = -sum(p["w"] * p["Mf"] for p in pts) / scales["M"]
+        tie = tie_break * sum(p["tie"] for p in pts)
+        self.x = ca.vertcat(*xsyms)
+        self.p = ca.vertcat(*psyms)
+        # constraint blocks; index -1 is the induction safeguard
+        self.handles = []
+        blocks = [(-1, Constraint("max_induction", 0.0))] if prob.settings.a_max is not None else []
+        blocks += list(enumerate(prob.constraints))
+        x_st = prob._x_stations
+        for ci, c in blocks:
+            for h in _constraint_rows(m, c, pts, cv, tv, x_st, chord, scales):
+                h["index"] = ci
+                g = h["expr"] / h["scale_sym"]
+                if c.kind == "pitch_monotonic" and not ca.depends_on(g, self.x):
+                    continue  # two fixed pitches: nothing to keep on a branch
+                if not ca.depends_on(g, self.x):
+                    # a constraint on a quantity the problem does not vary: checked per solve
+                    h["fixed"] = ca.Function("fixed", [self.p], [h["expr"]])
+                    h["rows"] = None
+                else:
+                    off = nrows()
+                    h["rows"] = slice(off, off + g.shape[0])
+                    rows.append(g)
+                    ids.extend((c.kind, h["point"], i) for i in range(g.shape[0]))
+                self.handles.append(h)
+        self.g = ca.vertcat(*rows)
+        #: one structured id (kind, point, row) per constraint row
+        self.row_ids = ids
+        self.f = -J - tie
+        self.nlp = {"x": self.x, "p": self.p, "f": self.f, "g": self.g}
+        s = prob.settings
+        self._ipopt = {"max_iter": s.max_iter, "tol": s.tol, "print_level": s.print_level,
+                       **_IPOPT_BASE}
+        self._solvers: dict[bool, ca.Function] = {}
+        self.values = ca.Function(
+            "sand_values", [self.x, self.p],
+            [cv, tv, J, self.g, ca.vertcat(*[p["omega"] for p in pts]),
+             ca.vertcat(*[p["pitch"] for p in pts]),
+             ca.vertcat(*[ca.vertcat(p["T"], p["Q"], p["P"], p["Mf"]) for p in pts])],
+            ["x", "p"], ["chord", "twist", "J", "g", "omega", "pitch", "totals"])
+
+    def solver(self, warm: bool = False) -> ca.Function:
+        """IPOPT on this problem (built on first use; ``warm``: primal-dual warm start)."""
+        if warm not in self._solvers:
+            ipopt = dict(self._ipopt, **(WARM_START if warm else {}))
+            self._solvers[warm] = ca.nlpsol("sand", "ipopt", self.nlp,
+                                            {"print_time": False, "error_on_fail": False,
+                                             "ipopt": ipopt})
+        return self._solvers[warm]
+
+    def rows(self, kind: str, point: int | None = None) -> np.ndarray:
+        """Indices of the constraint rows of one kind (and point), from their ids."""
+        return np.array([i for i, (k, pt, _r) in enumerate(self.row_ids)
+                         if k == kind and (point is None or pt == point)], int)
+
+
+def _constraint_rows(m, c, pts, cv, tv, x, chord, scales) -> list[dict]:
+    """The symbolic blocks of constraint c: expression, scale, sense, unit, bound rule."""
+    out = []
+
+    def add(expr, scale, unit, upper=True, point=None, bound="bound", suffix=None):
+        scale_sym = scales[scale] if isinstance(scale, str) else scale
+        out.append(dict(expr=expr, scale=scale, scale_sym=scale_sym, unit=unit, upper=upper,
+                        point=point, bound=bound, suffix=suffix))
+
+    if c.kind == "pitch_monotonic":
+        for k in range((c.point or 0), len(pts) - 1):
+            d = pts[k + 1]["pitch"] - pts[k]["pitch"]
+            add(d, 1.0, "rad", upper=False, point=k, bound="zero", suffix=f" [{k}→{k + 1}]")
+        return out
+    load = ("thrust", "ct", "root_flap_moment", "power_min", "power_max", "tip_speed",
+            "stall_margin", "max_induction")
+    if c.kind in load:
+        sel = range(len(pts)) if c.point is None else [c.point]
+        for k in sel:
+            p = pts[k]
+            suf = None if len(sel) == 1 else f" [point {k}]"
+            if c.kind == "thrust":
+                add(p["T"], "T", "N", point=k, suffix=suf)
+            elif c.kind == "ct":
+                add(p["T"] / p["q"], 1.0, "-", point=k, suffix=suf)
+            elif c.kind == "root_flap_moment":
+                add(p["Mf"], "M", "N m", point=k, suffix=suf)
+            elif c.kind == "power_min":
+                add(p["P"], "P", "W", upper=False, point=k, suffix=suf)
+            elif c.kind == "power_max":
+                add(p["P"], "P", "W", point=k, suffix=suf)
+            elif c.kind == "tip_speed":
+                add(p["omega"] * m.rotor.tip_radius, 100.0, "m/s", point=k, suffix=suf)
+            elif c.kind == "stall_margin":
+                # margin = α_stall − α (deg) ≥ bound, at the lifting sections only
+                lifting = np.flatnonzero(m.polars.lifting[m.point_station])
+                if lifting.size:
+                    margin = (ca.DM(m.stations.alpha_stall[lifting])
+                              - p["alpha"][lifting.tolist()]) * 180 / np.pi
+                    add(margin, 1.0, "deg", upper=False, point=k, suffix=suf)
+            else:
+                add(p["a"], 1.0, "-", point=k, suffix=suf)
+        return out
+    cs = chord_scale(chord)
+    if c.kind == "max_chord":
+        add(cv, cs, "m")
+    elif c.kind == "min_chord":
+        add(cv, cs, "m", upper=False)
+    elif c.kind == "chord_monotonic":
+        i_max = int(np.argmax(chord.ref))
+        if i_max < x.size - 1:
+            add(cv[i_max + 1:] - cv[i_max:-1], cs, "m", bound="zero")
+    elif c.kind in ("chord_slope", "twist_slope"):
+        ds = np.diff(x)
+        if c.kind == "chord_slope":
+            slope, unit = (cv[1:] - cv[:-1]) / ds, "m/m"
+        else:
+            slope, unit = (tv[1:] - tv[:-1]) / ds * 180.0 / np.pi, "deg/m"
+        add(slope, 1.0, unit)
+        add(slope, 1.0, unit, upper=False, bound="neg", suffix=" (negative)")
+    elif c.kind in ("solidity_max", "solidity_min"):
+        sig = m.rotor.n_blades * cv / (2 * np.pi * x)
+        add(sig, 1.0, "-", upper=c.kind == "solidity_max")
+    return out
+
+
+#: Built problems per model, keyed by structure: built once, re-solved with new numbers.
+_BUILT: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+_BUILT_LOCK = threading.Lock()
+
+
+def built_problem(prob: SANDProblem) -> BuiltProblem:
+    """The built problem of ``prob``'s structure on its model (built on first use)."""
+    key = prob.structure
+    with _BUILT_LOCK:
+        per_model = _BUILT.setdefault(prob.model, {})
+        b = per_model.get(key)
+    if b is None:
+        b = BuiltProblem(prob, prob.chord, prob.twist)
+        with _BUILT_LOCK:
+            per_model[key] = b
+    return b
+
+
+def clear_built() -> None:
+    """Forget every built problem (tests: the next solve builds afresh)."""
+    with _BUILT_LOCK:
+        _BUILT.clear()
+
+
+def chord_scale(chord: Distribution) -> float:
+    return float(np.max(chord.ref))

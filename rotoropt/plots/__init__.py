@@ -1,0 +1,1 @@
+"""Figures: pure functions that take rotoropt records and a path and write an image."""

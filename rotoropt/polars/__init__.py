@@ -1,0 +1,1 @@
+"""Aerofoil polars: tables, post-stall and 3-D corrections, smooth spline fits."""

@@ -1,0 +1,1 @@
+"""Runs end to end: problem → solve → independent check → results on disk."""

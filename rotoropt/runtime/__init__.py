@@ -1,0 +1,1 @@
+"""Process-level services: Ctrl-C and kill handling, progress bars."""

@@ -1,0 +1,1 @@
+"""Operating schedules, design + schedule in one NLP, and annual energy."""

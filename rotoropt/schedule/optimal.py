@@ -1,0 +1,494 @@
+"""Optimal operating schedules: rotor speed Ω(V) and pitch θ(V) from cut-in to cut-out.
+
+At every wind speed the problem is
+
+    maximise  P(Ω, θ)  subject to  BEMT residual R(φ; V, Ω, θ) = 0,
+              P ≤ P_rated / η,  Ω_min ≤ Ω ≤ min(Ω_max, v_tip / R),
+              θ_min ≤ θ ≤ θ_max,  [T ≤ T_cap],  a ≤ a_max,
+
+with the inflow angles φ of every station as variables: the design NLP of
+:mod:`rotoropt.nlp.spec` with the blade frozen (chord and twist are parameters), built
+once per model and re-solved for each wind speed with new parameters and bounds,
+warm-started from its neighbour in primal and dual (continuation).
+
+Above rated the maximum is degenerate (every (Ω, θ) on the rated-power contour
+is optimal). The tie-break that makes it unique is documented and explicit:
+
+* the objective gets ``+ TIE_BREAK · Ω/Ω_max`` (prefer the highest rotor speed,
+  i.e. hold Ω at its limit and regulate with pitch, as controllers do); below
+  rated this moves the optimum by a negligible amount (TIE_BREAK = 1e-6 of rated
+  power);
+* the regulation branch is chosen explicitly: on ``feather`` (the default) the
+  pitch at each wind speed above rated may not fall below the previous one's,
+  on ``stall`` it may not rise above it — so a solve cannot jump branches.
+
+Continuation starts at a region-2 wind speed (Ω free) from the maximum of a
+coarse C_P surface and proceeds outward in both directions; this avoids the
+inferior local optima that cold solves find at low wind.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from functools import cached_property
+
+import numpy as np
+
+from rotoropt.analysis import reference
+from rotoropt.analysis.operating import RPM, BEMTModel, surface
+from rotoropt.errors import InputError
+from rotoropt.nlp.spec import (
+    Constraint,
+    DesignVariables,
+    OperatingSpec,
+    SANDProblem,
+    SolverSettings,
+    ipopt_verdict,
+)
+
+TIE_BREAK = 1e-6
+BRANCHES = ("feather", "stall")
+
+
+@dataclass(frozen=True)
+class ControlSpec:
+    """What the controller may do.
+
+    rated_power
+        Rated power (W); electrical if ``efficiency`` < 1 (P_aero · η ≤ P_rated).
+    rpm_min, rpm_max
+        Rotor speed limits (rpm).
+    max_tip_speed
+        Tip-speed limit (m/s) or ``None``.
+    cut_in, cut_out
+        Wind speeds (m/s).
+    pitch_min_deg, pitch_max_deg
+        Pitch bounds (deg); the fine pitch is the lower bound of the feather branch.
+    branch
+        ``feather`` (default) or ``stall``.
+    thrust_cap
+        Absolute thrust limit (N) or ``None``.
+    peak_shaving
+        Thrust cap as a fraction of the unconstrained peak thrust (e.g. 0.8), or ``None``.
+    a_max
+        Upper bound on the axial induction (keeps the optimiser off the
+        empirical heavy-loading branch), ``None`` for none.
+    """
+
+    rated_power: float
+    rpm_min: float
+    rpm_max: float
+    cut_in: float = 3.0
+    cut_out: float = 25.0
+    max_tip_speed: float | None = None
+    pitch_min_deg: float = -5.0
+    pitch_max_deg: float = 45.0
+    efficiency: float = 1.0
+    branch: str = "feather"
+    thrust_cap: float | None = None
+    peak_shaving: float | None = None
+    a_max: float | None = 0.5
+
+    def __post_init__(self) -> None:
+        checks = [
+            (self.rated_power > 0, "rated_power", "must be > 0 W"),
+            (0 <= self.rpm_min <= self.rpm_max, "rpm_min/rpm_max", "need 0 <= rpm_min <= rpm_max"),
+            (0 < self.cut_in < self.cut_out, "cut_in/cut_out", "need 0 < cut_in < cut_out"),
+            (self.pitch_min_deg < self.pitch_max_deg, "pitch_min_deg/pitch_max_deg",
+             "need pitch_min < pitch_max"),
+            (0 < self.efficiency <= 1, "efficiency", "must lie in (0, 1]"),
+            (self.branch in BRANCHES, "branch", f"must be one of {', '.join(BRANCHES)}"),
+            (self.thrust_cap is None or self.thrust_cap > 0, "thrust_cap", "must be > 0 N"),
+            (self.peak_shaving is None or 0 < self.peak_shaving <= 1, "peak_shaving",
+             "must be a fraction in (0, 1]"),
+            (self.max_tip_speed is None or self.max_tip_speed > 0, "max_tip_speed",
+             "must be > 0 m/s"),
+        ]
+        for ok, fld, msg in checks:
+            if not ok:
+                raise InputError(msg, field=f"control.{fld}", value=getattr(self, fld.split("/")[0]))
+        if self.thrust_cap is not None and self.peak_shaving is not None:
+            raise InputError("give thrust_cap or peak_shaving, not both",
+                             field="control.thrust_cap/peak_shaving")
+
+    @classmethod
+    def from_windio_control(cls, control: dict, *, cut_in: float, cut_out: float,
+                            **overrides) -> ControlSpec:
+        """The limits of a windIO ``control`` section (rated power, rotor speeds, fine pitch)."""
+        try:
+            kw = dict(rated_power=float(control["rated_power"]),
+                      rpm_min=float(control["min_rotor_speed"]),
+                      rpm_max=float(control["rated_rotor_speed"]),
+                      pitch_min_deg=float(control.get("fine_pitch", 0.0)),
+                      pitch_max_deg=float(control.get("max_pitch_limit", 45.0)))
+        except KeyError as exc:
+            raise InputError("windIO control section lacks a key",
+                             field=f"control.{exc.args[0]}") from None
+        kw.update(cut_in=cut_in, cut_out=cut_out)
+        kw.update(overrides)
+        return cls(**kw)
+
+
+@dataclass
+class SchedulePoint:
+    wind: float
+    status: str
+    solver_status: str
+    iterations: int
+    rpm: float
+    pitch_deg: float
+    tsr: float
+    tip_speed: float
+    power: float
+    thrust: float
+    torque: float
+    cp: float
+    ct: float
+    cq: float
+    root_flap_moment: float
+    region: str
+    active: list = field(default_factory=list)
+    thrust_price: float = 0.0  # W of power per N of thrust cap
+    tip_speed_price: float = 0.0  # W of power per m/s of tip-speed limit
+    verified: bool = False
+    phi: np.ndarray | None = None
+
+    def row(self) -> dict:
+        return {
+            "wind_m_s": self.wind, "region": self.region, "status": self.status,
+            "rotor_speed_rpm": self.rpm, "pitch_deg": self.pitch_deg, "tsr": self.tsr,
+            "tip_speed_m_s": self.tip_speed, "power_W": self.power, "thrust_N": self.thrust,
+            "torque_Nm": self.torque, "CP": self.cp, "CT": self.ct, "CQ": self.cq,
+            "root_flap_moment_Nm": self.root_flap_moment,
+            "active_constraints": ";".join(self.active), "iterations": self.iterations,
+        }
+
+
+@dataclass
+class Schedule:
+    points: list
+    spec: ControlSpec
+    thrust_cap: float | None
+    solve_time: float
+
+    @property
+    def wind(self) -> np.ndarray:
+        return np.array([p.wind for p in self.points])
+
+    def column(self, name: str) -> np.ndarray:
+        return np.array([getattr(p, name) for p in self.points], float)
+
+    @property
+    def ok(self) -> bool:
+        return all(p.status == "optimal" for p in self.points)
+
+    @property
+    def rated_wind(self) -> float | None:
+        """The lowest wind speed at which the rated-power constraint is active."""
+        for p in self.points:
+            if "rated power" in p.active:
+                return p.wind
+        return None
+
+
+def omega_limits(model: BEMTModel, spec: ControlSpec) -> tuple[float, float, bool]:
+    """(Ω_min, Ω_max) in rad/s, Ω_max = min(rpm_max, v_tip / R_tip), and whether the tip
+    speed sets Ω_max.
+
+    The tip speed is Ω times the blade's tip radius (``Rotor.tip_radius``, along the
+    blade), as WISDEM and ROSCO take it: the IEA-15's published rated speed 7.4992 rpm
+    is its 95 m/s over 120.97 m, not over the 120.40 m rotor-plane radius of a coned,
+    prebent blade.
+    """
+    rpm_max = spec.rpm_max * RPM
+    om_max = rpm_max
+    if spec.max_tip_speed is not None:
+        om_max = min(om_max, spec.max_tip_speed / model.rotor.tip_radius)
+    tip = spec.max_tip_speed is not None and om_max < rpm_max - 1e-12
+    return spec.rpm_min * RPM, om_max, tip
+
+
+def control_region(active: list[str]) -> str:
+    """The control region ("1.5", "2", "2.5", "3", with " (thrust cap)" where the
+    cap binds below rated) from a point's active constraints."""
+    if "rated power" in active:
+        region = "3"
+    elif "min rotor speed" in active:
+        region = "1.5"
+    elif "max rotor speed" in active or "tip speed" in active:
+        region = "2.5"
+    else:
+        region = "2"
+    if "thrust cap" in active and region != "3":
+        region += " (thrust cap)"
+    return region
+
+
+class ScheduleOptimizer:
+    """One parametric IPOPT problem, built once, re-solved along the wind speeds."""
+
+    def __init__(self, model: BEMTModel, spec: ControlSpec, *, tol: float = 1e-10,
+                 max_iter: int = 300) -> None:
+        if model.rotor.n_blades < 1:
+            raise InputError("rotor has no blades")
+        self.model = model
+        self.spec = spec
+        self.tol = tol
+        self.max_iter = max_iter
+        om_min, om_max, self._tip_limited = omega_limits(model, spec)
+        self.omega_bounds = (om_min, om_max)
+        if self.omega_bounds[0] > self.omega_bounds[1] + 1e-12:
+            raise InputError("the tip-speed limit is below the minimum rotor speed",
+                             field="control.max_tip_speed", value=spec.max_tip_speed)
+        self.P_scale = spec.rated_power
+        self.T_scale = 0.5 * model.rho * model.area * 11.0**2  # thrust at ~rated wind, CT = 1
+
+    @cached_property
+    def _problem(self):
+        """The design NLP of :mod:`rotoropt.nlp.spec` with the blade frozen: one point, λ and θ
+        free, objective P/P_rated + tie-break, rated power, thrust cap and a ≤ a_max rows."""
+        m = self.model
+        s = self.spec
+        cons = [Constraint("power_max", s.rated_power / s.efficiency, name="rated power"),
+                Constraint("thrust", 1.0, name="thrust cap")]
+        point = OperatingSpec(wind=10.0, tsr_bounds=(1.0, 2.0), pitch_deg=s.pitch_min_deg,
+                              pitch_bounds=(s.pitch_min_deg, s.pitch_max_deg))
+        settings = SolverSettings(max_iter=self.max_iter, tol=self.tol, print_level=0,
+                                  a_max=s.a_max, tie_break=TIE_BREAK)
+        prob = SANDProblem(m, [point], DesignVariables(chord_points=0, twist_points=0),
+                           "max_power", cons, settings, bound_rows=False)
+        b = prob.built()
+        p = np.zeros(b.p.shape[0])
+        p[b.ps["chord"]] = prob.chord.ref
+        p[b.ps["twist"]] = prob.twist.ref
+        p[b.ps["rowscale0"]] = 1.0
+        p[b.ps["w0"]] = 1.0
+        p[b.ps["P_ref"]] = self.P_scale
+        p[b.ps["T_ref"]] = self.T_scale
+        p[b.ps["M_ref"]] = p[b.ps["E_ref"]] = 1.0
+        p[b.ps["tie_break"]] = TIE_BREAK
+        rows = {k: b.rows(k) for k in ("power_max", "thrust", "max_induction")}
+        return b, p, rows
+
+    def _x(self, V, x_old):
+        """The NLP's variables (λ, θ, φ) from the schedule's (φ, Ω, θ) at wind speed V."""
+        b = self._problem[0]
+        n = b.n_phi
+        x = np.empty(n + 2)
+        x[b.xs["tsr0"]] = x_old[n] * self.model.rotor_radius / V
+        x[b.xs["pitch0"]] = x_old[n + 1]
+        x[b.xs["phi0"]] = x_old[:n]
+        return x
+
+    def solve_point(self, V: float, x0, lam0=None, pitch_bounds=None, thrust_cap=None):
+        """Re-solve the built problem at wind speed V from x0 = (φ, Ω, θ) (and multipliers)."""
+        b, p0, rows = self._problem
+        n = b.n_phi
+        s = self.spec
+        R = self.model.rotor_radius
+        th_lo, th_hi = pitch_bounds or (np.radians(s.pitch_min_deg), np.radians(s.pitch_max_deg))
+        p = p0.copy()
+        p[b.ps["V0"]] = V
+        p[b.ps["inv_tsr_hi0"]] = V / (self.omega_bounds[1] * R)
+        lbx, ubx = np.empty(n + 2), np.empty(n + 2)
+        lbx[b.xs["phi0"]], ubx[b.xs["phi0"]] = 1e-4, np.pi / 2
+        lbx[b.xs["tsr0"]] = self.omega_bounds[0] * R / V
+        ubx[b.xs["tsr0"]] = self.omega_bounds[1] * R / V
+        lbx[b.xs["pitch0"]], ubx[b.xs["pitch0"]] = th_lo, th_hi
+        p_cap = s.rated_power / s.efficiency / self.P_scale
+        t_cap = np.inf if thrust_cap is None else thrust_cap / self.T_scale
+        ng = b.g.shape[0]
+        lbg, ubg = np.zeros(ng), np.zeros(ng)
+        a_max = np.inf if s.a_max is None else s.a_max
+        for k, cap in (("power_max", p_cap), ("thrust", t_cap), ("max_induction", a_max)):
+            lbg[rows[k]], ubg[rows[k]] = -np.inf, cap
+        args = dict(x0=self._x(V, x0), p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
+        if lam0 is not None:
+            args.update(lam_x0=lam0[0], lam_g0=lam0[1])
+        solver = b.solver(warm=True)
+        sol = solver(**args)
+        st = solver.stats()
+        xn = np.array(sol["x"]).ravel()
+        x = np.concatenate([xn[b.xs["phi0"]], xn[b.xs["tsr0"]] * V / R, xn[b.xs["pitch0"]]])
+        lam = (np.array(sol["lam_x"]).ravel(), np.array(sol["lam_g"]).ravel())
+        bounds = (np.concatenate([np.full(n, 1e-4), [self.omega_bounds[0], th_lo]]),
+                  np.concatenate([np.full(n, np.pi / 2), [self.omega_bounds[1], th_hi]]),
+                  p_cap, t_cap)
+        totals = b.values(xn, p)[6]
+        return x, lam, st, totals, n, bounds
+
+    def _point(self, V, x, lam, st, totals, n, bounds, thrust_cap) -> SchedulePoint:
+        m = self.model
+        b, _p, rows = self._problem
+        lbx, ubx, p_cap, t_cap = bounds
+        status_raw = str(st.get("return_status", "unknown"))
+        status = ipopt_verdict(status_raw)
+        T, Q, P, Mf = (float(v) for v in np.array(totals).ravel())
+        om, th = x[n], x[n + 1]
+        R = m.rotor_radius
+        q = 0.5 * m.rho * V**2 * m.area
+        active = []
+        tol = 1e-7
+        lam_x, lam_g = lam
+        # the 1e-6 tie-break holds Ω ~1e-5 (relative) inside its bound under IPOPT's barrier
+        om_tol = 1e-4 * ubx[n]
+        if om <= lbx[n] + om_tol:
+            active.append("min rotor speed")
+        if om >= ubx[n] - om_tol:
+            active.append("tip speed" if self._tip_limited else "max rotor speed")
+        if th <= lbx[n + 1] + tol:
+            active.append("min pitch")
+        if th >= ubx[n + 1] - tol:
+            active.append("max pitch")
+        if P / self.P_scale >= p_cap - 1e-7:
+            active.append("rated power")
+        if self.spec.a_max is not None and np.any(np.abs(lam_g[rows["max_induction"]]) > 1e-9):
+            active.append("induction bound")
+        thrust_price = 0.0
+        if np.isfinite(t_cap) and T / self.T_scale >= t_cap - 1e-7:
+            active.append("thrust cap")
+            # d(P/P_s)/d(T_cap/T_s) = λ  →  dP/dT_cap = λ P_s / T_s
+            thrust_price = abs(float(lam_g[rows["thrust"]][0])) * self.P_scale / self.T_scale
+        tip_price = 0.0
+        if "tip speed" in active or "max rotor speed" in active:
+            # the bound's multiplier (on λ = ΩR/V: per rad/s of Ω multiply by R/V) is
+            # dP/dΩ_max / P_s plus the tie-break's own share TIE_BREAK / Ω_max (which is
+            # no power); per m/s of tip speed divide by the tip radius (v_tip = Ω R_tip)
+            mult = abs(float(lam_x[b.xs["tsr0"]][0])) * R / V
+            net = mult - TIE_BREAK / self.omega_bounds[1]
+            tip_price = max(0.0, net) * self.P_scale / m.rotor.tip_radius
+            if net < 1e-3 * TIE_BREAK / self.omega_bounds[1]:
+                tip_price = 0.0  # what is left of the tie-break's share is IPOPT's tolerance
+        region = control_region(active)
+        pt = SchedulePoint(
+            wind=V, status=status, solver_status=status_raw, iterations=int(st.get("iter_count", -1)),
+            rpm=om / RPM, pitch_deg=float(np.degrees(th)), tsr=om * R / V, tip_speed=om * m.rotor.tip_radius,
+            power=P, thrust=T, torque=Q, cp=P / (q * V), ct=T / q, cq=Q / (q * R),
+            root_flap_moment=Mf, region=region, active=active, thrust_price=thrust_price,
+            tip_speed_price=tip_price, phi=x[:n].copy(),
+        )
+        return pt
+
+    def verify(self, pt: SchedulePoint, tol: float = 1e-6) -> None:
+        """Re-analyse the point with the float solver; a mismatch fails it.
+
+        The NLP's φ is checked against the float residual and the windmill branch
+        (:func:`rotoropt.analysis.reference.is_windmill_root`); stations that fail are solved
+        again by bracketing and the point's C_P recomputed from the float roots.
+        """
+        m = self.model
+        omega, pitch = pt.rpm * RPM, np.radians(pt.pitch_deg)
+        ctx = m.numeric_context(pt.wind, omega, pitch)
+        phi = pt.phi
+        good = reference.is_windmill_root(ctx, phi)
+        if not good.all():
+            ref = reference.solve_phi(ctx)
+            if not np.all(ref.region == reference.WINDMILL):
+                self._fail(pt, "re-analysis: a station has no windmill root")
+                return
+            phi = ref.phi
+        p = m.parameters(pt.wind, omega, pitch)
+        P_ref = float(m.totals_function(phi, p)[2])
+        q = 0.5 * m.rho * pt.wind**3 * m.area
+        dcp = abs(P_ref / q - pt.cp)
+        pt.verified = dcp <= tol
+        if not pt.verified:
+            self._fail(pt, f"re-analysis mismatch dCP={dcp:.2e}")
+
+    @staticmethod
+    def _fail(pt: SchedulePoint, why: str) -> None:
+        pt.verified = False
+        if pt.status == "optimal":
+            pt.status = "failed"
+        pt.active.append(why)
+
+    def _start(self, winds):
+        """(index, x0) of a region-2 start from the maximum of a coarse C_P surface."""
+        m = self.model
+        s = self.spec
+        V_mid = float(np.clip(0.5 * (s.cut_in + winds.max()), s.cut_in, 8.0))
+        tsr = np.linspace(4.0, 14.0, 11)
+        pitch = np.linspace(max(s.pitch_min_deg, -4.0), min(s.pitch_max_deg, 6.0), 6)
+        surf = surface(m, tsr, pitch, V_mid)
+        cp = np.where(surf.windmill, surf.cp, -np.inf)
+        i, j = np.unravel_index(np.argmax(cp), cp.shape)
+        lam, th = tsr[i], pitch[j]
+        # the wind speed closest to where λ* needs Ω inside its bounds
+        om_lo, om_hi = self.omega_bounds
+        R = m.rotor_radius
+        free = [(k, V) for k, V in enumerate(winds) if om_lo < lam * V / R < om_hi]
+        k0 = free[len(free) // 2][0] if free else int(np.argmin(np.abs(winds - V_mid)))
+        V0 = winds[k0]
+        om0 = float(np.clip(lam * V0 / R, om_lo, om_hi))
+        r = m.solve(V0, om0 / RPM, th)
+        return k0, np.concatenate([r.phi_points, [om0, np.radians(th)]])
+
+    def _branch_bounds(self, theta_ref):
+        """Pitch bounds (rad) that keep a solve on the chosen regulation branch."""
+        lo, hi = np.radians(self.spec.pitch_min_deg), np.radians(self.spec.pitch_max_deg)
+        if theta_ref is None:
+            return None
+        if self.spec.branch == "feather":
+            return (max(lo, theta_ref - 1e-9), hi)
+        return (lo, min(hi, theta_ref + 1e-9))
+
+    def run(self, winds, *, progress=None, thrust_cap=None) -> Schedule:
+        """Solve every wind speed by continuation outward from a region-2 start."""
+        t0 = time.perf_counter()
+        winds = np.asarray(winds, float)
+        if winds.ndim != 1 or winds.size == 0 or np.any(np.diff(winds) <= 0) or winds[0] <= 0:
+            raise InputError("wind speeds must be a positive increasing list", field="wind_speeds")
+        if thrust_cap is None:
+            thrust_cap = self.spec.thrust_cap
+        k0, x_start = self._start(winds)
+        pts: dict[int, SchedulePoint] = {}
+        done = 0
+        for direction in (1, -1):
+            x0 = x_start
+            lam0 = None
+            # the branch reference: the pitch of the last optimal point below rated; above it
+            # the stall branch may not pitch above it, and past the first rated point the
+            # feather branch not below it. Not before: in region 2.5 the best pitch can fall
+            # with the wind, and the first rated point is reached from its warm start, on the
+            # feather side of the power maximum
+            theta_ref = None
+            rated_seen = False
+            ks = range(k0, winds.size) if direction == 1 else range(k0 - 1, -1, -1)
+            for k in ks:
+                V = float(winds[k])
+                bounded = direction == 1 and (rated_seen or self.spec.branch == "stall")
+                pb = self._branch_bounds(theta_ref) if bounded else None
+                x, lam, st, outs, n, bounds = self.solve_point(V, x0, lam0, pb, thrust_cap)
+                pt = self._point(V, x, lam, st, outs, n, bounds, thrust_cap)
+                if pt.status != "optimal" and lam0 is not None:
+                    # retry cold from the same guess: multipliers of the neighbour can mislead
+                    x, lam, st, outs, n, bounds = self.solve_point(V, x0, None, pb, thrust_cap)
+                    pt = self._point(V, x, lam, st, outs, n, bounds, thrust_cap)
+                self.verify(pt)
+                pts[k] = pt
+                done += 1
+                if progress is not None:
+                    progress(done, winds.size)
+                if pt.status == "optimal":
+                    x0, lam0 = x, lam
+                    if "rated power" not in pt.active:
+                        theta_ref = x[n + 1]
+                    else:
+                        rated_seen = True
+        ordered = [pts[k] for k in range(winds.size)]
+        return Schedule(points=ordered, spec=self.spec, thrust_cap=thrust_cap,
+                        solve_time=time.perf_counter() - t0)
+
+
+def optimise_schedule(model: BEMTModel, spec: ControlSpec, winds, *, progress=None) -> Schedule:
+    """The schedule for ``spec``; with ``peak_shaving`` the cap is that fraction of the
+    unconstrained schedule's peak thrust (two runs)."""
+    opt = ScheduleOptimizer(model, spec)
+    if spec.peak_shaving is None:
+        return opt.run(winds, progress=progress)
+    free = opt.run(winds, progress=progress, thrust_cap=None)
+    cap = spec.peak_shaving * float(np.max(free.column("thrust")))
+    out = opt.run(winds, progress=progress, thrust_cap=cap)
+    out.unconstrained = free
+    return out

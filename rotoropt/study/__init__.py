@@ -1,0 +1,1 @@
+"""Constraint studies: one problem solved along a sweep, with its store, executors and report."""
