@@ -271,8 +271,8 @@ def tables_from_rotoropt(airfoil) -> Table:
 
 
 def rotoropt_airfoils(files: dict):
-    """rotoropt Airfoils read by :func:`rotoropt.formats.aerodyn.read_aerodyn_polar`."""
-    from rotoropt.formats.aerodyn import read_aerodyn_polar
+    """rotoropt Airfoils read by :func:`rotoropt.formats.aerodyn_polar.read_aerodyn_polar`."""
+    from rotoropt.formats.aerodyn_polar import read_aerodyn_polar
 
     return {nm: read_aerodyn_polar(p, name=nm) for nm, p in files.items()}
 
@@ -353,7 +353,8 @@ def iea15_stations():
     BlSpn + R_hub. Node 1 sits exactly at the hub and node 50 at (or within 1e-4 m of)
     the tip: :func:`interior` drops them for both codes.
     """
-    from rotoropt.formats.aerodyn import read_aerodyn_blade, read_aerodyn_polar
+    from rotoropt.formats.aerodyn_blade import read_aerodyn_blade
+    from rotoropt.formats.aerodyn_polar import read_aerodyn_polar
 
     base = shared("iea15-openfast")
     blade = read_aerodyn_blade(base / "IEA-15-240-RWT_AeroDyn15_blade.dat")

@@ -22,7 +22,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from rotoropt.analysis.operating import RPM, AnalysisOptions, BEMTModel  # noqa: E402
-from rotoropt.formats.aerodyn import read_aerodyn_polar  # noqa: E402
+from rotoropt.formats.aerodyn_polar import read_aerodyn_polar  # noqa: E402
 from rotoropt.polars.table import Airfoil, Polar  # noqa: E402
 from rotoropt.rotor import Blade, Environment, Rotor  # noqa: E402
 from rotoropt.sections import PolarOptions, stall_delay_model  # noqa: E402

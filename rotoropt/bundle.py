@@ -11,7 +11,7 @@ with :func:`~rotoropt.formats.windio.read_windio`, and writes, in the
 repository beside the rotoropt package,
 
 * ``airfoils/<turbine>/<airfoil>.dat``: each airfoil's ``default`` polars as an
-  AeroDyn v15 file (:func:`~rotoropt.formats.aerodyn.write_aerodyn_v15`, exact
+  AeroDyn v15 file (:func:`~rotoropt.formats.aerodyn_polar.write_aerodyn_v15`, exact
   to the last bit);
 * ``problems/turbines/<turbine>.toml``: a rotoropt turbine file with the
   stations inline (span, chord, twist, precurve, presweep, relative thickness,
@@ -32,17 +32,19 @@ import re
 import sys
 import textwrap
 from collections.abc import Sequence
-from dataclasses import dataclass, replace
 from pathlib import Path
 
 import yaml
 
 from rotoropt.errors import RotoroptError
-from rotoropt.formats.aerodyn import write_aerodyn_v15
-from rotoropt.formats.turbine import WINDIO_EXAMPLES, windio_example_path
+from rotoropt.formats.aerodyn_polar import write_aerodyn_v15
 from rotoropt.formats.turbine_toml import write_turbine_toml
 from rotoropt.formats.windio import read_windio
-from rotoropt.rotor import Environment, Rotor
+from rotoropt.formats.windio_examples import (
+    WINDIO_EXAMPLES,
+    apply_repository_data,
+    windio_example_path,
+)
 
 __all__ = ["BUNDLED_TURBINES", "main", "repository_root", "write_bundled_turbine"]
 
@@ -50,70 +52,12 @@ __all__ = ["BUNDLED_TURBINES", "main", "repository_root", "write_bundled_turbine
 BUNDLED_TURBINES = WINDIO_EXAMPLES
 
 
-@dataclass(frozen=True)
-class RepositoryData:
-    """What a turbine's own repository states and the windio package's example lacks.
-
-    ``environment`` fills the turbine's ``[environment]`` when the windIO example
-    has no ``environment`` block (a block in the example wins); ``control`` adds
-    ``max_tip_speed`` (m/s) and ``generator_efficiency`` to the written ``[info]``,
-    where ``from_turbine = true`` problem files read them. ``source`` is written
-    into the file beside the values.
-    """
-
-    source: str
-    environment: tuple[tuple[str, float], ...] = ()
-    control: tuple[tuple[str, float], ...] = ()
-
-
-#: Per bundled turbine. IEA-15-240-RWT: its repository's windIO file
-#: (IEAWindTask37/IEA-15-240-RWT, WT_Ontology/IEA-15-240-RWT.yaml) has
-#: ``environment: air_density 1.225, air_dyn_viscosity 1.81206e-5, shear_exp 0.12`` and
-#: ``control: supervisory: maxTS 95``; the generator efficiency 95.756 % is the one its
-#: published steady performance table was computed with (performance/
-#: performance_ccblade.dat: 15.000 MW electrical for 15.665 MW aerodynamic above rated)
-#: and its OpenFAST ServoDyn file's ``GenEff``. (The definition report, NREL/TP-5000-75698
-#: Table 1, states 96.55 %.) The gearbox efficiency is read from the windio example
-#: itself (``components.drivetrain.gearbox.efficiency``).
-REPOSITORY_DATA = {
-    "IEA-15-240-RWT": RepositoryData(
-        source="the IEA-15-240-RWT repository's windIO file (IEAWindTask37/IEA-15-240-RWT, "
-               "WT_Ontology/IEA-15-240-RWT.yaml: environment.air_density, air_dyn_viscosity, "
-               "shear_exp; control.supervisory.maxTS) and its published performance table "
-               "(performance/performance_ccblade.dat; OpenFAST ServoDyn GenEff) for the "
-               "generator efficiency",
-        environment=(("rho", 1.225), ("mu", 1.81206e-5), ("shear_exponent", 0.12)),
-        control=(("max_tip_speed", 95.0), ("generator_efficiency", 0.95756)),
-    ),
-}
-
 _SAFE = re.compile(r"[^A-Za-z0-9._-]+")
 # Rotor.info entries worth carrying into the TOML [info] table (plain metadata).
 _INFO_KEYS = ("windio_version", "rotor_orientation", "rated_power", "cut_in_wind_speed",
               "cut_out_wind_speed", "rotor_diameter", "turbine_class", "turbulence_class",
               "drivetrain", "hub_diameter", "cone_angle_deg_windio", "uptilt_deg_windio",
               "reference_axis_arc_length", "airfoil_blend", "polar_configuration")
-
-
-def apply_repository_data(rotor: Rotor, name: str) -> Rotor:
-    """``rotor`` with :data:`REPOSITORY_DATA` of turbine ``name`` filled in.
-
-    The environment replaces the default one (a windIO file without an
-    ``environment`` block); the control values go into ``info`` beside their
-    source. Turbines without repository data are returned unchanged.
-    """
-    extra = REPOSITORY_DATA.get(name)
-    if extra is None:
-        return rotor
-    info = dict(rotor.info)
-    if extra.environment and rotor.environment == Environment():
-        rotor = replace(rotor, environment=Environment(**dict(extra.environment)))
-        info["environment_source"] = extra.source
-    for key, value in extra.control:
-        info[key] = value
-    if extra.control:
-        info["control_source"] = extra.source
-    return replace(rotor, info=info)
 
 
 def repository_root() -> Path:

@@ -86,7 +86,7 @@ def synthetic_rotor(*, n_stations: int = 20, hub_radius: float = 2.0, tip_radius
 
 @lru_cache(maxsize=4)
 def _nrel5mw_cached(tilt_deg: float) -> Rotor:
-    from rotoropt.formats.aerodyn import read_aerodyn_polar
+    from rotoropt.formats.aerodyn_polar import read_aerodyn_polar
 
     blade_csv = shared_path("nrel5mw", "blade.csv")
     base = blade_csv.parent
@@ -172,7 +172,7 @@ PHASE6_RHO = 1.246
 
 @lru_cache(maxsize=1)
 def _phase6_cached() -> Rotor:
-    from rotoropt.formats.aerodyn import read_aerodyn_polar
+    from rotoropt.formats.aerodyn_polar import read_aerodyn_polar
     from rotoropt.rotor import Environment
 
     blade_csv = shared_path("phase6", "blade.csv")

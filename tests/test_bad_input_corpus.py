@@ -130,7 +130,7 @@ POLAR_FILES = [
 
 def _aerodyn_turbine(folder: Path, num_bl_nds: int) -> Path:
     """A TOML turbine on an AeroDyn blade file of 19 node rows whose NumBlNds is edited."""
-    from rotoropt.formats.aerodyn_blade_writer import write_aerodyn_blade
+    from rotoropt.formats.aerodyn_blade import write_aerodyn_blade
 
     n = 19
     span = [19.0 * k / (n - 1) for k in range(n)]
@@ -436,7 +436,7 @@ def test_declared_radians_are_converted(tmp_path, capsys):
 def test_an_aerodyn_file_with_one_extra_node_row_is_read_with_a_note(tmp_path, capsys):
     # the NREL 5-MW blade file has one stray tip row after its NumBlNds rows: AeroDyn reads
     # NumBlNds rows; so does rotoropt, and says so
-    from rotoropt.formats.aerodyn import read_aerodyn_blade
+    from rotoropt.formats.aerodyn_blade import read_aerodyn_blade
 
     write_v15(tmp_path / "thin.dat", _thin_rows())
     path = _aerodyn_turbine(tmp_path, 18)

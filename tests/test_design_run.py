@@ -2,7 +2,7 @@
 
 A small synthetic rotor (12 design stations, the helpers of ``test_problem_file.py``)
 is designed into ``tmp_path``; the files are read back (JSON, CSV, the AeroDyn blade
-file through :func:`~rotoropt.formats.aerodyn.read_aerodyn_blade`, the windIO YAML).
+file through :func:`~rotoropt.formats.aerodyn_blade.read_aerodyn_blade`, the windIO YAML).
 An interrupted write must leave no ``summary.json``; a corrupted NLP solution must be
 caught by the float re-analysis. The bundled problems run with figures off.
 """
@@ -20,8 +20,7 @@ from conftest import REPO
 from test_glauert import glauert_cp, glauert_design
 from test_problem_file import base_problem, write_problem, write_turbine
 
-from rotoropt.formats.aerodyn import read_aerodyn_blade
-from rotoropt.formats.aerodyn_blade_writer import write_aerodyn_blade
+from rotoropt.formats.aerodyn_blade import read_aerodyn_blade, write_aerodyn_blade
 from rotoropt.nlp import spec as nlp
 from rotoropt.problem.problemfile import load_problem
 from rotoropt.runs import design

@@ -27,9 +27,9 @@ def figures(monkeypatch):
         caught.append(fig)
         return path
 
-    for mod in (plots, design_plots, schedule_plots):
-        monkeypatch.setattr(mod, "_save", keep)
-    monkeypatch.setattr(study_plots, "_write", keep)  # its _save rewrites the texts first
+    for mod in (plots, design_plots, schedule_plots, study_plots):
+        # study_plots rewrites C_P etc. into mathtext before it calls save_figure
+        monkeypatch.setattr(mod, "save_figure", keep)
     return caught
 
 

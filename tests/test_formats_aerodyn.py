@@ -15,9 +15,8 @@ import pytest
 from conftest import shared_path
 
 from rotoropt.errors import InputError
-from rotoropt.formats.aerodyn import (
-    AeroDynBladeTable,
-    read_aerodyn_blade,
+from rotoropt.formats.aerodyn_blade import AeroDynBladeTable, read_aerodyn_blade
+from rotoropt.formats.aerodyn_polar import (
     read_aerodyn_polar,
     read_aerodyn_v13,
     read_aerodyn_v15,

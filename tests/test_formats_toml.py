@@ -14,11 +14,12 @@ import numpy as np
 import pytest
 from conftest import REPO, shared_path
 
-from rotoropt.bundle import REPOSITORY_DATA, write_bundled_turbine
+from rotoropt.bundle import write_bundled_turbine
 from rotoropt.errors import InputError
 from rotoropt.formats.turbine import list_bundled_turbines, load_turbine, resolve_turbine
 from rotoropt.formats.turbine_toml import read_turbine_toml
 from rotoropt.formats.windio import read_windio
+from rotoropt.formats.windio_examples import REPOSITORY_DATA
 from rotoropt.rotor import Environment
 
 NREL_AIRFOILS = ["Cylinder1", "Cylinder2", "DU40_A17", "DU35_A17", "DU30_A17", "DU25_A17",

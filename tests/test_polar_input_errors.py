@@ -14,8 +14,8 @@ from pathlib import Path
 import pytest
 
 from rotoropt.errors import InputError
-from rotoropt.formats.aerodyn import (
-    read_aerodyn_blade,
+from rotoropt.formats.aerodyn_blade import read_aerodyn_blade
+from rotoropt.formats.aerodyn_polar import (
     read_aerodyn_polar,
     read_aerodyn_v13,
     read_aerodyn_v15,

@@ -27,7 +27,7 @@ PHASE6 = dict(wind=19.0, rpm=71.9, pitch=4.815)
 
 
 def _phase6_rotor() -> Rotor:
-    from rotoropt.formats.aerodyn import read_aerodyn_polar
+    from rotoropt.formats.aerodyn_polar import read_aerodyn_polar
 
     path = shared_path("phase6", "blade.csv")
     with open(path, newline="") as f:

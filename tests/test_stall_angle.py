@@ -8,7 +8,7 @@ from conftest import shared_path
 from rotors import synthetic_rotor, thin_airfoil_polar
 
 from rotoropt.errors import InputError
-from rotoropt.formats.aerodyn import read_aerodyn_polar
+from rotoropt.formats.aerodyn_polar import read_aerodyn_polar
 from rotoropt.polars.fit import STALL_SEARCH_DEG, SplineTable
 from rotoropt.sections import PolarOptions, polar_options_from_table, station_polars
 

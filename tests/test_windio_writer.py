@@ -33,7 +33,7 @@ def test_bundled_turbines_work_without_windio(monkeypatch):
     def hide(name, *args, **kwargs):
         return None if name == "windIO" else real(name, *args, **kwargs)
 
-    monkeypatch.setattr(turbine_mod.importlib.util, "find_spec", hide)
+    monkeypatch.setattr(importlib.util, "find_spec", hide)
     assert "IEA-15-240-RWT" in turbine_mod.list_bundled_turbines()
     path = turbine_mod.resolve_turbine("IEA-15-240-RWT")
     assert path == REPO / "problems" / "turbines" / "IEA-15-240-RWT.toml"

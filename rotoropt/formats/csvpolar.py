@@ -21,10 +21,11 @@ import os
 import numpy as np
 
 from rotoropt.errors import InputError
-from rotoropt.formats.polarfile import ALPHA_NAMES, TextFile, is_number, load_text, parse_float, unquote
+from rotoropt.formats.polarformat import ALPHA_NAMES, check_duplicates
+from rotoropt.formats.textfile import TextFile, is_number, load_text, parse_float, unquote
 from rotoropt.polars.table import Airfoil, Polar
 
-__all__ = ["read_csv_polar"]
+__all__ = ["read_csv_polar", "read_csv_text"]
 
 
 def read_csv_polar(
@@ -61,20 +62,19 @@ def read_csv_polar(
         :class:`~rotoropt.polars.table.Polar` refuses (NaN, alpha not increasing,
         cd < 0 ...), always naming the file and line.
     """
-    return _read_csv_text(load_text(path), name=name, re=re, duplicates=duplicates)
+    return read_csv_text(load_text(path), name=name, re=re, duplicates=duplicates)
 
 
 def _split(line: str, sep: str | None) -> list[str]:
     return [unquote(f.strip()).strip() for f in line.split(sep)]
 
 
-def _read_csv_text(
+def read_csv_text(
     text: TextFile, *, name: str | None, re: float | None, duplicates: str
 ) -> Airfoil:
+    """:func:`read_csv_polar` of a file already loaded (:func:`~rotoropt.formats.textfile.load_text`)."""
     src = text.source
-    if duplicates not in ("drop", "error"):
-        raise InputError("duplicates must be 'drop' or 'error'", field="duplicates",
-                         value=duplicates)
+    check_duplicates(duplicates)
     content = [
         (i + 1, line.split("#", 1)[0].strip())
         for i, line in enumerate(text.lines)

@@ -42,7 +42,9 @@ from pathlib import Path
 import numpy as np
 
 from rotoropt.errors import InputError
-from rotoropt.formats.polarfile import load_text, parse_float, parse_int, split_tokens, unquote
+from rotoropt.formats.aerodyn_blade import read_aerodyn_blade
+from rotoropt.formats.aerodyn_polar import read_aerodyn_polar
+from rotoropt.formats.textfile import BOOL_WORDS, load_text, parse_float, parse_int, split_tokens, unquote
 from rotoropt.polars.table import Airfoil
 from rotoropt.rotor import Blade, Environment, Rotor
 
@@ -56,8 +58,6 @@ __all__ = [
 ]
 
 _NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*(\(\d+\))?")
-_TRUE = {"true", "t", ".true."}
-_FALSE = {"false", "f", ".false."}
 _BEMT_KEYS = ("WakeMod", "Wake_Mod", "BEM_Mod", "SkewMod", "Skew_Mod", "TipLoss", "HubLoss",
               "TanInd", "AIDrag", "TIDrag", "AFAeroMod", "UA_Mod", "AFTabMod")
 
@@ -116,10 +116,8 @@ class _KeywordFile:
         if item is None:
             return None
         word = unquote(item[0]).lower()
-        if word in _TRUE:
-            return True
-        if word in _FALSE:
-            return False
+        if word in BOOL_WORDS:
+            return BOOL_WORDS[word]
         raise InputError("must be True or False", source=self.source, row=item[1], field=key,
                          value=item[0])
 
@@ -314,8 +312,6 @@ def read_aerodyn_primary(
         whose BlAFID exceeds ``NumAFfiles``, no ElastoDyn file, or anything the
         blade and polar readers refuse.
     """
-    from rotoropt.formats.aerodyn import read_aerodyn_blade, read_aerodyn_polar
-
     f = _KeywordFile(path)
     src = f.source
     if not f.has("ADBlFile(1)"):

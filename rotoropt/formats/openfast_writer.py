@@ -5,7 +5,7 @@
 * ``<stem>_AeroDyn15.dat``: an AeroDyn v15 primary input file (OpenFAST 3.5
   layout) naming the blade and polar files, with ρ, ν and the BEMT switches
   of the analysis (Prandtl tip/hub loss, drag in the induction);
-* ``<stem>_AeroDyn15_blade.dat``: the blade (:mod:`.aerodyn_blade_writer`);
+* ``<stem>_AeroDyn15_blade.dat``: the blade (:mod:`.aerodyn_blade`);
 * ``Airfoils/<stem>_AeroDyn15_Polar_NN.dat``: one AeroDyn v15 polar per
   *distinct station polar* (with the station's t/c as ``RelThickness`` when the
   blade gives one) — the full-range table the solver fits at that
@@ -38,12 +38,14 @@ from pathlib import Path
 
 import numpy as np
 
-from rotoropt.analysis.results import atomic_write_text
 from rotoropt.errors import InputError
-from rotoropt.formats.aerodyn import write_aerodyn_v15
-from rotoropt.formats.aerodyn_blade_writer import write_aerodyn_blade
+from rotoropt.files.atomicfile import atomic_write_text
+from rotoropt.formats.aerodyn_blade import write_aerodyn_blade
+from rotoropt.formats.aerodyn_polar import write_aerodyn_v15
+from rotoropt.formats.textfile import keyword_line
 from rotoropt.polars.table import Airfoil, Polar
 from rotoropt.rotor import Rotor
+from rotoropt.sections import PolarOptions, station_polars
 
 __all__ = ["OpenFASTSet", "StationPolar", "station_polar_tables", "write_openfast_set"]
 
@@ -103,8 +105,6 @@ def station_polar_tables(rotor: Rotor, options=None, *, polars=None) -> list[Sta
         A :class:`~rotoropt.polars.fit.SplineTable` with one section per station
         to write instead of fitting (e.g. ``model.polars`` of a design run).
     """
-    from rotoropt.sections import PolarOptions, station_polars
-
     if options is None:
         options = rotor.info.get("polar_options") or PolarOptions()
     table = polars if polars is not None else station_polars(rotor, options)
@@ -162,7 +162,7 @@ def _primary_text(rotor: Rotor, title: str, blade_file: str, af_files: list[str]
         return "True" if v else "False"
 
     def kw(value: str, key: str, text: str) -> str:
-        return f"{value:<13s} {key:<18s} - {text}"
+        return keyword_line(value, key, text, widths=(13, 18))
 
     q = '"{}"'.format
 
@@ -288,7 +288,7 @@ def _primary_text(rotor: Rotor, title: str, blade_file: str, af_files: list[str]
 def _number_line(value: float | int, key: str, text: str) -> str:
     """One ``value key - text`` line of an OpenFAST input file (floats exact by repr)."""
     v = str(value) if isinstance(value, int) else repr(float(value))
-    return f"{v:<24s} {key:<12s} - {text}"
+    return keyword_line(v, key, text)
 
 
 def _elastodyn_text(rotor: Rotor) -> str:
@@ -367,8 +367,6 @@ def write_openfast_set(
     blade_file
         Blade file name (default ``<stem>_AeroDyn15_blade.dat``).
     """
-    from rotoropt.sections import PolarOptions
-
     out = Path(folder)
     if not stem:
         src = str(rotor.source)

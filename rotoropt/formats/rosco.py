@@ -57,9 +57,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from rotoropt.analysis.results import atomic_write_text
 from rotoropt.errors import InputError
-from rotoropt.formats.polarfile import load_text, parse_float
+from rotoropt.files.atomicfile import atomic_write_text
+from rotoropt.formats.textfile import load_text, parse_float
 
 __all__ = ["RoscoTable", "read_rosco_table", "surface_to_rosco", "write_rosco_table"]
 

@@ -24,7 +24,6 @@ can be resampled with ``n_stations``; the two give the same rotor (tested).
 
 from __future__ import annotations
 
-import importlib.util
 import os
 import sys
 from pathlib import Path
@@ -32,6 +31,12 @@ from pathlib import Path
 from rotoropt.errors import InputError
 from rotoropt.formats.turbine_toml import read_turbine_toml
 from rotoropt.formats.windio import read_windio
+from rotoropt.formats.windio_examples import (
+    WINDIO_EXAMPLES,
+    apply_repository_data,
+    windio_example_path,
+    windio_examples_dir,
+)
 from rotoropt.rotor import Rotor
 
 __all__ = [
@@ -43,44 +48,9 @@ __all__ = [
     "windio_example_path",
 ]
 
-#: windIO example turbines offered by name (file names in ``windIO/examples/turbine``).
-WINDIO_EXAMPLES = ("IEA-15-240-RWT", "IEA-22-280-RWT")
-
 _YAML_SUFFIXES = (".yaml", ".yml")
 _TOML_SUFFIXES = (".toml",)
 _OPENFAST_SUFFIXES = (".dat", ".fst")
-
-
-def _windio_examples_dir() -> Path | None:
-    # find_spec locates the package without importing it: importing windIO
-    # pulls in xarray and jsonschema, which a reader of two YAML files does not need.
-    spec = importlib.util.find_spec("windIO")
-    if spec is None or not spec.submodule_search_locations:
-        return None
-    folder = Path(next(iter(spec.submodule_search_locations))) / "examples" / "turbine"
-    return folder if folder.is_dir() else None
-
-
-def windio_example_path(name: str) -> Path:
-    """The installed windIO package's example YAML for a turbine name.
-
-    Raises
-    ------
-    InputError
-        If windIO is not installed or has no such example.
-    """
-    folder = _windio_examples_dir()
-    if folder is None:
-        raise InputError("the windIO package is not installed (it is optional: pip install "
-                         "\"rotoropt[windio]\" or pip install windIO)",
-                         field="turbine", value=name)
-    for known in WINDIO_EXAMPLES:
-        if known.lower() == name.lower():
-            path = folder / f"{known}.yaml"
-            if path.is_file():
-                return path
-    raise InputError(f"the windIO package has no example turbine '{name}' (known: "
-                     f"{', '.join(WINDIO_EXAMPLES)})", field="turbine", value=name)
 
 
 def bundled_turbine_dirs() -> list[Path]:
@@ -112,7 +82,7 @@ def _bundled_toml() -> dict[str, Path]:
 def list_bundled_turbines() -> tuple[str, ...]:
     """Names :func:`load_turbine` accepts, sorted (windIO examples and bundled TOML files)."""
     names: dict[str, str] = {}
-    folder = _windio_examples_dir()
+    folder = windio_examples_dir()
     for n in WINDIO_EXAMPLES:
         if folder is not None and (folder / f"{n}.yaml").is_file():
             names[n.lower()] = n
@@ -139,7 +109,7 @@ def resolve_turbine(spec: str | os.PathLike[str]) -> Path:
     if isinstance(spec, os.PathLike) or _looks_like_path(str(spec)):
         return Path(spec)
     name = str(spec).strip()
-    if name.lower() in (n.lower() for n in WINDIO_EXAMPLES) and _windio_examples_dir():
+    if name.lower() in (n.lower() for n in WINDIO_EXAMPLES) and windio_examples_dir():
         return windio_example_path(name)
     toml = _bundled_toml().get(name.lower())
     if toml is not None:
@@ -189,8 +159,6 @@ def load_turbine(
                             airfoil_blend=airfoil_blend or "thickness")
         if not (isinstance(spec, os.PathLike) or _looks_like_path(str(spec))):
             # a bundled name: the same environment and control data as the bundled TOML
-            from rotoropt.bundle import apply_repository_data
-
             rotor = apply_repository_data(rotor, path.stem)
         return rotor
     if suffix in _TOML_SUFFIXES:

@@ -293,7 +293,7 @@ def _environment(doc: Mapping, rd: _Reader) -> Environment:
 
 def _aerodyn_blade(blade: Mapping, hub_radius: float, rd: _Reader
                    ) -> tuple[dict[str, Any], dict[str, Airfoil]]:
-    from rotoropt.formats.aerodyn import read_aerodyn_blade
+    from rotoropt.formats.aerodyn_blade import read_aerodyn_blade
 
     table = read_aerodyn_blade(rd.path(blade["aerodyn_blade"], "blade.aerodyn_blade"))
     rd.notes.extend(table.notes)

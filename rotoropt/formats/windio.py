@@ -83,21 +83,31 @@ from __future__ import annotations
 
 import os
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
-import yaml
 from scipy.interpolate import PchipInterpolator
 
 from rotoropt.errors import InputError
-from rotoropt.polars.table import Airfoil, Polar
+from rotoropt.formats.windio_airfoils import airfoil_index, read_windio_airfoil
+from rotoropt.formats.windio_yaml import (
+    YamlContext,
+    child,
+    first_present,
+    gridded,
+    join_key,
+    load_yaml,
+    lookup,
+    number,
+    vector,
+)
+from rotoropt.polars.table import Airfoil
 from rotoropt.rotor import Blade, Environment, Rotor, StationAirfoils
 
 __all__ = [
     "AIRFOIL_BLENDS",
-    "load_yaml",
     "read_windio",
     "rotor_from_windio",
     "windio_version",
@@ -116,106 +126,14 @@ _DEFAULT_BLADES = 3
 _DEFAULT_UPTILT_DEG = 5.0
 
 
-# --------------------------------------------------------------------------- YAML access
-
-
-@dataclass
-class _Ctx:
-    """What every helper needs to word an error: the file, and a note list."""
-
-    source: str
-    notes: list[str] = field(default_factory=list)
-
-    def error(self, message: str, path: str, value: Any = None) -> InputError:
-        return InputError(message, source=self.source, field=path, value=value)
-
-
-def _join(path: str, key: str | int) -> str:
-    if isinstance(key, int):
-        return f"{path}[{key}]"
-    return f"{path}.{key}" if path else key
-
-
-def _child(node: Any, key: str, path: str, ctx: _Ctx, *, required: bool = True) -> Any:
-    """``node[key]`` with an error naming the full key path when it is missing."""
-    if not isinstance(node, Mapping):
-        raise ctx.error(f"expected a mapping with key '{key}'", path or "<top level>",
-                        type(node).__name__)
-    if key not in node or node[key] is None:
-        if required:
-            raise ctx.error("missing key", _join(path, key))
-        return None
-    return node[key]
-
-
-def _lookup(data: Any, dotted: str, ctx: _Ctx, *, required: bool = True) -> Any:
-    """Walk ``"a.b.c"`` from the top of the file."""
-    node, path = data, ""
-    for key in dotted.split("."):
-        node = _child(node, key, path, ctx, required=required)
-        path = _join(path, key)
-        if node is None:
-            return None
-    return node
-
-
-def _first_present(data: Any, candidates: Sequence[str], ctx: _Ctx) -> tuple[Any, str | None]:
-    """The first of several possible key paths that exists (windIO moved keys between versions)."""
-    for dotted in candidates:
-        value = _lookup(data, dotted, ctx, required=False)
-        if value is not None:
-            return value, dotted
-    return None, None
-
-
-def _number(value: Any, path: str, ctx: _Ctx) -> float:
-    # PyYAML (YAML 1.1) reads "1e-5" without a decimal point as a string, so
-    # numeric strings are accepted; booleans are not numbers here.
-    if isinstance(value, bool):
-        raise ctx.error("must be a number", path, value)
-    try:
-        out = float(value)
-    except (TypeError, ValueError) as exc:
-        raise ctx.error("must be a number", path, value) from exc
-    if not np.isfinite(out):
-        raise ctx.error("must be a finite number", path, value)
-    return out
-
-
-def _vector(value: Any, path: str, ctx: _Ctx) -> np.ndarray:
-    if isinstance(value, (str, bytes, Mapping)) or not isinstance(value, Sequence):
-        raise ctx.error("must be a list of numbers", path, type(value).__name__)
-    out = np.empty(len(value))
-    for i, item in enumerate(value):
-        out[i] = _number(item, _join(path, i), ctx)
-    return out
-
-
-def _gridded(node: Any, path: str, ctx: _Ctx) -> tuple[np.ndarray, np.ndarray]:
-    """A windIO ``{grid, values}`` pair, checked: same length >= 2, grid increasing."""
-    grid = _vector(_child(node, "grid", path, ctx), _join(path, "grid"), ctx)
-    values = _vector(_child(node, "values", path, ctx), _join(path, "values"), ctx)
-    if grid.size != values.size:
-        raise ctx.error(f"grid has {grid.size} points but values has {values.size}",
-                        _join(path, "values"), values.size)
-    if grid.size < 2:
-        raise ctx.error("needs at least 2 points", _join(path, "grid"), grid.size)
-    steps = np.diff(grid)
-    if np.any(steps <= 0):
-        i = int(np.flatnonzero(steps <= 0)[0]) + 1
-        raise ctx.error(f"grid must be strictly increasing (point {i + 1})",
-                        _join(path, "grid"), float(grid[i]))
-    return grid, values
-
-
-def _nd_grid_check(grid: np.ndarray, path: str, ctx: _Ctx) -> None:
+def _nd_grid_check(grid: np.ndarray, path: str, ctx: YamlContext) -> None:
     if grid[0] < -_GRID_TOL or grid[-1] > 1.0 + _GRID_TOL:
         raise ctx.error("a blade grid is non-dimensional and must lie in [0, 1]",
-                        _join(path, "grid"), (float(grid[0]), float(grid[-1])))
+                        join_key(path, "grid"), (float(grid[0]), float(grid[-1])))
 
 
 def _interp(grid: np.ndarray, values: np.ndarray, at: np.ndarray, path: str,
-            ctx: _Ctx) -> np.ndarray:
+            ctx: YamlContext) -> np.ndarray:
     """PCHIP through the file's points (windIO's and WISDEM's interpolant).
 
     PCHIP keeps the data's shape between points (no overshoot), so a positive
@@ -225,7 +143,7 @@ def _interp(grid: np.ndarray, values: np.ndarray, at: np.ndarray, path: str,
     if lo < grid[0] - _GRID_TOL or hi > grid[-1] + _GRID_TOL:
         raise ctx.error(
             f"grid covers {grid[0]:g}..{grid[-1]:g} but the stations reach {lo:g}..{hi:g}",
-            _join(path, "grid"), (float(grid[0]), float(grid[-1])),
+            join_key(path, "grid"), (float(grid[0]), float(grid[-1])),
         )
     out = PchipInterpolator(grid, values, extrapolate=True)(np.clip(at, grid[0], grid[-1]))
     # At the file's own points give the file's numbers, not PCHIP's round-off of them.
@@ -235,58 +153,13 @@ def _interp(grid: np.ndarray, values: np.ndarray, at: np.ndarray, path: str,
     return out
 
 
-def load_yaml(path: str | os.PathLike[str], *, source: str | None = None) -> dict:
-    """Read a YAML file into a dict, with errors that name the file and line.
-
-    Parameters
-    ----------
-    path
-        The YAML file.
-    source
-        Name used in messages (default: the path as given).
-
-    Returns
-    -------
-    dict
-        The top-level mapping.
-
-    Raises
-    ------
-    InputError
-        Missing or unreadable file, invalid YAML, or a top level that is not a
-        mapping.
-    """
-    src = os.fspath(path) if source is None else source
-    from rotoropt.files.inputfile import read_input_bytes
-
-    raw = read_input_bytes(path, src)  # regular files of sane size only
-    try:
-        text = raw.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        raise InputError("not a UTF-8 text file", source=src) from exc
-    # The C loader reads the 0.7 MB IEA-22 file in a quarter of the pure-Python time.
-    loader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
-    try:
-        data = yaml.load(text, Loader=loader)  # noqa: S506 - a SafeLoader subclass
-    except yaml.MarkedYAMLError as exc:
-        mark = exc.problem_mark
-        raise InputError(f"not valid YAML: {exc.problem}", source=src,
-                         row=None if mark is None else mark.line + 1) from exc
-    except yaml.YAMLError as exc:
-        raise InputError(f"not valid YAML: {exc}", source=src) from exc
-    if not isinstance(data, dict):
-        raise InputError("the top level of a windIO file must be a mapping", source=src,
-                         value=type(data).__name__)
-    return data
-
-
 def windio_version(data: Mapping, *, source: str = "<windIO>") -> int:
     """The major windIO version of a loaded file: 1 or 2.
 
     ``windIO_version`` decides when present; otherwise the blade's layout
     (``outer_shape_bem`` is v1, ``outer_shape`` is v2).
     """
-    ctx = _Ctx(source)
+    ctx = YamlContext(source)
     tag = data.get("windIO_version")
     if tag is not None:
         try:
@@ -297,151 +170,13 @@ def windio_version(data: Mapping, *, source: str = "<windIO>") -> int:
             raise ctx.error("only windIO versions 1.x and 2.x are supported", "windIO_version",
                             tag)
         return major
-    blade = _lookup(data, "components.blade", ctx)
+    blade = lookup(data, "components.blade", ctx)
     if isinstance(blade, Mapping) and "outer_shape_bem" in blade:
         return 1
     if isinstance(blade, Mapping) and "outer_shape" in blade:
         return 2
     raise ctx.error("no windIO_version and no blade outer_shape / outer_shape_bem",
                     "components.blade")
-
-
-# --------------------------------------------------------------------------- polars
-
-
-def _polar_grid(
-    coeffs: dict[str, tuple[np.ndarray, np.ndarray]], path: str, ctx: _Ctx
-) -> tuple[np.ndarray, dict[str, np.ndarray], list[str]]:
-    """Put cl, cd, cm on one angle grid.
-
-    windIO gives each coefficient its own grid. When they differ, the union is
-    used and each coefficient is interpolated linearly onto it (the data's own
-    piecewise-linear reading, so no value changes at the file's points). A
-    table with fewer than 4 angles (the IEA turbines' ``circular`` airfoil has
-    two, at ±180°) is refined by inserting midpoints, which is exact for the
-    same reason.
-    """
-    notes: list[str] = []
-    grids = [g for g, _ in coeffs.values()]
-    same = all(g.size == grids[0].size and np.array_equal(g, grids[0]) for g in grids)
-    if same:
-        alpha = grids[0]
-        table = {k: v for k, (_, v) in coeffs.items()}
-    else:
-        alpha = grids[0]
-        for g in grids[1:]:
-            alpha = np.union1d(alpha, g)
-        table = {k: np.interp(alpha, g, v) for k, (g, v) in coeffs.items()}
-        notes.append(f"{ctx.source} ({path}): cl/cd/cm have different angle grids; merged onto "
-                     f"their union ({alpha.size} angles) by linear interpolation")
-    while alpha.size < 4:
-        mid = 0.5 * (alpha[:-1] + alpha[1:])
-        new = np.sort(np.concatenate([alpha, mid]))
-        table = {k: np.interp(new, alpha, v) for k, v in table.items()}
-        alpha = new
-        if not notes or "refined" not in notes[-1]:
-            notes.append(f"{ctx.source} ({path}): only {len(grids[0])} angles; refined to "
-                         f">= 4 by linear interpolation (values unchanged)")
-    return alpha, table, notes
-
-
-def _angles_deg(grid: np.ndarray, radians: bool, path: str, ctx: _Ctx) -> np.ndarray:
-    if radians:
-        if np.max(np.abs(grid)) > np.pi + 1e-6:
-            raise ctx.error(
-                "a windIO v1 polar grid is in radians, but it goes beyond ±π "
-                "(degrees written into a v1 file?)", path, float(np.max(np.abs(grid))))
-        grid = np.degrees(grid)
-    # Round-off at the ends ("3.14159265359" rad) must not push α past ±180°.
-    near = np.abs(np.abs(grid) - 180.0) < 1e-6
-    grid = np.where(near, np.sign(grid) * 180.0, grid)
-    return grid
-
-
-def _read_polar_set(entry: Mapping, path: str, ctx: _Ctx, *, version: int, name: str
-                    ) -> tuple[list[Polar], list[str]]:
-    """All Reynolds-number tables of one polar configuration."""
-    notes: list[str] = []
-    if version == 2:
-        tables = _child(entry, "re_sets", path, ctx)
-        if not isinstance(tables, list) or not tables:
-            raise ctx.error("must be a non-empty list of Reynolds-number tables",
-                            _join(path, "re_sets"))
-        items = [(t, _join(_join(path, "re_sets"), k)) for k, t in enumerate(tables)]
-        keys = {"cl": "cl", "cd": "cd", "cm": "cm"}
-    else:
-        items = [(entry, path)]
-        keys = {"cl": "c_l", "cd": "c_d", "cm": "c_m"}
-    polars: list[Polar] = []
-    for table, tpath in items:
-        re_raw = table.get("re") if isinstance(table, Mapping) else None
-        re = None if re_raw is None else _number(re_raw, _join(tpath, "re"), ctx)
-        if re is not None and re <= 0:
-            raise ctx.error("Reynolds number must be positive", _join(tpath, "re"), re)
-        coeffs: dict[str, tuple[np.ndarray, np.ndarray]] = {}
-        for ours, theirs in keys.items():
-            node = _child(table, theirs, tpath, ctx, required=(ours != "cm"))
-            if node is None:
-                continue
-            cpath = _join(tpath, theirs)
-            g, v = _gridded(node, cpath, ctx)
-            coeffs[ours] = (_angles_deg(g, version == 1, _join(cpath, "grid"), ctx), v)
-        alpha, cols, grid_notes = _polar_grid(coeffs, tpath, ctx)
-        notes.extend(grid_notes)
-        polar, dup_notes = Polar.from_rows(
-            alpha, cols["cl"], cols["cd"], cols.get("cm"), re=re,
-            source=f"{ctx.source} ({tpath}, airfoil '{name}')", duplicates="drop",
-        )
-        notes.extend(dup_notes)
-        polars.append(polar)
-    return polars, notes
-
-
-def _read_airfoil(entry: Mapping, path: str, ctx: _Ctx, *, version: int,
-                  configuration: str) -> Airfoil:
-    name = str(_child(entry, "name", path, ctx))
-    tc_key = "rthick" if version == 2 else "relative_thickness"
-    tc_raw = _child(entry, tc_key, path, ctx, required=False)
-    tc = None if tc_raw is None else _number(tc_raw, _join(path, tc_key), ctx)
-    sets = _child(entry, "polars", path, ctx)
-    if not isinstance(sets, list) or not sets:
-        raise ctx.error("must be a non-empty list of polar sets", _join(path, "polars"))
-    # Pick the configuration asked for (case-insensitive), else the file's first set.
-    configs = [str(s.get("configuration", "")) if isinstance(s, Mapping) else "" for s in sets]
-    wanted = [k for k, c in enumerate(configs) if c.lower() == configuration.lower()]
-    notes: list[str] = []
-    if wanted:
-        chosen = wanted
-    else:
-        first = configs[0]
-        chosen = [k for k, c in enumerate(configs) if c == first]
-        notes.append(f"{ctx.source} ({path}): airfoil '{name}' has no '{configuration}' polars; "
-                     f"using configuration '{first}'")
-    polars: list[Polar] = []
-    for k in chosen:
-        ps, pnotes = _read_polar_set(sets[k], _join(_join(path, "polars"), k), ctx,
-                                     version=version, name=name)
-        polars.extend(ps)
-        notes.extend(pnotes)
-    if tc is not None and not 0.0 < tc <= 1.0:
-        raise ctx.error("relative thickness must be a fraction in (0, 1]", _join(path, tc_key),
-                        tc)
-    return Airfoil(name=name, polars=tuple(polars), relative_thickness=tc,
-                   source=f"{ctx.source} ({path})", notes=tuple(notes))
-
-
-def _airfoil_index(data: Mapping, ctx: _Ctx) -> dict[str, tuple[int, Mapping]]:
-    entries = _child(data, "airfoils", "", ctx)
-    if not isinstance(entries, list) or not entries:
-        raise ctx.error("must be a non-empty list of airfoils", "airfoils")
-    index: dict[str, tuple[int, Mapping]] = {}
-    for i, entry in enumerate(entries):
-        name = str(_child(entry, "name", _join("airfoils", i), ctx))
-        if name in index:
-            raise ctx.error(f"airfoil name defined twice (airfoils[{index[name][0]}] and "
-                            f"airfoils[{i}])", _join(_join("airfoils", i), "name"), name)
-        index[name] = (i, entry)
-    return index
 
 
 # --------------------------------------------------------------------------- blade
@@ -460,26 +195,26 @@ class _BladeDefinition:
     positions: list[tuple[str, float | None, str]]  # (name, position or None, key path)
 
 
-def _blade_v2(data: Mapping, ctx: _Ctx) -> _BladeDefinition:
+def _blade_v2(data: Mapping, ctx: YamlContext) -> _BladeDefinition:
     base = "components.blade.outer_shape"
-    shape = _lookup(data, base, ctx)
-    chord = _gridded(_child(shape, "chord", base, ctx), f"{base}.chord", ctx)
-    twist = _gridded(_child(shape, "twist", base, ctx), f"{base}.twist", ctx)
-    rt_node = _child(shape, "rthick", base, ctx, required=False)
-    rthick = None if rt_node is None else _gridded(rt_node, f"{base}.rthick", ctx)
+    shape = lookup(data, base, ctx)
+    chord = gridded(child(shape, "chord", base, ctx), f"{base}.chord", ctx)
+    twist = gridded(child(shape, "twist", base, ctx), f"{base}.twist", ctx)
+    rt_node = child(shape, "rthick", base, ctx, required=False)
+    rthick = None if rt_node is None else gridded(rt_node, f"{base}.rthick", ctx)
     axis_path = "components.blade.reference_axis"
-    axis_node = _lookup(data, axis_path, ctx)
-    axis = {k: _gridded(_child(axis_node, k, axis_path, ctx), f"{axis_path}.{k}", ctx)
+    axis_node = lookup(data, axis_path, ctx)
+    axis = {k: gridded(child(axis_node, k, axis_path, ctx), f"{axis_path}.{k}", ctx)
             for k in ("x", "y", "z")}
-    entries = _child(shape, "airfoils", base, ctx)
+    entries = child(shape, "airfoils", base, ctx)
     if not isinstance(entries, list) or not entries:
         raise ctx.error("must be a non-empty list of airfoil positions", f"{base}.airfoils")
     positions: list[tuple[str, float | None, str]] = []
     for i, entry in enumerate(entries):
         p = f"{base}.airfoils[{i}]"
-        name = str(_child(entry, "name", p, ctx))
-        raw = _child(entry, "spanwise_position", p, ctx, required=False)
-        pos = None if raw is None else _number(raw, f"{p}.spanwise_position", ctx)
+        name = str(child(entry, "name", p, ctx))
+        raw = child(entry, "spanwise_position", p, ctx, required=False)
+        pos = None if raw is None else number(raw, f"{p}.spanwise_position", ctx)
         weights = entry.get("weight")
         if isinstance(weights, list) and sum(1 for w in weights if w) > 1:
             ctx.notes.append(f"{ctx.source} ({p}): blends several polar configurations; "
@@ -488,23 +223,23 @@ def _blade_v2(data: Mapping, ctx: _Ctx) -> _BladeDefinition:
     return _BladeDefinition(base, chord, twist, rthick, axis, axis_path, positions)
 
 
-def _blade_v1(data: Mapping, ctx: _Ctx) -> _BladeDefinition:
+def _blade_v1(data: Mapping, ctx: YamlContext) -> _BladeDefinition:
     base = "components.blade.outer_shape_bem"
-    shape = _lookup(data, base, ctx)
-    chord = _gridded(_child(shape, "chord", base, ctx), f"{base}.chord", ctx)
-    tg, tv = _gridded(_child(shape, "twist", base, ctx), f"{base}.twist", ctx)
+    shape = lookup(data, base, ctx)
+    chord = gridded(child(shape, "chord", base, ctx), f"{base}.chord", ctx)
+    tg, tv = gridded(child(shape, "twist", base, ctx), f"{base}.twist", ctx)
     if np.max(np.abs(tv)) > 0.5 * np.pi:
         raise ctx.error("twist in a windIO v1 file is in radians; values beyond ±π/2 look like "
                         "degrees", f"{base}.twist.values", float(np.max(np.abs(tv))))
     twist = (tg, np.degrees(tv))
     axis_path = f"{base}.reference_axis"
-    axis_node = _child(shape, "reference_axis", base, ctx)
-    axis = {k: _gridded(_child(axis_node, k, axis_path, ctx), f"{axis_path}.{k}", ctx)
+    axis_node = child(shape, "reference_axis", base, ctx)
+    axis = {k: gridded(child(axis_node, k, axis_path, ctx), f"{axis_path}.{k}", ctx)
             for k in ("x", "y", "z")}
     pos_path = f"{base}.airfoil_position"
-    pos_node = _child(shape, "airfoil_position", base, ctx)
-    grid = _vector(_child(pos_node, "grid", pos_path, ctx), f"{pos_path}.grid", ctx)
-    labels = _child(pos_node, "labels", pos_path, ctx)
+    pos_node = child(shape, "airfoil_position", base, ctx)
+    grid = vector(child(pos_node, "grid", pos_path, ctx), f"{pos_path}.grid", ctx)
+    labels = child(pos_node, "labels", pos_path, ctx)
     if not isinstance(labels, list) or len(labels) != grid.size:
         raise ctx.error(f"needs one label per grid point ({grid.size})", f"{pos_path}.labels",
                         None if not isinstance(labels, list) else len(labels))
@@ -515,7 +250,7 @@ def _blade_v1(data: Mapping, ctx: _Ctx) -> _BladeDefinition:
 
 def _station_thickness_from_airfoils(
     positions: list[tuple[str, float, str]], tc: dict[str, float], at: np.ndarray,
-    path: str, ctx: _Ctx,
+    path: str, ctx: YamlContext,
 ) -> np.ndarray:
     """v1 has no t/c distribution: PCHIP of the airfoils' t/c over their positions."""
     ps = np.array([p for _, p, _ in positions])
@@ -585,8 +320,8 @@ def _weights(na: str, nb: str, wb: float, nearest: bool) -> StationAirfoils:
 # --------------------------------------------------------------------------- rotor
 
 
-def _orientation(data: Mapping, ctx: _Ctx) -> str:
-    raw = _lookup(data, "assembly.rotor_orientation", ctx, required=False)
+def _orientation(data: Mapping, ctx: YamlContext) -> str:
+    raw = lookup(data, "assembly.rotor_orientation", ctx, required=False)
     if raw is None:
         return "upwind"
     value = str(raw).strip().lower()
@@ -595,12 +330,12 @@ def _orientation(data: Mapping, ctx: _Ctx) -> str:
     return value
 
 
-def _angle(data: Mapping, candidates: Sequence[str], ctx: _Ctx, *, radians: bool,
+def _angle(data: Mapping, candidates: Sequence[str], ctx: YamlContext, *, radians: bool,
            limit_deg: float) -> tuple[float | None, str | None]:
-    raw, key = _first_present(data, candidates, ctx)
+    raw, key = first_present(data, candidates, ctx)
     if raw is None:
         return None, None
-    value = _number(raw, key, ctx)
+    value = number(raw, key, ctx)
     deg = float(np.degrees(value)) if radians else value
     if abs(deg) > limit_deg:
         hint = " (v1 angles are in radians; degrees written into a v1 file?)" if radians else ""
@@ -608,14 +343,14 @@ def _angle(data: Mapping, candidates: Sequence[str], ctx: _Ctx, *, radians: bool
     return deg, key
 
 
-def _environment(data: Mapping, ctx: _Ctx) -> Environment:
+def _environment(data: Mapping, ctx: YamlContext) -> Environment:
     node = data.get("environment")
     if node is None:
         return Environment()
     if not isinstance(node, Mapping):
         raise ctx.error("must be a mapping", "environment", type(node).__name__)
     names = {"rho": "air_density", "mu": "air_dyn_viscosity", "shear_exponent": "shear_exp"}
-    kwargs = {ours: _number(node[theirs], f"environment.{theirs}", ctx)
+    kwargs = {ours: number(node[theirs], f"environment.{theirs}", ctx)
               for ours, theirs in names.items() if node.get(theirs) is not None}
     try:
         return Environment(**kwargs)
@@ -645,7 +380,7 @@ def rotor_from_windio(
 
     Parameters are those of :func:`read_windio`; ``data`` is the parsed YAML.
     """
-    ctx = _Ctx(source)
+    ctx = YamlContext(source)
     if airfoil_blend not in AIRFOIL_BLENDS:
         raise InputError(f"airfoil_blend must be one of {', '.join(AIRFOIL_BLENDS)}",
                          source=source, field="airfoil_blend", value=airfoil_blend)
@@ -659,7 +394,7 @@ def rotor_from_windio(
 
     # Airfoils the blade refers to must exist; read only those (a broken
     # polar of an unused airfoil should not stop the analysis).
-    index = _airfoil_index(data, ctx)
+    index = airfoil_index(data, ctx)
     for name, _, path in bdef.positions:
         if name not in index:
             raise ctx.error(f"airfoil '{name}' is not in the airfoils list (known: "
@@ -668,7 +403,7 @@ def rotor_from_windio(
     for name, _, _ in bdef.positions:
         if name not in airfoils:
             i, entry = index[name]
-            airfoils[name] = _read_airfoil(entry, f"airfoils[{i}]", ctx, version=version,
+            airfoils[name] = read_windio_airfoil(entry, f"airfoils[{i}]", ctx, version=version,
                                            configuration=configuration)
     tc = {n: a.relative_thickness for n, a in airfoils.items()}
 
@@ -696,10 +431,10 @@ def rotor_from_windio(
     # Early windIO v1 files kept the hub under outer_shape_bem.
     hub_keys = (("components.hub.diameter",) if version == 2 else
                 ("components.hub.diameter", "components.hub.outer_shape_bem.diameter"))
-    hub_raw, hub_key = _first_present(data, hub_keys, ctx)
+    hub_raw, hub_key = first_present(data, hub_keys, ctx)
     if hub_raw is None:
         raise ctx.error("missing key", hub_keys[0])
-    hub_d = _number(hub_raw, hub_key, ctx)
+    hub_d = number(hub_raw, hub_key, ctx)
     if hub_d < 0:
         raise ctx.error("must be >= 0", hub_key, hub_d)
     hub_radius = 0.5 * hub_d
@@ -768,24 +503,24 @@ def rotor_from_windio(
         ctx.notes.append(f"{source}: no {tilt_keys[0]}; using the windIO schema's default uptilt "
                          f"of {_DEFAULT_UPTILT_DEG:g} deg")
 
-    blades_raw = _lookup(data, "assembly.number_of_blades", ctx, required=False)
+    blades_raw = lookup(data, "assembly.number_of_blades", ctx, required=False)
     if blades_raw is None:
         n_blades: Any = _DEFAULT_BLADES
         ctx.notes.append(f"{source}: no assembly.number_of_blades; using the windIO default 3")
     else:
-        n_blades = _number(blades_raw, "assembly.number_of_blades", ctx)
+        n_blades = number(blades_raw, "assembly.number_of_blades", ctx)
         if not float(n_blades).is_integer() or n_blades < 1:
             raise ctx.error("must be a whole number >= 1", "assembly.number_of_blades",
                             blades_raw)
         n_blades = int(n_blades)
-    hh_raw = _lookup(data, "assembly.hub_height", ctx, required=False)
+    hh_raw = lookup(data, "assembly.hub_height", ctx, required=False)
     extra: dict[str, Any] = {}
     if hh_raw is None:
         ctx.notes.append(f"{source}: no assembly.hub_height; using rotoropt's default "
                          f"{Rotor.__dataclass_fields__['hub_height'].default:g} m "
                          "(it matters only with wind shear)")
     else:
-        extra["hub_height"] = _number(hh_raw, "assembly.hub_height", ctx)
+        extra["hub_height"] = number(hh_raw, "assembly.hub_height", ctx)
 
     assembly = data.get("assembly") if isinstance(data.get("assembly"), Mapping) else {}
     info: dict[str, Any] = {

@@ -25,9 +25,11 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from rotoropt.analysis.results import atomic_write_text
 from rotoropt.errors import InputError
-from rotoropt.formats.windio import load_yaml, windio_version
+from rotoropt.files.atomicfile import atomic_write_text
+from rotoropt.formats.windio import windio_version
+from rotoropt.formats.windio_examples import windio_example_path
+from rotoropt.formats.windio_yaml import load_yaml
 from rotoropt.rotor import Rotor
 
 __all__ = ["windio_available", "validate_windio", "windio_source", "write_windio_turbine"]
@@ -53,8 +55,6 @@ def windio_source(rotor: Rotor) -> Path | None:
     origin = str(rotor.info.get("converted_from", ""))
     prefix = "windIO package examples/turbine/"
     if origin.startswith(prefix) and windio_available():
-        from rotoropt.formats.turbine import windio_example_path
-
         try:
             return windio_example_path(Path(origin[len(prefix):]).stem)
         except InputError:

@@ -2,7 +2,7 @@
 
 Pure functions in the style of :mod:`rotoropt.plots.operating`: each takes arrays or
 :class:`~rotoropt.analysis.results.OperatingPointResult` records and a path, builds a
-:class:`matplotlib.figure.Figure` on the Agg canvas (no ``pyplot``, no window),
+:class:`matplotlib.figure.Figure` in the common style (:mod:`rotoropt.plots.figure`),
 writes the file atomically and returns its path.
 
 * :func:`plot_planform` — chord and twist, reference and optimised, with the
@@ -19,31 +19,28 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-from matplotlib.figure import Figure
+from numpy.typing import ArrayLike
+
+from rotoropt.plots.figure import ImagePath, grid, new_figure, save_figure
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
+
+    from rotoropt.analysis.results import OperatingPointResult
 
 __all__ = ["plot_alpha_stall", "plot_induction", "plot_planform", "plot_spanwise_loads",
            "spline_control_points"]
 
-_DPI = 130
 
-
-def _save(fig: Figure, path) -> Path:
-    from rotoropt.files.atomicfile import atomic_write
-
-    path = Path(path)
-    fmt = path.suffix.lower().lstrip(".") or "png"
-    return atomic_write(path, lambda tmp: fig.savefig(tmp, format=fmt, dpi=_DPI))
-
-
-def _axes(n: int, title: str):
-    fig = Figure(figsize=(6.4 * n if n < 3 else 13.0, 4.2), layout="constrained")
+def _axes(n: int, title: str) -> tuple[Figure, np.ndarray]:
+    fig = new_figure(6.4 * n if n < 3 else 13.0, 4.2, title=title)
     axes = fig.subplots(1, n, squeeze=False)[0]
-    fig.suptitle(title, fontsize="medium")
     for ax in axes:
-        ax.grid(True, color="0.88", linewidth=0.7)
-        ax.set_axisbelow(True)
+        grid(ax)
     return fig, axes
 
 
@@ -55,7 +52,8 @@ def _labels(labels: Sequence[str] | None, n: int) -> list[str]:
     return list(labels) if labels is not None else [f"point {k}" for k in range(n)]
 
 
-def spline_control_points(x, values, n_points: int) -> tuple[np.ndarray, np.ndarray]:
+def spline_control_points(x: ArrayLike, values: ArrayLike, n_points: int
+                          ) -> tuple[np.ndarray, np.ndarray]:
     """Abscissae and values of the B-spline control points of a design distribution.
 
     ``values`` at the stations ``x`` lie on the clamped cubic B-spline with
@@ -80,8 +78,10 @@ def spline_control_points(x, values, n_points: int) -> tuple[np.ndarray, np.ndar
     return greville, ctrl
 
 
-def plot_planform(span, chord_ref, chord_opt, twist_ref_deg, twist_opt_deg, path, *,
-                  title: str = "Planform", interior=None, chord_points: int = 0,
+def plot_planform(span: ArrayLike, chord_ref: ArrayLike, chord_opt: ArrayLike,
+                  twist_ref_deg: ArrayLike, twist_opt_deg: ArrayLike, path: ImagePath, *,
+                  title: str = "Planform", interior: ArrayLike | None = None,
+                  chord_points: int = 0,
                   twist_points: int = 0, chord_bounds: tuple[float, float] | None = None,
                   twist_bounds_deg: tuple[float, float] | None = None,
                   max_chord: float | None = None) -> Path:
@@ -132,10 +132,10 @@ def plot_planform(span, chord_ref, chord_opt, twist_ref_deg, twist_opt_deg, path
     ax_t.set_title("twist", fontsize="medium")
     for ax in (ax_c, ax_t):
         ax.legend(fontsize="small")
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
-def _legend_styles(ax, optimised_only: bool) -> None:
+def _legend_styles(ax: Axes, optimised_only: bool) -> None:
     """A legend for line styles next to the per-point colours."""
     ax.plot([], [], "-", color="0.3", label="optimised (solid)")
     if not optimised_only:
@@ -149,8 +149,9 @@ def _solved(stations) -> np.ndarray:
     return reg != "end"
 
 
-def plot_induction(optimised, path, *, reference=None, labels: Sequence[str] | None = None,
-                   title: str = "Induction") -> Path:
+def plot_induction(optimised: Sequence[OperatingPointResult], path: ImagePath, *,
+                   reference: Sequence[OperatingPointResult] | None = None,
+                   labels: Sequence[str] | None = None, title: str = "Induction") -> Path:
     """Axial a and tangential a' induction along the span, per operating point
     (the end nodes at hub and tip, which carry no solution, are left out)."""
     fig, (ax_a, ax_ap) = _axes(2, title)
@@ -175,10 +176,11 @@ def plot_induction(optimised, path, *, reference=None, labels: Sequence[str] | N
     ax_ap.set_title("tangential induction a'", fontsize="medium")
     ax_a.legend(fontsize="small")
     _legend_styles(ax_ap, reference is None)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
-def plot_alpha_stall(optimised, alpha_stall_deg, path, *, reference=None,
+def plot_alpha_stall(optimised: Sequence[OperatingPointResult], alpha_stall_deg: ArrayLike,
+                     path: ImagePath, *, reference: Sequence[OperatingPointResult] | None = None,
                      labels: Sequence[str] | None = None, title: str = "Angle of attack") -> Path:
     """α (deg) at every station against the fitted polars' stall angle α_stall."""
     fig, (ax,) = _axes(1, title)
@@ -195,10 +197,12 @@ def plot_alpha_stall(optimised, alpha_stall_deg, path, *, reference=None,
     ax.set_xlabel("span (m)")
     ax.set_ylabel("angle of attack α (deg)")
     ax.legend(fontsize="small")
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
-def plot_spanwise_loads(optimised, path, *, reference=None, labels: Sequence[str] | None = None,
+def plot_spanwise_loads(optimised: Sequence[OperatingPointResult], path: ImagePath, *,
+                        reference: Sequence[OperatingPointResult] | None = None,
+                        labels: Sequence[str] | None = None,
                         title: str = "Spanwise loads") -> Path:
     """Normal N' and tangential T' load per unit span of one blade (kN/m)."""
     fig, (ax_n, ax_t) = _axes(2, title)
@@ -220,4 +224,4 @@ def plot_spanwise_loads(optimised, path, *, reference=None, labels: Sequence[str
     ax_t.set_title("in the rotor plane, T'", fontsize="medium")
     ax_n.legend(fontsize="small")
     _legend_styles(ax_t, reference is None)
-    return _save(fig, path)
+    return save_figure(fig, path)

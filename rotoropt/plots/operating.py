@@ -1,10 +1,8 @@
 """Figures: pure functions that take rotoropt objects and a path and write an image.
 
-Every function builds a :class:`matplotlib.figure.Figure` directly (no
-``pyplot``, no global state, no window: the Agg canvas renders it), writes the
-file atomically (a crash never leaves half a PNG) and returns the path. The
-format follows the file's extension (``.png`` by default; ``.pdf`` and
-``.svg`` work too).
+Every function builds a :class:`matplotlib.figure.Figure` in the common style and
+writes it with :func:`~rotoropt.plots.figure.save_figure` (atomically; the format
+follows the file's extension), and returns the path.
 
 * :func:`plot_polar` — a polar table as read, as extrapolated to ±180° and as
   fitted (the spline the solver uses), C_L and C_D over the full range and
@@ -19,72 +17,41 @@ format follows the file's extension (``.png`` by default; ``.pdf`` and
 
 from __future__ import annotations
 
-import os
 from collections.abc import Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-from matplotlib.figure import Figure
 
-from rotoropt.errors import InputError
+from rotoropt.plots.figure import (
+    FAIL_COLOR,
+    ImagePath,
+    check_image_path,
+    label_contours,
+    new_figure,
+    save_figure,
+    style_axes,
+)
 
-__all__ = ["check_image_path", "label_contours", "plot_operating_point", "plot_polar",
-           "plot_rotor", "plot_surface", "station_thickness", "surface_maximum"]
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
+
+    from rotoropt.analysis.operating import Surface
+    from rotoropt.analysis.results import OperatingPointResult
+    from rotoropt.polars.fit import SplineTable
+    from rotoropt.polars.table import Polar
+    from rotoropt.rotor import Rotor
+
+# check_image_path and label_contours are imported from here by the CLI and the tests.
+__all__ = ["ZOOM_DEG", "check_image_path", "label_contours", "plot_operating_point",
+           "plot_polar", "plot_rotor", "plot_surface", "station_thickness", "surface_maximum"]
 
 #: Angle-of-attack window (deg) of the "attached flow" zoom panels.
 ZOOM_DEG = (-20.0, 30.0)
-_DPI = 130
-_NON_WINDMILL_COLOR = "tab:red"
 
 
 # --------------------------------------------------------------------------- helpers
-
-
-def check_image_path(path) -> str:
-    """The image format of ``path`` (from its extension, default png), or an InputError.
-
-    Call it before a long computation so that a typo in the file name fails first.
-    """
-    path = Path(path)
-    fmt = path.suffix.lower().lstrip(".") or "png"
-    supported = Figure().canvas.get_supported_filetypes()
-    if fmt not in supported:
-        raise InputError(f"cannot write a figure of type '.{fmt}' (use one of "
-                         f"{', '.join('.' + k for k in sorted(supported))})",
-                         source=os.fspath(path), field="plot", value=path.suffix)
-    if path.exists() and path.is_dir():
-        raise InputError("is a folder; give a file name for the figure", source=os.fspath(path),
-                         field="plot")
-    return fmt
-
-
-def _save(fig: Figure, path) -> Path:
-    """Write ``fig`` to ``path`` atomically; the format comes from the extension."""
-    from rotoropt.files.atomicfile import atomic_write
-
-    fmt = check_image_path(path)
-    return atomic_write(Path(path), lambda tmp: fig.savefig(tmp, format=fmt, dpi=_DPI))
-
-
-def _umask() -> int:
-    mask = os.umask(0o022)
-    os.umask(mask)
-    return mask
-
-
-def _figure(width: float, height: float) -> Figure:
-    return Figure(figsize=(width, height), layout="constrained")
-
-
-def _style(ax, xlabel: str | None = None, ylabel: str | None = None, title: str | None = None):
-    if xlabel:
-        ax.set_xlabel(xlabel)
-    if ylabel:
-        ax.set_ylabel(ylabel)
-    if title:
-        ax.set_title(title, fontsize="medium")
-    ax.grid(True, color="0.88", linewidth=0.7)
-    ax.set_axisbelow(True)
 
 
 def _engineering(values, unit: str) -> tuple[float, str]:
@@ -119,8 +86,11 @@ def _zoom_limits(alpha_deg: np.ndarray, values: np.ndarray, window, *, floor=Non
 # --------------------------------------------------------------------------- polar
 
 
-def plot_polar(raw, path, *, extended=None, fit=None, labels: Sequence[str] | None = None,
-               title: str | None = None, zoom_deg: tuple[float, float] = ZOOM_DEG) -> Path:
+def plot_polar(raw: Polar | Sequence[Polar], path: ImagePath, *,
+               extended: Polar | Sequence[Polar | None] | None = None,
+               fit: SplineTable | Sequence[SplineTable | None] | None = None,
+               labels: Sequence[str] | None = None, title: str | None = None,
+               zoom_deg: tuple[float, float] = ZOOM_DEG) -> Path:
     """C_L and C_D against α: raw rows, the extrapolated table and the fitted spline.
 
     Parameters
@@ -157,7 +127,7 @@ def plot_polar(raw, path, *, extended=None, fit=None, labels: Sequence[str] | No
     if labels is None:
         labels = [f"Re {p.re:.3g}" if p.re else f"table {i + 1}" for i, p in enumerate(raws)]
 
-    fig = _figure(11.0, 7.2)
+    fig = new_figure(11.0, 7.2)
     axes = fig.subplots(2, 2)
     (ax_cl, ax_cd), (ax_clz, ax_cdz) = axes
     dense = np.linspace(-180.0, 180.0, 2881)
@@ -210,11 +180,11 @@ def plot_polar(raw, path, *, extended=None, fit=None, labels: Sequence[str] | No
     if zoom_cd:
         ax_cdz.set_ylim(min(z[0] for z in zoom_cd), max(z[1] for z in zoom_cd))
     alpha_label = "angle of attack α (deg)"
-    _style(ax_cl, alpha_label, "lift coefficient $C_L$ (–)", "lift, full range")
-    _style(ax_cd, alpha_label, "drag coefficient $C_D$ (–)", "drag, full range")
-    _style(ax_clz, alpha_label, "lift coefficient $C_L$ (–)",
+    style_axes(ax_cl, alpha_label, "lift coefficient $C_L$ (–)", "lift, full range")
+    style_axes(ax_cd, alpha_label, "drag coefficient $C_D$ (–)", "drag, full range")
+    style_axes(ax_clz, alpha_label, "lift coefficient $C_L$ (–)",
            f"lift, {zoom_deg[0]:g}…{zoom_deg[1]:g}°")
-    _style(ax_cdz, alpha_label, "drag coefficient $C_D$ (–)",
+    style_axes(ax_cdz, alpha_label, "drag coefficient $C_D$ (–)",
            f"drag, {zoom_deg[0]:g}…{zoom_deg[1]:g}°")
     for ax in axes.ravel():
         ax.axhline(0.0, color="0.6", lw=0.6)
@@ -224,7 +194,7 @@ def plot_polar(raw, path, *, extended=None, fit=None, labels: Sequence[str] | No
         ax_cl.legend(fontsize="small", loc="lower left")
     if title:
         fig.suptitle(title)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 # --------------------------------------------------------------------------- rotor
@@ -238,7 +208,7 @@ def _representative_tables(airfoil):
     return out
 
 
-def station_thickness(rotor) -> np.ndarray | None:
+def station_thickness(rotor: Rotor) -> np.ndarray | None:
     """t/c per station: the blade's, else the weighted t/c of the station's airfoils, else None."""
     b = rotor.blade
     if b.relative_thickness is not None:
@@ -252,7 +222,7 @@ def station_thickness(rotor) -> np.ndarray | None:
     return np.asarray(out, float)
 
 
-def plot_rotor(rotor, path, *, title: str | None = None,
+def plot_rotor(rotor: Rotor, path: ImagePath, *, title: str | None = None,
                zoom_deg: tuple[float, float] = ZOOM_DEG) -> Path:
     """Planform (chord, twist, t/c against span) and the polars of the distinct airfoils.
 
@@ -269,7 +239,7 @@ def plot_rotor(rotor, path, *, title: str | None = None,
     colors = {nm: f"C{i % 10}" for i, nm in enumerate(names)}
     dominant = b.dominant_airfoil()
 
-    fig = _figure(13.0, 7.6)
+    fig = new_figure(13.0, 7.6)
     gs = fig.add_gridspec(2, 3)
     ax_c = fig.add_subplot(gs[0, 0])
     ax_t = fig.add_subplot(gs[0, 1], sharex=ax_c)
@@ -312,12 +282,12 @@ def plot_rotor(rotor, path, *, title: str | None = None,
         ax.set_xlim(0.0, rotor.tip_radius * 1.02)
     ax_c.set_ylim(bottom=0.0)
     span_label = "span s (m)"
-    _style(ax_c, span_label, "chord c (m)", "chord")
-    _style(ax_t, span_label, "twist β (deg, + to feather)", "twist")
+    style_axes(ax_c, span_label, "chord c (m)", "chord")
+    style_axes(ax_t, span_label, "twist β (deg, + to feather)", "twist")
     if thickness is not None:
-        _style(ax_tc, span_label, "relative thickness t/c (%)", "relative thickness")
+        style_axes(ax_tc, span_label, "relative thickness t/c (%)", "relative thickness")
     else:
-        _style(ax_tc, span_label, None, "airfoil at each station")
+        style_axes(ax_tc, span_label, None, "airfoil at each station")
 
     dense = np.linspace(-180.0, 180.0, 3601)
     styles = ("-", "--", ":", "-.")
@@ -355,22 +325,23 @@ def plot_rotor(rotor, path, *, title: str | None = None,
     if cds:
         ax_d.set_ylim(0.0, min(max(cds) * 1.08, 1.5))
     alpha_label = "angle of attack α (deg)"
-    _style(ax_l, alpha_label, "lift coefficient $C_L$ (–)", "airfoil lift")
-    _style(ax_d, alpha_label, "drag coefficient $C_D$ (–)", "airfoil drag")
-    _style(ax_ld, alpha_label, "lift-to-drag ratio $C_L/C_D$ (–)", "lift-to-drag ratio")
+    style_axes(ax_l, alpha_label, "lift coefficient $C_L$ (–)", "airfoil lift")
+    style_axes(ax_d, alpha_label, "drag coefficient $C_D$ (–)", "airfoil drag")
+    style_axes(ax_ld, alpha_label, "lift-to-drag ratio $C_L/C_D$ (–)", "lift-to-drag ratio")
     fig.legend(handles=handles, loc="outside lower center", ncol=min(len(handles), 4),
                fontsize="small", frameon=False)
     head = title or rotor.name
     fig.suptitle(f"{head}\nB = {rotor.n_blades}, R = {rotor.tip_radius:.2f} m, "
                  f"$R_{{hub}}$ = {rotor.hub_radius:.2f} m, precone {rotor.precone_deg:g}°, "
                  f"tilt {rotor.tilt_deg:g}°")
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 # --------------------------------------------------------------------------- operating point
 
 
-def plot_operating_point(result, path, *, title: str | None = None, rotor=None) -> Path:
+def plot_operating_point(result: OperatingPointResult, path: ImagePath, *,
+                         title: str | None = None, rotor: Rotor | None = None) -> Path:
     """Spanwise distributions of one operating point (a result of ``BEMTModel.solve``).
 
     Panels: induction a and a'; inflow angle φ and angle of attack α; C_L (and
@@ -388,7 +359,7 @@ def plot_operating_point(result, path, *, title: str | None = None, rotor=None) 
     interior = region != "end"
     odd = (region != "windmill") & interior
 
-    fig = _figure(13.0, 7.6)
+    fig = new_figure(13.0, 7.6)
     axes = fig.subplots(2, 3, sharex=True)
     (ax_a, ax_ang, ax_cl), (ax_load, ax_m, ax_f) = axes
 
@@ -399,7 +370,7 @@ def plot_operating_point(result, path, *, title: str | None = None, rotor=None) 
 
     def mark(ax, y):
         if np.any(odd):
-            ax.plot(r[odd], np.asarray(y)[odd], "x", color=_NON_WINDMILL_COLOR, ms=6, mew=1.5,
+            ax.plot(r[odd], np.asarray(y)[odd], "x", color=FAIL_COLOR, ms=6, mew=1.5,
                     zorder=4)
 
     # induction, angles and coefficients at the BEMT stations; the end nodes (hub, tip)
@@ -410,14 +381,14 @@ def plot_operating_point(result, path, *, title: str | None = None, rotor=None) 
     ax_a.annotate("a = 1/3", (ri[0], 1.0 / 3.0), xytext=(2, 3), textcoords="offset points",
                   fontsize="small", color="0.4")
     mark(ax_a, st["a"])
-    _style(ax_a, None, "induction factor (–)", "induction")
+    style_axes(ax_a, None, "induction factor (–)", "induction")
 
     deg = 180.0 / np.pi
     ax_ang.plot(ri, inner("phi", deg), "-o", ms=2.5, label="inflow angle φ")
     ax_ang.plot(ri, inner("alpha", deg), "-o", ms=2.5, label="angle of attack α")
     mark(ax_ang, np.degrees(st["alpha"]))
     ax_ang.legend(fontsize="small")
-    _style(ax_ang, None, "angle (deg)", "inflow and angle of attack")
+    style_axes(ax_ang, None, "angle (deg)", "inflow and angle of attack")
 
     ax_cl.plot(ri, inner("cl"), "-o", ms=2.5, color="C0", label="$C_L$")
     mark(ax_cl, st["cl"])
@@ -428,7 +399,7 @@ def plot_operating_point(result, path, *, title: str | None = None, rotor=None) 
     ax_cd.set_ylim(bottom=0.0)
     ax_cl.plot([], [], "-", color="C3", lw=1.1, label="$C_D$ (right axis)")
     ax_cl.legend(fontsize="small", loc="lower center")
-    _style(ax_cl, None, "lift coefficient $C_L$ (–)", "section coefficients")
+    style_axes(ax_cl, None, "lift coefficient $C_L$ (–)", "section coefficients")
 
     np_, tp = np.asarray(st["Np"]), np.asarray(st["Tp"])
     f, unit = _engineering(np.concatenate([np_, tp]), "N/m")
@@ -447,7 +418,7 @@ def plot_operating_point(result, path, *, title: str | None = None, rotor=None) 
     if ends:
         ax_load.plot([], [], ":", color="0.4", label="to the zero-load ends")
     ax_load.legend(fontsize="small")
-    _style(ax_load, "span r (m)", f"load per unit span ({unit})", "distributed loads")
+    style_axes(ax_load, "span r (m)", f"load per unit span ({unit})", "distributed loads")
 
     mflap = np.asarray(st["flap_moment"])
     f, unit = _engineering(mflap, "N·m")
@@ -458,15 +429,15 @@ def plot_operating_point(result, path, *, title: str | None = None, rotor=None) 
         if k == 0:
             ax_m.plot([x_end], [f * y_end], "s", ms=4, color="C2", label="root ($R_{hub}$)")
             ax_m.legend(fontsize="small")
-    _style(ax_m, "span r (m)", f"flap moment ({unit})", "flapwise bending moment")
+    style_axes(ax_m, "span r (m)", f"flap moment ({unit})", "flapwise bending moment")
 
     ax_f.plot(ri, inner("F"), "-o", ms=2.5, label="loss factor F")
     ax_f.plot(ri, inner("local_ct"), "-o", ms=2.5, label="local thrust coefficient")
     ax_f.legend(fontsize="small")
-    _style(ax_f, "span r (m)", "(–)", "tip/hub loss and local $C_T$")
+    style_axes(ax_f, "span r (m)", "(–)", "tip/hub loss and local $C_T$")
 
     if np.any(odd):
-        ax_a.plot([], [], "x", color=_NON_WINDMILL_COLOR, label="not windmill state")
+        ax_a.plot([], [], "x", color=FAIL_COLOR, label="not windmill state")
     ax_a.legend(fontsize="small")
     for ax in axes.ravel():
         ax.set_xlim(0.0, float(r[-1]) * 1.02)
@@ -478,13 +449,13 @@ def plot_operating_point(result, path, *, title: str | None = None, rotor=None) 
         f"θ = {result.pitch_deg:g}°, λ = {result.tsr:.2f}  →  P = {p_f * result.power:.3g} "
         f"{p_unit}, T = {t_f * result.thrust:.3g} {t_unit}, $C_P$ = {result.cp:.3f}, "
         f"$C_T$ = {result.ct:.3f}" + ("" if result.converged else "  (NOT CONVERGED)"))
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 # --------------------------------------------------------------------------- surface
 
 
-def surface_maximum(surface) -> tuple[int, int] | None:
+def surface_maximum(surface: Surface) -> tuple[int, int] | None:
     """Index (i_tsr, j_pitch) of the largest C_P among converged points, or ``None``."""
     ok = np.asarray(surface.converged, bool) & np.isfinite(surface.cp)
     if not ok.any():
@@ -494,16 +465,7 @@ def surface_maximum(surface) -> tuple[int, int] | None:
     return int(i), int(j)
 
 
-def label_contours(ax, lines, fmt="%g") -> list:
-    """Contour labels that read on any colour: black text on a translucent white box."""
-    texts = ax.clabel(lines, fmt=fmt, fontsize="x-small", inline=True, inline_spacing=6)
-    for t in texts:
-        t.set_color("k")
-        t.set_bbox(dict(boxstyle="round,pad=0.12", fc="white", ec="none", alpha=0.75))
-    return texts
-
-
-def _contour_panel(fig, ax, x, y, z, *, label: str, cmap: str, lower: float | None,
+def _contour_panel(fig: Figure, ax: Axes, x, y, z, *, label: str, cmap: str, lower: float | None,
                    bad: np.ndarray, odd: np.ndarray | None = None):
     """Filled contours of z (rows: x, columns: y); values below ``lower`` drawn grey."""
     from matplotlib import colormaps
@@ -540,13 +502,13 @@ def _contour_panel(fig, ax, x, y, z, *, label: str, cmap: str, lower: float | No
                 label="not windmill state (brake, reversed)")
     if np.any(bad):
         ii, jj = np.nonzero(bad)
-        ax.plot(x[ii], y[jj], "x", color=_NON_WINDMILL_COLOR, ms=4, mew=1.0,
+        ax.plot(x[ii], y[jj], "x", color=FAIL_COLOR, ms=4, mew=1.0,
                 label="no BEMT root")
     if np.any(bad) or (odd is not None and np.any(odd & ~bad)):
         ax.legend(fontsize="x-small", loc="best", framealpha=0.9)
 
 
-def plot_surface(surface, path, *, title: str | None = None) -> Path:
+def plot_surface(surface: Surface, path: ImagePath, *, title: str | None = None) -> Path:
     """C_P, C_T and C_Q against tip-speed ratio and pitch, with the maximum C_P marked.
 
     ``surface`` is a :class:`~rotoropt.analysis.operating.Surface` (rows: tip-speed
@@ -564,7 +526,7 @@ def plot_surface(surface, path, *, title: str | None = None) -> Path:
     odd = ~np.asarray(getattr(surface, "windmill", ~bad), bool)
     best = surface_maximum(surface)
     head = f"{title}\n" if title else ""
-    fig = _figure(17.5, 5.2)
+    fig = new_figure(17.5, 5.2)
     ax_p, ax_t, ax_q = fig.subplots(1, 3)
     panels = ((ax_p, cp, "power coefficient $C_P$", "viridis", 0.0),
               (ax_t, ct, "thrust coefficient $C_T$", "magma", None),
@@ -574,7 +536,7 @@ def plot_surface(surface, path, *, title: str | None = None) -> Path:
         for ax, z, name, cmap, lower in panels:
             _contour_panel(fig, ax, tsr, pitch, z, label=f"{name} (–)", cmap=cmap, lower=lower,
                            bad=bad, odd=odd)
-            _style(ax, xl, yl, name)
+            style_axes(ax, xl, yl, name)
             ax.grid(False)
         if best is not None:
             i, j = best
@@ -594,14 +556,14 @@ def plot_surface(surface, path, *, title: str | None = None) -> Path:
             oo = odd[:, 0] if along_tsr else odd[0, :]
             ax.plot(x, zz, "-o", ms=3, label=fixed)
             if np.any(oo):
-                ax.plot(x[oo], zz[oo], "x", color=_NON_WINDMILL_COLOR, ms=6,
+                ax.plot(x[oo], zz[oo], "x", color=FAIL_COLOR, ms=6,
                         label="not windmill state")
             ax.legend(fontsize="small")
-            _style(ax, xl if along_tsr else yl, f"{name} (–)", name)
+            style_axes(ax, xl if along_tsr else yl, f"{name} (–)", name)
         if best is not None:
             i, j = best
             ax_p.plot(tsr[i] if along_tsr else pitch[j], cp[i, j], "*", ms=14, mfc="white",
                       mec="k")
     fig.suptitle(f"{head}$C_P$, $C_T$ and $C_Q$ at V = {surface.wind:g} m/s "
                  f"({tsr.size} × {pitch.size} points)")
-    return _save(fig, path)
+    return save_figure(fig, path)

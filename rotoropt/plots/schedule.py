@@ -2,8 +2,8 @@
 
 Pure functions in the style of :mod:`rotoropt.plots.design`: each takes arrays
 (or :class:`~rotoropt.schedule.optimal.SchedulePoint` lists) and a path, builds a
-:class:`matplotlib.figure.Figure` on the Agg canvas, writes the file atomically
-and returns its path.
+:class:`matplotlib.figure.Figure` in the common style (:mod:`rotoropt.plots.figure`),
+writes the file atomically and returns its path.
 
 * :func:`plot_power_curve` — aerodynamic and electrical power and C_P against wind
   speed, rated power drawn;
@@ -29,35 +29,42 @@ import re
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 from matplotlib import patheffects
-from matplotlib.figure import Figure
 
 from rotoropt.errors import InputError
-from rotoropt.plots.design import _save
-from rotoropt.plots.operating import label_contours
+from rotoropt.plots.figure import (
+    FAIL_COLOR,
+    ImagePath,
+    grid,
+    label_contours,
+    new_figure,
+    save_figure,
+)
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+
+    from rotoropt.analysis.operating import Surface
+    from rotoropt.schedule.optimal import SchedulePoint
+
+#: Comparison schedules: (legend label, points) pairs, drawn dashed.
+OtherSchedules = Sequence[tuple[str, Sequence["SchedulePoint"]]]
 
 __all__ = ["ReferenceCurve", "plot_cp_surface", "plot_power_curve", "plot_speed_pitch",
            "plot_thrust", "read_reference_curve"]
-
-_FAIL = "#d62728"
-
-
-def _grid(ax) -> None:
-    ax.grid(True, color="0.88", linewidth=0.7)
-    ax.set_axisbelow(True)
-
 
 def _col(points, name: str) -> np.ndarray:
     return np.array([getattr(p, name) for p in points], float)
 
 
-def _failed(ax, points, y) -> None:
+def _failed(ax: Axes, points: Sequence[SchedulePoint], y) -> None:
     bad = [k for k, p in enumerate(points) if p.status != "optimal"]
     if bad:
         V = _col(points, "wind")
-        ax.plot(V[bad], np.asarray(y)[bad], "x", color=_FAIL, ms=8, mew=2, zorder=6,
+        ax.plot(V[bad], np.asarray(y)[bad], "x", color=FAIL_COLOR, ms=8, mew=2, zorder=6,
                 label="not optimal")
 
 
@@ -96,6 +103,7 @@ class ReferenceCurve:
     values: dict
 
     def get(self, name: str) -> np.ndarray | None:
+        """The values of quantity ``name`` (e.g. ``"power"``), or ``None`` without that column."""
         return self.values.get(name)
 
 
@@ -115,7 +123,8 @@ def _column_quantity(name: str):
     return None, None
 
 
-def read_reference_curve(path, label: str | None = None) -> ReferenceCurve:
+def read_reference_curve(path: str | os.PathLike[str], label: str | None = None
+                         ) -> ReferenceCurve:
     """Read a CSV of a published schedule or power curve (units in the header).
 
     One column must be the wind speed (``wind_m_s``, ``U_mps``, …); any of power
@@ -180,7 +189,7 @@ def _draw_reference(ax, published: ReferenceCurve | None, name: str, scale: floa
 _REGION_SHADE = {"1.5": "#efefef", "2": "#ffffff", "2.5": "#efefef", "3": "#e6eef7"}
 
 
-def _regions(ax, points) -> None:
+def _regions(ax: Axes, points: Sequence[SchedulePoint]) -> None:
     """Shade the control regions behind the curves and name them along the top."""
     if not points:
         return
@@ -203,7 +212,7 @@ def _regions(ax, points) -> None:
         k = j + 1
 
 
-def _title(ax, text: str) -> None:
+def _title(ax: Axes, text: str) -> None:
     ax.set_title(text, fontsize="medium", pad=13)  # room for the region names
 
 
@@ -216,7 +225,8 @@ def _electrical(points, efficiency: float | None) -> np.ndarray | None:
     return None
 
 
-def plot_power_curve(points, path, *, rated_power: float, others=None,
+def plot_power_curve(points: Sequence[SchedulePoint], path: ImagePath, *, rated_power: float,
+                     others: OtherSchedules | None = None,
                      title: str = "Power curve", efficiency: float | None = None,
                      published: ReferenceCurve | None = None) -> Path:
     """Aerodynamic and electrical power (MW) and C_P against wind speed.
@@ -226,9 +236,8 @@ def plot_power_curve(points, path, *, rated_power: float, others=None,
     P·``efficiency`` when an efficiency below 1 is given; it is drawn with the
     electrical rated power (``rated_power``·η).
     """
-    fig = Figure(figsize=(11.0, 4.4), layout="constrained")
+    fig = new_figure(11.0, 4.4, title=title)
     ax_p, ax_c = fig.subplots(1, 2)
-    fig.suptitle(title, fontsize="medium")
     V = _col(points, "wind")
     P = _col(points, "power") / 1e6
     ax_p.plot(V, P, "-o", ms=3, color="C0", label="aerodynamic, schedule")
@@ -258,14 +267,15 @@ def plot_power_curve(points, path, *, rated_power: float, others=None,
     _title(ax_c, "power coefficient $C_P$")
     ax_c.set_ylim(bottom=0.0)
     for ax in (ax_p, ax_c):
-        _grid(ax)
+        grid(ax)
         _regions(ax, points)
         ax.legend(fontsize="small", loc="best")
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
-def plot_speed_pitch(points, path, *, rpm_limits: tuple[float, float],
-                     pitch_limits: tuple[float, float], others=None,
+def plot_speed_pitch(points: Sequence[SchedulePoint], path: ImagePath, *,
+                     rpm_limits: tuple[float, float],
+                     pitch_limits: tuple[float, float], others: OtherSchedules | None = None,
                      title: str = "Rotor speed and pitch schedule",
                      rotor_radius: float | None = None, max_tip_speed: float | None = None,
                      published: ReferenceCurve | None = None,
@@ -274,9 +284,8 @@ def plot_speed_pitch(points, path, *, rpm_limits: tuple[float, float],
     (m/s) with its limit. λ = Ω R / V on ``rotor_radius``; the tip speed is Ω
     ``tip_radius`` (default ``rotor_radius``)."""
     tip_radius = tip_radius or rotor_radius
-    fig = Figure(figsize=(11.0, 7.6), layout="constrained")
+    fig = new_figure(11.0, 7.6, title=title)
     (ax_o, ax_t), (ax_l, ax_v) = fig.subplots(2, 2, sharex=True)
-    fig.suptitle(title, fontsize="medium")
     V = _col(points, "wind")
     series = (("rpm", ax_o), ("pitch_deg", ax_t), ("tsr", ax_l), ("tip_speed", ax_v))
     for name, ax in series:
@@ -304,7 +313,7 @@ def plot_speed_pitch(points, path, *, rpm_limits: tuple[float, float],
     ax_t.axhline(pitch_limits[0], color="0.4", ls=":", lw=1.0,
                  label=f"min pitch {pitch_limits[0]:g}°")
     if max_tip_speed is not None:
-        ax_v.axhline(max_tip_speed, color=_FAIL, ls="-.", lw=1.0,
+        ax_v.axhline(max_tip_speed, color=FAIL_COLOR, ls="-.", lw=1.0,
                      label=f"tip-speed limit {max_tip_speed:g} m/s")
     elif rotor_radius:
         ax_v.axhline(hi * (2 * np.pi / 60) * tip_radius, color="0.4", ls=":", lw=1.0,
@@ -315,20 +324,20 @@ def plot_speed_pitch(points, path, *, rpm_limits: tuple[float, float],
     for ax, (yl, tl) in labels.items():
         ax.set_ylabel(yl)
         _title(ax, tl)
-        _grid(ax)
+        grid(ax)
         _regions(ax, points)
         ax.legend(fontsize="small", loc="best")
     for ax in (ax_l, ax_v):
         ax.set_xlabel("wind speed V (m/s)")
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
-def plot_thrust(points, path, *, cap: float | None = None, others=None,
+def plot_thrust(points: Sequence[SchedulePoint], path: ImagePath, *, cap: float | None = None,
+                others: OtherSchedules | None = None,
                 title: str = "Rotor thrust", published: ReferenceCurve | None = None) -> Path:
     """Thrust (MN) against wind speed; the thrust cap drawn where there is one."""
-    fig = Figure(figsize=(6.8, 4.6), layout="constrained")
+    fig = new_figure(6.8, 4.6, title=title)
     ax = fig.subplots()
-    fig.suptitle(title, fontsize="medium")
     V = _col(points, "wind")
     T = _col(points, "thrust") / 1e6
     ax.plot(V, T, "-o", ms=3, color="C0", label="schedule")
@@ -336,7 +345,7 @@ def plot_thrust(points, path, *, cap: float | None = None, others=None,
         ax.plot(_col(pts, "wind"), _col(pts, "thrust") / 1e6, "--", color=f"C{i + 1}",
                 label=label)
     if cap is not None:
-        ax.axhline(cap / 1e6, color=_FAIL, ls="-.", lw=1.2, label=f"thrust cap {cap / 1e6:.4g} MN")
+        ax.axhline(cap / 1e6, color=FAIL_COLOR, ls="-.", lw=1.2, label=f"thrust cap {cap / 1e6:.4g} MN")
     _draw_reference(ax, published, "thrust", 1e-6)
     k = int(np.argmax(T))
     ax.annotate(f"max {T[k]:.4g} MN at {V[k]:g} m/s", (V[k], T[k]), xytext=(12, 8),
@@ -345,13 +354,14 @@ def plot_thrust(points, path, *, cap: float | None = None, others=None,
     ax.set_xlabel("wind speed V (m/s)")
     ax.set_ylabel("rotor thrust T (MN)")
     ax.set_ylim(bottom=0.0)
-    _grid(ax)
+    grid(ax)
     _regions(ax, points)
     ax.legend(fontsize="small", loc="lower right")
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
-def plot_cp_surface(surface, points, path, *, title: str = "$C_P$ surface") -> Path:
+def plot_cp_surface(surface: Surface, points: Sequence[SchedulePoint], path: ImagePath, *,
+                    title: str = "$C_P$ surface") -> Path:
     """C_P(λ, θ) filled contours with the schedule's (λ, θ) at every wind speed on top.
 
     Points of the trajectory outside the surface's grid are listed in the corner
@@ -362,7 +372,7 @@ def plot_cp_surface(surface, points, path, *, title: str = "$C_P$ surface") -> P
     tsr = np.asarray(surface.tsr, float)
     pitch = np.asarray(surface.pitch_deg, float)
     cp = np.where(np.asarray(surface.converged, bool), np.asarray(surface.cp, float), np.nan)
-    fig = Figure(figsize=(8.6, 5.8), layout="constrained")
+    fig = new_figure(8.6, 5.8)
     ax = fig.subplots()
     zz = np.ma.masked_invalid(np.where(cp < 0, np.nan, cp))
     zmax = float(zz.max()) if zz.count() else 1.0
@@ -407,4 +417,4 @@ def plot_cp_surface(surface, points, path, *, title: str = "$C_P$ surface") -> P
     ax.legend(fontsize="small", loc="upper right", framealpha=0.9)
     fig.suptitle(f"{title}\n$C_P$ at V = {surface.wind:g} m/s ({tsr.size} × {pitch.size} points)"
                  ", wind speeds (m/s) labelled on the trajectory", fontsize="medium")
-    return _save(fig, path)
+    return save_figure(fig, path)

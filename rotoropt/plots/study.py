@@ -1,8 +1,8 @@
 """Figures of a constraint study (:mod:`rotoropt.study.driver`).
 
 Pure functions in the style of :mod:`rotoropt.plots.design`: arrays in, a
-:class:`matplotlib.figure.Figure` on the Agg canvas (no ``pyplot``), the file written
-atomically, its path returned.
+:class:`matplotlib.figure.Figure` in the common style (:mod:`rotoropt.plots.figure`), the
+file written atomically, its path returned.
 
 * :func:`plot_front` — the ε-constraint front (objective or power against the cap's
   bound) with each point's shadow price drawn as a short tangent segment, and below
@@ -21,13 +21,17 @@ from __future__ import annotations
 import re
 from collections.abc import Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 from matplotlib import cm, colors
-from matplotlib.figure import Figure
 from matplotlib.text import Text
 
-from rotoropt.plots.design import _save as _write
+from rotoropt.plots.figure import FAIL_COLOR, ImagePath, grid, new_figure, save_figure
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
 
 #: Coefficient names written as plain text by the callers (``C_P``, ``CP``), as mathtext.
 _COEFFICIENT = re.compile(r"(?<![\w$])(C_?([PTQ]))(?![\w$])")
@@ -37,30 +41,25 @@ def _mathtext(text: str) -> str:
     return _COEFFICIENT.sub(lambda m: f"$C_{m.group(2)}$", text)
 
 
-def _save(fig: Figure, path) -> Path:
+def _save(fig: Figure, path: ImagePath) -> Path:
     """Write the figure with every C_P, C_T, C_Q of its texts in mathtext."""
     for t in fig.findobj(Text):
         txt = t.get_text()
         if txt:
             t.set_text(_mathtext(txt))
-    return _write(fig, path)
+    return save_figure(fig, path)
 
 __all__ = ["plot_blades", "plot_contour", "plot_front", "plot_objective", "plot_schedules"]
 
 
-def _grid(ax) -> None:
-    ax.grid(True, color="0.88", linewidth=0.7)
-    ax.set_axisbelow(True)
-
-
-def _mark_bad(ax, xs: Sequence[float], label: str | None = "not optimal") -> None:
+def _mark_bad(ax: Axes, xs: Sequence[float], label: str | None = "not optimal") -> None:
     xs = [x for x in xs if np.isfinite(x)]
     if xs:
-        ax.plot(xs, np.zeros(len(xs)), "x", color="tab:red", ms=7, mew=1.6, label=label,
+        ax.plot(xs, np.zeros(len(xs)), "x", color=FAIL_COLOR, ms=7, mew=1.6, label=label,
                 transform=ax.get_xaxis_transform(), clip_on=False)
 
 
-def plot_front(fronts: Sequence[dict], path, *, title: str, xlabel: str, ylabel: str,
+def plot_front(fronts: Sequence[dict], path: ImagePath, *, title: str, xlabel: str, ylabel: str,
                price_label: str, x_scale: float = 1.0, price_scale: float = 1.0,
                second_price_label: str | None = None) -> Path:
     """The front(s) and their shadow prices.
@@ -72,11 +71,10 @@ def plot_front(fronts: Sequence[dict], path, *, title: str, xlabel: str, ylabel:
     for a C_P objective), and with ``second_price_label`` the unscaled slope on a second
     axis.
     """
-    fig = Figure(figsize=(7.6, 7.8), layout="constrained")
+    fig = new_figure(7.6, 7.8, title=title)
     ax, axp = fig.subplots(2, 1, sharex=True, height_ratios=[3, 2])
-    fig.suptitle(title, fontsize="medium")
     for a in (ax, axp):
-        _grid(a)
+        grid(a)
     palette = cm.viridis(np.linspace(0.0, 0.85, max(len(fronts), 1)))
     xs_all = [np.asarray(f["x"], float) / x_scale for f in fronts]
     finite = np.concatenate([x[np.isfinite(x)] for x in xs_all]) if xs_all else np.array([])
@@ -121,13 +119,13 @@ def plot_front(fronts: Sequence[dict], path, *, title: str, xlabel: str, ylabel:
     return _save(fig, path)
 
 
-def plot_objective(x: Sequence[float], y: Sequence[float], status: Sequence[str], path, *,
+def plot_objective(x: Sequence[float], y: Sequence[float], status: Sequence[str],
+                   path: ImagePath, *,
                    title: str, xlabel: str, ylabel: str) -> Path:
     """The objective against the swept value (a sweep that moves no cap)."""
-    fig = Figure(figsize=(7.0, 4.4), layout="constrained")
+    fig = new_figure(7.0, 4.4, title=title)
     ax = fig.subplots()
-    _grid(ax)
-    fig.suptitle(title, fontsize="medium")
+    grid(ax)
     x = np.asarray(x, float)
     y = np.asarray(y, float)
     good = np.isfinite(y)
@@ -139,15 +137,15 @@ def plot_objective(x: Sequence[float], y: Sequence[float], status: Sequence[str]
     return _save(fig, path)
 
 
-def plot_blades(curves: Sequence[tuple[float, np.ndarray, np.ndarray, np.ndarray]], path, *,
+def plot_blades(curves: Sequence[tuple[float, np.ndarray, np.ndarray, np.ndarray]],
+                path: ImagePath, *,
                 title: str, cbar_label: str) -> Path:
     """Chord and twist against radius, one line per point, coloured by its swept value.
 
     ``curves``: (value, r_m, chord_m, twist_deg) per point.
     """
-    fig = Figure(figsize=(12.0, 4.4), layout="constrained")
+    fig = new_figure(12.0, 4.4, title=title)
     ax_c, ax_t = fig.subplots(1, 2)
-    fig.suptitle(title, fontsize="medium")
     vals = np.array([c[0] for c in curves], float)
     lo, hi = (float(vals.min()), float(vals.max())) if vals.size else (0.0, 1.0)
     if hi == lo:
@@ -159,7 +157,7 @@ def plot_blades(curves: Sequence[tuple[float, np.ndarray, np.ndarray, np.ndarray
         ax_c.plot(r, c, color=col, lw=1.1)
         ax_t.plot(r, t, color=col, lw=1.1)
     for a, lab in ((ax_c, "chord (m)"), (ax_t, "twist (deg)")):
-        _grid(a)
+        grid(a)
         a.set_xlabel("r (m)")
         a.set_ylabel(lab)
     sm = cm.ScalarMappable(norm=norm, cmap=cmap)
@@ -167,12 +165,12 @@ def plot_blades(curves: Sequence[tuple[float, np.ndarray, np.ndarray, np.ndarray
     return _save(fig, path)
 
 
-def plot_contour(x: np.ndarray, y: np.ndarray, Z: np.ndarray, bad: np.ndarray, path, *,
+def plot_contour(x: np.ndarray, y: np.ndarray, Z: np.ndarray, bad: np.ndarray,
+                 path: ImagePath, *,
                  title: str, xlabel: str, ylabel: str, zlabel: str) -> Path:
     """A 2-D sweep: Z[i, j] at (x[i], y[j]); points that are not optimal are crossed out."""
-    fig = Figure(figsize=(7.2, 5.4), layout="constrained")
+    fig = new_figure(7.2, 5.4, title=title)
     ax = fig.subplots()
-    fig.suptitle(title, fontsize="medium")
     X, Y = np.meshgrid(x, y, indexing="ij")
     Zm = np.ma.masked_invalid(Z)
     if Zm.count() >= 4 and x.size > 1 and y.size > 1:
@@ -184,22 +182,21 @@ def plot_contour(x: np.ndarray, y: np.ndarray, Z: np.ndarray, bad: np.ndarray, p
         fig.colorbar(sc, ax=ax, label=zlabel)
     ax.plot(X[~bad], Y[~bad], ".", color="k", ms=3)
     if bad.any():
-        ax.plot(X[bad], Y[bad], "x", color="tab:red", ms=8, mew=1.8, label="not optimal")
+        ax.plot(X[bad], Y[bad], "x", color=FAIL_COLOR, ms=8, mew=1.8, label="not optimal")
         ax.legend(fontsize="small", loc="best")
     ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
     return _save(fig, path)
 
 
-def plot_schedules(curves: Sequence[tuple[float, dict]], path, *, title: str,
+def plot_schedules(curves: Sequence[tuple[float, dict]], path: ImagePath, *, title: str,
                    cbar_label: str) -> Path:
     """Power, thrust, rotor speed and pitch against wind speed, one line per study point.
 
     ``curves``: (swept value, {wind_m_s, power_W, thrust_N, rotor_speed_rpm, pitch_deg}).
     """
-    fig = Figure(figsize=(11.0, 7.0), layout="constrained")
+    fig = new_figure(11.0, 7.0, title=title)
     axes = fig.subplots(2, 2, sharex=True).ravel()
-    fig.suptitle(title, fontsize="medium")
     vals = np.array([c[0] for c in curves], float)
     lo, hi = (float(vals.min()), float(vals.max())) if vals.size else (0.0, 1.0)
     if hi == lo:
@@ -213,7 +210,7 @@ def plot_schedules(curves: Sequence[tuple[float, dict]], path, *, title: str,
             ax.plot(d["wind_m_s"], np.asarray(d[key], float) * scale, color=cmap(norm(v)),
                     lw=1.1)
     for ax, (_, _, lab) in zip(axes, spec):
-        _grid(ax)
+        grid(ax)
         ax.set_ylabel(lab)
     for ax in axes[2:]:
         ax.set_xlabel("wind speed (m/s)")

@@ -1,4 +1,4 @@
-"""AeroDyn airfoil polars (v15 AirfoilInfo and the older v13 format) and blade files.
+"""AeroDyn airfoil polars: the v15 AirfoilInfo format (read and written) and the older v13 format.
 
 AeroDyn v15 files are keyword files: each setting is a line ``VALUE  KEYWORD
 ! comment`` (value first), and lines starting with ``!`` are comments. A file
@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import os
 import re
-from dataclasses import dataclass, field
 from decimal import Decimal
 from pathlib import Path
 
@@ -30,11 +29,17 @@ import numpy as np
 
 from rotoropt.errors import InputError
 from rotoropt.files.atomicfile import atomic_write_text
-from rotoropt.formats.polarfile import (
-    TextFile,
+from rotoropt.formats.polarformat import (
+    check_duplicates,
     detect_polar_format,
     find_v13_table_count_line,
+)
+from rotoropt.formats.textfile import (
+    BOOL_WORDS,
+    ContentLines,
+    TextFile,
     is_number,
+    keyword_line,
     load_text,
     parse_float,
     parse_int,
@@ -44,11 +49,11 @@ from rotoropt.formats.polarfile import (
 from rotoropt.polars.table import Airfoil, Polar
 
 __all__ = [
-    "AeroDynBladeTable",
-    "read_aerodyn_blade",
     "read_aerodyn_polar",
     "read_aerodyn_v13",
     "read_aerodyn_v15",
+    "read_v13_text",
+    "read_v15_text",
     "write_aerodyn_v15",
 ]
 
@@ -57,14 +62,6 @@ _COLUMNS = ("alpha", "cl", "cd", "cm")
 # Keywords that open or belong to a v15 table: meeting one while rows are still
 # expected means the table has fewer rows than its NumAlf says.
 _TABLE_KEYS = frozenset({"re", "ctrl", "userprop", "incluadata", "numalf", "numtabs"})
-_TRUE = frozenset({"true", "t", ".true."})
-_FALSE = frozenset({"false", "f", ".false."})
-
-
-def _check_duplicates(duplicates: str) -> None:
-    if duplicates not in ("drop", "error"):
-        raise InputError("duplicates must be 'drop' or 'error'", field="duplicates",
-                         value=duplicates)
 
 
 def _keyword(tokens: list[str]) -> str | None:
@@ -93,40 +90,6 @@ def _millions_text(re_abs: float) -> str:
     """Re / 1e6 as an exact decimal string (the inverse of :func:`_reynolds`)."""
     d = Decimal(repr(float(re_abs))).scaleb(-6).normalize()
     return format(d, "f")
-
-
-class _Lines:
-    """Walks a file's content lines (not blank, not a comment), keeping line numbers."""
-
-    def __init__(self, text: TextFile, start: int = 0, comment: str | None = "!") -> None:
-        self.text = text
-        self.pos = start
-        self.comment = comment
-
-    def next(self) -> tuple[int, str] | None:
-        """The next content line as ``(line_number, stripped_text)``, or ``None`` at EOF."""
-        lines = self.text.lines
-        while self.pos < len(lines):
-            i = self.pos
-            self.pos += 1
-            s = lines[i].strip()
-            if not s or (self.comment and s.startswith(self.comment)):
-                continue
-            return i + 1, s
-        return None
-
-    def peek(self) -> tuple[int, str] | None:
-        pos = self.pos
-        item = self.next()
-        self.pos = pos
-        return item
-
-    def rest(self) -> list[int]:
-        """Line numbers of the content lines left (read to the end)."""
-        out = []
-        while (item := self.next()) is not None:
-            out.append(item[0])
-        return out
 
 
 def _data_row(
@@ -225,14 +188,15 @@ def read_aerodyn_v15(
     read; an integer N > 0 means N coordinate rows follow, which are skipped.
     The unsteady-aerodynamics keywords after ``InclUAdata = True`` are skipped.
     """
-    _check_duplicates(duplicates)
-    return _read_v15_text(load_text(path), name=name, duplicates=duplicates)
+    check_duplicates(duplicates)
+    return read_v15_text(load_text(path), name=name, duplicates=duplicates)
 
 
-def _read_v15_text(text: TextFile, *, name: str | None, duplicates: str) -> Airfoil:
-    _check_duplicates(duplicates)
+def read_v15_text(text: TextFile, *, name: str | None, duplicates: str) -> Airfoil:
+    """:func:`read_aerodyn_v15` of a file already loaded (:func:`~rotoropt.formats.textfile.load_text`)."""
+    check_duplicates(duplicates)
     src = text.source
-    cur = _Lines(text)
+    cur = ContentLines(text)
     notes: list[str] = list(text.notes)
 
     # Header: keyword lines up to NumTabs.
@@ -306,7 +270,7 @@ def _read_v15_text(text: TextFile, *, name: str | None, duplicates: str) -> Airf
         re_abs = _reynolds(re_tok, source=src, row=re_line)
         if "incluadata" in keys:
             ua_tok, ua_line = keys["incluadata"]
-            if unquote(ua_tok).lower() not in _TRUE | _FALSE:
+            if unquote(ua_tok).lower() not in BOOL_WORDS:
                 raise InputError("InclUAdata must be True or False", source=src, row=ua_line,
                                  field="InclUAdata", value=ua_tok)
         ctrl = keys.get("userprop", keys.get("ctrl", ("0", 0)))
@@ -327,7 +291,7 @@ def _read_v15_text(text: TextFile, *, name: str | None, duplicates: str) -> Airf
                            relative_thickness=rel_thickness)
 
 
-def _finish_airfoil(cur: _Lines, polars: list, notes: list, re_rows: list, src: str, *,
+def _finish_airfoil(cur: ContentLines, polars: list, notes: list, re_rows: list, src: str, *,
                     name: str, relative_thickness) -> Airfoil:
     """The airfoil of a file's tables, with a note on the lines after the last table."""
     left = cur.rest()
@@ -346,7 +310,7 @@ def _finish_airfoil(cur: _Lines, polars: list, notes: list, re_rows: list, src: 
     )
 
 
-def _skip_coordinates(cur: _Lines, token: str, lineno: int, src: str) -> None:
+def _skip_coordinates(cur: ContentLines, token: str, lineno: int, src: str) -> None:
     """Skip inline coordinates after ``NumCoords``; an ``@file`` reference is not followed."""
     if token.startswith("@"):
         return
@@ -373,7 +337,7 @@ def _relative_thickness(entry: tuple[str, int] | None, src: str) -> float | None
 
 
 def _read_v15_rows(
-    cur: _Lines, n_alf: int, n_alf_line: int, k: int, src: str
+    cur: ContentLines, n_alf: int, n_alf_line: int, k: int, src: str
 ) -> tuple[list[list[float]], list[int]]:
     rows: list[list[float]] = []
     lines: list[int] = []
@@ -444,12 +408,13 @@ def read_aerodyn_v13(
     Each table is its nine numeric header lines, then rows up to ``EOT`` (or the
     end of the file for the last table).
     """
-    _check_duplicates(duplicates)
-    return _read_v13_text(load_text(path), name=name, duplicates=duplicates)
+    check_duplicates(duplicates)
+    return read_v13_text(load_text(path), name=name, duplicates=duplicates)
 
 
-def _read_v13_text(text: TextFile, *, name: str | None, duplicates: str) -> Airfoil:
-    _check_duplicates(duplicates)
+def read_v13_text(text: TextFile, *, name: str | None, duplicates: str) -> Airfoil:
+    """:func:`read_aerodyn_v13` of a file already loaded (:func:`~rotoropt.formats.textfile.load_text`)."""
+    check_duplicates(duplicates)
     src = text.source
     idx = find_v13_table_count_line(text.lines)
     if idx is None:
@@ -461,7 +426,7 @@ def _read_v13_text(text: TextFile, *, name: str | None, duplicates: str) -> Airf
     n_tabs = parse_int(text.lines[idx].split()[0], source=src, row=ntab_line,
                        field="Number of airfoil tables", minimum=1)
     # v13 has no comment syntax; only blank lines are skipped.
-    cur = _Lines(text, start=idx + 1, comment=None)
+    cur = ContentLines(text, start=idx + 1, comment=None)
     notes: list[str] = list(text.notes)
     polars: list[Polar] = []
     re_rows: list[tuple[float, int, str | None]] = []
@@ -544,13 +509,13 @@ def read_aerodyn_polar(
     InputError
         If the file is neither (or anything the two readers refuse).
     """
-    _check_duplicates(duplicates)
+    check_duplicates(duplicates)
     text = load_text(path)
     fmt = detect_polar_format(text)
     if fmt == "aerodyn15":
-        return _read_v15_text(text, name=name, duplicates=duplicates)
+        return read_v15_text(text, name=name, duplicates=duplicates)
     if fmt == "aerodyn13":
-        return _read_v13_text(text, name=name, duplicates=duplicates)
+        return read_v13_text(text, name=name, duplicates=duplicates)
     raise InputError(
         "not an AeroDyn polar: found neither v15 keywords (NumTabs, NumAlf) nor a v13 "
         "'Number of airfoil tables' line",
@@ -610,7 +575,7 @@ def write_aerodyn_v15(
             )
 
     def kw(value: str, key: str, text: str) -> str:
-        return f"{value:<24s} {key:<11s} ! {text}"
+        return keyword_line(value, key, text, widths=(24, 11), mark="!")
 
     lines = [
         "! ------------ AirfoilInfo v1.01.x Input File ----------------------------------",
@@ -653,207 +618,3 @@ def write_aerodyn_v15(
     # whole or not at all, and listed in a results folder's manifest
     atomic_write_text(out, "\n".join(lines) + "\n")
     return out
-
-
-# --------------------------------------------------------------------------- blade files
-
-_BLADE_COLUMNS = {
-    "blspn": "BlSpn",
-    "blcrvac": "BlCrvAC",
-    "blswpac": "BlSwpAC",
-    "blcrvang": "BlCrvAng",
-    "bltwist": "BlTwist",
-    "blchord": "BlChord",
-    "blafid": "BlAFID",
-}
-
-
-@dataclass(frozen=True)
-class AeroDynBladeTable:
-    """The node table of an AeroDyn v15 blade file.
-
-    Parameters
-    ----------
-    span
-        BlSpn (m), measured along the blade from its root, i.e. from the hub:
-        add the hub radius to get rotoropt's span from the rotor centre.
-    curve_ac, sweep_ac
-        BlCrvAC and BlSwpAC (m): out-of-plane and in-plane offsets of the
-        aerodynamic centre.
-    curve_angle_deg
-        BlCrvAng (deg).
-    twist_deg
-        BlTwist (deg, positive toward feather).
-    chord
-        BlChord (m), > 0.
-    af_id
-        BlAFID: 1-based index into AeroDyn's list of airfoil files (int).
-    source
-        The file read.
-    notes
-        What the reader noticed (e.g. ignored lines after the node table).
-    """
-
-    span: np.ndarray
-    curve_ac: np.ndarray
-    sweep_ac: np.ndarray
-    curve_angle_deg: np.ndarray
-    twist_deg: np.ndarray
-    chord: np.ndarray
-    af_id: np.ndarray
-    source: str = "<blade file>"
-    notes: tuple[str, ...] = field(default=(), compare=False)
-
-    @property
-    def n_nodes(self) -> int:
-        return int(self.span.size)
-
-
-def read_aerodyn_blade(path: str | os.PathLike[str]) -> AeroDynBladeTable:
-    """Read an AeroDyn v15 blade definition file.
-
-    ``NumBlNds`` gives the number of node rows; the columns are found by their
-    header names (case-insensitive), so extra columns (BlCb, BlCenBn, BlCax ...)
-    are tolerated. The line after the names holds the units.
-
-    Parameters
-    ----------
-    path
-        The blade ``.dat`` file.
-
-    Returns
-    -------
-    AeroDynBladeTable
-
-    Raises
-    ------
-    InputError
-        For a missing ``NumBlNds`` or column, too few or malformed rows, a
-        non-finite value, span not increasing, chord <= 0 or BlAFID < 1.
-    """
-    text = load_text(path)
-    src = text.source
-    cur = _Lines(text)
-    notes: list[str] = list(text.notes)
-
-    # Free-text title lines come first, so look for the keyword rather than
-    # reading positionally; the column names must not come before it.
-    n_nodes = None
-    n_line = 0
-    while (item := cur.next()) is not None:
-        lineno, s = item
-        toks = split_tokens(s)
-        if len(toks) >= 2 and toks[1].lower() == "numblnds":
-            n_nodes = parse_int(toks[0], source=src, row=lineno, field="NumBlNds", minimum=2)
-            n_line = lineno
-            break
-        if any(t.lower() == "blspn" for t in toks):
-            raise InputError("missing keyword NumBlNds before the column names", source=src,
-                             row=lineno, field="NumBlNds")
-    if n_nodes is None:
-        raise InputError("missing keyword NumBlNds (the number of blade nodes)", source=src,
-                         field="NumBlNds")
-
-    item = cur.next()
-    if item is None:
-        raise InputError("the file ends before the column names (BlSpn BlCrvAC ...)",
-                         source=src, row=n_line, field="BlSpn")
-    names_line, s = item
-    names = [t.lower() for t in s.split("!", 1)[0].split()]
-    if len(set(names)) != len(names):
-        dup = next(nm for nm in names if names.count(nm) > 1)
-        raise InputError("column name given twice", source=src, row=names_line, field=dup)
-    col: dict[str, int] = {}
-    for key, label in _BLADE_COLUMNS.items():
-        if key not in names:
-            raise InputError(f"missing column {label} in the column names", source=src,
-                             row=names_line, field=label, value=s[:80])
-        col[key] = names.index(key)
-    width = len(names)
-
-    # The units line; AeroDyn reads it positionally, so a missing one would make
-    # it eat the first node. Accept a numeric line as data but say so.
-    item = cur.peek()
-    if item is not None:
-        units_toks = item[1].split()
-        if units_toks and all(is_number(t) for t in units_toks):
-            notes.append(f"{src}: no units line after the column names (line {item[0]} "
-                         "is read as the first node)")
-        else:
-            cur.next()
-
-    data: dict[str, list[float]] = {key: [] for key in _BLADE_COLUMNS}
-    rows: list[int] = []
-    while len(rows) < n_nodes:
-        item = cur.next()
-        if item is None:
-            raise InputError(
-                f"too few node rows: NumBlNds = {n_nodes} but the file has {len(rows)}",
-                source=src, row=n_line, field="NumBlNds", value=n_nodes,
-            )
-        lineno, s = item
-        toks = s.split("!", 1)[0].split()
-        if len(toks) < width:
-            raise InputError(f"row has {len(toks)} columns, the header names {width}",
-                             source=src, row=lineno, field="columns", value=len(toks))
-        for key, label in _BLADE_COLUMNS.items():
-            tok = toks[col[key]]
-            if key == "blafid":
-                v = float(parse_int(tok, source=src, row=lineno, field=label))
-            else:
-                v = parse_float(tok, source=src, row=lineno, field=label)
-            if not np.isfinite(v):
-                raise InputError("not a finite number", source=src, row=lineno, field=label,
-                                 value=tok)
-            data[key].append(v)
-        rows.append(lineno)
-
-    left, extra_nodes = [], 0
-    while (item := cur.next()) is not None:
-        left.append(item[0])
-        toks = item[1].split("!", 1)[0].split()
-        if len(toks) >= width and all(is_number(t) for t in toks[:width]):
-            extra_nodes += 1
-    if extra_nodes > 1:
-        # more node rows than NumBlNds says: a stale count, never read silently
-        raise InputError(f"NumBlNds = {n_nodes} but {extra_nodes} more node rows follow (from "
-                         f"line {left[0]}); AeroDyn would read only the first {n_nodes}: set "
-                         f"NumBlNds = {n_nodes + extra_nodes} or remove the rows", source=src,
-                         row=n_line, field="NumBlNds", value=n_nodes)
-    if left:
-        # The NREL 5-MW file has a commented-out alternative tip node after its
-        # 19 rows; AeroDyn reads NumBlNds rows and stops, and so does this reader.
-        notes.append(f"{src}: {len(left)} line(s) after the NumBlNds = {n_nodes} node rows "
-                     f"ignored (from line {left[0]})")
-
-    arrays = {key: np.asarray(vals, dtype=float) for key, vals in data.items()}
-    span = arrays["blspn"]
-    steps = np.diff(span)
-    if np.any(steps <= 0.0):
-        i = int(np.flatnonzero(steps <= 0.0)[0]) + 1
-        raise InputError(f"BlSpn must increase from node to node (node {i + 1})", source=src,
-                         row=rows[i], field="BlSpn", value=float(span[i]))
-    chord = arrays["blchord"]
-    if np.any(chord <= 0.0):
-        i = int(np.flatnonzero(chord <= 0.0)[0])
-        raise InputError(f"chord must be > 0 (node {i + 1})", source=src, row=rows[i],
-                         field="BlChord", value=float(chord[i]))
-    af_id = arrays["blafid"].astype(int)
-    if np.any(af_id < 1):
-        i = int(np.flatnonzero(af_id < 1)[0])
-        raise InputError(f"BlAFID must be >= 1, it is a 1-based airfoil index (node {i + 1})",
-                         source=src, row=rows[i], field="BlAFID", value=int(af_id[i]))
-    arrays["blafid"] = af_id
-    for arr in arrays.values():
-        arr.setflags(write=False)
-    return AeroDynBladeTable(
-        span=arrays["blspn"],
-        curve_ac=arrays["blcrvac"],
-        sweep_ac=arrays["blswpac"],
-        curve_angle_deg=arrays["blcrvang"],
-        twist_deg=arrays["bltwist"],
-        chord=arrays["blchord"],
-        af_id=arrays["blafid"],
-        source=src,
-        notes=tuple(notes),
-    )
