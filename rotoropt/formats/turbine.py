@@ -29,6 +29,7 @@ import sys
 from pathlib import Path
 
 from rotoropt.errors import InputError
+from rotoropt.formats.openfast import read_aerodyn_primary, read_openfast
 from rotoropt.formats.turbine_toml import read_turbine_toml
 from rotoropt.formats.windio import read_windio
 from rotoropt.formats.windio_examples import (
@@ -168,8 +169,6 @@ def load_turbine(
                              field="n_stations", value=n_stations)
         return read_turbine_toml(path, airfoil_blend=airfoil_blend)
     if suffix in _OPENFAST_SUFFIXES:
-        from rotoropt.formats.openfast import read_aerodyn_primary, read_openfast
-
         if n_stations is not None:
             raise InputError("n_stations resamples windIO blades only; an AeroDyn blade file "
                              "lists its own nodes", source=os.fspath(path),

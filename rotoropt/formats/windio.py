@@ -101,6 +101,7 @@ from rotoropt.formats.windio_yaml import (
     load_yaml,
     lookup,
     number,
+    plain,
     vector,
 )
 from rotoropt.polars.table import Airfoil
@@ -359,15 +360,6 @@ def _environment(data: Mapping, ctx: YamlContext) -> Environment:
                         exc.value) from exc
 
 
-def _plain(value: Any) -> Any:
-    """YAML data as plain Python (lists, dicts, floats), safe to keep in ``Rotor.info``."""
-    if isinstance(value, Mapping):
-        return {str(k): _plain(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_plain(v) for v in value]
-    return value
-
-
 def rotor_from_windio(
     data: Mapping,
     *,
@@ -545,9 +537,9 @@ def rotor_from_windio(
     for key in ("rated_power", "cut_in_wind_speed", "cut_out_wind_speed", "rotor_diameter",
                 "turbine_class", "turbulence_class", "drivetrain", "lifetime"):
         if assembly.get(key) is not None:
-            info[key] = _plain(assembly[key])
+            info[key] = plain(assembly[key], string_keys=True)
     if isinstance(data.get("control"), Mapping):
-        info["control"] = _plain(data["control"])
+        info["control"] = plain(data["control"], string_keys=True)
     notes = list(ctx.notes)
     for af in airfoils.values():
         notes.extend(af.notes)

@@ -29,7 +29,7 @@ from rotoropt.errors import InputError
 from rotoropt.files.atomicfile import atomic_write_text
 from rotoropt.formats.windio import windio_version
 from rotoropt.formats.windio_examples import windio_example_path
-from rotoropt.formats.windio_yaml import load_yaml
+from rotoropt.formats.windio_yaml import load_yaml, plain
 from rotoropt.rotor import Rotor
 
 __all__ = ["windio_available", "validate_windio", "windio_source", "write_windio_turbine"]
@@ -60,20 +60,6 @@ def windio_source(rotor: Rotor) -> Path | None:
         except InputError:
             return None
     return None
-
-
-def _plain(x):
-    if isinstance(x, dict):
-        return {k: _plain(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [_plain(v) for v in x]
-    if isinstance(x, np.ndarray):
-        return [_plain(v) for v in x.tolist()]
-    if isinstance(x, np.floating):
-        return float(x)
-    if isinstance(x, np.integer):
-        return int(x)
-    return x
 
 
 def write_windio_turbine(rotor: Rotor, source: str | os.PathLike[str],
@@ -116,12 +102,12 @@ def write_windio_turbine(rotor: Rotor, source: str | os.PathLike[str],
                          field="components.blade.reference_axis.z")
     grid = np.clip(np.interp(z, zv, zg), 0.0, 1.0)
     twist = rotor.blade.twist_deg if version == 2 else np.radians(rotor.blade.twist_deg)
-    shape["chord"] = {"grid": _plain(grid), "values": _plain(rotor.blade.chord)}
-    shape["twist"] = {"grid": _plain(grid), "values": _plain(twist)}
+    shape["chord"] = {"grid": plain(grid), "values": plain(rotor.blade.chord)}
+    shape["twist"] = {"grid": plain(grid), "values": plain(twist)}
     if name is not None:
         data["name"] = name
     head = "".join(f"# {c}\n" if c else "#\n" for c in comment.splitlines())
-    text = head + yaml.safe_dump(_plain(data), sort_keys=False, default_flow_style=None,
+    text = head + yaml.safe_dump(plain(data), sort_keys=False, default_flow_style=None,
                                  width=100)
     atomic_write_text(path, text)
     return Path(path)

@@ -28,6 +28,7 @@ __all__ = [
     "load_yaml",
     "lookup",
     "number",
+    "plain",
     "vector",
 ]
 
@@ -162,3 +163,24 @@ def load_yaml(path: str | os.PathLike[str], *, source: str | None = None) -> dic
         raise InputError("the top level of a windIO file must be a mapping", source=src,
                          value=type(data).__name__)
     return data
+
+
+def plain(value: Any, *, string_keys: bool = False) -> Any:
+    """YAML data (and NumPy arrays or scalars) as plain Python: dicts, lists, floats, ints.
+
+    ``string_keys`` turns every mapping key into a string, as TOML (``Rotor.info`` is
+    written into turbine files) needs; without it keys are kept, so a document written
+    back with :func:`yaml.safe_dump` keeps its own keys.
+    """
+    if isinstance(value, Mapping):
+        return {(str(k) if string_keys else k): plain(v, string_keys=string_keys)
+                for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [plain(v, string_keys=string_keys) for v in value]
+    if isinstance(value, np.ndarray):
+        return [plain(v, string_keys=string_keys) for v in value.tolist()]
+    if isinstance(value, np.floating):
+        return float(value)
+    if isinstance(value, np.integer):
+        return int(value)
+    return value
