@@ -28,6 +28,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from rotoropt.errors import InputError
 from rotoropt.files.atomicfile import atomic_write_text
@@ -35,6 +36,7 @@ from rotoropt.formats.textfile import (
     ContentLines,
     is_number,
     keyword_line,
+    keyword_of,
     load_text,
     parse_float,
     parse_int,
@@ -139,7 +141,7 @@ def read_aerodyn_blade(path: str | os.PathLike[str]) -> AeroDynBladeTable:
     while (item := cur.next()) is not None:
         lineno, s = item
         toks = split_tokens(s)
-        if len(toks) >= 2 and toks[1].lower() == "numblnds":
+        if keyword_of(toks) == "numblnds":
             n_nodes = parse_int(toks[0], source=src, row=lineno, field="NumBlNds", minimum=2)
             n_line = lineno
             break
@@ -258,7 +260,7 @@ def read_aerodyn_blade(path: str | os.PathLike[str]) -> AeroDynBladeTable:
 # --------------------------------------------------------------------------- writing
 
 
-def _column(values, name: str, n: int | None) -> np.ndarray:
+def _column(values: ArrayLike, name: str, n: int | None) -> np.ndarray:
     arr = np.asarray(values, dtype=float).reshape(-1)
     if n is not None and arr.size != n:
         raise InputError(f"{name} has {arr.size} values, expected {n} (one per node)",
@@ -273,13 +275,13 @@ def _column(values, name: str, n: int | None) -> np.ndarray:
 def write_aerodyn_blade(
     path: str | os.PathLike[str],
     *,
-    bl_span,
-    chord,
-    twist_deg,
-    af_id,
-    curve_ac=None,
-    sweep_ac=None,
-    curve_angle_deg=None,
+    bl_span: ArrayLike,
+    chord: ArrayLike,
+    twist_deg: ArrayLike,
+    af_id: ArrayLike,
+    curve_ac: ArrayLike | None = None,
+    sweep_ac: ArrayLike | None = None,
+    curve_angle_deg: ArrayLike | None = None,
     title: str = "",
 ) -> Path:
     """Write an AeroDyn v15 blade file from its columns (the file is replaced atomically).

@@ -21,7 +21,6 @@ line number of each row so its messages point into the file.
 from __future__ import annotations
 
 import os
-import re
 from decimal import Decimal
 from pathlib import Path
 
@@ -40,6 +39,7 @@ from rotoropt.formats.textfile import (
     TextFile,
     is_number,
     keyword_line,
+    keyword_of,
     load_text,
     parse_float,
     parse_int,
@@ -57,18 +57,10 @@ __all__ = [
     "write_aerodyn_v15",
 ]
 
-_IDENT = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
 _COLUMNS = ("alpha", "cl", "cd", "cm")
 # Keywords that open or belong to a v15 table: meeting one while rows are still
 # expected means the table has fewer rows than its NumAlf says.
 _TABLE_KEYS = frozenset({"re", "ctrl", "userprop", "incluadata", "numalf", "numtabs"})
-
-
-def _keyword(tokens: list[str]) -> str | None:
-    """The lower-case keyword of a ``VALUE KEYWORD ...`` line, or ``None`` for a data row."""
-    if len(tokens) >= 2 and _IDENT.fullmatch(tokens[1]) and not is_number(tokens[1]):
-        return tokens[1].lower()
-    return None
 
 
 def _reynolds(token: str, *, source: str, row: int, field: str = "Re") -> float:
@@ -208,7 +200,7 @@ def read_v15_text(text: TextFile, *, name: str | None, duplicates: str) -> Airfo
                              field="NumTabs")
         lineno, s = item
         toks = split_tokens(s)
-        key = _keyword(toks)
+        key = keyword_of(toks)
         if key is None or key in _TABLE_KEYS - {"numtabs"}:
             raise InputError(
                 "missing keyword NumTabs: expected the header keywords (InterpOrd, NonDimArea, "
@@ -239,7 +231,7 @@ def read_v15_text(text: TextFile, *, name: str | None, duplicates: str) -> Airfo
                                  source=src, field="NumAlf")
             lineno, s = item
             toks = split_tokens(s)
-            key = _keyword(toks)
+            key = keyword_of(toks)
             if key is None:
                 if k > 1 and not keys:
                     raise InputError(
@@ -344,7 +336,7 @@ def _read_v15_rows(
     width: int | None = None
     while len(rows) < n_alf:
         item = cur.next()
-        if item is None or _keyword(item[1].split()) in _TABLE_KEYS:
+        if item is None or keyword_of(item[1].split()) in _TABLE_KEYS:
             where = "the file ends" if item is None else f"line {item[0]} starts new keywords"
             raise InputError(
                 f"too few rows in table {k}: NumAlf = {n_alf} but {where} after {len(rows)}",

@@ -38,11 +38,13 @@ from pathlib import Path
 
 import numpy as np
 
+from rotoropt.bemt import Closure
 from rotoropt.errors import InputError
 from rotoropt.files.atomicfile import atomic_write_text
 from rotoropt.formats.aerodyn_blade import write_aerodyn_blade
 from rotoropt.formats.aerodyn_polar import write_aerodyn_v15
 from rotoropt.formats.textfile import keyword_line
+from rotoropt.polars.fit import SplineTable
 from rotoropt.polars.table import Airfoil, Polar
 from rotoropt.rotor import Rotor
 from rotoropt.sections import PolarOptions, station_polars
@@ -91,7 +93,8 @@ def _station_reynolds(rotor: Rotor, options) -> np.ndarray:
     return rotor.environment.rho * w * b.chord / rotor.environment.mu
 
 
-def station_polar_tables(rotor: Rotor, options=None, *, polars=None) -> list[StationPolar]:
+def station_polar_tables(rotor: Rotor, options: PolarOptions | None = None, *,
+                         polars: SplineTable | None = None) -> list[StationPolar]:
     """The distinct station polars the solver uses, tabulated on its α nodes.
 
     Parameters
@@ -334,9 +337,9 @@ def write_openfast_set(
     folder: str | os.PathLike[str],
     *,
     stem: str | None = None,
-    options=None,
-    polars=None,
-    closure=None,
+    options: PolarOptions | None = None,
+    polars: SplineTable | None = None,
+    closure: Closure | None = None,
     title: str = "",
     blade_file: str | None = None,
 ) -> OpenFASTSet:

@@ -34,10 +34,14 @@ import math
 import os
 import re
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from rotoropt.errors import InputError
+
+if TYPE_CHECKING:
+    from rotoropt.analysis.operating import BatchResult
 
 __all__ = ["OperatingTable", "TOTALS_COLUMNS", "read_operating_table", "totals_table"]
 
@@ -184,7 +188,8 @@ def read_operating_table(path: str | os.PathLike[str]) -> OperatingTable:
                           columns={q: v[2] for q, v in found.items()}, source=src)
 
 
-def totals_table(table: OperatingTable, batch, rotor_radius: float) -> tuple[list[str], list[list]]:
+def totals_table(table: OperatingTable, batch: BatchResult, rotor_radius: float
+                 ) -> tuple[list[str], list[list]]:
     """Header and rows of the totals, one row per operating point (SI units, pitch in deg).
 
     ``batch`` is the :class:`~rotoropt.analysis.operating.BatchResult` of the table's points.

@@ -9,7 +9,7 @@ content; :func:`~rotoropt.formats.polarfile.read_polar_file` and
 from __future__ import annotations
 
 from rotoropt.errors import InputError
-from rotoropt.formats.textfile import TextFile, is_integer, split_tokens, unquote
+from rotoropt.formats.textfile import TextFile, is_integer, keyword_of, split_tokens, unquote
 
 __all__ = [
     "ALPHA_NAMES",
@@ -63,7 +63,7 @@ def detect_polar_format(text: TextFile) -> str | None:
         if not s or s.startswith("!"):
             continue
         toks = split_tokens(s)
-        if len(toks) >= 2 and toks[1].lower() in ("numtabs", "numalf"):
+        if keyword_of(toks) in ("numtabs", "numalf"):
             return "aerodyn15"
     if find_v13_table_count_line(lines) is not None:
         return "aerodyn13"

@@ -54,12 +54,17 @@ import os
 import re
 import warnings
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from rotoropt.errors import InputError
 from rotoropt.files.atomicfile import atomic_write_text
 from rotoropt.formats.textfile import load_text, parse_float
+
+if TYPE_CHECKING:
+    from rotoropt.analysis.operating import Surface
 
 __all__ = ["RoscoTable", "read_rosco_table", "surface_to_rosco", "write_rosco_table"]
 
@@ -178,12 +183,12 @@ def _check_increasing(values: np.ndarray, name: str, *, source: str | None = Non
 
 def write_rosco_table(
     path: str | os.PathLike[str],
-    pitch_deg,
-    tsr,
+    pitch_deg: ArrayLike,
+    tsr: ArrayLike,
     wind: float,
-    cp,
-    ct,
-    cq,
+    cp: ArrayLike,
+    ct: ArrayLike,
+    cq: ArrayLike,
     *,
     title: str = "rotoropt",
     date: str | datetime.date | None = None,
@@ -305,7 +310,7 @@ def _table(pitch, tsr, wind, mats, header, source) -> RoscoTable:
                       header=header, source=source)
 
 
-def surface_to_rosco(surface, path: str | os.PathLike[str], *, title: str = "rotoropt",
+def surface_to_rosco(surface: Surface, path: str | os.PathLike[str], *, title: str = "rotoropt",
                      date: str | datetime.date | None = None) -> RoscoTable:
     """Write a :class:`rotoropt.analysis.operating.Surface` as a ROSCO performance file.
 

@@ -24,6 +24,7 @@ __all__ = [
     "is_integer",
     "is_number",
     "keyword_line",
+    "keyword_of",
     "load_text",
     "parse_float",
     "parse_int",
@@ -39,6 +40,8 @@ _INTEGER = re.compile(r"[+-]?\d+")
 _NONFINITE = {"nan", "+nan", "-nan", "inf", "+inf", "-inf", "infinity", "+infinity", "-infinity"}
 # Quote-aware tokens: AeroDyn values may be quoted ("DEFAULT", "my file.txt") or
 # be an @-reference to another file (@"coords.txt").
+# A keyword: what AeroDyn writes after the value on a ``VALUE KEYWORD ! comment`` line.
+_IDENT = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
 _TOKEN = re.compile(r"""@?"[^"]*"|@?'[^']*'|\S+""")
 # Control characters that never occur in a text polar; used to tell a Latin-1
 # text file (a degree sign in a comment) from binary data.
@@ -170,6 +173,13 @@ def parse_int(token: str, *, source: str, row: int | None, field: str,
         raise InputError(f"must be >= {minimum}", source=source, row=row, field=field,
                          value=value)
     return value
+
+
+def keyword_of(tokens: list[str]) -> str | None:
+    """The lower-case keyword of a ``VALUE KEYWORD ...`` line, or ``None`` for a data row."""
+    if len(tokens) >= 2 and _IDENT.fullmatch(tokens[1]) and not is_number(tokens[1]):
+        return tokens[1].lower()
+    return None
 
 
 class ContentLines:
