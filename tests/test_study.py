@@ -38,12 +38,11 @@ from rotoropt.study import driver as study
 from rotoropt.study.driver import (
     VOLATILE_COLUMNS,
     load_study,
-    parse_path,
     read_store,
     read_table,
-    resolve_path,
     run_study,
 )
+from rotoropt.study.paths import parse_path, resolve_path
 
 FRACTIONS = dict(start=0.9, stop=0.7, num=9)
 PARAM = "constraints.thrust cap.bound_fraction_of_reference"

@@ -91,7 +91,14 @@ from typing import Any
 import numpy as np
 
 from rotoropt.errors import InputError
+from rotoropt.files.schema import validate
 from rotoropt.files.tomlfile import read_toml
+from rotoropt.formats.turbine_schema import (
+    FORMAT_VERSION,
+    BladeTable,
+    EnvironmentTable,
+    TurbineFile,
+)
 from rotoropt.polars.table import Airfoil
 from rotoropt.rotor import Blade, Environment, Rotor, StationAirfoils
 from rotoropt.sections import polar_options_from_table
@@ -102,25 +109,16 @@ __all__ = [
     "write_turbine_toml",
 ]
 
-FORMAT_VERSION = 1
-
-_TOP_KEYS = ("format_version", "name", "description", "rotor", "environment", "blade",
-             "airfoils", "polars", "info")
-_ROTOR_KEYS = ("blades", "hub_radius", "tip_radius", "precone_deg", "tilt_deg",
-               "openfast_precone_deg", "openfast_shaft_tilt_deg", "hub_height")
-_ENV_KEYS = ("rho", "mu", "shear_exponent")
+_BLENDS = ("thickness", "nearest")
 _INLINE_KEYS = ("span", "chord", "twist_deg", "precurve", "presweep", "relative_thickness",
                 "airfoil")
-_AERODYN_KEYS = ("aerodyn_blade", "airfoil_files")
-_BLADE_KEYS = _INLINE_KEYS + _AERODYN_KEYS
-_AIRFOIL_KEYS = ("name", "file", "relative_thickness")
-_BLENDS = ("thickness", "nearest")
 # A station within this fraction of R outside [R_hub, R] is round-off, not an error.
 _SPAN_TOL = 1e-9
 
 
-class _Reader:
-    """Typed access to the parsed TOML with errors naming the file and key path."""
+class _Files:
+    """The TOML file's folder (paths are relative to it), its errors and the notes of what
+    it reads."""
 
     def __init__(self, source: str, folder: Path) -> None:
         self.source = source
@@ -129,72 +127,6 @@ class _Reader:
 
     def error(self, message: str, key: str, value: Any = None) -> InputError:
         return InputError(message, source=self.source, field=key, value=value)
-
-    def check_keys(self, table: Mapping, known: Sequence[str], prefix: str) -> None:
-        for key in table:
-            if key not in known:
-                where = f"{prefix}.{key}" if prefix else key
-                raise self.error(f"unknown key '{where}'; known: {', '.join(known)}", where)
-
-    def table(self, parent: Mapping, key: str, prefix: str, *, required: bool) -> dict | None:
-        where = f"{prefix}.{key}" if prefix else key
-        if key not in parent:
-            if required:
-                raise self.error(f"missing table [{where}]", where)
-            return None
-        value = parent[key]
-        if not isinstance(value, dict):
-            raise self.error(f"[{where}] must be a table", where, value)
-        return value
-
-    def number(self, table: Mapping, key: str, prefix: str, *, required: bool = False,
-               default: float | None = None) -> float | None:
-        where = f"{prefix}.{key}"
-        if key not in table:
-            if required:
-                raise self.error("missing key", where)
-            return default
-        value = table[key]
-        # TOML gives int or float; a bool or a quoted "1.5" is a mistake worth naming.
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise self.error("must be a number", where, value)
-        out = float(value)
-        if not np.isfinite(out):
-            raise self.error("must be a finite number", where, value)
-        return out
-
-    def string(self, table: Mapping, key: str, prefix: str, *, required: bool = False
-               ) -> str | None:
-        where = f"{prefix}.{key}" if prefix else key
-        if key not in table:
-            if required:
-                raise self.error("missing key", where)
-            return None
-        value = table[key]
-        if not isinstance(value, str):
-            raise self.error("must be a string", where, value)
-        return value
-
-    def numbers(self, table: Mapping, key: str, prefix: str, *, required: bool = False
-                ) -> np.ndarray | None:
-        where = f"{prefix}.{key}"
-        if key not in table:
-            if required:
-                raise self.error("missing key", where)
-            return None
-        value = table[key]
-        if not isinstance(value, list):
-            raise self.error("must be an array of numbers", where, value)
-        out = np.empty(len(value))
-        for i, item in enumerate(value):
-            if isinstance(item, bool) or not isinstance(item, (int, float)):
-                raise self.error(f"entry {i + 1} is not a number", f"{where}[{i}]", item)
-            out[i] = float(item)
-        bad = np.flatnonzero(~np.isfinite(out))
-        if bad.size:
-            i = int(bad[0])
-            raise self.error(f"entry {i + 1} is not finite", f"{where}[{i}]", value[i])
-        return out
 
     def path(self, given: Any, key: str) -> Path:
         if not isinstance(given, str) or not given.strip():
@@ -208,8 +140,7 @@ class _Reader:
         return resolved
 
 
-def _read_polar(path: Path, name: str | None, key: str, rd: _Reader) -> Airfoil:
-    # Imported here: polarfile imports the AeroDyn and CSV readers lazily too.
+def _read_polar(path: Path, name: str | None, key: str, rd: _Files) -> Airfoil:
     from rotoropt.formats.polarfile import read_polar_file
 
     try:
@@ -220,7 +151,7 @@ def _read_polar(path: Path, name: str | None, key: str, rd: _Reader) -> Airfoil:
         raise
 
 
-def _station_airfoil(entry: Any, i: int, rd: _Reader) -> StationAirfoils:
+def _station_airfoil(entry: Any, i: int, rd: _Files) -> StationAirfoils:
     key = f"blade.airfoil[{i}]"
     if isinstance(entry, str):
         return ((entry, 1.0),)
@@ -242,65 +173,23 @@ def _station_airfoil(entry: Any, i: int, rd: _Reader) -> StationAirfoils:
                    "{name = weight, ...}", key, entry)
 
 
-def _rotor_table(doc: Mapping, rd: _Reader) -> dict[str, Any]:
-    rotor = rd.table(doc, "rotor", "", required=True)
-    assert rotor is not None
-    rd.check_keys(rotor, _ROTOR_KEYS, "rotor")
-    if "blades" not in rotor:
-        raise rd.error("missing key", "rotor.blades")
-    blades = rotor["blades"]
-    if isinstance(blades, bool) or not isinstance(blades, (int, float)) \
-            or not float(blades).is_integer() or blades < 1:
-        raise rd.error("must be a whole number >= 1", "rotor.blades", blades)
-    out: dict[str, Any] = {"n_blades": int(blades)}
-    out["hub_radius"] = rd.number(rotor, "hub_radius", "rotor", required=True)
-    if out["hub_radius"] < 0:
-        raise rd.error("must be >= 0", "rotor.hub_radius", out["hub_radius"])
-    out["tip_radius"] = rd.number(rotor, "tip_radius", "rotor")
-    for ours, openfast, label in (("precone_deg", "openfast_precone_deg", "precone"),
-                                  ("tilt_deg", "openfast_shaft_tilt_deg", "tilt")):
-        if ours in rotor and openfast in rotor:
-            raise rd.error(f"give the {label} once: rotor.{ours} or rotor.{openfast}, not both",
-                           f"rotor.{openfast}", rotor[openfast])
-        if openfast in rotor:
-            value = -rd.number(rotor, openfast, "rotor")
-            key = f"rotor.{openfast}"
-        else:
-            value = rd.number(rotor, ours, "rotor", default=0.0)
-            key = f"rotor.{ours}"
-        if abs(value) >= 45.0:
-            raise rd.error("must be within ±45 deg", key, rotor.get(openfast, rotor.get(ours)))
-        out[ours] = value
-    hh = rd.number(rotor, "hub_height", "rotor")
-    if hh is not None:
-        if hh <= 0:
-            raise rd.error("must be > 0", "rotor.hub_height", hh)
-        out["hub_height"] = hh
-    return out
-
-
-def _environment(doc: Mapping, rd: _Reader) -> Environment:
-    env = rd.table(doc, "environment", "", required=False)
-    if env is None:
-        return Environment()
-    rd.check_keys(env, _ENV_KEYS, "environment")
-    kwargs = {k: rd.number(env, k, "environment") for k in _ENV_KEYS if k in env}
+def _environment(t: EnvironmentTable, rd: _Files) -> Environment:
     try:
-        return Environment(**kwargs)
+        return Environment(**t.given_values())
     except InputError as exc:
         raise rd.error(exc.message, f"environment.{exc.field}", exc.value) from exc
 
 
-def _aerodyn_blade(blade: Mapping, hub_radius: float, rd: _Reader
+def _aerodyn_blade(blade: BladeTable, hub_radius: float, rd: _Files
                    ) -> tuple[dict[str, Any], dict[str, Airfoil]]:
     from rotoropt.formats.aerodyn import read_aerodyn_blade
 
-    table = read_aerodyn_blade(rd.path(blade["aerodyn_blade"], "blade.aerodyn_blade"))
+    table = read_aerodyn_blade(rd.path(blade.aerodyn_blade, "blade.aerodyn_blade"))
     rd.notes.extend(table.notes)
-    files = blade.get("airfoil_files")
+    files = blade.airfoil_files
     if files is None:
         raise rd.error("missing key (the polar files in BlAFID order)", "blade.airfoil_files")
-    if not isinstance(files, list) or not files:
+    if not files:
         raise rd.error("must be a non-empty array of file names", "blade.airfoil_files", files)
     airfoils: list[Airfoil] = []
     by_name: dict[str, int] = {}
@@ -331,18 +220,23 @@ def _aerodyn_blade(blade: Mapping, hub_radius: float, rd: _Reader
     return geometry, {af.name: af for af in airfoils}
 
 
-def _inline_blade(doc: Mapping, blade: Mapping, rd: _Reader
-                  ) -> tuple[dict[str, Any], dict[str, Airfoil]]:
-    if "airfoil_files" in blade:
+def _inline_blade(doc: TurbineFile, rd: _Files) -> tuple[dict[str, Any], dict[str, Airfoil]]:
+    blade = doc.blade
+    if blade.airfoil_files is not None:
         raise rd.error("blade.airfoil_files goes with blade.aerodyn_blade; with inline stations "
                        "give [[airfoils]] tables", "blade.airfoil_files")
-    span = rd.numbers(blade, "span", "blade", required=True)
+    if blade.span is None:
+        raise rd.error("missing key", "blade.span")
+    span = np.asarray(blade.span, dtype=float)
     n = span.size
     if n < 2:
         raise rd.error("a blade needs at least 2 stations", "blade.span", n)
     arrays: dict[str, np.ndarray | None] = {"span": span}
     for key in ("chord", "twist_deg", "precurve", "presweep", "relative_thickness"):
-        arr = rd.numbers(blade, key, "blade", required=key in ("chord", "twist_deg"))
+        values = getattr(blade, key)
+        if values is None and key in ("chord", "twist_deg"):
+            raise rd.error("missing key", f"blade.{key}")
+        arr = None if values is None else np.asarray(values, dtype=float)
         if arr is not None and arr.size != n:
             raise rd.error(f"has {arr.size} values but blade.span has {n} (one per station)",
                            f"blade.{key}", arr.size)
@@ -354,39 +248,26 @@ def _inline_blade(doc: Mapping, blade: Mapping, rd: _Reader
             i = int(bad[0])
             raise rd.error(f"station {i + 1}: relative thickness must be a fraction in (0, 1]",
                            f"blade.relative_thickness[{i}]", float(tc[i]))
-    if "airfoil" not in blade:
+    entries = blade.airfoil
+    if entries is None:
         raise rd.error("missing key (the airfoil of each station)", "blade.airfoil")
-    entries = blade["airfoil"]
-    if not isinstance(entries, list):
-        raise rd.error("must be an array with one entry per station", "blade.airfoil", entries)
     if len(entries) != n:
         raise rd.error(f"has {len(entries)} entries but blade.span has {n} (one per station)",
                        "blade.airfoil", len(entries))
     stations = tuple(_station_airfoil(e, i, rd) for i, e in enumerate(entries))
 
-    tables = doc.get("airfoils")
-    if tables is None:
+    if doc.airfoils is None:
         raise rd.error("missing [[airfoils]] tables (name and polar file of each airfoil)",
                        "airfoils")
-    if not isinstance(tables, list) or not all(isinstance(t, dict) for t in tables):
-        raise rd.error("must be an array of tables [[airfoils]]", "airfoils", tables)
     airfoils: dict[str, Airfoil] = {}
-    for i, t in enumerate(tables):
+    for i, t in enumerate(doc.airfoils):
         prefix = f"airfoils[{i}]"
-        rd.check_keys(t, _AIRFOIL_KEYS, prefix)
-        name = rd.string(t, "name", prefix, required=True)
-        if name in airfoils:
-            raise rd.error(f"airfoil '{name}' is defined twice", f"{prefix}.name", name)
-        if "file" not in t:
-            raise rd.error("missing key", f"{prefix}.file")
-        af = _read_polar(rd.path(t["file"], f"{prefix}.file"), name, f"{prefix}.file", rd)
-        thick = rd.number(t, "relative_thickness", prefix)
-        if thick is not None:
-            if not 0.0 < thick <= 1.0:
-                raise rd.error("must be a fraction in (0, 1]", f"{prefix}.relative_thickness",
-                               thick)
-            af = replace(af, relative_thickness=thick)
-        airfoils[name] = af
+        if t.name in airfoils:
+            raise rd.error(f"airfoil '{t.name}' is defined twice", f"{prefix}.name", t.name)
+        af = _read_polar(rd.path(t.file, f"{prefix}.file"), t.name, f"{prefix}.file", rd)
+        if t.relative_thickness is not None:
+            af = replace(af, relative_thickness=t.relative_thickness)
+        airfoils[t.name] = af
     for i, st in enumerate(stations):
         for name, _ in st:
             if name not in airfoils:
@@ -399,7 +280,7 @@ def _inline_blade(doc: Mapping, blade: Mapping, rd: _Reader
 
 
 def _check_stations(geo: Mapping[str, Any], hub_radius: float, tip_radius: float,
-                    rd: _Reader) -> None:
+                    rd: _Files) -> None:
     span, key = geo["span"], geo["span_key"]
     steps = np.diff(span)
     if np.any(steps <= 0):
@@ -427,7 +308,7 @@ def read_turbine_toml(
     source: str | None = None,
     airfoil_blend: str | None = None,
 ) -> Rotor:
-    """Read a rotoropt TOML turbine file (format described in the module docstring).
+    """Read a rotoropt TOML turbine file (keys: ``docs/reference/turbine-file.md``).
 
     Parameters
     ----------
@@ -458,37 +339,33 @@ def read_turbine_toml(
     if airfoil_blend is not None and airfoil_blend not in _BLENDS:
         raise InputError(f"airfoil_blend must be one of {', '.join(_BLENDS)}", source=src,
                          field="airfoil_blend", value=airfoil_blend)
-    doc = read_toml(p, src)
-
-    rd = _Reader(src, p.resolve().parent)
-    rd.check_keys(doc, _TOP_KEYS, "")
-    if "format_version" in doc:
-        fv = doc["format_version"]
-        if isinstance(fv, bool) or fv != FORMAT_VERSION:
-            raise rd.error(f"unsupported format_version; this rotoropt reads {FORMAT_VERSION}",
-                           "format_version", fv)
-    name = rd.string(doc, "name", "") or p.stem
-    rd.string(doc, "description", "")
-    rotor_kw = _rotor_table(doc, rd)
-    environment = _environment(doc, rd)
-    blade = rd.table(doc, "blade", "", required=True)
-    assert blade is not None
-    rd.check_keys(blade, _BLADE_KEYS, "blade")
-    hub_radius = rotor_kw["hub_radius"]
-    if "aerodyn_blade" in blade:
-        mixed = [k for k in _INLINE_KEYS if k in blade]
+    raw = read_toml(p, src)
+    doc = validate(TurbineFile, raw, source=src)
+    rd = _Files(src, p.resolve().parent)
+    name = doc.name or p.stem
+    r = doc.rotor
+    rotor_kw: dict[str, Any] = {"n_blades": r.blades, "hub_radius": r.hub_radius,
+                                "precone_deg": r.angle("precone_deg", "openfast_precone_deg"),
+                                "tilt_deg": r.angle("tilt_deg", "openfast_shaft_tilt_deg")}
+    if r.hub_height is not None:
+        rotor_kw["hub_height"] = r.hub_height
+    environment = _environment(doc.environment, rd)
+    blade = doc.blade
+    hub_radius = r.hub_radius
+    if blade.aerodyn_blade is not None:
+        mixed = [k for k in _INLINE_KEYS if getattr(blade, k) is not None]
         if mixed:
             raise rd.error(f"blade.{mixed[0]} cannot be combined with blade.aerodyn_blade "
                            "(give the stations either inline or as an AeroDyn blade file)",
                            f"blade.{mixed[0]}")
-        if "airfoils" in doc:
+        if doc.airfoils is not None:
             raise rd.error("[[airfoils]] tables go with inline stations; with "
                            "blade.aerodyn_blade list the polars in blade.airfoil_files",
                            "airfoils")
         geo, airfoils = _aerodyn_blade(blade, hub_radius, rd)
     else:
-        geo, airfoils = _inline_blade(doc, blade, rd)
-    tip_radius = rotor_kw.pop("tip_radius")
+        geo, airfoils = _inline_blade(doc, rd)
+    tip_radius = r.tip_radius
     if tip_radius is None:
         tip_radius = float(geo["span"][-1])
     if hub_radius >= tip_radius:
@@ -500,7 +377,7 @@ def read_turbine_toml(
     if airfoil_blend == "nearest":
         stations = tuple(((max(st, key=lambda x: x[1])[0], 1.0),) for st in stations)
 
-    info_table = rd.table(doc, "info", "", required=False) or {}
+    info_table = raw.get("info") or {}
     notes = list(info_table.get("notes", [])) if isinstance(info_table.get("notes"), list) \
         else []
     notes += rd.notes
@@ -511,9 +388,8 @@ def read_turbine_toml(
                  "file": p.name, "source": src, "notes": notes})
     if airfoil_blend is not None:
         info["airfoil_blend"] = airfoil_blend
-    polars = rd.table(doc, "polars", "", required=False)
-    if polars is not None:
-        info["polar_options"] = polar_options_from_table(polars, source=src)
+    if doc.polars is not None:
+        info["polar_options"] = polar_options_from_table(raw["polars"], source=src)
 
     bl = Blade(
         span=geo["span"], chord=geo["chord"], twist_deg=geo["twist_deg"], airfoils=stations,
