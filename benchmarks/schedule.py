@@ -49,6 +49,7 @@ import common  # noqa: E402
 from rotoropt.analysis.operating import RPM, AnalysisOptions, BEMTModel  # noqa: E402
 from rotoropt.bemt import Closure  # noqa: E402
 from rotoropt.formats.turbine import load_turbine  # noqa: E402
+from rotoropt.problem.problemfile import control_spec_from_turbine  # noqa: E402
 from rotoropt.schedule.aep import Rayleigh, annual_energy  # noqa: E402
 from rotoropt.schedule.optimal import TIE_BREAK, ControlSpec, ScheduleOptimizer  # noqa: E402
 
@@ -95,7 +96,8 @@ def build_model(n_stations: int, closure: str, precurve: bool) -> BEMTModel:
 
 
 def make_spec(model: BEMTModel) -> ControlSpec:
-    return ControlSpec.from_windio_control(model.rotor.info["control"], cut_in=3.0, cut_out=25.0)
+    return control_spec_from_turbine(model.rotor.info, cut_in=3.0, cut_out=25.0,
+                                     efficiency=1.0, max_tip_speed=None)
 
 
 def run_rotoropt(model, spec, winds, repeats: int, top: int):

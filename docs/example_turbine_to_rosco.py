@@ -32,8 +32,9 @@ import rotoropt as ro
 from rotoropt.formats.rosco import read_rosco_table, surface_to_rosco
 from rotoropt.plots.operating import plot_operating_point, plot_surface
 from rotoropt.plots.schedule import plot_power_curve, plot_speed_pitch
+from rotoropt.problem.problemfile import control_spec_from_turbine
 from rotoropt.schedule.aep import annual_energy, iec_class
-from rotoropt.schedule.optimal import ControlSpec, ScheduleOptimizer
+from rotoropt.schedule.optimal import ScheduleOptimizer
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -75,7 +76,8 @@ def main(argv: list[str] | None = None) -> int:
         print("the turbine file has no control section: give the limits to ControlSpec",
               file=sys.stderr)
         return 2
-    spec = ControlSpec.from_windio_control(control, cut_in=3.0, cut_out=25.0, a_max=None)
+    spec = control_spec_from_turbine(rotor.info, cut_in=3.0, cut_out=25.0, a_max=None,
+                                     efficiency=1.0, max_tip_speed=None)
     winds = np.arange(3.0, 25.0 + 1e-9, 2.0 if args.fast else 0.5)
     sched = ScheduleOptimizer(model, spec).run(winds)
     if not sched.ok:

@@ -1019,7 +1019,8 @@ def build_parser() -> argparse.ArgumentParser:
                                    "kind = \"design+schedule\": chord, twist and schedule for "
                                    "maximum AEP. Exit 0 only if the result is optimal and its "
                                    "re-analysis by the float solver agrees (for a schedule: at "
-                                   "every wind speed).")
+                                   "every wind speed).",
+                       epilog="Every key of a problem file: docs/reference/problem-file.md")
     p.add_argument("problem", metavar="PROBLEM", help="problem file (.toml)")
     p.add_argument("--out", metavar="DIR", help="output folder (default results/NAME)")
     p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")

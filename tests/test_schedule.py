@@ -17,8 +17,9 @@ import pytest
 from rotoropt.analysis import reference
 from rotoropt.analysis.operating import RPM, AnalysisOptions, BEMTModel, surface
 from rotoropt.errors import InputError
+from rotoropt.problem.problemfile import control_spec_from_turbine
 from rotoropt.schedule.aep import HOURS_PER_YEAR, Rayleigh, annual_energy, iec_class
-from rotoropt.schedule.optimal import ControlSpec, ScheduleOptimizer, optimise_schedule
+from rotoropt.schedule.optimal import ControlSpec, ScheduleOptimizer
 
 WINDS = np.arange(3.0, 25.0 + 1e-9, 1.0)
 #: Relative tolerance on "power equals rated" and "thrust below the cap": IPOPT's tol is 1e-10
@@ -49,8 +50,11 @@ def model():
 
 
 def make_spec(model, **overrides) -> ControlSpec:
-    return ControlSpec.from_windio_control(model.rotor.info["control"], cut_in=3.0, cut_out=25.0,
-                                           **overrides)
+    # the windIO control section's limits (the problem layer's mapping), with the cut-in
+    # and cut-out, efficiency and tip speed of these tests
+    kw = dict(cut_in=3.0, cut_out=25.0, efficiency=1.0, max_tip_speed=None)
+    kw.update(overrides)
+    return control_spec_from_turbine(model.rotor.info, **kw)
 
 
 @pytest.fixture(scope="module")
@@ -80,7 +84,14 @@ def capped(optimizer):
 
 @pytest.fixture(scope="module")
 def peak_shaved(model):
-    return optimise_schedule(model, make_spec(model, peak_shaving=0.8), WINDS)
+    # peak shaving as the schedule run does it: the unconstrained schedule, then the cap
+    # at the fraction of its peak thrust
+    spec = make_spec(model, peak_shaving=0.8)
+    opt = ScheduleOptimizer(model, spec)
+    free = opt.run(WINDS)
+    out = opt.run(WINDS, thrust_cap=spec.peak_shaving * float(np.max(free.column("thrust"))))
+    out.unconstrained = free
+    return out
 
 
 @pytest.fixture(scope="module")

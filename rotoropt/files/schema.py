@@ -265,7 +265,7 @@ def _type_text(annotation: Any) -> str:
     if origin is Annotated:
         return _type_text(args[0])
     if origin is Literal:
-        return " \\| ".join(f'"{a}"' if isinstance(a, str) else str(a).lower() for a in args)
+        return " | ".join(f'"{a}"' if isinstance(a, str) else str(a).lower() for a in args)
     if origin in (typing.Union, types.UnionType):
         parts = [_type_text(a) for a in args if a is not type(None)]
         return " or ".join(parts)
@@ -292,7 +292,7 @@ def _range_text(info: FieldInfo) -> str:
     for m in info.metadata:
         for cls, (sign, attr) in signs.items():
             if isinstance(m, cls):
-                parts.append(f"{sign} {getattr(m, attr)}")
+                parts.append(f"{sign} {_num(getattr(m, attr))}")
     return ", ".join(parts)
 
 
@@ -324,7 +324,8 @@ def field_rows(model: type[BaseModel]) -> list[dict[str, str]]:
         elif info.default is None:
             default = "none"
         elif info.default_factory is not None:
-            default = "-"
+            made = info.default_factory()
+            default = "all defaults" if isinstance(made, BaseModel) else f"`{_toml(made)}`"
         else:
             default = f"`{_toml(info.default)}`"
         example = _extra(info, "example")

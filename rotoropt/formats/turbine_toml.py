@@ -5,7 +5,9 @@ cone, tilt, hub height, air properties, the blade stations and the polar file
 of each airfoil. Paths are relative to the TOML file. Every key is checked:
 an unknown key (a typo such as ``tip_radious``), a value of the wrong type, a
 missing required key or a file that does not exist is an
-:class:`~rotoropt.errors.InputError` naming the TOML file and the key.
+:class:`~rotoropt.errors.InputError` naming the TOML file and the key. The keys are
+declared once, in :mod:`rotoropt.formats.turbine_schema` (checked by the strict reader of
+:mod:`rotoropt.files.schema`); ``docs/reference/turbine-file.md`` lists them all.
 
 Format (``format_version = 1``)
 -------------------------------

@@ -544,8 +544,8 @@ class ProblemFile(Table):
     name: Name | None = key(None, "Names the results folder (letters, digits, _ - .)",
                             kind="string", default_text="the file stem", example="iea15_max_cp")
     description: Str = key("", "Free text", example="IEA-15 at its design point")
-    turbine: Str = key(..., "A bundled turbine name, or a windIO .yaml / rotoropt .toml / "
-                       "AeroDyn file (relative to the problem file)",
+    turbine: Str = key(..., "A bundled turbine name, or a windIO .yaml or rotoropt .toml "
+                       "file (relative to the problem file)",
                        missing="a bundled turbine name or a turbine file",
                        example="IEA-15-240-RWT")
     n_stations: Int | None = key(None, "Resample the blade to this many stations (windIO "

@@ -99,7 +99,7 @@ from rotoropt.nlp.spec import (
     SANDProblem,
     has_pitch_twist_gauge,
 )
-from rotoropt.problem.problemfile import Problem, load_problem
+from rotoropt.problem.problemfile import Problem, defaults_used, load_problem
 from rotoropt.rotor import Rotor
 from rotoropt.runtime import interrupts
 from rotoropt.sections import PolarOptions, blade_aspect_ratio
@@ -790,6 +790,7 @@ def _summary(problem: Problem, rotor: Rotor, model: BEMTModel, records: list[Des
         "problem_file": Path(problem.source).name,
         "turbine": problem.turbine,
         "rotor": rotor.name,
+        "defaults_used": defaults_used(problem, rotor),
         "n_stations": rotor.blade.n_stations,
         "design_stations": int(model.interior.sum()),
         "model": {**{k: getattr(m, k) for k in m.__dataclass_fields__},
@@ -858,6 +859,7 @@ def describe_summary(summary: dict) -> str:
         idle = [c["name"] for c in cons if not c["active"]]
         if idle:
             lines.append(prefix + "inactive: " + ", ".join(idle))
+    lines += [f"  default: {d}" for d in summary.get("defaults_used", [])]
     for msg in summary.get("messages", []):
         lines.append(f"  note: {msg}")
     return "\n".join(lines)

@@ -72,7 +72,7 @@ from rotoropt.analysis.results import RunOutcome, write_csv, write_json
 from rotoropt.errors import InputError
 from rotoropt.files.outfolder import open_folder
 from rotoropt.nlp.spec import DesignResult, DesignVariables, OperatingSpec, SolverSettings
-from rotoropt.problem.problemfile import Problem, load_problem
+from rotoropt.problem.problemfile import Problem, defaults_used, load_problem
 from rotoropt.runs import design as dsg
 from rotoropt.runs.design import _progress as _say
 from rotoropt.runtime import interrupts
@@ -754,6 +754,7 @@ def _summary(problem, rotor, model, spec, origin, winds, dist, weights, sched, f
         "problem": problem.name, "description": problem.description,
         "problem_file": Path(problem.source).name, "kind": problem.kind,
         "schedule_mode": mode, "turbine": problem.turbine, "rotor": rotor.name,
+        "defaults_used": defaults_used(problem, rotor),
         "rotor_radius_m": model.rotor_radius, "n_stations": rotor.blade.n_stations,
         "n_sectors": model.n_sectors,
         "model": {**{k: getattr(m, k) for k in m.__dataclass_fields__},
@@ -905,6 +906,7 @@ def describe_schedule_summary(s: dict) -> str:
         c = s["continuation_check"]
         lines.append(f"  optimised blade re-scheduled by continuation: {c['status']}, AEP "
                      f"differs by {100 * c['relative_difference_to_joint']:.2e} %")
+    lines += [f"  default: {d}" for d in s.get("defaults_used", [])]
     for msg in s.get("messages", []):
         lines.append(f"  note: {msg}")
     return "\n".join(lines)

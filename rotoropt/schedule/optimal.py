@@ -112,23 +112,6 @@ class ControlSpec:
             raise InputError("give thrust_cap or peak_shaving, not both",
                              field="control.thrust_cap/peak_shaving")
 
-    @classmethod
-    def from_windio_control(cls, control: dict, *, cut_in: float, cut_out: float,
-                            **overrides) -> ControlSpec:
-        """The limits of a windIO ``control`` section (rated power, rotor speeds, fine pitch)."""
-        try:
-            kw = dict(rated_power=float(control["rated_power"]),
-                      rpm_min=float(control["min_rotor_speed"]),
-                      rpm_max=float(control["rated_rotor_speed"]),
-                      pitch_min_deg=float(control.get("fine_pitch", 0.0)),
-                      pitch_max_deg=float(control.get("max_pitch_limit", 45.0)))
-        except KeyError as exc:
-            raise InputError("windIO control section lacks a key",
-                             field=f"control.{exc.args[0]}") from None
-        kw.update(cut_in=cut_in, cut_out=cut_out)
-        kw.update(overrides)
-        return cls(**kw)
-
 
 @dataclass
 class SchedulePoint:
@@ -479,16 +462,3 @@ class ScheduleOptimizer:
         ordered = [pts[k] for k in range(winds.size)]
         return Schedule(points=ordered, spec=self.spec, thrust_cap=thrust_cap,
                         solve_time=time.perf_counter() - t0)
-
-
-def optimise_schedule(model: BEMTModel, spec: ControlSpec, winds, *, progress=None) -> Schedule:
-    """The schedule for ``spec``; with ``peak_shaving`` the cap is that fraction of the
-    unconstrained schedule's peak thrust (two runs)."""
-    opt = ScheduleOptimizer(model, spec)
-    if spec.peak_shaving is None:
-        return opt.run(winds, progress=progress)
-    free = opt.run(winds, progress=progress, thrust_cap=None)
-    cap = spec.peak_shaving * float(np.max(free.column("thrust")))
-    out = opt.run(winds, progress=progress, thrust_cap=cap)
-    out.unconstrained = free
-    return out
