@@ -261,7 +261,9 @@ def test_control_spec_from_turbine_maps_the_windio_control_section():
 def test_run_help_points_to_the_problem_file_reference(capsys):
     from rotoropt.cli import main
 
-    with pytest.raises(SystemExit) as info:
-        main(["run", "--help"])
-    assert info.value.code == 0
+    try:
+        code = main(["run", "--help"])
+    except SystemExit as exc:
+        code = exc.code
+    assert code == 0
     assert "docs/reference/problem-file.md" in capsys.readouterr().out

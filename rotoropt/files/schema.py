@@ -14,6 +14,8 @@ and the offending value:
 * a value out of range: ``must be > 0 m/s (got -8.0)``;
 * a missing required key or table: ``missing key``, ``missing table [rotor]``.
 
+When a file has several faults the message names an unknown key first (a misspelt key
+also makes the one meant "missing"), else the first fault in the order of the keys.
 Checks that tie several keys together are model validators (or the file kind's
 reader) raising :class:`Invalid` with the key they blame.
 """
@@ -246,7 +248,9 @@ def validate(model: type[M], data: Any, *, source: str, prefix: str = "") -> M:
     try:
         return model.model_validate(dict(data))
     except ValidationError as exc:
-        err = exc.errors(include_url=False)[0]
+        errors = exc.errors(include_url=False)
+        # an unknown key first: a misspelt key also makes the one meant "missing"
+        err = next((e for e in errors if e["type"] == "extra_forbidden"), errors[0])
         loc = tuple(p for p in err["loc"] if isinstance(p, int) or not _looks_like_tag(p))
         message, where, value = _message(err, model, key_path(prefix, loc))
         raise InputError(message, source=source, field=where or None, value=value) from None
