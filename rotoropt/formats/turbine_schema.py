@@ -46,7 +46,8 @@ Version = Annotated[Any, checked(_version)]
 class RotorTable(Table):
     """``[rotor]``: blade count and the rotor's geometry."""
 
-    blades: Blades = key(..., "Number of blades", kind="integer", example=3)
+    blades: Blades = key(..., "Number of blades (a whole number >= 1)", kind="integer",
+                         example=3)
     hub_radius: Num = key(..., "Hub radius (span of the blade root)", unit="m", example=1.5,
                           ge=0.0)
     tip_radius: Num | None = key(None, "Tip radius", unit="m",
