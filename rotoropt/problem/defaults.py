@@ -44,8 +44,8 @@ def defaults_used(problem: Problem, rotor=None) -> list[str]:
     if "model.preset" not in given:
         cl = problem.model.closure()
         line("[model] preset", problem.model.preset, "default",
-             f"precone closure {cl.precone_closure}, {cl.integration} rule, drag in induction "
-             f"{'on' if cl.drag_in_induction else 'off'}")
+             f"closure used: precone closure {cl.precone_closure}, {cl.integration} rule, "
+             f"drag in induction {'on' if cl.drag_in_induction else 'off'}")
     env = getattr(rotor, "environment", None)
     if "model.rho" not in given:
         line("[model] rho", None if env is None else env.rho, "the turbine file's" if env
