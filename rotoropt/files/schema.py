@@ -76,8 +76,10 @@ class Invalid(ValueError):
 class Table(BaseModel):
     """A TOML table: unknown keys refused, values frozen once read."""
 
+    # defer_build: a model's validator is built when a file of its kind is first read,
+    # not when rotoropt is imported (the command line starts faster)
     model_config = ConfigDict(extra="forbid", frozen=True, validate_default=False,
-                              arbitrary_types_allowed=True)
+                              arbitrary_types_allowed=True, defer_build=True)
 
     def given(self) -> set[str]:
         """The keys the file gave (the others hold their defaults)."""
