@@ -62,7 +62,7 @@ def make_study(n_points: int):
 
 
 def run(study, out: Path, **kw):
-    from rotoropt.study.driver import run_study
+    from rotoropt.study.run import run_study
 
     t0 = time.perf_counter()
     o = run_study(study, out, figures=False, fresh=True, **kw)

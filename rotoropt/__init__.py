@@ -27,6 +27,7 @@ from rotoropt.formats.turbine import load_turbine
 from rotoropt.polars.table import Airfoil, Polar
 from rotoropt.rotor import Blade, Environment, Rotor
 from rotoropt.sections import PolarOptions
+from rotoropt.version import __version__ as __version__
 
 __all__ = [
     "Airfoil",
@@ -57,4 +58,3 @@ __all__ = [
     "solve",
     "surface",
 ]
-__version__ = "0.1.0"

@@ -21,6 +21,8 @@ import numpy as np
 import pytest
 
 from rotoropt import cli
+from rotoropt.cli import analyze as cli_analyze
+from rotoropt.cli import show as cli_show
 from rotoropt.errors import SolverError
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
@@ -304,7 +306,7 @@ def test_unexpected_errors_are_one_line_with_a_debug_hint(files, capsys, monkeyp
     def boom(args):
         raise RuntimeError("something broke\nacross lines")
 
-    monkeypatch.setattr(cli, "cmd_show", boom)
+    monkeypatch.setattr(cli_show, "cmd_show", boom)
     code, out, err = run(capsys, "show", files["turbine"])
     assert_one_line_error(code, out, err, expected_code=1)
     assert "RuntimeError" in err and "--debug" in err
@@ -317,7 +319,7 @@ def test_solver_errors_exit_1(files, capsys, monkeypatch):
     def fail(args):
         raise SolverError("did not converge", status="Maximum_Iterations_Exceeded")
 
-    monkeypatch.setattr(cli, "cmd_analyze", fail)
+    monkeypatch.setattr(cli_analyze, "cmd_analyze", fail)
     code, out, err = run(capsys, "analyze", files["turbine"], "--wind", 8, "--rpm", 30,
                          "--pitch", 0)
     assert_one_line_error(code, out, err, expected_code=1)

@@ -90,7 +90,7 @@ def test_reference_blade_is_reoptimised_on_the_free_operating_variables(tmp_path
     s = o.summary
     (ref,) = s["reference"]
     # the reference at its own best TSR and pitch: no grid point of (TSR, pitch) beats it
-    _, m, _ = design._prepare(load_problem(tmp_path / "problem.toml"))  # the run's model
+    _, m = design.build_model(load_problem(tmp_path / "problem.toml"))  # the run's model
     R = m.rotor_radius
     best = max(m.solve(8.0, lam * 8.0 / R / RPM, th).cp
                for lam in np.linspace(5.0, 9.5, 10) for th in np.linspace(-4.0, 4.0, 9))

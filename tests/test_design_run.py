@@ -22,9 +22,10 @@ from test_problem_file import base_problem, write_problem, write_turbine
 
 from rotoropt.formats.aerodyn import read_aerodyn_blade
 from rotoropt.formats.aerodyn_blade_writer import write_aerodyn_blade
+from rotoropt.formats.turbine import load_turbine
 from rotoropt.nlp import spec as nlp
 from rotoropt.problem.problemfile import load_problem
-from rotoropt.runs import design
+from rotoropt.runs import designfiles
 from rotoropt.runs.design import BLADE_COLUMNS, CP_TOLERANCE, run_problem, windio_outer_shape_text
 
 FIGURES = ("planform.png", "induction.png", "alpha_stall.png", "loads.png")
@@ -107,7 +108,7 @@ def test_blade_csv_holds_every_station(small_run):
     assert 10.0 < stall[0] < 20.0
     # the end stations keep the reference blade's end taper, scaled by the design's change
     # at the adjacent station (test_design_baselines.py checks the twist)
-    b0 = design.load_turbine(small_run["folder"] / "turbine.toml").blade
+    b0 = load_turbine(small_run["folder"] / "turbine.toml").blade
     for end, near in ((0, 1), (-1, -2)):
         assert col["chord_m"][end] == pytest.approx(
             b0.chord[end] * col["chord_m"][near] / b0.chord[near], rel=1e-8)
@@ -192,7 +193,7 @@ def test_interrupted_write_leaves_no_summary(tmp_path, monkeypatch):
     def crash(*args, **kwargs):
         raise KeyboardInterrupt("interrupted while writing the blade file")
 
-    monkeypatch.setattr(design, "write_openfast_set", crash)
+    monkeypatch.setattr(designfiles, "write_openfast_set", crash)
     with pytest.raises(KeyboardInterrupt):
         run_problem(path, out)
     # blade.csv was written before the interruption: removed, no partial result survives

@@ -31,8 +31,10 @@ from rotoropt import cli
 from rotoropt.nlp import spec as nlp
 from rotoropt.runs import schedule as schedule_run
 from rotoropt.runtime import interrupts
-from rotoropt.study import driver as study
-from rotoropt.study.driver import read_store, read_table, run_study
+from rotoropt.study.points import clear_cache
+from rotoropt.study.report import read_table
+from rotoropt.study.run import run_study
+from rotoropt.study.store import read_store
 
 SWEEP = ('[[sweep]]\nparameter = "constraints.thrust cap.bound_fraction_of_reference"\n'
          "values = [0.97, 0.95, 0.93, 0.91]\n[output]\nfigures = false\n")
@@ -56,7 +58,7 @@ def reference(folder):
     """The uninterrupted design run and study, in-process."""
     assert cli.main(["run", str(folder / "problem.toml"), "--out", str(folder / "ref_run"),
                      "--quiet"]) == 0
-    study.clear_cache()
+    clear_cache()
     o = run_study(folder / "study.toml", folder / "ref_study")
     assert o.status == "complete"
     return {"run": json.loads((folder / "ref_run" / "summary.json").read_text()),
@@ -142,7 +144,7 @@ def test_interrupted_study_keeps_its_store_and_resumes(folder, reference, execut
     stored, notes = read_store(out / "points.jsonl")
     assert 1 <= len(stored) < 4 and not notes, notes
     assert all(r["status"] == "optimal" for r in stored.values())
-    study.clear_cache()
+    clear_cache()
     o = run_study(folder / "study.toml", out)
     assert o.status == "complete" and o.reused == len(stored) and o.solved == 4 - len(stored)
     got = read_table(out / "study.csv")

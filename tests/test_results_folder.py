@@ -24,7 +24,7 @@ from rotoropt import cli
 from rotoropt.errors import InputError
 from rotoropt.files.atomicfile import atomic_write_text
 from rotoropt.files.outfolder import LOCK_NAME, MANIFEST_NAME, open_folder
-from rotoropt.study.driver import read_table
+from rotoropt.study.report import read_table
 
 
 def _dead_pid() -> int:

@@ -15,9 +15,9 @@ import shutil
 import pytest
 from test_problem_file import base_problem, dump_toml, write_turbine
 
-from rotoropt.study import driver as study
-from rotoropt.study.driver import read_store, run_study
-from rotoropt.study.store import SET_ASIDE_NAME, check_record
+from rotoropt.study.points import clear_cache
+from rotoropt.study.run import run_study
+from rotoropt.study.store import SET_ASIDE_NAME, check_record, read_store
 
 STUDY = ('name = "s"\nbase = "base.toml"\n[[sweep]]\nparameter = "constraints.thrust cap.'
          'bound_fraction_of_reference"\nvalues = [0.97, 0.94]\n[output]\nfigures = false\n')
@@ -32,7 +32,7 @@ def solved(tmp_path_factory):
     doc["name"] = "base"
     (d / "base.toml").write_text(dump_toml(doc))
     (d / "s.toml").write_text(STUDY)
-    study.clear_cache()
+    clear_cache()
     first = run_study(d / "s.toml", d / "out")
     assert first.solved == 2 and first.status == "complete"
     return d
@@ -45,7 +45,7 @@ def folder(solved, tmp_path):
 
 
 def _run(folder, **kw):
-    study.clear_cache()
+    clear_cache()
     return run_study(folder / "s.toml", folder / "out", **kw)
 
 

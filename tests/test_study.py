@@ -32,18 +32,15 @@ import numpy as np
 import pytest
 from test_problem_file import base_problem, dump_toml, write_turbine
 
+from rotoropt.cli import study as study_cli
 from rotoropt.errors import InputError
 from rotoropt.nlp import spec as nlp
 from rotoropt.study import driver as study
-from rotoropt.study.driver import (
-    VOLATILE_COLUMNS,
-    load_study,
-    parse_path,
-    read_store,
-    read_table,
-    resolve_path,
-    run_study,
-)
+from rotoropt.study.driver import VOLATILE_COLUMNS, load_study, parse_path, resolve_path
+from rotoropt.study.points import clear_cache
+from rotoropt.study.report import read_table
+from rotoropt.study.run import run_study
+from rotoropt.study.store import read_store
 
 FRACTIONS = dict(start=0.9, stop=0.7, num=9)
 PARAM = "constraints.thrust cap.bound_fraction_of_reference"
@@ -81,7 +78,7 @@ def folder(tmp_path_factory):
 @pytest.fixture(scope="module")
 def reference(folder):
     """The uninterrupted serial run of the 9-point thrust-cap study, with figures."""
-    study.clear_cache()
+    clear_cache()
     return run_study(folder / "cap.toml", folder / "ref")
 
 
@@ -453,13 +450,13 @@ def test_command_line_helpers(folder, reference, capsys):
     shutil.copy(reference.out_dir / "points.jsonl", out / "points.jsonl")
     parser = argparse.ArgumentParser(prog="rotoropt")
     sub = parser.add_subparsers(dest="command")
-    study.add_study_parser(sub)
+    study_cli.add_study_parser(sub)
     args = parser.parse_args(["study", str(folder / "cap.toml"), "--out", str(out), "--quiet",
                               "--no-figures"])
-    assert args.func is study.cmd_study
+    assert args.func is study_cli.cmd_study
     assert args.func(args) == 0  # everything reused from the copied store
     text = capsys.readouterr().out
     assert "cap: complete" in text and "9 reused" in text
     assert _rows(out / "study.csv") == _rows(reference)
-    assert study.main_study([str(folder / "nothing.toml")]) == 2
+    assert study_cli.main_study([str(folder / "nothing.toml")]) == 2
     assert "not found" in capsys.readouterr().err

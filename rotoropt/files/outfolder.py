@@ -3,6 +3,7 @@
 Every command that writes a folder of results (``run``, schedules, ``study``,
 ``surface``) opens it through :func:`open_folder`:
 
+* a run without ``--out`` writes ``results/<name>`` (:func:`results_folder`);
 * ``--out ''`` and a path that is a file are refused (exit 2);
 * a lock file ``.rotoropt.lock`` holding the writer's pid and host makes a second
   run into the same folder refuse with a clear error; a lock whose process is gone
@@ -27,11 +28,12 @@ import socket
 from collections.abc import Iterable, Iterator
 from pathlib import Path
 
-from rotoropt import __version__
 from rotoropt.errors import EnvironmentFault, InputError
 from rotoropt.files import atomicfile
+from rotoropt.version import __version__
 
-__all__ = ["LOCK_NAME", "MANIFEST_NAME", "OutputFolder", "open_folder"]
+__all__ = ["LOCK_NAME", "MANIFEST_NAME", "OutputFolder", "check_out_arg", "open_folder",
+           "results_folder"]
 
 LOCK_NAME = ".rotoropt.lock"
 MANIFEST_NAME = ".rotoropt-manifest.json"
@@ -173,16 +175,9 @@ class OutputFolder:
     def _save_manifest(self, status: str) -> None:
         doc = {"tool": "rotoropt", "version": __version__, "status": status,
                "files": sorted(set(self.written))}
-        text = json.dumps(doc, indent=1) + "\n"
-        p = self.path / MANIFEST_NAME
-        tmp = p.with_name(p.name + ".new")
-        try:
-            tmp.write_text(text, encoding="utf-8")
-            os.replace(tmp, p)
-        except OSError as exc:
-            with contextlib.suppress(OSError):
-                tmp.unlink()
-            raise EnvironmentFault("write the manifest", p, exc) from None
+        # bookkeeping: written after a Ctrl-C too (abort), and not a file of the manifest
+        atomicfile.atomic_write_text(self.path / MANIFEST_NAME, json.dumps(doc, indent=1) + "\n",
+                                     bookkeeping=True, what="write the manifest")
 
     def note(self, path: str | os.PathLike) -> None:
         """A file about to be written in this folder: list it in the manifest first."""
@@ -224,6 +219,11 @@ def check_out_arg(out: str | os.PathLike | None, field: str = "--out") -> None:
     """Refuse ``--out ''`` (it would write into the working directory)."""
     if out is not None and not os.fspath(out).strip():
         raise InputError("is empty; give a folder name", field=field, value=os.fspath(out))
+
+
+def results_folder(out: str | os.PathLike | None, name: str) -> Path:
+    """The folder a run writes: ``out`` if given, else ``results/<name>`` here."""
+    return Path(out) if out is not None else Path("results") / name
 
 
 @contextlib.contextmanager

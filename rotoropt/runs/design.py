@@ -18,13 +18,19 @@
 3. solves the :class:`~rotoropt.nlp.spec.SANDProblem` (one design, or one per point
    with ``[objective] each_point = true``);
 4. re-analyses the optimum with the independent float solver
-   (:func:`verify_design`): the optimised chord and twist go into the model's
+   (:func:`~rotoropt.runs.verify.verify_design`): the optimised chord and twist go into the model's
    station data, :func:`rotoropt.analysis.reference.solve_phi` brackets every φ, and C_P
    follows from the float φ. If it differs from the NLP's C_P by more than
    ``1e-6`` (or a station has no windmill root) the design is ``failed``,
    never ``optimal``; ``optimal`` needs IPOPT's Solve_Succeeded *and* the check;
 5. analyses the optimised rotor with a fresh model (the blade as a user would
    read it back) and writes the results.
+
+The steps are public, as :class:`DesignRun` (``prepare``, ``solve``, ``verify``,
+``write``): the study's point solver (:mod:`rotoropt.study.points`) and the
+design+schedule run (:mod:`rotoropt.runs.schedule`) take the ones they need. The
+verifier lives in :mod:`rotoropt.runs.verify`, the files of a design in
+:mod:`rotoropt.runs.designfiles`, the summary in :mod:`rotoropt.runs.designsummary`.
 
 Results (``out_dir``, default ``results/<name>``), each file written atomically
 (temporary file + rename). A previous ``summary.json`` is removed before
@@ -65,96 +71,34 @@ go to ``point_<k>/`` and ``summary.json`` lists every design.
 
 from __future__ import annotations
 
-import json
-import math
 import os
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
-import numpy as np
-
-from rotoropt.analysis import reference
 from rotoropt.analysis.operating import RPM, BEMTModel
-from rotoropt.analysis.results import (
-    OperatingPointResult,
-    RunOutcome,
-    atomic_write_text,
-    write_csv,
-    write_json,
-)
-from rotoropt.bemt import solidity
+from rotoropt.analysis.results import OperatingPointResult, RunOutcome
 from rotoropt.errors import InputError
-from rotoropt.files.outfolder import open_folder
-from rotoropt.formats.openfast_writer import write_openfast_set
-from rotoropt.formats.turbine import load_turbine
-from rotoropt.formats.windio_writer import windio_source, write_windio_turbine
-from rotoropt.nlp.spec import (
-    GAUGE_MESSAGE,
-    Constraint,
-    DesignResult,
-    DesignVariables,
-    OperatingSpec,
-    SANDProblem,
-    has_pitch_twist_gauge,
-)
+from rotoropt.files.atomicfile import write_json
+from rotoropt.files.outfolder import open_folder, results_folder
+from rotoropt.nlp.spec import Constraint, DesignResult, DesignVariables, OperatingSpec, SANDProblem
 from rotoropt.problem.problemfile import Problem, load_problem
 from rotoropt.rotor import Rotor
+from rotoropt.runs.designfiles import BLADE_COLUMNS, windio_outer_shape_text, write_design
+from rotoropt.runs.designsummary import describe_summary, run_summary
+from rotoropt.runs.model import build_model, reference_analyses, reference_speed
+from rotoropt.runs.records import CP_TOLERANCE, GOOD_STATUSES, DesignRecord
+from rotoropt.runs.schedule import run_schedule_problem
+from rotoropt.runs.verify import check_fresh_model, verify_design
 from rotoropt.runtime import interrupts
-from rotoropt.sections import PolarOptions, blade_aspect_ratio
+from rotoropt.runtime.progress import say
 
-__all__ = ["CP_TOLERANCE", "DesignOutcome", "DesignRecord", "Verification", "run_problem",
-           "verify_design", "windio_outer_shape_text"]
-
-#: Largest |C_P(NLP) − C_P(float solver)| a design may show and still be optimal.
-CP_TOLERANCE = 1e-6
-#: Verdicts from best to worst; a run's status is its worst design's.
-STATUS_ORDER = ("optimal", "acceptable", "infeasible", "failed")
-BLADE_COLUMNS = ("r_m", "chord_m", "twist_deg", "a", "a_prime", "phi_deg", "alpha_deg", "cl",
-                 "cd", "F", "stall_margin_deg", "Np_N_m", "Tp_N_m", "region")
-
-
-# --------------------------------------------------------------------------- records
-
-
-@dataclass
-class Verification:
-    """The float re-analysis of a design (see :func:`verify_design`)."""
-
-    passed: bool
-    delta_cp: float
-    points: list[dict] = field(default_factory=list)
-    message: str = ""
-    tolerance: float = CP_TOLERANCE
-
-    def as_dict(self) -> dict:
-        return {"passed": self.passed, "delta_cp": self.delta_cp, "tolerance": self.tolerance,
-                "points": self.points, "message": self.message}
-
-
-@dataclass
-class DesignRecord:
-    """One SAND design of a run, its check and what was written for it."""
-
-    label: str
-    point_indices: list[int]
-    points: list[OperatingSpec]
-    constraints: list[Constraint]
-    status: str
-    result: DesignResult | None = None
-    verification: Verification | None = None
-    unconstrained: DesignResult | None = None
-    rotor: Rotor | None = None
-    analyses: list[OperatingPointResult] = field(default_factory=list)
-    reference: list[OperatingPointResult] = field(default_factory=list)
-    folder: Path | None = None
-    files: list[str] = field(default_factory=list)
-    messages: list[str] = field(default_factory=list)
-    bound_notes: dict[str, str] = field(default_factory=dict)
-    aerodyn_airfoils: tuple[str, ...] = ()
-    fresh_polars_identical: bool | None = None
-
+# BLADE_COLUMNS, CP_TOLERANCE and windio_outer_shape_text are re-exported: the names a
+# user of design runs reads the results with
+__all__ = ["BLADE_COLUMNS", "CP_TOLERANCE", "DesignOutcome", "DesignRun", "build_model",
+           "check_fixed_speed", "design_constraints", "resolve_reference_bounds", "run_problem",
+           "windio_outer_shape_text"]
 
 @dataclass
 class DesignOutcome(RunOutcome):
@@ -172,84 +116,7 @@ class DesignOutcome(RunOutcome):
         return describe_summary(self.summary)
 
 
-def _progress(progress, text: str) -> None:
-    if progress is not None:
-        progress(text)
-
-
-# --------------------------------------------------------------------------- verification
-
-
-def _station_data(model: BEMTModel, chord: np.ndarray, twist_deg: np.ndarray):
-    """The model's station record with the interior chord/twist replaced (all sectors)."""
-    st = model.stations
-    nsec = model.n_sectors
-    c = np.tile(np.asarray(chord, float), nsec)
-    t = np.tile(np.radians(np.asarray(twist_deg, float)), nsec)
-    return replace(st, chord=c, twist=t, sigma=solidity(st.B, c, st.s))
-
-
-def verify_design(model: BEMTModel, result: DesignResult, points: list[OperatingSpec], *,
-                  tol: float = CP_TOLERANCE) -> Verification:
-    """Re-solve the design's operating points with the float bracketing solver.
-
-    For each point, with the optimised chord and twist in the model's stations,
-    :func:`rotoropt.analysis.reference.solve_phi` finds every φ independently of the NLP;
-    the rotor totals at that φ (the model's ``totals_function``, same polars and
-    quadrature) give C_P(float). The check compares it with the NLP's reported
-    C_P and with the C_P of the NLP's own φ; it fails if either differs by more
-    than ``tol`` or a station has no windmill root.
-    """
-    if result.chord.size == 0:
-        return Verification(False, float("nan"), message="no design to verify")
-    q_area = 0.5 * model.rho * model.area
-    st = _station_data(model, result.chord, result.twist_deg)
-    per_point = []
-    worst = 0.0
-    problems = []
-    for k, sp in enumerate(points):
-        V = sp.wind
-        omega = float(result.rpm[k]) * RPM
-        pitch = math.radians(float(result.pitch_deg[k]))
-        ctx = model.numeric_context(V, omega, pitch, st=st)
-        sol = reference.solve_phi(ctx)
-        windmill = bool(np.all(sol.region == reference.WINDMILL))
-        p = model.parameters(V, omega, pitch, result.chord, np.radians(result.twist_deg))
-        P_float = float(model.totals_function(sol.phi, p)[2])
-        P_nlp_phi = float(model.totals_function(np.asarray(result.phi[k], float), p)[2])
-        cp_float = P_float / (q_area * V**3)
-        cp_phi = P_nlp_phi / (q_area * V**3)
-        cp_nlp = float(result.cp[k])
-        d = max(abs(cp_nlp - cp_float), abs(cp_phi - cp_float))
-        if not np.isfinite(d):
-            d = float("inf")
-        worst = max(worst, d)
-        dphi = float(np.max(np.abs(np.asarray(result.phi[k]) - sol.phi)))
-        per_point.append({"cp_nlp": cp_nlp, "cp_float": cp_float, "cp_at_nlp_phi": cp_phi,
-                          "delta_cp": d, "max_delta_phi_deg": math.degrees(dphi),
-                          "all_windmill": windmill})
-        if not windmill:
-            bad = int(np.sum(sol.region != reference.WINDMILL))
-            problems.append(f"point {k}: {bad} station(s) without a windmill root in the float "
-                            "re-analysis")
-        if d > tol:
-            problems.append(f"point {k}: C_P(NLP) = {cp_nlp:.9f} but the float re-analysis "
-                            f"gives {cp_float:.9f} (|dC_P| = {d:.2e} > {tol:g})")
-    passed = not problems
-    msg = "; ".join(problems) if problems else (f"float re-analysis agrees: |dC_P| = "
-                                                f"{worst:.1e} <= {tol:g}")
-    return Verification(passed, worst, per_point, msg, tol)
-
-
-# --------------------------------------------------------------------------- helpers
-
-
-def _reference_speed(sp: OperatingSpec, R: float) -> float:
-    """The point's rotor speed (rpm) for the reference analysis (free tsr: the start)."""
-    if sp.rpm is not None:
-        return float(sp.rpm)
-    lam = sp.tsr if sp.tsr is not None else 0.5 * (sp.tsr_bounds[0] + sp.tsr_bounds[1])
-    return float(lam) * sp.wind / R / RPM
+# --------------------------------------------------------------------------- preparing
 
 
 def _load_value(kind: str, *, thrust: float, ct: float, flap: float, power: float,
@@ -259,142 +126,6 @@ def _load_value(kind: str, *, thrust: float, ct: float, flap: float, power: floa
             "power_max": power, "tip_speed": omega * R}[kind]
 
 
-def _rotor_with_design(rotor: Rotor, model: BEMTModel, chord, twist_deg) -> Rotor:
-    """The rotor with the designed chord and twist at the interior stations.
-
-    The end stations (hub and tip nodes) carry no load, so the NLP does not design them;
-    keeping the reference values there would leave a kink in the exported blade where the
-    design moved the adjacent station (e.g. a designed −6° next to the reference's −1.2°
-    tip twist). End treatment: the twist continues the design linearly through the two
-    nearest interior stations (no change of slope), and the chord keeps the reference
-    blade's end taper, scaled by the design's change at the nearest interior station
-    (c_end = c_ref,end · c_design/c_ref there), so it stays positive.
-    """
-    b = rotor.blade
-    c = b.chord.copy()
-    t = b.twist_deg.copy()
-    idx = np.flatnonzero(model.interior)
-    c[idx] = chord
-    t[idx] = twist_deg
-    s = b.span
-    if idx.size >= 2:
-        for end in [j for j in np.flatnonzero(~model.interior) if j < idx[0] or j > idx[-1]]:
-            near, other = (idx[0], idx[1]) if end < idx[0] else (idx[-1], idx[-2])
-            slope = (t[near] - t[other]) / (s[near] - s[other])
-            t[end] = t[near] + slope * (s[end] - s[near])
-            if b.chord[near] > 0:
-                c[end] = b.chord[end] * c[near] / b.chord[near]
-    return rotor.with_blade(chord=c, twist_deg=t)
-
-
-def _finite(obj):
-    """JSON-safe: NaN/inf → None, numpy scalars → Python numbers."""
-    if isinstance(obj, dict):
-        return {k: _finite(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_finite(v) for v in obj]
-    if isinstance(obj, np.ndarray):
-        return _finite(obj.tolist())
-    if isinstance(obj, (bool, np.bool_)):
-        return bool(obj)
-    if isinstance(obj, (int, np.integer)):
-        return int(obj)
-    if isinstance(obj, (float, np.floating)):
-        return float(obj) if np.isfinite(obj) else None
-    return obj
-
-
-def _worst(statuses) -> str:
-    statuses = list(statuses)
-    if not statuses:
-        return "failed"
-    return max(statuses, key=lambda s: STATUS_ORDER.index(s) if s in STATUS_ORDER else 99)
-
-
-def windio_outer_shape_text(rotor: Rotor, *, comment: str = "") -> str:
-    """The blade's chord and twist as windIO v2 ``outer_shape`` arrays (YAML text).
-
-    ``grid`` is the non-dimensional span (s − R_hub)/(R − R_hub) (windIO uses the
-    arc length along the reference axis; the two agree for a straight blade), twist
-    in degrees (windIO v2; v1 used radians).
-    """
-    b = rotor.blade
-    grid = (b.span - rotor.hub_radius) / (rotor.tip_radius - rotor.hub_radius)
-
-    def arr(x):
-        return "[" + ", ".join(repr(float(v)) for v in x) + "]"
-
-    lines = [f"# {c}" if c else "#" for c in comment.splitlines()]
-    lines += [
-        "# windIO v2 outer-shape arrays of the blade (not a complete turbine file):",
-        "# grid = (span - hub radius) / (tip radius - hub radius); twist in degrees.",
-        "windIO_version: '2.0'",
-        f"name: {json.dumps(rotor.name)}",
-        "components:",
-        "    blade:",
-        "        outer_shape:",
-        "            chord:",
-        f"                grid: {arr(grid)}",
-        f"                values: {arr(b.chord)}",
-        "            twist:",
-        f"                grid: {arr(grid)}",
-        f"                values: {arr(b.twist_deg)}",
-    ]
-    return "\n".join(lines) + "\n"
-
-
-def _blade_rows(rotor: Rotor, res: OperatingPointResult, alpha_stall: np.ndarray):
-    s = res.stations
-    b = rotor.blade
-    rows = []
-    for i in range(b.n_stations):
-        rows.append([float(s["r"][i]), float(b.chord[i]), float(b.twist_deg[i]),
-                     float(s["a"][i]), float(s["ap"][i]), math.degrees(s["phi"][i]),
-                     math.degrees(s["alpha"][i]), float(s["cl"][i]), float(s["cd"][i]),
-                     float(s["F"][i]), math.degrees(alpha_stall[i] - s["alpha"][i]),
-                     float(s["Np"][i]), float(s["Tp"][i]), str(s["region"][i])])
-    return rows
-
-
-# --------------------------------------------------------------------------- the run
-
-
-def _prepare(problem: Problem):
-    """Rotor, model and reference analyses; everything that can fail before a solve."""
-    try:
-        rotor = load_turbine(problem.turbine_spec, n_stations=problem.n_stations)
-    except InputError as exc:
-        if exc.source is None:
-            raise InputError(exc.message, source=problem.source, field="turbine",
-                             value=exc.value) from None
-        raise
-    base = rotor.info.get("polar_options") if isinstance(rotor.info, dict) else None
-    polars = problem.polar_options(base if isinstance(base, PolarOptions) else None)
-    polars = polars or PolarOptions()
-    # Pin Viterna's aspect ratio to the reference blade's, so that the fresh model of
-    # the optimised blade extrapolates its polars exactly as the NLP's model did.
-    if polars.aspect_ratio is None:
-        polars = replace(polars, aspect_ratio=blade_aspect_ratio(rotor))
-    options = problem.model.analysis_options(polars)
-    model = BEMTModel(rotor, options)
-    n_int = int(model.interior.sum())
-    d = problem.design
-    for key, n in (("chord_points", d.chord_points), ("twist_points", d.twist_points)):
-        if 0 < n < 1_000_000 and n > n_int:
-            raise InputError(f"{n} control points but the blade has only {n_int} design "
-                             "(interior) stations; use at most that many or \"per-station\"",
-                             source=problem.source, field=f"design.{key}", value=n)
-    if (d.chord_points or d.twist_points) and n_int < 4:
-        raise InputError(f"the blade has {n_int} interior stations; a design needs >= 4",
-                         source=problem.source, field="turbine", value=problem.turbine)
-    if has_pitch_twist_gauge(problem.points, d):
-        raise InputError(GAUGE_MESSAGE, source=problem.source, field="design.freeze_root_twist",
-                         value=False)
-    R = model.rotor_radius
-    refs = []
-    for sp in problem.points:
-        refs.append(model.solve(sp.wind, _reference_speed(sp, R), sp.pitch_deg))
-    return rotor, model, refs
 
 
 #: constraints that bind the operation of a frozen blade (the rest constrain the blade only)
@@ -444,7 +175,7 @@ def _optimise_reference(problem: Problem, model: BEMTModel, refs, progress) -> l
                 continue
             cons.append(c.constraint(point=None if c.point is None else g.index(c.point)))
         where = ", ".join(str(k) for k in g)
-        _progress(progress, f"reference blade: optimising its operation at point(s) {where}")
+        say(progress, f"reference blade: optimising its operation at point(s) {where}")
         res = SANDProblem(model, specs, frozen, problem.objective, cons, problem.solver).solve()
         if res.status != "optimal":
             messages.append(f"the reference blade's operation at point(s) {where} could not be "
@@ -478,7 +209,9 @@ def _optimise_reference(problem: Problem, model: BEMTModel, refs, progress) -> l
     return messages
 
 
-def _resolve_reference_bounds(problem: Problem, model: BEMTModel, refs) -> dict[int, dict]:
+
+
+def resolve_reference_bounds(problem: Problem, model: BEMTModel, refs) -> dict[int, dict]:
     """Per constraint (index): {point k or None: bound} for bound_fraction_of_reference."""
     out: dict[int, dict] = {}
     idx = model.interior
@@ -516,7 +249,9 @@ def _resolve_reference_bounds(problem: Problem, model: BEMTModel, refs) -> dict[
     return out
 
 
-def _check_fixed_speed(problem: Problem, model: BEMTModel, ref_bounds) -> None:
+
+
+def check_fixed_speed(problem: Problem, model: BEMTModel, ref_bounds) -> None:
     """A tip-speed cap on a point whose rotor speed is fixed cannot be met by design."""
     R = model.rotor_radius
     for i, c in enumerate(problem.constraints):
@@ -528,7 +263,7 @@ def _check_fixed_speed(problem: Problem, model: BEMTModel, ref_bounds) -> None:
             if sp.tsr_bounds is not None:
                 continue
             bound = c.bound if c.bound_from == "value" else ref_bounds[i][k]
-            speed = _reference_speed(sp, R) * RPM * model.rotor.tip_radius
+            speed = reference_speed(sp, R) * RPM * model.rotor.tip_radius
             if speed > bound * (1 + 1e-12):
                 key = "bound" if c.bound_from == "value" else "bound_fraction_of_reference"
                 raise InputError(f"points[{k}] has a fixed rotor speed with tip speed "
@@ -537,9 +272,17 @@ def _check_fixed_speed(problem: Problem, model: BEMTModel, ref_bounds) -> None:
                                  field=f"{c.key}.{key}", value=c.bound or c.fraction)
 
 
-def _design_constraints(problem: Problem, pts: list[int], ref_bounds, skip_unconstrained: bool,
-                        unconstrained: DesignResult | None):
-    """Constraints of the design over points ``pts`` (global indices), points renumbered."""
+
+
+def design_constraints(problem: Problem, pts: list[int], ref_bounds, skip_unconstrained: bool,
+                       unconstrained: DesignResult | None) -> tuple[list[Constraint], dict[str, str]]:
+    """Constraints of the design over points ``pts`` (global indices), points renumbered.
+
+    ``ref_bounds`` from :func:`resolve_reference_bounds`; a ``bound_fraction_of_unconstrained``
+    cap takes its value from ``unconstrained`` (or is left out with
+    ``skip_unconstrained``: the solve that sets it). Also returns, per constraint name,
+    where its bound came from (:func:`~rotoropt.runs.designsummary.bound_source`).
+    """
     out: list[Constraint] = []
     notes: dict[str, str] = {}
     for i, c in enumerate(problem.constraints):
@@ -567,300 +310,150 @@ def _design_constraints(problem: Problem, pts: list[int], ref_bounds, skip_uncon
     return out, notes
 
 
-def _solve_design(problem: Problem, model: BEMTModel, rotor: Rotor, pts: list[int], refs,
-                  ref_bounds, label: str, progress) -> DesignRecord:
-    specs = [problem.points[k] for k in pts]
-    if problem.each_point:
-        specs = [replace(s, weight=1.0) for s in specs]
-    needs_unc = any(c.bound_from == "unconstrained" and (c.point is None or c.point in pts)
-                    for c in problem.constraints)
-    unconstrained = None
-    messages: list[str] = []
-    if needs_unc:
-        cons0, _ = _design_constraints(problem, pts, ref_bounds, True, None)
-        _progress(progress, f"{label}: solving without the caps set from the unconstrained "
-                            "optimum")
-        unconstrained = SANDProblem(model, specs, problem.design, problem.objective, cons0,
-                                    problem.solver).solve()
-        ver0 = verify_design(model, unconstrained, specs)
-        if unconstrained.status != "optimal" or not ver0.passed:
-            why = unconstrained.message or unconstrained.solver_status
-            if not ver0.passed:
-                why += f"; {ver0.message}"
-            rec = DesignRecord(label, pts, specs, cons0, "failed", result=None,
-                               unconstrained=unconstrained, reference=[refs[k] for k in pts])
-            rec.messages.append(f"the unconstrained solve that sets the "
-                                f"bound_fraction_of_unconstrained caps ended "
-                                f"{unconstrained.status} ({why}); the capped problem was not "
-                                "solved")
-            return rec
-        messages.append(f"unconstrained optimum: C_P = {', '.join(f'{x:.6f}' for x in unconstrained.cp)}"
-                        f", thrust = {', '.join(f'{x:.6g} N' for x in unconstrained.thrust)}")
-    cons, notes = _design_constraints(problem, pts, ref_bounds, False, unconstrained)
-    _progress(progress, f"{label}: solving ({len(specs)} point(s), {len(cons)} constraint(s))")
-    res = SANDProblem(model, specs, problem.design, problem.objective, cons,
-                      problem.solver).solve()
-    ver = verify_design(model, res, specs)
-    status = res.status
-    if res.message:
-        messages.append(res.message)
-    if status in ("optimal", "acceptable") and not ver.passed:
-        status = "failed"
-        messages.append(f"verification failed: {ver.message}")
-    elif not ver.passed and res.chord.size:
-        messages.append(f"verification of the last iterate: {ver.message}")
-    if status != res.status:
-        res.status = status
-    rec = DesignRecord(label, pts, specs, cons, status, result=res, verification=ver,
-                       unconstrained=unconstrained, reference=[refs[k] for k in pts],
-                       messages=messages, bound_notes=notes)
-    return rec
 
 
-def _analyse_optimum(rec: DesignRecord, rotor: Rotor, model: BEMTModel) -> None:
-    """A fresh model of the optimised rotor, analysed at the design's operating points."""
-    res = rec.result
-    rec.rotor = _rotor_with_design(rotor, model, res.chord, res.twist_deg)
-    fresh = BEMTModel(rec.rotor, model.options)
-    same_polars = (np.array_equal(fresh.polars.cl_coef, model.polars.cl_coef)
-                   and np.array_equal(fresh.polars.logcd_coef, model.polars.logcd_coef)
-                   and fresh.polars.drag_factor == model.polars.drag_factor)
-    for k, sp in enumerate(rec.points):
-        r = fresh.solve(sp.wind, float(res.rpm[k]), float(res.pitch_deg[k]))
-        rec.analyses.append(r)
-        d = abs(r.cp - float(res.cp[k]))
-        if rec.verification is not None and k < len(rec.verification.points):
-            rec.verification.points[k]["cp_fresh_model"] = r.cp
-        if d > CP_TOLERANCE or not (r.converged and r.windmill):
-            if same_polars:
-                rec.status = "failed"
-                res.status = "failed"
-                rec.messages.append(f"verification failed: a fresh model of the optimised rotor "
-                                    f"gives C_P = {r.cp:.9f} at point {k} (NLP {res.cp[k]:.9f})")
-                if rec.verification is not None:
-                    rec.verification.passed = False
-            else:
-                rec.messages.append(
-                    f"point {k}: the polars refitted for the optimised chord (Reynolds number, "
-                    f"stall delay) give C_P = {r.cp:.6f} against {res.cp[k]:.6f} with the "
-                    "reference blade's polars the design was optimised with")
-    rec.fresh_polars_identical = same_polars
+# --------------------------------------------------------------------------- the run
 
 
-def _write_design(rec: DesignRecord, problem: Problem, rotor: Rotor, model: BEMTModel,
-                  folder: Path) -> None:
-    folder.mkdir(parents=True, exist_ok=True)
-    rec.folder = folder
-    opt = rec.rotor
-    alpha_stall = model.polars.alpha_stall
-    for k, res in enumerate(rec.analyses):
-        name = "blade.csv" if k == 0 else f"blade_point{k}.csv"
-        write_csv(folder / name, list(BLADE_COLUMNS), _blade_rows(opt, res, alpha_stall))
-        rec.files.append(name)
-    # the station polars a fresh analysis of the optimised rotor uses (blade.csv's)
-    of = write_openfast_set(opt, folder, stem="design", options=model.polar_options,
-                            closure=model.options.closure, blade_file="blade_aerodyn15.dat",
-                            title=f"{problem.name}: {rotor.name}, optimised by rotoropt")
-    rec.files += [of.blade.name, of.primary.name, of.elastodyn.name]
-    rec.files += [f"Airfoils/{p.name}" for p in of.airfoils]
-    rec.aerodyn_airfoils = tuple(p.stem for p in of.airfoils)
-    atomic_write_text(folder / "blade_windio.yaml", windio_outer_shape_text(
-        opt, comment=f"{problem.name}: optimised blade of {rotor.name} (rotoropt)"))
-    rec.files.append("blade_windio.yaml")
-    source = windio_source(rotor)
-    if source is not None:
-        write_windio_turbine(opt, source, folder / "turbine_windio.yaml",
-                             comment=f"{problem.name}: {rotor.name} with the blade optimised "
-                                     f"by rotoropt (chord and twist replaced)")
-        rec.files.append("turbine_windio.yaml")
-    if problem.figures:
-        from rotoropt.plots import design as dp
+class DesignRun:
+    """A design problem through its steps: ``prepare`` → ``solve`` → ``verify`` → ``write``.
 
-        b0, b1 = rotor.blade, opt.blade
-        labels = [problem.point_names[k] for k in rec.point_indices]
-        dv = problem.design
-        dp.plot_planform(b0.span, b0.chord, b1.chord, b0.twist_deg, b1.twist_deg,
-                         folder / "planform.png", title=f"{problem.name}: planform",
-                         interior=model.interior, chord_points=dv.chord_points,
-                         twist_points=dv.twist_points, chord_bounds=dv.chord_bounds,
-                         twist_bounds_deg=dv.twist_bounds_deg)
-        dp.plot_induction(rec.analyses, folder / "induction.png", reference=rec.reference,
-                          labels=labels, title=f"{problem.name}: induction")
-        dp.plot_alpha_stall(rec.analyses, np.degrees(alpha_stall), folder / "alpha_stall.png",
-                            reference=rec.reference, labels=labels,
-                            title=f"{problem.name}: angle of attack and stall angle")
-        dp.plot_spanwise_loads(rec.analyses, folder / "loads.png", reference=rec.reference,
-                               labels=labels, title=f"{problem.name}: spanwise loads")
-        rec.files += ["planform.png", "induction.png", "alpha_stall.png", "loads.png"]
+    :func:`run_problem` runs them in order for every design of the problem (one, or one
+    per point with ``each_point``); the study's point solver and the design+schedule
+    run use the steps they need::
 
+        run = DesignRun(problem).prepare()
+        rec = run.solve(list(range(len(problem.points))), "design")
+        run.verify(rec)                 # the float re-analysis and a fresh model
+        run.write(rec, Path("out"))     # only an optimal or acceptable design
+    """
 
-def _point_record(sp: OperatingSpec, name: str, res: DesignResult, k: int, R: float) -> dict:
-    return {"name": name, "wind_m_s": sp.wind,
-            "tsr": float(res.rpm[k]) * RPM * R / sp.wind,
-            "rotor_speed_rpm": float(res.rpm[k]), "pitch_deg": float(res.pitch_deg[k]),
-            "weight": sp.weight, "CP": float(res.cp[k]), "CT": float(res.ct[k]),
-            "power_W": float(res.power[k]), "thrust_N": float(res.thrust[k]),
-            "root_flap_moment_Nm": float(res.root_flap_moment[k])}
+    def __init__(self, problem: Problem, *,
+                 progress: Callable[[str], None] | None = None) -> None:
+        self.problem = problem
+        self.progress = progress
+        self.rotor: Rotor | None = None
+        self.model: BEMTModel | None = None
+        self.references: list[OperatingPointResult] = []
+        self.reference_bounds: dict[int, dict] = {}
+        self.messages: list[str] = []
 
+    def prepare(self, *, model: tuple[Rotor, BEMTModel] | None = None,
+                optimise_reference: bool = True) -> DesignRun:
+        """Rotor and model, the reference blade's analyses and every bound they set.
 
-def _reference_record(name: str, r: OperatingPointResult) -> dict:
-    return {"name": name, "wind_m_s": r.wind, "tsr": r.tsr, "rotor_speed_rpm": r.rotor_speed_rpm,
-            "pitch_deg": r.pitch_deg, "CP": r.cp, "CT": r.ct, "power_W": r.power,
-            "thrust_N": r.thrust, "root_flap_moment_Nm": r.root_flap_moment,
-            "converged": r.converged, "windmill_state": r.windmill}
+        ``model``: a (rotor, model) pair of :func:`build_model` to reuse (a study's
+        cache). ``optimise_reference``: where a point frees the tip-speed ratio or the
+        pitch, re-optimise the reference blade's operation first (see the module
+        docstring). Every :class:`~rotoropt.errors.InputError` is raised here, before
+        a solve.
+        """
+        p = self.problem
+        say(self.progress, f"{p.name}: loading {p.turbine}")
+        self.rotor, self.model = model if model is not None else build_model(p)
+        refs = reference_analyses(p, self.model)
+        self.messages = _optimise_reference(p, self.model, refs, self.progress) \
+            if optimise_reference else []
+        self.reference_bounds = resolve_reference_bounds(p, self.model, refs)
+        check_fixed_speed(p, self.model, self.reference_bounds)
+        for k, r in enumerate(refs):
+            if not (r.converged and r.windmill):
+                self.messages.append(f"the reference blade is not fully in the windmill state "
+                                     f"at point {k} ({len(r.failed_stations())} station(s))")
+        self.references = refs
+        return self
 
+    def specs(self, pts: list[int]) -> list[OperatingSpec]:
+        """The operating points of the design over ``pts`` (each weighs 1 with each_point)."""
+        specs = [self.problem.points[k] for k in pts]
+        if self.problem.each_point:
+            specs = [replace(s, weight=1.0) for s in specs]
+        return specs
 
-def _short(result: DesignResult | None) -> dict | None:
-    if result is None:
-        return None
-    return {"status": result.status, "solver_status": result.solver_status,
-            "iterations": result.iterations, "solve_time_s": result.solve_time,
-            "objective": result.objective, "CP": result.cp, "CT": result.ct,
-            "power_W": result.power, "thrust_N": result.thrust,
-            "root_flap_moment_Nm": result.root_flap_moment, "message": result.message}
+    def constraints(self, pts: list[int], *, unconstrained: DesignResult | None = None,
+                    skip_unconstrained: bool = False) -> tuple[list[Constraint], dict[str, str]]:
+        """The constraints of the design over ``pts``: :func:`design_constraints`."""
+        return design_constraints(self.problem, pts, self.reference_bounds, skip_unconstrained,
+                                  unconstrained)
 
+    def solve(self, pts: list[int], label: str) -> DesignRecord:
+        """The SAND solve of the design over points ``pts`` (IPOPT's verdict, unchecked).
 
-def _design_summary(rec: DesignRecord, problem: Problem, model: BEMTModel, out_dir: Path) -> dict:
-    R = model.rotor_radius
-    names = [problem.point_names[k] for k in rec.point_indices]
-    res = rec.result
-    d = {"label": rec.label, "status": rec.status, "points_index": rec.point_indices,
-         "reference": [_reference_record(n, r) for n, r in zip(names, rec.reference)],
-         "messages": rec.messages}
-    if res is not None:
-        cons = []
-        for rep in res.constraints:
-            c = rep.as_dict()
-            c["satisfied"] = _satisfied(rep)
-            c["bound_source"] = next((v for k, v in rec.bound_notes.items()
-                                      if rep.name == k or rep.name.startswith(k + " [")),
-                                     "given")
-            c["description"] = _price_text(rep) if rep.active else f"{rep.name}: inactive"
-            cons.append(c)
-        d.update({
-            "solver_status": res.solver_status, "iterations": res.iterations,
-            "solve_time_s": res.solve_time, "objective": problem.objective,
-            "objective_value": res.objective,
-            "points": [_point_record(sp, n, res, k, R)
-                       for k, (sp, n) in enumerate(zip(rec.points, names))],
-            "constraints": cons,
-            "verification": rec.verification.as_dict() if rec.verification else None,
-            "chord_m": res.chord, "twist_deg": res.twist_deg,
-        })
-    else:
-        d.update({"solver_status": None, "iterations": None, "solve_time_s": None,
-                  "objective": problem.objective, "objective_value": None, "points": [],
-                  "constraints": [], "verification": None})
-    if rec.unconstrained is not None:
-        d["unconstrained"] = _short(rec.unconstrained)
-    if rec.folder is not None:
-        rel = rec.folder.relative_to(out_dir).as_posix() if rec.folder != out_dir else ""
-        d["files"] = [f"{rel}/{f}" if rel else f for f in rec.files]
-        if rec.aerodyn_airfoils:
-            d["aerodyn_airfoils"] = list(rec.aerodyn_airfoils)
-    return d
+        A cap set from the unconstrained optimum solves (and verifies) that optimum
+        first; if it fails, the record is ``failed`` without a result.
+        """
+        problem, model = self.problem, self.model
+        specs = self.specs(pts)
+        refs = [self.references[k] for k in pts]
+        needs_unc = any(c.bound_from == "unconstrained" and (c.point is None or c.point in pts)
+                        for c in problem.constraints)
+        unconstrained = None
+        messages: list[str] = []
+        if needs_unc:
+            cons0, _ = self.constraints(pts, skip_unconstrained=True)
+            say(self.progress, f"{label}: solving without the caps set from the unconstrained "
+                               "optimum")
+            unconstrained = SANDProblem(model, specs, problem.design, problem.objective, cons0,
+                                        problem.solver).solve()
+            ver0 = verify_design(model, unconstrained, specs)
+            if unconstrained.status != "optimal" or not ver0.passed:
+                why = unconstrained.message or unconstrained.solver_status
+                if not ver0.passed:
+                    why += f"; {ver0.message}"
+                rec = DesignRecord(label, pts, specs, cons0, "failed", result=None,
+                                   unconstrained=unconstrained, reference=refs)
+                rec.messages.append(f"the unconstrained solve that sets the "
+                                    f"bound_fraction_of_unconstrained caps ended "
+                                    f"{unconstrained.status} ({why}); the capped problem was "
+                                    "not solved")
+                return rec
+            messages.append(f"unconstrained optimum: C_P = "
+                            f"{', '.join(f'{x:.6f}' for x in unconstrained.cp)}"
+                            f", thrust = {', '.join(f'{x:.6g} N' for x in unconstrained.thrust)}")
+        cons, notes = self.constraints(pts, unconstrained=unconstrained)
+        say(self.progress, f"{label}: solving ({len(specs)} point(s), {len(cons)} constraint(s))")
+        res = SANDProblem(model, specs, problem.design, problem.objective, cons,
+                          problem.solver).solve()
+        if res.message:
+            messages.append(res.message)
+        return DesignRecord(label, pts, specs, cons, res.status, result=res,
+                            unconstrained=unconstrained, reference=refs, messages=messages,
+                            bound_notes=notes)
 
+    def verify(self, rec: DesignRecord) -> None:
+        """Check a solved design: the float re-analysis, then a fresh model of the optimum.
 
-_DIMENSIONLESS = {"max_induction": "a", "ct": "C_T", "solidity_max": "solidity",
-                  "solidity_min": "solidity"}
+        A design IPOPT called optimal or acceptable that the float solver does not
+        reproduce to :data:`~rotoropt.runs.records.CP_TOLERANCE` becomes ``failed``;
+        a good one is analysed with a fresh model (:func:`~rotoropt.runs.verify.check_fresh_model`).
+        """
+        res = rec.result
+        if res is None:
+            return
+        ver = verify_design(self.model, res, rec.points)
+        status = res.status
+        if status in GOOD_STATUSES and not ver.passed:
+            status = "failed"
+            rec.messages.append(f"verification failed: {ver.message}")
+        elif not ver.passed and res.chord.size:
+            rec.messages.append(f"verification of the last iterate: {ver.message}")
+        if status != res.status:
+            res.status = status
+        rec.status = status
+        rec.verification = ver
+        interrupts.check()  # a Ctrl-C that CasADi turned into a failed solve
+        if rec.status in GOOD_STATUSES:
+            check_fresh_model(rec, self.rotor, self.model)
 
+    def write(self, rec: DesignRecord, folder: Path) -> None:
+        """Write an optimal or acceptable design's files into ``folder`` (others: none)."""
+        if rec.status in GOOD_STATUSES:
+            write_design(rec, self.problem, self.rotor, self.model, folder)
 
-def _price_text(rep) -> str:
-    """'thrust cap: 2.33 W of power per N' (a dimensionless bound: 'per unit of a')."""
-    text = rep.describe()
-    if text.endswith(" per -"):
-        text = text[:-1] + f"unit of {_DIMENSIONLESS.get(rep.kind, rep.kind)}"
-    return text
-
-
-def _satisfied(rep) -> bool:
-    """The constraint's worst row lies within a relative 1e-6 of its bound."""
-    return rep.violation <= 1e-6 * max(1.0, abs(rep.bound))
-
-
-def _summary(problem: Problem, rotor: Rotor, model: BEMTModel, records: list[DesignRecord],
-             out_dir: Path, elapsed: float, messages: list[str]) -> dict:
-    designs = [_design_summary(r, problem, model, out_dir) for r in records]
-    status = _worst(r.status for r in records)
-    first = designs[0]
-    m = problem.model
-    top = {
-        "problem": problem.name,
-        "description": problem.description,
-        "problem_file": Path(problem.source).name,
-        "turbine": problem.turbine,
-        "rotor": rotor.name,
-        "n_stations": rotor.blade.n_stations,
-        "design_stations": int(model.interior.sum()),
-        "model": {**{k: getattr(m, k) for k in m.__dataclass_fields__},
-                  "n_sectors_used": model.n_sectors,
-                  "description": m.describe()},
-        "polars": {k: (v if isinstance(v, (bool, int, float, str)) or v is None else repr(v))
-                   for k, v in vars(model.polar_options).items()},
-        "objective": problem.objective,
-        "each_point": problem.each_point,
-        "status": status,
-        "wall_time_s": elapsed,
-    }
-    if len(designs) == 1:
-        for key in ("solver_status", "iterations", "solve_time_s", "objective_value", "points",
-                    "reference", "constraints", "verification"):
-            top[key] = first.get(key)
-        if "unconstrained" in first:
-            top["unconstrained"] = first["unconstrained"]
-    else:
-        top["solver_status"] = [d.get("solver_status") for d in designs]
-        top["iterations"] = sum((d.get("iterations") or 0) for d in designs)
-        top["solve_time_s"] = sum((d.get("solve_time_s") or 0.0) for d in designs)
-        top["objective_value"] = [d.get("objective_value") for d in designs]
-        top["points"] = [p for d in designs for p in d["points"]]
-        top["reference"] = [p for d in designs for p in d["reference"]]
-        top["verification"] = {"passed": all((d.get("verification") or {}).get("passed", False)
-                                             for d in designs),
-                               "delta_cp": max(((d.get("verification") or {}).get("delta_cp")
-                                                or 0.0) for d in designs)}
-    top["messages"] = messages + [f"{r.label}: {msg}" for r in records for msg in r.messages]
-    top["designs"] = designs
-    return _finite(top)
-
-
-def describe_summary(summary: dict) -> str:
-    """The short text summary of a run (what the command line prints)."""
-    lines = []
-    it = summary.get("iterations")
-    st = summary.get("solve_time_s")
-    solver = summary.get("solver_status")
-    solver = ", ".join(str(s) for s in solver) if isinstance(solver, list) else solver
-    head = f"{summary['problem']}: {summary['status']}"
-    head += f" (IPOPT {solver}, {it} iterations, {st:.2f} s)" if st is not None else ""
-    lines.append(head)
-    for d in summary["designs"]:
-        prefix = f"  [{d['label']}] " if len(summary["designs"]) > 1 else "  "
-        ver = d.get("verification")
-        if ver:
-            lines.append(f"{prefix}check against the float solver: "
-                         f"{'passed' if ver['passed'] else 'FAILED'}, |dC_P| = "
-                         f"{ver['delta_cp'] if ver['delta_cp'] is not None else float('nan'):.1e}")
-        refs = d.get("reference", [])
-        for k, p in enumerate(d.get("points", [])):
-            ref = refs[k] if k < len(refs) else {}
-            ref_cp = ref.get("CP")
-            lines.append(
-                f"{prefix}{p['name']}: V = {p['wind_m_s']:g} m/s, TSR {p['tsr']:.3f}, pitch "
-                f"{p['pitch_deg']:.2f} deg: C_P = {p['CP']:.5f}"
-                + (f" (reference blade {ref_cp:.5f})" if ref_cp is not None else "")
-                + f", C_T = {p['CT']:.4f}, P = {p['power_W'] / 1e6:.4f} MW, "
-                f"T = {p['thrust_N'] / 1e3:.1f} kN")
-        cons = d.get("constraints", [])
-        active = [c for c in cons if c["active"]]
-        if active:
-            lines.append(prefix + "shadow prices: " + "; ".join(c["description"] for c in active))
-        idle = [c["name"] for c in cons if not c["active"]]
-        if idle:
-            lines.append(prefix + "inactive: " + ", ".join(idle))
-    for msg in summary.get("messages", []):
-        lines.append(f"  note: {msg}")
-    return "\n".join(lines)
+    def summary(self, records: list[DesignRecord], out_dir: Path, elapsed: float) -> dict:
+        """The run's ``summary.json`` record (:func:`~rotoropt.runs.designsummary.run_summary`)."""
+        return run_summary(self.problem, self.rotor, self.model, records, out_dir, elapsed,
+                           self.messages)
 
 
 def run_problem(path_or_problem: str | os.PathLike[str] | Problem,
@@ -919,24 +512,13 @@ def _run_problem(path_or_problem, out_dir, *, progress, published, force: bool,
         load_problem(path_or_problem)
     if problem.kind != "design":
         # schedule and design+schedule problems (rotoropt.runs.schedule)
-        from rotoropt.runs.schedule import run_schedule_problem
-
         return run_schedule_problem(problem, out_dir, progress=progress, published=published,
                                     force=force, cli=cli)
     if published is not None:
         raise InputError("a reference curve is drawn on schedule figures; this is a design "
                          "problem", source=problem.source, field="--reference")
-    _progress(progress, f"{problem.name}: loading {problem.turbine}")
-    rotor, model, refs = _prepare(problem)
-    messages: list[str] = _optimise_reference(problem, model, refs, progress)
-    ref_bounds = _resolve_reference_bounds(problem, model, refs)
-    _check_fixed_speed(problem, model, ref_bounds)
-    for k, r in enumerate(refs):
-        if not (r.converged and r.windmill):
-            messages.append(f"the reference blade is not fully in the windmill state at point "
-                            f"{k} ({len(r.failed_stations())} station(s))")
-
-    out = Path(out_dir) if out_dir is not None else Path("results") / problem.name
+    run = DesignRun(problem, progress=progress).prepare()
+    out = results_folder(out_dir, problem.name)
     groups = problem.design_points()
     folders = [out] if len(groups) == 1 else [out / f"point_{g[0]}" for g in groups]
     # one writer; the files of an earlier run (its summary first, a point_k/ this run does
@@ -946,19 +528,15 @@ def _run_problem(path_or_problem, out_dir, *, progress, published, force: bool,
         for g, folder in zip(groups, folders):
             label = "design" if len(groups) == 1 else \
                 f"point {g[0]} ({problem.point_names[g[0]]})"
-            rec = _solve_design(problem, model, rotor, g, refs, ref_bounds, label, progress)
+            rec = run.solve(g, label)
             interrupts.check()  # a Ctrl-C that CasADi turned into a failed solve
-            if rec.result is not None and rec.status in ("optimal", "acceptable"):
-                _analyse_optimum(rec, rotor, model)
-            if rec.status in ("optimal", "acceptable"):
-                _write_design(rec, problem, rotor, model, folder)
+            run.verify(rec)
+            run.write(rec, folder)
             records.append(rec)
-            _progress(progress, f"{label}: {rec.status}")
-        summary = _summary(problem, rotor, model, records, out, time.perf_counter() - t0,
-                           messages)
+            say(progress, f"{label}: {rec.status}")
+        summary = run.summary(records, out, time.perf_counter() - t0)
         summary["files"] = ["summary.json"] + [f for d in summary["designs"]
                                                for f in d.get("files", [])]
         write_json(out / "summary.json", summary)
-    outcome = DesignOutcome(problem=problem, out_dir=out, status=summary["status"],
-                            designs=records, summary=summary, messages=summary["messages"])
-    return outcome
+    return DesignOutcome(problem=problem, out_dir=out, status=summary["status"],
+                         designs=records, summary=summary, messages=summary["messages"])

@@ -23,7 +23,7 @@ here on the kind):
    reference blade), which is solved first;
 3. re-analyses every point with the float solver (a mismatch fails the point:
    :meth:`ScheduleOptimizer.verify <rotoropt.schedule.optimal.ScheduleOptimizer.verify>` for
-   continuation, :func:`rotoropt.runs.design.verify_design` for the NLPs), and for
+   continuation, :func:`rotoropt.runs.verify.verify_design` for the NLPs), and for
    design+schedule analyses the optimised blade with a fresh model and re-solves
    its schedule by continuation (a check of the joint schedule, and the source of
    its tip-speed shadow prices);
@@ -38,10 +38,10 @@ Results (``out_dir``, default ``results/<name>``), each file atomic; a previous
   and of the rotor-speed / tip-speed limit in W per N and W per (m/s) at every wind
   speed and as AEP prices (Wh per N, Wh per (m/s)): Σ_i price_i ∂AEP/∂P_i with the
   weights of :func:`rotoropt.schedule.codesign.energy_weights`;
-* ``schedule.csv`` — one row per wind speed (:data:`SCHEDULE_COLUMNS`, units in the
-  names); ``schedule_unconstrained.csv`` (peak shaving) and
-  ``schedule_reference.csv`` (design+schedule: the reference blade on its own
-  optimal schedule);
+* ``schedule.csv`` — one row per wind speed
+  (:data:`~rotoropt.runs.schedulesummary.SCHEDULE_COLUMNS`, units in the names);
+  ``schedule_unconstrained.csv`` (peak shaving) and ``schedule_reference.csv``
+  (design+schedule: the reference blade on its own optimal schedule);
 * ``Cp_Ct_Cq.txt`` — the surface as a ROSCO performance table;
 * ``power_curve.png``, ``rotor_speed_pitch.png``, ``thrust.png``, ``cp_surface.png``;
 * design+schedule: also the blade files and figures of a design run
@@ -53,6 +53,10 @@ Shadow prices mean: how much power (at one wind speed) or annual energy one more
 newton of allowed thrust, or one more m/s of allowed tip speed, would give. The
 tip-speed price is that of the binding upper rotor-speed limit (``max rotor speed``
 or ``tip speed``), per m/s of tip speed Ω_max R.
+
+The steps are public, as :class:`ScheduleRun` (``prepare``, ``solve``, ``verify``,
+``write``); the joint NLP's points are read in :mod:`rotoropt.runs.schedulenlp`, the
+summary and tables built in :mod:`rotoropt.runs.schedulesummary`.
 """
 
 from __future__ import annotations
@@ -68,42 +72,33 @@ from pathlib import Path
 import numpy as np
 
 from rotoropt.analysis.operating import RPM, BEMTModel, surface
-from rotoropt.analysis.results import RunOutcome, write_csv, write_json
+from rotoropt.analysis.results import RunOutcome
 from rotoropt.errors import InputError
-from rotoropt.files.outfolder import open_folder
-from rotoropt.nlp.spec import DesignResult, DesignVariables, OperatingSpec, SolverSettings
+from rotoropt.files.atomicfile import write_csv, write_json
+from rotoropt.files.outfolder import open_folder, results_folder
+from rotoropt.nlp.spec import DesignVariables, OperatingSpec, SolverSettings
 from rotoropt.problem.problemfile import Problem, load_problem
-from rotoropt.runs import design as dsg
-from rotoropt.runs.design import _progress as _say
-from rotoropt.runtime import interrupts
-from rotoropt.schedule.aep import HOURS_PER_YEAR, annual_energy
-from rotoropt.schedule.codesign import design_with_schedule, energy_weights
-from rotoropt.schedule.optimal import (
-    ControlSpec,
-    Schedule,
-    ScheduleOptimizer,
-    SchedulePoint,
-    control_region,
-    omega_limits,
+from rotoropt.runs.designfiles import write_design
+from rotoropt.runs.model import build_model
+from rotoropt.runs.records import GOOD_STATUSES, DesignRecord
+from rotoropt.runs.schedulenlp import nlp_points, verify_nlp
+from rotoropt.runs.schedulesummary import (
+    SCHEDULE_COLUMNS,
+    aep_weights,
+    annual_energy_of,
+    csv_rows,
+    describe_schedule_summary,
+    schedule_record,
+    schedule_summary,
+    status_of,
 )
+from rotoropt.runs.verify import check_fresh_model
+from rotoropt.runtime import interrupts
+from rotoropt.runtime.progress import say
+from rotoropt.schedule.codesign import design_with_schedule
+from rotoropt.schedule.optimal import ControlSpec, Schedule, ScheduleOptimizer, omega_limits
 
-__all__ = ["SCHEDULE_COLUMNS", "SCHEDULE_FILES", "ScheduleOutcome", "run_schedule_problem"]
-
-#: Columns of ``schedule.csv`` (units in the names).
-SCHEDULE_COLUMNS = ("wind_m_s", "region", "status", "rotor_speed_rpm", "pitch_deg", "tsr",
-                    "tip_speed_m_s", "power_W", "aerodynamic_power_W", "electrical_power_W",
-                    "thrust_N", "torque_Nm",
-                    "CP", "CT", "CQ", "root_flap_moment_Nm", "active_constraints",
-                    "thrust_price_W_per_N", "tip_speed_price_W_per_m_s", "aep_weight_h",
-                    "verified", "iterations")
-#: Files a schedule run writes (removed from the folder before a run, so none is stale).
-SCHEDULE_FILES = ("schedule.csv", "schedule_unconstrained.csv", "schedule_reference.csv",
-                  "Cp_Ct_Cq.txt", "power_curve.png", "rotor_speed_pitch.png", "thrust.png",
-                  "cp_surface.png")
-#: Relative tolerance on Ω at its bounds (the 1e-6 tie-break holds Ω ~1e-5 inside under
-#: IPOPT's barrier; as in :mod:`rotoropt.schedule.optimal`), and the pitch tolerance (rad).
-_OMEGA_TOL = 1e-4
-_PITCH_TOL = 1e-7
+__all__ = ["SCHEDULE_COLUMNS", "ScheduleOutcome", "ScheduleRun", "run_schedule_problem"]
 
 
 @dataclass
@@ -153,138 +148,6 @@ def _optimizer(model: BEMTModel, spec: ControlSpec, problem: Problem) -> Schedul
         raise _wrap(exc, problem) from None
 
 
-def _rated_wind(points, spec: ControlSpec) -> tuple[float | None, float | None]:
-    """(first wind speed at rated power, estimate between the grid points).
-
-    The estimate scales the last point below rated by the cube law,
-    V_r = V_{k-1} (P_rated / P_{k-1})^(1/3), kept within [V_{k-1}, V_k].
-    """
-    for k, p in enumerate(points):
-        if "rated power" in p.active:
-            if k == 0 or points[k - 1].power <= 0:
-                return p.wind, p.wind
-            prev = points[k - 1]
-            p_rated = spec.rated_power / spec.efficiency
-            est = prev.wind * (p_rated / prev.power) ** (1.0 / 3.0)
-            return p.wind, float(min(max(est, prev.wind), p.wind))
-    return None, None
-
-
-def _worst(statuses) -> str:
-    return dsg._worst(statuses)
-
-
-# --------------------------------------------------------------------------- NLP points
-
-
-def _nlp_points(model: BEMTModel, spec: ControlSpec, res: DesignResult, winds: np.ndarray,
-                nlp_weights: np.ndarray, thrust_cap: float | None) -> list[SchedulePoint]:
-    """Schedule points of a joint NLP (design+schedule or frozen design).
-
-    Activity of Ω and θ bounds by value (the tolerances of :mod:`rotoropt.schedule.optimal`),
-    of the named constraints by their reports; the thrust cap's shadow price from the
-    NLP's Wh per N at the point divided by the point's weight in the NLP's objective (h)
-    → W per N.
-    """
-    R = model.rotor_radius
-    om_lo, om_hi, tip = omega_limits(model, spec)
-    th_lo, th_hi = math.radians(spec.pitch_min_deg), math.radians(spec.pitch_max_deg)
-    reports = {}
-    for rep in res.constraints:
-        if rep.name.endswith("]") and "[point " in rep.name:
-            base, k = rep.name[:-1].rsplit(" [point ", 1)
-            reports.setdefault(int(k), []).append((base, rep))
-        elif "[" in rep.name and "→" in rep.name:  # feather branch [k→k+1]
-            base, pair = rep.name[:-1].rsplit(" [", 1)
-            reports.setdefault(int(pair.split("→")[1]), []).append((base, rep))
-    pts = []
-    for k, V in enumerate(np.asarray(winds, float)):
-        om = float(res.rpm[k]) * RPM
-        th = math.radians(float(res.pitch_deg[k]))
-        P, T = float(res.power[k]), float(res.thrust[k])
-        q = 0.5 * model.rho * V**2 * model.area
-        active = []
-        if om <= om_lo + _OMEGA_TOL * om_hi:
-            active.append("min rotor speed")
-        if om >= om_hi * (1 - _OMEGA_TOL):
-            active.append("tip speed" if tip else "max rotor speed")
-        if th <= th_lo + _PITCH_TOL:
-            active.append("min pitch")
-        if th >= th_hi - _PITCH_TOL:
-            active.append("max pitch")
-        price = 0.0
-        for base, rep in reports.get(k, []):
-            if not _binding(rep):
-                continue
-            if base == "rated power":
-                active.append("rated power")
-            elif base == "thrust cap":
-                active.append("thrust cap")
-                w = nlp_weights[k]
-                price = abs(rep.shadow_price) / w if w > 0 else 0.0
-            elif base.startswith("induction safeguard"):
-                active.append("induction bound")
-            else:
-                active.append(base)
-        pts.append(SchedulePoint(
-            wind=float(V), status=res.status, solver_status=res.solver_status,
-            iterations=res.iterations, rpm=om / RPM, pitch_deg=math.degrees(th),
-            tsr=om * R / V, tip_speed=om * model.rotor.tip_radius, power=P, thrust=T,
-            torque=P / om if om else 0.0,
-            cp=float(res.cp[k]), ct=float(res.ct[k]), cq=(P / om) / (q * R) if om else 0.0,
-            root_flap_moment=float(res.root_flap_moment[k]), region=control_region(active),
-            active=active, thrust_price=price if thrust_cap is not None else 0.0,
-            phi=np.asarray(res.phi[k], float) if k < len(res.phi) else None))
-    return pts
-
-
-def _binding(rep) -> bool:
-    """A constraint report whose nearest row sits at its bound (relative 1e-6) or past it.
-
-    The NLP's report also calls a constraint active when its multiplier exceeds 1e-8,
-    which the barrier's μ/slack does at a finite slack (a max_chord 7 % below its bound,
-    feather-branch pitch steps of 2°); such rows have no shadow price here.
-    """
-    return rep.violation > 0 or abs(rep.value - rep.bound) <= 1e-6 * max(1.0, abs(rep.bound))
-
-
-def _nlp_constraints(d: DesignResult, scale: float) -> tuple[list[dict], list[dict]]:
-    """(every binding constraint report, the same grouped by name over the wind speeds).
-
-    The NLP's objective is Σ w_i P_i with the plain AEP weights of
-    :func:`rotoropt.schedule.codesign.design_with_schedule`; ``scale`` (η × availability ×
-    (1 − losses)) turns its Wh into Wh of this run's AEP.
-    """
-    rows, groups = [], {}
-    for r in d.constraints:
-        if not _binding(r):
-            continue
-        price = r.shadow_price * scale if d.status == "optimal" else 0.0
-        rows.append(dict(r.as_dict(), shadow_price=price,
-                         description=f"{r.name}: {price:.4g} {r.unit}"))
-        base = r.name.split(" [", 1)[0]
-        g = groups.setdefault(base, {"name": base, "kind": r.kind, "rows": 0,
-                                     "shadow_price": 0.0, "shadow_price_unit": r.unit})
-        g["rows"] += 1
-        g["shadow_price"] += price
-    return rows, list(groups.values())
-
-
-def _verify_nlp(model: BEMTModel, res: DesignResult, pts: list[SchedulePoint]) -> dict:
-    """Float re-analysis of every point of a joint NLP; a mismatch fails the point."""
-    specs = [OperatingSpec(wind=p.wind, rpm=p.rpm, pitch_deg=p.pitch_deg) for p in pts]
-    ver = dsg.verify_design(model, res, specs)
-    for p, d in zip(pts, ver.points):
-        p.verified = bool(d["all_windmill"] and d["delta_cp"] <= ver.tolerance)
-        if not p.verified:
-            why = ("re-analysis: a station has no windmill root" if not d["all_windmill"] else
-                   f"re-analysis mismatch dCP={d['delta_cp']:.2e}")
-            p.active.append(why)
-            if p.status == "optimal":
-                p.status = "failed"
-    return ver.as_dict()
-
-
 def _joint_solve(model, spec, winds, dist, variables, constraints, problem: Problem):
     """design_with_schedule with the problem's solver settings; InputErrors name the file."""
     s = problem.solver
@@ -298,92 +161,12 @@ def _joint_solve(model, spec, winds, dist, variables, constraints, problem: Prob
     return out
 
 
-# --------------------------------------------------------------------------- records
-
-
-def _aep(points, winds, dist, problem: Problem, spec: ControlSpec) -> float:
-    e = problem.energy
-    P = np.array([p.power for p in points], float) * spec.efficiency
-    return float(annual_energy(winds, P, dist, availability=e.availability, losses=e.losses))
-
-
-def _weights(winds, dist, problem: Problem, spec: ControlSpec) -> np.ndarray:
-    """∂AEP/∂P_i (h) of the aerodynamic power (η, availability and losses included)."""
-    e = problem.energy
-
-    def energy(V, P, d):
-        return annual_energy(V, np.asarray(P) * spec.efficiency, d,
-                             availability=e.availability, losses=e.losses)
-    return energy_weights(winds, dist, energy)
-
-
-def _schedule_record(points, winds, weights, dist, problem, spec, thrust_cap) -> dict:
-    """AEP, rated wind speed, peak thrust and shadow prices of one schedule."""
-    aep = _aep(points, winds, dist, problem, spec)
-    rated, rated_est = _rated_wind(points, spec)
-    T = np.array([p.thrust for p in points])
-    k = int(np.argmax(T))
-    tp = np.array([p.thrust_price for p in points])
-    sp = np.array([p.tip_speed_price for p in points])
-    statuses = [p.status for p in points]
-    return {
-        "status": "optimal" if all(s == "optimal" for s in statuses) else _worst(statuses),
-        "aep_Wh": aep, "aep_GWh": aep / 1e9,
-        "capacity_factor": aep / (spec.rated_power * HOURS_PER_YEAR),
-        "rated_wind_speed_m_s": rated, "rated_wind_speed_estimate_m_s": rated_est,
-        "max_thrust_N": float(T[k]), "max_thrust_wind_m_s": float(points[k].wind),
-        "thrust_cap_N": thrust_cap,
-        "shadow_prices": {
-            "thrust_cap": {
-                "per_wind_W_per_N": tp.tolist(),
-                "aep_Wh_per_N": float(np.sum(tp * weights)) if thrust_cap is not None else None,
-                "meaning": "power (W) at each wind speed, and annual energy (Wh), per N of "
-                           "thrust cap",
-            },
-            "tip_speed": {
-                "per_wind_W_per_m_s": sp.tolist(),
-                "aep_Wh_per_m_s": float(np.sum(sp * weights)),
-                "meaning": "power (W) and annual energy (Wh) per m/s of allowed tip speed "
-                           "(the binding upper rotor-speed limit, Omega_max R)",
-            },
-        },
-    }
-
-
-def _point_dict(p: SchedulePoint, w: float, eff: float) -> dict:
-    d = p.row()
-    d.update({"solver_status": p.solver_status, "verified": p.verified,
-              "active_constraints": list(p.active), "aerodynamic_power_W": p.power,
-              "electrical_power_W": p.power * eff,
-              "thrust_price_W_per_N": p.thrust_price,
-              "tip_speed_price_W_per_m_s": p.tip_speed_price, "aep_weight_h": float(w)})
-    return d
-
-
-def _csv_rows(points, weights, eff: float):
-    rows = []
-    for p, w in zip(points, weights):
-        r = p.row()
-        r.update({"aerodynamic_power_W": p.power, "electrical_power_W": p.power * eff,
-                  "thrust_price_W_per_N": p.thrust_price,
-                  "tip_speed_price_W_per_m_s": p.tip_speed_price, "aep_weight_h": float(w),
-                  "verified": "yes" if p.verified else "no"})
-        rows.append([r[c] for c in SCHEDULE_COLUMNS])
-    return rows
-
-
-def _spec_dict(spec: ControlSpec, origin: dict) -> dict:
-    d = {k: getattr(spec, k) for k in spec.__dataclass_fields__}
-    d["source_of_values"] = {k: origin.get(k, "default") for k in spec.__dataclass_fields__}
-    return d
-
-
-# --------------------------------------------------------------------------- the run
+# --------------------------------------------------------------------------- the solves
 
 
 def _prepare(problem: Problem):
     """Rotor, model, control, wind speeds, distribution: all input errors, before a solve."""
-    rotor, model, _ = dsg._prepare(problem)
+    rotor, model = build_model(problem)
     info = rotor.info if isinstance(rotor.info, dict) else {}
     ctl = problem.control
     _, origin = ctl.resolve(info, problem.source)
@@ -417,7 +200,7 @@ def _continuation(model, spec, winds, problem, progress):
     if spec.peak_shaving is not None:
         free = _run(opt, winds, progress, "unconstrained schedule")
         cap = spec.peak_shaving * float(np.max(free.column("thrust")))
-        _say(progress, f"peak shaving: thrust cap {spec.peak_shaving:g} x "
+        say(progress, f"peak shaving: thrust cap {spec.peak_shaving:g} x "
                        f"{np.max(free.column('thrust')):.6g} N = {cap:.6g} N")
     sched = _run(opt, winds, progress, "schedule", cap)
     return sched, free, cap
@@ -433,12 +216,12 @@ def _joint(model, spec, winds, dist, weights, problem, progress):
     free = None
     cap = spec.thrust_cap
     if spec.peak_shaving is not None:
-        _say(progress, f"joint NLP without thrust cap ({winds.size} wind speeds)")
+        say(progress, f"joint NLP without thrust cap ({winds.size} wind speeds)")
         r0 = _joint_solve(model, _cap_spec(spec, None), winds, dist, frozen, [], problem)
         free, _ = _schedule_of(model, spec, r0, winds, weights, None)
         cap = spec.peak_shaving * float(np.max([p.thrust for p in free.points]))
-        _say(progress, f"peak shaving: thrust cap {spec.peak_shaving:g} x peak = {cap:.6g} N")
-    _say(progress, f"joint NLP ({winds.size} wind speeds, continuation start)")
+        say(progress, f"peak shaving: thrust cap {spec.peak_shaving:g} x peak = {cap:.6g} N")
+    say(progress, f"joint NLP ({winds.size} wind speeds, continuation start)")
     res = _joint_solve(model, _cap_spec(spec, cap), winds, dist, frozen, [], problem)
     sched, ver = _schedule_of(model, spec, res, winds, weights, cap)
     # the tip-speed prices of the NLP's Ω bounds are not reported by the SAND problem: take
@@ -452,8 +235,8 @@ def _joint(model, spec, winds, dist, weights, problem, progress):
 
 def _schedule_of(model, spec, res, winds, weights, cap) -> tuple[Schedule, dict]:
     """The joint NLP's points as a Schedule, each re-analysed; and the verification."""
-    pts = _nlp_points(model, spec, res.design, winds, res.weights, cap)
-    ver = _verify_nlp(model, res.design, pts)
+    pts = nlp_points(model, spec, res.design, winds, res.weights, cap)
+    ver = verify_nlp(model, res.design, pts)
     return Schedule(points=pts, spec=spec, thrust_cap=cap, solve_time=res.design.solve_time), ver
 
 
@@ -490,10 +273,10 @@ def _codesign(model, rotor, spec, winds, dist, weights, problem, progress, messa
         ref_free = _run(opt, winds, progress, "reference blade, unconstrained")
         if spec.peak_shaving is not None:
             cap = spec.peak_shaving * float(np.max(ref_free.column("thrust")))
-            _say(progress, f"peak shaving: thrust cap {spec.peak_shaving:g} x the reference "
+            say(progress, f"peak shaving: thrust cap {spec.peak_shaving:g} x the reference "
                            f"blade's peak = {cap:.6g} N")
     cons = _reference_bounds(problem, model, ref_free)
-    _say(progress, f"design+schedule NLP ({winds.size} wind speeds, chord "
+    say(progress, f"design+schedule NLP ({winds.size} wind speeds, chord "
                    f"{problem.design.chord_points} + twist {problem.design.twist_points} "
                    "control points)")
     res = _joint_solve(model, _cap_spec(spec, cap), winds, dist, problem.design, cons, problem)
@@ -504,9 +287,9 @@ def _codesign(model, rotor, spec, winds, dist, weights, problem, progress, messa
     return sched, ref_free, cap, res, ver
 
 
-def _blade_outputs(problem, rotor, model, spec, sched, reference, res, weights, out, messages):
-    """The design run's blade files at two wind speeds; the fresh-model check."""
-    d = res.design
+def _blade_points(sched: Schedule, weights: np.ndarray) -> tuple[list[int], list[str]]:
+    """The wind speeds of a design+schedule's blade files: the most energetic below rated
+    and the first at rated (labels for the files and figures)."""
     below = [k for k, p in enumerate(sched.points) if "rated power" not in p.active]
     ks = []
     if below:
@@ -518,32 +301,188 @@ def _blade_outputs(problem, rotor, model, spec, sched, reference, res, weights, 
         ks = [0]
     labels = [("most energy below rated" if k in below else "rated") +
               f" (V = {sched.points[k].wind:g} m/s)" for k in ks]
-    sub = replace(d, rpm=d.rpm[ks], pitch_deg=d.pitch_deg[ks], cp=d.cp[ks],
-                  phi=[d.phi[k] for k in ks])
-    specs = [OperatingSpec(wind=sched.points[k].wind, rpm=float(d.rpm[k]),
-                           pitch_deg=float(d.pitch_deg[k])) for k in ks]
-    refs = [model.solve(reference.points[k].wind, reference.points[k].rpm,
-                        reference.points[k].pitch_deg) for k in ks]
-    rec = dsg.DesignRecord(label="design", point_indices=list(range(len(ks))), points=specs,
-                           constraints=[], status=_status_of(sched), result=sub,
-                           reference=refs)
-    dsg._analyse_optimum(rec, rotor, model)
-    messages.extend(rec.messages)
-    if rec.status == "failed":
-        for k in ks:
-            p = sched.points[k]
-            if p.status == "optimal":
-                p.status = "failed"
-                p.active.append("fresh-model analysis mismatch")
-    labelled = replace(problem, point_names=tuple(labels))
-    if rec.status in ("optimal", "acceptable"):
-        dsg._write_design(rec, labelled, rotor, model, out)
-    return rec, labels
+    return ks, labels
 
 
-def _status_of(s: Schedule) -> str:
-    st = [p.status for p in s.points]
-    return "optimal" if all(x == "optimal" for x in st) else _worst(st)
+# --------------------------------------------------------------------------- the run
+
+
+class ScheduleRun:
+    """A schedule or design+schedule problem through ``prepare`` → ``solve`` → ``verify`` →
+    ``write`` (:func:`run_schedule_problem` runs them in order)."""
+
+    def __init__(self, problem: Problem, *, progress: Callable[[str], None] | None = None,
+                 published=None, t0: float | None = None) -> None:
+        self.t0 = time.perf_counter() if t0 is None else t0  # the wall time counts from here
+        self.problem = problem
+        self.progress = progress
+        self.published = published
+        self.messages: list[str] = []
+        self.free = self.reference = self.codesign = self.verification = None
+        self.blade: DesignRecord | None = None
+        self.labels: list[str] | None = None
+        self.continuation_check: dict | None = None
+
+    def prepare(self) -> ScheduleRun:
+        """Rotor, model, control limits, wind speeds, distribution and AEP weights; every
+        input error of the problem, before a solve."""
+        p = self.problem
+        say(self.progress, f"{p.name}: loading {p.turbine}")
+        (self.rotor, self.model, self.spec, self.origin, self.winds, self.dist,
+         self.messages) = _prepare(p)
+        self.weights = aep_weights(self.winds, self.dist, p, self.spec)
+        return self
+
+    def solve(self) -> None:
+        """The schedule: continuation, the joint NLP, or design and schedule in one NLP."""
+        problem, model, winds, progress = self.problem, self.model, self.winds, self.progress
+        spec = self.spec
+        mode = "design+schedule" if problem.kind == "design+schedule" else problem.schedule_mode
+        what = "design and schedule" if mode == "design+schedule" else f"{mode} schedule"
+        say(progress, f"{problem.name}: {what} over {winds.size} wind speeds "
+                      f"({winds[0]:g}..{winds[-1]:g} m/s), {model.stations.s.size} inflow "
+                      f"angles per point ({int(model.interior.sum())} stations x "
+                      f"{model.n_sectors} sectors)")
+        t_solve = time.perf_counter()
+        if problem.kind == "schedule" and problem.schedule_mode == "continuation":
+            self.sched, self.free, self.cap = _continuation(model, spec, winds, problem, progress)
+        elif problem.kind == "schedule":
+            self.sched, self.free, self.cap, self.codesign, self.verification = _joint(
+                model, spec, winds, self.dist, self.weights, problem, progress)
+        else:
+            self.sched, self.free, self.cap, self.codesign, self.verification = _codesign(
+                model, self.rotor, spec, winds, self.dist, self.weights, problem, progress,
+                self.messages)
+            self.reference = self.codesign.reference
+        self.solve_time = time.perf_counter() - t_solve
+        interrupts.check()  # a Ctrl-C that CasADi turned into a failed (or "optimal") solve
+
+    def verify(self) -> None:
+        """design+schedule: the optimised blade analysed with a fresh model at two wind
+        speeds, and its schedule solved again by continuation (a check of the joint
+        schedule and the source of its tip-speed prices). The points were re-analysed by
+        the float solver in :meth:`solve`."""
+        self.surf_model = self.model
+        if not (self.problem.kind == "design+schedule" and self.codesign.design.chord.size):
+            return
+        self.blade, self.labels = self._check_blade()
+        if self.blade.rotor is not None:
+            self.surf_model = BEMTModel(self.blade.rotor, self.model.options)
+        if self.blade.rotor is None or not self.blade.fresh_polars_identical:
+            return
+        spec, winds, cap = self.spec, self.winds, self.cap
+        problem, sched = self.problem, self.sched
+        check = _run(_optimizer(self.surf_model, _cap_spec(spec, cap), problem), winds,
+                     self.progress, "optimised blade, continuation check", cap)
+        aep_c = annual_energy_of(check.points, winds, self.dist, problem, spec)
+        aep_j = annual_energy_of(sched.points, winds, self.dist, problem, spec)
+        self.continuation_check = {"status": status_of(check), "aep_Wh": aep_c,
+                                   "relative_difference_to_joint": aep_c / aep_j - 1.0}
+        for p, c in zip(sched.points, check.points):
+            if abs(p.rpm - c.rpm) <= 1e-5 * max(1.0, c.rpm):
+                p.tip_speed_price = c.tip_speed_price
+        if aep_c > aep_j * (1 + 1e-6):
+            self.messages.append(f"the continuation schedule of the optimised blade gives "
+                                 f"{aep_c / 1e9:.6f} GWh, more than the joint NLP's "
+                                 f"{aep_j / 1e9:.6f} GWh: the joint schedule is a local optimum")
+
+    def _check_blade(self) -> tuple[DesignRecord, list[str]]:
+        """The design record of the blade at its two wind speeds, checked by a fresh model."""
+        d, sched, model = self.codesign.design, self.sched, self.model
+        ks, labels = _blade_points(sched, self.weights)
+        sub = replace(d, rpm=d.rpm[ks], pitch_deg=d.pitch_deg[ks], cp=d.cp[ks],
+                      phi=[d.phi[k] for k in ks])
+        specs = [OperatingSpec(wind=sched.points[k].wind, rpm=float(d.rpm[k]),
+                               pitch_deg=float(d.pitch_deg[k])) for k in ks]
+        ref = self.reference
+        refs = [model.solve(ref.points[k].wind, ref.points[k].rpm, ref.points[k].pitch_deg)
+                for k in ks]
+        rec = DesignRecord(label="design", point_indices=list(range(len(ks))), points=specs,
+                           constraints=[], status=status_of(sched), result=sub, reference=refs)
+        check_fresh_model(rec, self.rotor, model)
+        self.messages.extend(rec.messages)
+        if rec.status == "failed":
+            for k in ks:
+                p = sched.points[k]
+                if p.status == "optimal":
+                    p.status = "failed"
+                    p.active.append("fresh-model analysis mismatch")
+        return rec, labels
+
+    def write(self, out: Path) -> ScheduleOutcome:
+        """The files of the run into ``out`` (see the module docstring), ``summary.json`` last."""
+        problem, rotor, model, spec = self.problem, self.rotor, self.model, self.spec
+        winds, dist, weights, progress = self.winds, self.dist, self.weights, self.progress
+        sched, free, reference, cap = self.sched, self.free, self.reference, self.cap
+        messages = self.messages
+        files = []
+        blade = self.blade
+        if blade is not None:
+            if blade.status in GOOD_STATUSES:
+                labelled = replace(problem, point_names=tuple(self.labels))
+                write_design(blade, labelled, rotor, model, out)
+            files += blade.files
+
+        # the C_P / C_T / C_Q surface of the blade the schedule runs, and the ROSCO table
+        surf = None
+        sp = problem.surface
+        if sp.enabled:
+            say(progress, f"C_P surface: {len(sp.tsr)} x {len(sp.pitch_deg)} points at "
+                          f"{sp.wind:g} m/s")
+            surf = surface(self.surf_model, np.array(sp.tsr), np.array(sp.pitch_deg), sp.wind,
+                           progress=_counter(progress, "C_P surface", "points"))
+            from rotoropt.formats.rosco import surface_to_rosco
+
+            with warnings.catch_warnings(record=True) as caught:
+                warnings.simplefilter("always")
+                surface_to_rosco(surf, out / "Cp_Ct_Cq.txt", title=rotor.name)
+            messages.extend(f"Cp_Ct_Cq.txt: {w.message}" for w in caught)
+            files.append("Cp_Ct_Cq.txt")
+
+        eff = spec.efficiency
+        write_csv(out / "schedule.csv", list(SCHEDULE_COLUMNS), csv_rows(sched.points, weights, eff))
+        files.append("schedule.csv")
+        if free is not None:
+            write_csv(out / "schedule_unconstrained.csv", list(SCHEDULE_COLUMNS),
+                      csv_rows(free.points, weights, eff))
+            files.append("schedule_unconstrained.csv")
+        if reference is not None:
+            write_csv(out / "schedule_reference.csv", list(SCHEDULE_COLUMNS),
+                      csv_rows(reference.points, weights, eff))
+            files.append("schedule_reference.csv")
+        unsafe = None
+        if problem.kind == "design+schedule" and spec.a_max is not None:
+            # the design safeguard a <= a_max binds on the reference blade too; a fixed blade
+            # is scheduled without it (iea15_pitch_schedule.toml): that baseline shows how much
+            # of the gain is the design relieving a bound the reference blade does not need
+            unsafe = _run(_optimizer(model, replace(_cap_spec(spec, cap), a_max=None), problem),
+                          winds, progress, "reference blade without the induction safeguard",
+                          cap)
+
+        if problem.figures:
+            files += _figures(problem, rotor, model, spec, sched, free, reference, cap, surf,
+                              out, published=self.published)
+
+        summary = schedule_summary(problem, rotor, model, spec, self.origin, winds, dist,
+                                   weights, sched, free, reference, cap, self.codesign,
+                                   self.verification, (blade, self.labels),
+                                   self.continuation_check, surf, messages, self.solve_time,
+                                   time.perf_counter() - self.t0)
+        if unsafe is not None:
+            rec_u = schedule_record(unsafe.points, winds, weights, dist, problem, spec, cap)
+            rec_u["what"] = ("the reference blade on its own optimal schedule without the "
+                             "induction safeguard a <= a_max (as a fixed blade is scheduled)")
+            summary["reference_without_a_max"] = rec_u
+            summary["aep_gain_over_reference_without_a_max"] = \
+                summary["aep_Wh"] / rec_u["aep_Wh"] - 1.0
+            if status_of(unsafe) != "optimal":
+                summary["messages"].append("the reference blade's schedule without the "
+                                           f"induction safeguard ended {status_of(unsafe)}")
+        summary["files"] = ["summary.json"] + files
+        write_json(out / "summary.json", summary)
+        return ScheduleOutcome(problem=problem, out_dir=out, status=summary["status"],
+                               summary=summary, schedule=sched, unconstrained=free,
+                               reference=reference, messages=summary["messages"])
 
 
 def run_schedule_problem(path_or_problem: str | os.PathLike[str] | Problem,
@@ -584,125 +523,13 @@ def run_schedule_problem(path_or_problem: str | os.PathLike[str] | Problem,
     if problem.kind not in ("schedule", "design+schedule"):
         raise InputError("not a schedule problem (kind = \"schedule\" or \"design+schedule\")",
                          source=problem.source, field="kind", value=problem.kind)
-    _say(progress, f"{problem.name}: loading {problem.turbine}")
-    rotor, model, spec, origin, winds, dist, messages = _prepare(problem)
-    weights = _weights(winds, dist, problem, spec)
-
-    out = Path(out_dir) if out_dir is not None else Path("results") / problem.name
+    run = ScheduleRun(problem, progress=progress, published=published, t0=t0).prepare()
+    out = results_folder(out_dir, problem.name)
     with interrupts.handling(sigterm=False), \
             open_folder(out, force=force, field="--out" if cli else "out_dir"):
-        return _solve_and_write(problem, rotor, model, spec, origin, winds, dist, messages,
-                                weights, out, progress, t0, published)
-
-
-def _solve_and_write(problem, rotor, model, spec, origin, winds, dist, messages, weights, out,
-                     progress, t0, published=None) -> ScheduleOutcome:
-
-    mode = "design+schedule" if problem.kind == "design+schedule" else problem.schedule_mode
-    what = "design and schedule" if mode == "design+schedule" else f"{mode} schedule"
-    _say(progress, f"{problem.name}: {what} over {winds.size} wind speeds "
-                   f"({winds[0]:g}..{winds[-1]:g} m/s), {model.stations.s.size} inflow angles "
-                   f"per point ({int(model.interior.sum())} stations x {model.n_sectors} "
-                   "sectors)")
-    free = reference = codesign = verification = None
-    t_solve = time.perf_counter()
-    if problem.kind == "schedule" and problem.schedule_mode == "continuation":
-        sched, free, cap = _continuation(model, spec, winds, problem, progress)
-    elif problem.kind == "schedule":
-        sched, free, cap, codesign, verification = _joint(model, spec, winds, dist, weights,
-                                                          problem, progress)
-    else:
-        sched, free, cap, codesign, verification = _codesign(
-            model, rotor, spec, winds, dist, weights, problem, progress, messages)
-        reference = codesign.reference
-    solve_time = time.perf_counter() - t_solve
-    interrupts.check()  # a Ctrl-C that CasADi turned into a failed (or "optimal") solve
-
-    files = []
-    surf_model = model
-    blade = labels = None
-    if problem.kind == "design+schedule" and codesign.design.chord.size:
-        rec, labels = _blade_outputs(problem, rotor, model, spec, sched, reference, codesign,
-                                     weights, out, messages)
-        files += rec.files
-        blade = rec
-        if rec.rotor is not None:
-            surf_model = BEMTModel(rec.rotor, model.options)
-    continuation_check = None
-    if blade is not None and blade.rotor is not None and blade.fresh_polars_identical:
-        # the optimised blade's schedule by continuation: a check of the joint schedule and
-        # the source of its tip-speed prices
-        check = _run(_optimizer(surf_model, _cap_spec(spec, cap), problem), winds, progress,
-                     "optimised blade, continuation check", cap)
-        aep_c = _aep(check.points, winds, dist, problem, spec)
-        aep_j = _aep(sched.points, winds, dist, problem, spec)
-        continuation_check = {"status": _status_of(check), "aep_Wh": aep_c,
-                              "relative_difference_to_joint": aep_c / aep_j - 1.0}
-        for p, c in zip(sched.points, check.points):
-            if abs(p.rpm - c.rpm) <= 1e-5 * max(1.0, c.rpm):
-                p.tip_speed_price = c.tip_speed_price
-        if aep_c > aep_j * (1 + 1e-6):
-            messages.append(f"the continuation schedule of the optimised blade gives "
-                            f"{aep_c / 1e9:.6f} GWh, more than the joint NLP's "
-                            f"{aep_j / 1e9:.6f} GWh: the joint schedule is a local optimum")
-
-    # the C_P / C_T / C_Q surface of the blade the schedule runs, and the ROSCO table
-    surf = None
-    sp = problem.surface
-    if sp.enabled:
-        _say(progress, f"C_P surface: {len(sp.tsr)} x {len(sp.pitch_deg)} points at "
-                       f"{sp.wind:g} m/s")
-        surf = surface(surf_model, np.array(sp.tsr), np.array(sp.pitch_deg), sp.wind,
-                       progress=_counter(progress, "C_P surface", "points"))
-        from rotoropt.formats.rosco import surface_to_rosco
-
-        with warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("always")
-            surface_to_rosco(surf, out / "Cp_Ct_Cq.txt", title=rotor.name)
-        messages.extend(f"Cp_Ct_Cq.txt: {w.message}" for w in caught)
-        files.append("Cp_Ct_Cq.txt")
-
-    eff = spec.efficiency
-    write_csv(out / "schedule.csv", list(SCHEDULE_COLUMNS), _csv_rows(sched.points, weights, eff))
-    files.append("schedule.csv")
-    if free is not None:
-        write_csv(out / "schedule_unconstrained.csv", list(SCHEDULE_COLUMNS),
-                  _csv_rows(free.points, weights, eff))
-        files.append("schedule_unconstrained.csv")
-    if reference is not None:
-        write_csv(out / "schedule_reference.csv", list(SCHEDULE_COLUMNS),
-                  _csv_rows(reference.points, weights, eff))
-        files.append("schedule_reference.csv")
-    unsafe = None
-    if problem.kind == "design+schedule" and spec.a_max is not None:
-        # the design safeguard a <= a_max binds on the reference blade too; a fixed blade is
-        # scheduled without it (iea15_pitch_schedule.toml): that baseline shows how much of
-        # the gain is the design relieving a bound the reference blade does not need
-        unsafe = _run(_optimizer(model, replace(_cap_spec(spec, cap), a_max=None), problem),
-                      winds, progress, "reference blade without the induction safeguard", cap)
-
-    if problem.figures:
-        files += _figures(problem, rotor, model, spec, sched, free, reference, cap, surf, out,
-                          published=published)
-
-    summary = _summary(problem, rotor, model, spec, origin, winds, dist, weights, sched, free,
-                       reference, cap, codesign, verification, (blade, labels),
-                       continuation_check, surf, messages, solve_time, time.perf_counter() - t0)
-    if unsafe is not None:
-        rec_u = _schedule_record(unsafe.points, winds, weights, dist, problem, spec, cap)
-        rec_u["what"] = ("the reference blade on its own optimal schedule without the induction "
-                         "safeguard a <= a_max (as a fixed blade is scheduled)")
-        summary["reference_without_a_max"] = rec_u
-        summary["aep_gain_over_reference_without_a_max"] = \
-            summary["aep_Wh"] / rec_u["aep_Wh"] - 1.0
-        if _status_of(unsafe) != "optimal":
-            summary["messages"].append("the reference blade's schedule without the induction "
-                                       f"safeguard ended {_status_of(unsafe)}")
-    summary["files"] = ["summary.json"] + files
-    write_json(out / "summary.json", summary)
-    return ScheduleOutcome(problem=problem, out_dir=out, status=summary["status"],
-                           summary=summary, schedule=sched, unconstrained=free,
-                           reference=reference, messages=summary["messages"])
+        run.solve()
+        run.verify()
+        return run.write(out)
 
 
 def _figures(problem, rotor, model, spec, sched, free, reference, cap, surf, out, *,
@@ -735,176 +562,3 @@ def _figures(problem, rotor, model, spec, sched, free, reference, cap, surf, out
                            title=f"{name}: $C_P$ of the {what} and the schedule's trajectory")
         files.append("cp_surface.png")
     return files
-
-
-# --------------------------------------------------------------------------- summary
-
-
-def _summary(problem, rotor, model, spec, origin, winds, dist, weights, sched, free, reference,
-             cap, codesign, verification, blade_labels, continuation_check, surf, messages,
-             solve_time, elapsed) -> dict:
-    blade, labels = blade_labels
-    m = problem.model
-    eff = spec.efficiency
-    info = rotor.info if isinstance(rotor.info, dict) else {}
-    rec = _schedule_record(sched.points, winds, weights, dist, problem, spec, cap)
-    status = rec["status"]
-    mode = "joint" if problem.kind == "design+schedule" else problem.schedule_mode
-    top = {
-        "problem": problem.name, "description": problem.description,
-        "problem_file": Path(problem.source).name, "kind": problem.kind,
-        "schedule_mode": mode, "turbine": problem.turbine, "rotor": rotor.name,
-        "rotor_radius_m": model.rotor_radius, "n_stations": rotor.blade.n_stations,
-        "n_sectors": model.n_sectors,
-        "model": {**{k: getattr(m, k) for k in m.__dataclass_fields__},
-                  "n_sectors_used": model.n_sectors, "description": m.describe()},
-        "control": _spec_dict(spec, origin),
-        "wind_speeds_m_s": winds.tolist(),
-        "distribution": problem.energy.describe(info),
-        "status": status,
-        "n_points": len(sched.points),
-        "n_optimal": sum(p.status == "optimal" for p in sched.points),
-        "solve_time_s": solve_time, "wall_time_s": elapsed,
-    }
-    top.update(rec)
-    top["aep_weights_h"] = weights.tolist()
-    top["thrust_cap_source"] = (
-        None if cap is None else "given" if spec.peak_shaving is None else
-        f"peak_shaving {spec.peak_shaving:g} x the unconstrained peak thrust"
-        + (" of the reference blade" if problem.kind == "design+schedule" else ""))
-    top["points"] = [_point_dict(p, w, eff) for p, w in zip(sched.points, weights)]
-    if free is not None:
-        fr = _schedule_record(free.points, winds, weights, dist, problem, spec, None)
-        fr.pop("shadow_prices")
-        fr["what"] = ("the reference blade's schedule without thrust cap"
-                      if problem.kind == "design+schedule" else "the schedule without thrust cap")
-        top["unconstrained"] = fr
-        top["aep_change_from_unconstrained"] = rec["aep_Wh"] / fr["aep_Wh"] - 1.0
-        if problem.kind != "design+schedule" and fr["status"] != "optimal":
-            top["status"] = _worst([status, fr["status"]])
-            messages.append("the unconstrained schedule that sets the peak-shaving cap is "
-                            "not optimal at every wind speed")
-    if codesign is not None:
-        d = codesign.design
-        nlp = {"status": d.status, "solver_status": d.solver_status, "iterations": d.iterations,
-               "solve_time_s": d.solve_time, "objective_Wh": d.objective,
-               "verification": verification}
-        scale = float(np.sum(weights) / np.sum(codesign.weights))
-        nlp["binding_constraints"], nlp["binding_summary"] = _nlp_constraints(d, scale)
-        nlp["shadow_price_note"] = ("Wh of this run's AEP (efficiency, availability and "
-                                    "losses applied) per unit of each bound")
-        if d.message:
-            nlp["message"] = d.message
-        top["nlp"] = nlp
-        cont = codesign.reference
-        aep_cont = _aep(cont.points, winds, dist, problem, spec)
-        if problem.kind == "schedule":
-            top["continuation_aep_Wh"] = aep_cont
-            top["joint_vs_continuation"] = rec["aep_Wh"] / aep_cont - 1.0
-        if d.status != "optimal":
-            top["status"] = _worst([top["status"], d.status])
-    if reference is not None:
-        ref = _schedule_record(reference.points, winds, weights, dist, problem, spec, cap)
-        ref["what"] = "the reference blade on its own optimal schedule (continuation)"
-        top["reference"] = ref
-        top["aep_gain_over_reference"] = rec["aep_Wh"] / ref["aep_Wh"] - 1.0
-    if blade is not None:
-        res = codesign.design
-        top["design"] = {
-            "status": blade.status, "chord_m": res.chord, "twist_deg": res.twist_deg,
-            "chord_points": problem.design.chord_points,
-            "twist_points": problem.design.twist_points,
-            "blade_files_at": [{"wind_m_s": sp.wind, "label": n} for sp, n in
-                               zip(blade.points, labels or ())],
-            "fresh_polars_identical": blade.fresh_polars_identical,
-            "fresh_model_cp": [r.cp for r in blade.analyses],
-        }
-        if blade.status not in ("optimal",):
-            top["status"] = _worst([top["status"], blade.status])
-    if continuation_check is not None:
-        top["continuation_check"] = continuation_check
-    if surf is not None:
-        ok = np.asarray(surf.converged, bool)
-        cp = np.where(ok, surf.cp, -np.inf)
-        i, j = np.unravel_index(int(np.argmax(cp)), cp.shape)
-        top["surface"] = {"wind_m_s": surf.wind, "n_tsr": int(surf.tsr.size),
-                          "n_pitch": int(surf.pitch_deg.size),
-                          "not_converged": int(ok.size - ok.sum()),
-                          "cp_max": float(surf.cp[i, j]), "tsr_at_cp_max": float(surf.tsr[i]),
-                          "pitch_deg_at_cp_max": float(surf.pitch_deg[j]),
-                          "solve_time_s": surf.solve_time}
-    bad = [p for p in sched.points if p.status != "optimal"]
-    for p in bad:
-        messages.append(f"V = {p.wind:g} m/s: {p.status} ({p.solver_status}; "
-                        f"{'; '.join(a for a in p.active if 're-analysis' in a) or 'see points'})")
-    top["messages"] = list(messages)
-    return dsg._finite(top)
-
-
-def describe_schedule_summary(s: dict) -> str:
-    """The short text summary of a schedule run (what the command line prints)."""
-    lines = [f"{s['problem']}: {s['status']} ({s['kind']}, {s['schedule_mode']}, "
-             f"{s['n_optimal']}/{s['n_points']} wind speeds optimal and re-analysed, "
-             f"{s['solve_time_s']:.1f} s solve, {s['wall_time_s']:.1f} s in all)"]
-    dist = s["distribution"]["text"]
-    lines.append(f"  AEP {s['aep_GWh']:.4f} GWh ({dist}; capacity factor "
-                 f"{100 * s['capacity_factor']:.1f} %)")
-    if s.get("rated_wind_speed_m_s") is not None:
-        lines.append(f"  rated power from {s['rated_wind_speed_m_s']:g} m/s on the grid "
-                     f"(about {s['rated_wind_speed_estimate_m_s']:.2f} m/s)")
-    else:
-        lines.append("  rated power is not reached")
-    lines.append(f"  max thrust {s['max_thrust_N'] / 1e6:.4f} MN at "
-                 f"{s['max_thrust_wind_m_s']:g} m/s")
-    prices = s["shadow_prices"]
-    if s.get("thrust_cap_N") is not None:
-        tp = prices["thrust_cap"]
-        act = [(v, w) for v, w in zip(tp["per_wind_W_per_N"], s["wind_speeds_m_s"]) if v]
-        peak = max(act) if act else (0.0, None)
-        lines.append(f"  thrust cap {s['thrust_cap_N'] / 1e6:.4f} MN ({s['thrust_cap_source']}):"
-                     f" active at {len(act)} wind speed(s); shadow price "
-                     f"{tp['aep_Wh_per_N']:.4g} Wh of AEP per N"
-                     + (f", up to {peak[0]:.4g} W per N at {peak[1]:g} m/s" if act else ""))
-    if "unconstrained" in s:
-        u = s["unconstrained"]
-        lines.append(f"  without the cap: AEP {u['aep_GWh']:.4f} GWh, max thrust "
-                     f"{u['max_thrust_N'] / 1e6:.4f} MN; the cap costs "
-                     f"{-100 * s['aep_change_from_unconstrained']:.3f} % of AEP")
-    tip = prices["tip_speed"]
-    act = [(v, w) for v, w in zip(tip["per_wind_W_per_m_s"], s["wind_speeds_m_s"]) if v]
-    if act:
-        peak = max(act)
-        lines.append(f"  rotor-speed/tip-speed limit: {tip['aep_Wh_per_m_s']:.4g} Wh of AEP per "
-                     f"m/s of tip speed (up to {peak[0]:.4g} W per m/s at {peak[1]:g} m/s)")
-    elif any(a in ("max rotor speed", "tip speed") for p in s["points"]
-             for a in p["active_constraints"]):
-        lines.append("  rotor-speed/tip-speed limit: shadow price 0 (it binds only where the "
-                     "power is rated)")
-    if "joint_vs_continuation" in s:
-        lines.append(f"  joint NLP vs continuation: AEP differs by "
-                     f"{100 * s['joint_vs_continuation']:.2e} %")
-    if "reference" in s:
-        r = s["reference"]
-        lines.append(f"  reference blade on its own optimal schedule: AEP {r['aep_GWh']:.4f} GWh"
-                     f"; the design gains {100 * s['aep_gain_over_reference']:.3f} %"
-                     + (" (same problem, a <= a_max on both)"
-                        if "reference_without_a_max" in s else ""))
-    if "reference_without_a_max" in s:
-        r = s["reference_without_a_max"]
-        lines.append(f"  reference blade scheduled without a <= a_max: AEP {r['aep_GWh']:.4f} GWh"
-                     f"; the design gains {100 * s['aep_gain_over_reference_without_a_max']:.3f}"
-                     " %")
-    if "nlp" in s:
-        n = s["nlp"]
-        parts = [f"{g['name']} ({g['rows']} row{'s' if g['rows'] > 1 else ''}: "
-                 f"{g['shadow_price']:.4g} {g['shadow_price_unit']})"
-                 for g in n.get("binding_summary", [])]
-        lines.append(f"  NLP: {n['solver_status']}, {n['iterations']} iterations, "
-                     f"{n['solve_time_s']:.1f} s; binding: " + ("; ".join(parts) or "none"))
-    if "continuation_check" in s:
-        c = s["continuation_check"]
-        lines.append(f"  optimised blade re-scheduled by continuation: {c['status']}, AEP "
-                     f"differs by {100 * c['relative_difference_to_joint']:.2e} %")
-    for msg in s.get("messages", []):
-        lines.append(f"  note: {msg}")
-    return "\n".join(lines)

@@ -82,7 +82,7 @@ def handling(*, sigterm: bool = True) -> Iterator[None]:
     """Install the handlers for the block (main thread only; re-entrant).
 
     The command line takes SIGINT and SIGTERM. A library call (``sigterm=False``:
-    :func:`rotoropt.runs.design.run_problem`, :func:`rotoropt.study.driver.run_study`) takes only
+    :func:`rotoropt.runs.design.run_problem`, :func:`rotoropt.study.run.run_study`) takes only
     SIGINT, and only where it still has Python's default handler, so that a Ctrl-C
     CasADi swallows is noticed there too; a block inside an active one changes nothing.
     """

@@ -4,16 +4,18 @@ in a log file at most every few seconds).
 
 The two small classes only keep the call signatures the rest of rotoropt uses
 (``progress(done, total)`` callbacks and ``update(ok)``); drawing, rates and the time
-left are tqdm's.
+left are tqdm's. A run's steps report by :func:`say`, one line of text to a callable
+the caller gives (or to nobody).
 """
 
 from __future__ import annotations
 
 import sys
+from collections.abc import Callable
 
 from tqdm import tqdm
 
-__all__ = ["Progress", "StudyProgress"]
+__all__ = ["Progress", "StudyProgress", "say"]
 
 # In a log (stderr not a terminal) a redraw every 0.1 s would flood it.
 _LOG_INTERVAL_S = 5.0
@@ -72,3 +74,9 @@ class StudyProgress:
 
     def close(self) -> None:
         self._bar.close()
+
+
+def say(progress: Callable[[str], None] | None, text: str) -> None:
+    """One line of a run's progress, if the caller asked for it (``progress`` not None)."""
+    if progress is not None:
+        progress(text)

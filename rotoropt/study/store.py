@@ -22,9 +22,9 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-from rotoropt import __version__
 from rotoropt.files.atomicfile import atomic_write_bytes
 from rotoropt.runtime import interrupts
+from rotoropt.version import __version__
 
 __all__ = ["STATUSES", "STORE_VERSION", "PointStore", "check_record", "point_key", "read_store"]
 
