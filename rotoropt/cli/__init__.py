@@ -45,7 +45,6 @@ from rotoropt.cli.args import parse_range
 from rotoropt.cli.output import EXIT_FAILURE, EXIT_OK, EXIT_USAGE, PROG
 from rotoropt.cli.run import add_run_parser
 from rotoropt.cli.show import add_polar_parser, add_show_parser
-from rotoropt.cli.study import add_study_parser
 from rotoropt.cli.surface import add_surface_parser
 from rotoropt.errors import EnvironmentFault, InputError, RotoroptError, SolverError
 from rotoropt.runtime import interrupts
@@ -90,6 +89,10 @@ def build_parser() -> argparse.ArgumentParser:
     add_analyze_parser(sub, parents=[common])
     add_surface_parser(sub, parents=[common])
     add_run_parser(sub, parents=[common])
+    # imported here, not at the top: ``python -m rotoropt.cli.study`` runs that module as
+    # __main__, and it must not be imported (as rotoropt.cli.study) before
+    from rotoropt.cli.study import add_study_parser
+
     add_study_parser(sub, parents=[common])
     return parser
 

@@ -42,8 +42,6 @@ def cmd_surface(args) -> int:
 
     check_out_arg(args.out)
     out = Path(args.out)
-    if out.exists() and not out.is_dir():
-        raise InputError("is a file; --out needs a folder", source=args.out, field="--out")
     rotor = load_rotor(args)
     model = BEMTModel(rotor, analysis_options(args, rotor))
     tsr, pitch = args.tsr, args.pitch

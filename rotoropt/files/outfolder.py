@@ -216,9 +216,15 @@ class OutputFolder:
 
 
 def check_out_arg(out: str | os.PathLike | None, field: str = "--out") -> None:
-    """Refuse ``--out ''`` (it would write into the working directory)."""
-    if out is not None and not os.fspath(out).strip():
+    """Refuse ``--out ''`` (it would write into the working directory) and a path that is a
+    file; the command line checks this first, before anything is loaded or solved."""
+    if out is None:
+        return
+    if not os.fspath(out).strip():
         raise InputError("is empty; give a folder name", field=field, value=os.fspath(out))
+    if Path(out).exists() and not Path(out).is_dir():
+        raise InputError("is a file; the results need a folder", source=os.fspath(out),
+                         field=field)
 
 
 def results_folder(out: str | os.PathLike | None, name: str) -> Path:

@@ -318,7 +318,17 @@ class ScheduleRun:
         self.progress = progress
         self.published = published
         self.messages: list[str] = []
+        # prepare(): the rotor, model, control limits, wind speeds, distribution, AEP weights
+        self.rotor = self.model = self.spec = self.origin = None
+        self.winds = self.dist = self.weights = None
+        # solve(): the schedule, the unconstrained one (peak shaving), the thrust cap, the
+        # joint NLP's result and its float re-analysis, the reference blade's schedule
+        self.sched: Schedule | None = None
+        self.cap: float | None = None
+        self.solve_time = 0.0
         self.free = self.reference = self.codesign = self.verification = None
+        # verify(): the blade of a design+schedule, checked; the model the surface uses
+        self.surf_model: BEMTModel | None = None
         self.blade: DesignRecord | None = None
         self.labels: list[str] | None = None
         self.continuation_check: dict | None = None

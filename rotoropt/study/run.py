@@ -89,7 +89,6 @@ from __future__ import annotations
 
 import concurrent.futures as cf
 import contextlib
-import importlib
 import os
 import time
 from collections.abc import Callable
@@ -111,7 +110,7 @@ from rotoropt.runtime import interrupts
 from rotoropt.runtime.progress import StudyProgress
 from rotoropt.study.driver import EXECUTORS, Study, StudyPoint, load_study
 from rotoropt.study.executors import open_executor
-from rotoropt.study.points import OBJECTIVE_UNITS, SCHEDULE_FRONTS
+from rotoropt.study.points import OBJECTIVE_UNITS, SCHEDULE_FRONTS, solve_study_point
 from rotoropt.study.report import (
     bound_unit,
     constraint_report,
@@ -345,9 +344,9 @@ def _run_in_folder(study: Study, folder, out_dir: Path, inputs, t0: float, *, wo
                 "anchor_start": continuation}
 
     chains = [{"order": ch, "pos": 0, "warm": None} for ch in layout]
-    # the task function by its importable name (not __main__'s copy under python -m), so
-    # that process pools and Dask pickle a reference, not the module's globals
-    task_fn = importlib.import_module("rotoropt.study.points").solve_study_point
+    # the task function is module-level in rotoropt.study.points: process pools and Dask
+    # pickle a reference to it, not a module's globals
+    task_fn = solve_study_point
 
     def next_task(c: dict) -> dict | None:
         while c["pos"] < len(c["order"]):
