@@ -107,8 +107,7 @@ def _state_of(res) -> dict:
 
 def _involved(res) -> tuple[list[str], list[str]]:
     """(violated, active) constraint names of a result."""
-    violated = [r.name for r in res.constraints
-                if r.violation > 1e-6 * max(1.0, abs(r.bound))]
+    violated = [r.name for r in res.constraints if not satisfied(r)]
     active = [r.name for r in res.constraints if r.active and r.name not in violated]
     return violated, active
 
