@@ -52,7 +52,7 @@ STUDY = REPO / "problems" / "iea15_thrust_cap_study.toml"
 
 def make_study(n_points: int):
     from rotoropt.files.tomlfile import read_toml
-    from rotoropt.study.driver import study_from_dict
+    from rotoropt.study.spec import study_from_dict
 
     doc = read_toml(STUDY, what="study file")
     doc["sweep"][0]["num"] = n_points

@@ -1,4 +1,4 @@
-"""Figures of a constraint study (:mod:`rotoropt.study.driver`).
+"""Figures of a constraint study (:mod:`rotoropt.study.spec`).
 
 Pure functions in the style of :mod:`rotoropt.plots.design`: arrays in, a
 :class:`matplotlib.figure.Figure` in the common style (:mod:`rotoropt.plots.figure`), the

@@ -26,14 +26,12 @@ from rotoropt.files.tomlfile import read_toml
 from rotoropt.problem.problemfile import problem_from_dict
 from rotoropt.problem.study_schema import MAX_POINTS, StudyFile, SweepTable
 from rotoropt.study.paths import BOUND_KEYS, assign, element_names, flatten, resolve_path
+from rotoropt.study.points import POINT_SOLVERS, SCHEDULE_FRONTS
 from rotoropt.study.store import point_key
 
 __all__ = [
     "EXECUTORS",
-    "GOOD",
-    "LOWER_KINDS",
     "MAX_POINTS",
-    "OBJECTIVE_UNITS",
     "SCHEDULE_FRONTS",
     "STUDY_KINDS",
     "VOLATILE_COLUMNS",
@@ -49,20 +47,8 @@ EXECUTORS = ("serial", "process", "dask")
 #: Columns of study.csv that differ between runs of the same study (clock, chunk layout).
 VOLATILE_COLUMNS = ("solve_time_s", "build_time_s", "iterations", "warm_start_from",
                     "started_from")
-#: Lower-bound constraint kinds (a larger bound tightens them); the others are caps.
-LOWER_KINDS = ("power_min", "min_chord", "solidity_min", "stall_margin")
-#: The solver statuses of a good point.
-GOOD = ("optimal", "acceptable")
-OBJECTIVE_UNITS = {"max_cp": "CP", "max_power": "W", "max_energy": "Wh", "min_thrust": "N",
-                   "min_root_flap_moment": "N m", "max_aep": "Wh"}
 #: The problem kinds a study point can be solved for (the point solvers of the driver).
-STUDY_KINDS = ("design", "schedule", "design+schedule")
-#: The capped quantity a schedule study's sweep of a [control] key moves.
-SCHEDULE_FRONTS = {"control.thrust_cap": ("thrust cap", "thrust"),
-                   "control.peak_shaving": ("thrust cap", "thrust"),
-                   "control.rpm_max": ("tip speed limit", "tip_speed"),
-                   "control.max_tip_speed": ("tip speed limit", "tip_speed")}
-
+STUDY_KINDS = tuple(POINT_SOLVERS)
 
 # --------------------------------------------------------------------------- records
 
