@@ -325,16 +325,30 @@ def test_solver_errors_exit_1(files, capsys, monkeypatch):
 
 
 def test_iea15_rated_point_from_the_bundled_name(capsys):
+    """10.59 m/s, 7.56 rpm, pitch 0 (λ = 9.00 on rotoropt's swept radius, 9.04 on R_tip):
+    the published steady table of the IEA-15-240-RWT (WISDEM/CCBlade,
+    ``performance_ccblade.dat``, see test_iea15_published.py) holds C_P = 0.46369 at
+    λ = 9.00 (10.21 m/s, 7.2535 rpm, P = 13.764 MW), flat in λ near that optimum; the same
+    C_P at 10.59 m/s is P = 13.764 MW (10.59/10.21)³ = 15.358 MW. Tolerance 1 %, as for the
+    published region-2 point (measured +0.39 % in P, +0.37 % in C_P). The JSON is the API's
+    result to the last digit."""
     code, out, err = run(capsys, "analyze", "IEA-15-240-RWT", "--wind", 10.59, "--rpm", 7.56,
                          "--pitch", 0, "--json")
     assert code == 0, err
     rec = json.loads(out)
-    assert rec["converged"] is True
+    assert rec["converged"] is True and rec["windmill_state"] is True
     assert _no_nan(rec)
-    # a 15 MW rotor near rated: aerodynamic power 14-17 MW, C_P below Betz
-    assert 14e6 < rec["power_W"] < 17e6
-    assert 0.42 < rec["CP"] < 0.52
-    assert len(rec["stations"]["r_m"]) > 20
+    published_cp, published_power = 0.46369, 1.3764e7 * (10.59 / 10.210) ** 3
+    assert rec["power_W"] == pytest.approx(published_power, rel=0.01)
+    assert rec["CP"] == pytest.approx(published_cp, rel=0.01)
+    assert rec["power_W"] == pytest.approx(rec["torque_Nm"] * 7.56 * math.pi / 30, rel=1e-12)
+    q = 0.5 * rec["model"]["rho"] * rec["model"]["swept_area_m2"] * 10.59**3
+    assert rec["CP"] == pytest.approx(rec["power_W"] / q, rel=1e-12)
+    import rotoropt as ro
+
+    api = ro.BEMTModel(ro.load_turbine("IEA-15-240-RWT")).solve(10.59, 7.56, 0.0)
+    assert (rec["power_W"], rec["thrust_N"], rec["CP"]) == (api.power, api.thrust, api.cp)
+    assert len(rec["stations"]["r_m"]) == len(api.to_dict()["stations"]["r_m"]) > 20
 
 
 # --------------------------------------------------------------------------- polar

@@ -23,7 +23,6 @@ from test_glauert import BETZ, IDEAL, glauert_cp, glauert_design
 from rotoropt.analysis import reference
 from rotoropt.analysis.operating import RPM, AnalysisOptions, BEMTModel
 from rotoropt.bemt import solidity, trapezoid_weights
-from rotoropt.errors import InputError
 from rotoropt.nlp.spec import (
     Constraint,
     DesignVariables,
@@ -341,7 +340,12 @@ def synthetic():
 
 
 @pytest.mark.parametrize("which", ["tip speed, fixed-speed point", "twist slope, frozen twist"])
-def test_constraint_on_a_fixed_quantity_does_not_crash(synthetic, which):
+def test_constraint_on_a_fixed_quantity_is_reported_and_changes_nothing(synthetic, which):
+    """A cap on a quantity the design cannot change (the tip speed of a fixed-speed point,
+    the twist slope of a frozen twist) is accepted, not refused: the design is optimal,
+    the report gives the fixed value in closed form (Ω R = λ V = 56 m/s; the reference
+    blade's twist slope), the cap is inactive with a zero shadow price, and the optimum is
+    the one without the cap (C_P within 1e-8, IPOPT tol 1e-9)."""
     if which.startswith("tip"):
         # the fixed-speed point first: in the other order IPOPT wanders, with CCBlade's
         # closure, onto the heavy-loading branch of the fixed point and stops locally
@@ -353,11 +357,26 @@ def test_constraint_on_a_fixed_quantity_does_not_crash(synthetic, which):
         points = [OperatingSpec(wind=WIND, tsr=7.0)]
         cons = [Constraint("twist_slope", 100.0)]
         dv = DesignVariables(chord_points=8, twist_points=0)
-    try:
-        res = SANDProblem(synthetic.model, points, dv, constraints=cons).solve()
-    except InputError:
-        return  # an explicit refusal naming the constraint is acceptable too
-    assert res.status == "optimal"
+    res = SANDProblem(synthetic.model, points, dv, constraints=cons).solve()
+    free = SANDProblem(synthetic.model, points, dv).solve()
+    assert res.status == "optimal" and free.status == "optimal", (res.message, free.message)
+    reports = {r.name: r for r in res.constraints if not r.name.startswith("induction")}
+    if which.startswith("tip"):
+        fixed = reports["tip speed [point 0]"]
+        assert fixed.value == pytest.approx(7.0 * 8.0, rel=1e-12)
+        assert not fixed.active and fixed.shadow_price == 0.0
+        assert not reports["tip speed [point 1]"].active
+    else:
+        m = synthetic.model
+        s = m.rotor.blade.span[m.interior]
+        slope = np.diff(m.rotor.blade.twist_deg[m.interior]) / np.diff(s)  # deg/m
+        assert reports["twist slope"].value == pytest.approx(slope.max(), rel=1e-9)
+        assert reports["twist slope (negative)"].value == pytest.approx(slope.min(), rel=1e-9)
+        np.testing.assert_allclose(res.twist_deg, m.rotor.blade.twist_deg[m.interior],
+                                   rtol=0, atol=1e-12)
+        assert not any(r.active for r in reports.values())
+    np.testing.assert_allclose(res.cp, free.cp, rtol=1e-8)
+    np.testing.assert_allclose(res.chord, free.chord, rtol=1e-5)
 
 
 # =========================================================================== 3. infeasible

@@ -52,7 +52,6 @@ def test_small_design_is_optimal_verified_and_complete(small_run):
         assert (out / name).is_file() and (out / name).stat().st_size > 0, name
     assert not list(out.glob(".*.tmp")), "temporary files left behind"
     s = json.loads((out / "summary.json").read_text())
-    assert s == json.loads(json.dumps(o.summary))
     assert s["status"] == "optimal" and s["solver_status"] == "Solve_Succeeded"
     assert s["iterations"] > 0 and s["solve_time_s"] > 0
     assert s["problem"] == "small" and s["turbine"] == "turbine.toml"
@@ -80,6 +79,52 @@ def test_small_design_is_optimal_verified_and_complete(small_run):
     text = o.describe()
     assert "small: optimal" in text and "thrust cap:" in text and "W of power per N" in text
     assert any("solving" in line for line in small_run["progress"])
+
+
+def test_written_design_reanalysed_independently_gives_the_summary(small_run):
+    """blade.csv read back into the turbine (chord and twist as written, 10 significant
+    digits) and analysed afresh with the public API at the problem's model (tilt and shear
+    off) gives summary.json's numbers: Ω = λ V / R = 7 · 8 / 40 rad/s, C_P and C_T within
+    1e-7 (what the CSV's rounding allows), P = C_P ½ρAV³ and T = C_T ½ρAV², P = Q Ω, and the
+    written station columns a, φ, α are the fresh solution's."""
+    import rotoropt as ro
+
+    out, folder = small_run["out"], small_run["folder"]
+    s = json.loads((out / "summary.json").read_text())
+    (p,) = s["points"]
+    assert p["rotor_speed_rpm"] == pytest.approx(7.0 * 8.0 / 40.0 * 30.0 / np.pi, rel=1e-12)
+    with open(out / "blade.csv", newline="") as f:
+        rows = list(csv.DictReader(f))
+    col = {k: np.array([float(r[k]) for r in rows]) for k in ("r_m", "chord_m", "twist_deg",
+                                                              "a", "phi_deg", "alpha_deg")}
+    base = ro.load_turbine(folder / "turbine.toml")
+    np.testing.assert_allclose(col["r_m"], base.blade.span, rtol=1e-9)
+    rotor = base.with_blade(chord=col["chord_m"], twist_deg=col["twist_deg"])
+    model = ro.BEMTModel(rotor, ro.AnalysisOptions(tilt=False, shear=False))
+    r = model.solve(8.0, p["rotor_speed_rpm"], 0.0)
+    assert r.converged and r.windmill
+    assert r.cp == pytest.approx(p["CP"], abs=1e-7)
+    assert r.ct == pytest.approx(p["CT"], abs=1e-7)
+    rho, A = rotor.environment.rho, np.pi * 40.0**2
+    assert p["power_W"] == pytest.approx(p["CP"] * 0.5 * rho * A * 8.0**3, rel=1e-12)
+    assert p["thrust_N"] == pytest.approx(p["CT"] * 0.5 * rho * A * 8.0**2, rel=1e-12)
+    assert r.power == pytest.approx(r.torque * p["rotor_speed_rpm"] * np.pi / 30.0, rel=1e-13)
+    assert r.power == pytest.approx(p["power_W"], rel=1e-6)
+    st = r.to_dict()["stations"]
+    inner = np.asarray(st["region"]) == "windmill"
+    assert inner.sum() == 12
+    np.testing.assert_allclose(col["a"][inner], np.asarray(st["a"])[inner], atol=1e-6)
+    np.testing.assert_allclose(col["phi_deg"][inner], np.asarray(st["phi_deg"])[inner], atol=1e-5)
+    np.testing.assert_allclose(col["alpha_deg"][inner], np.asarray(st["alpha_deg"])[inner],
+                               atol=1e-5)
+    # the reference blade (the turbine file as it is) gives the summary's reference point
+    (ref,) = s["reference"]
+    r0 = ro.BEMTModel(base, ro.AnalysisOptions(tilt=False, shear=False)).solve(
+        8.0, p["rotor_speed_rpm"], 0.0)
+    assert r0.cp == pytest.approx(ref["CP"], rel=1e-10)
+    assert r0.thrust == pytest.approx(ref["thrust_N"], rel=1e-10)
+    # and the design gains power at the binding thrust cap
+    assert p["CP"] > ref["CP"] and p["thrust_N"] < ref["thrust_N"]
 
 
 def test_blade_csv_holds_every_station(small_run):

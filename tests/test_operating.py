@@ -251,8 +251,18 @@ def test_end_stations_at_hub_and_tip_change_nothing():
 
 
 def test_single_polar_without_reynolds_number_builds_a_model():
+    """One table per airfoil needs no Reynolds number: without one the model gives the
+    numbers of the same table at Re = 1e6 exactly, and its roots are the float bracketing
+    solver's (|Δφ| < 1e-10 rad at every station)."""
     polar = thin_airfoil_polar(re=None)
-    rotor = synthetic_rotor(n_stations=8)
-    rotor = rotor.replace(airfoils={"thin": Airfoil("thin", (polar,))})
-    r = BEMTModel(rotor).solve(8.0, 14.0, 0.0)
-    assert r.converged
+    base = synthetic_rotor(n_stations=8)
+    rotor = base.replace(airfoils={"thin": Airfoil("thin", (polar,))})
+    model = BEMTModel(rotor)
+    r = model.solve(8.0, 14.0, 0.0)
+    assert r.converged and r.windmill
+    with_re = BEMTModel(base.replace(airfoils={"thin": Airfoil("thin", (thin_airfoil_polar(),))}))
+    q = with_re.solve(8.0, 14.0, 0.0)
+    assert (r.power, r.thrust, r.torque) == (q.power, q.thrust, q.torque)
+    ref = reference.solve_phi(model.numeric_context(8.0, 14.0 * RPM, 0.0))
+    assert np.all(ref.region == reference.WINDMILL)
+    np.testing.assert_allclose(r.phi_points, ref.phi, rtol=0, atol=1e-10)

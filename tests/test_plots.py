@@ -57,7 +57,7 @@ def rotor() -> Rotor:
                  precone_deg=2.0, tilt_deg=5.0, name="plot test rotor")
 
 
-def test_plot_polar_writes_a_png_with_data_table_and_fit(tmp_path):
+def test_plot_polar_writes_a_png_with_data_table_and_fit(tmp_path, saved_figures):
     full = flat_plate_polar()
     keep = (full.alpha_deg >= -20) & (full.alpha_deg <= 24)
     raw = Polar(full.alpha_deg[keep], full.cl[keep], full.cd[keep], re=2e6, source="raw")
@@ -67,6 +67,20 @@ def test_plot_polar_writes_a_png_with_data_table_and_fit(tmp_path):
     w, h = png_size(path)
     assert w > 1000 and h > 700
     assert path.stat().st_size > 20_000
+    # the drawn curves: the table as read, the extended table and the fitted spline
+    (fig,) = saved_figures
+    ax_cl = [a for a in fig.axes if a.get_title() == "lift, full range"][0]
+    assert ax_cl.get_xlabel() == "angle of attack α (deg)"
+    assert ax_cl.get_ylabel() == "lift coefficient $C_L$ (–)"
+    x, y = _line(ax_cl, "data")
+    np.testing.assert_array_equal(x, raw.alpha_deg)
+    np.testing.assert_array_equal(y, raw.cl)
+    x, y = _line(ax_cl, "extrapolated table")
+    np.testing.assert_array_equal(y, full.cl)
+    x, y = _line(ax_cl, "fitted spline")
+    assert x[0] == -180.0 and x[-1] == 180.0 and x.size > 1000
+    np.testing.assert_allclose(y, fit.cl(np.radians(x), np.zeros(x.size, int)), rtol=0,
+                               atol=1e-14)
     mask = os.umask(0o022)
     os.umask(mask)
     assert path.stat().st_mode & 0o777 == 0o666 & ~mask  # not mkstemp's private 0600
@@ -91,15 +105,6 @@ def test_station_thickness_falls_back_to_the_airfoils(rotor):
 
 def test_plot_rotor_writes_a_png(rotor, tmp_path):
     path = plots.plot_rotor(rotor, tmp_path / "deep" / "rotor.png")
-    w, h = png_size(path)
-    assert w > 1200 and h > 800
-
-
-def test_plot_operating_point_writes_a_png(rotor, tmp_path):
-    model = BEMTModel(rotor)
-    result = model.solve(8.0, 18.0, 0.0)
-    assert result.converged
-    path = plots.plot_operating_point(result, tmp_path / "op.png", title="test", rotor=rotor)
     w, h = png_size(path)
     assert w > 1200 and h > 800
 
@@ -138,6 +143,109 @@ def test_plot_surface_writes_a_png_also_for_one_row(tmp_path):
     png_size(path)
     path = plots.plot_surface(_surface(n_tsr=1), tmp_path / "line2.png")
     png_size(path)
+
+
+def _capture(monkeypatch, *, render: bool) -> list:
+    """Every matplotlib Figure written while the test runs (the figure objects, in order);
+    ``render=False`` writes an empty file instead of the image (the figure is still built
+    in full: only the drawing of the pixels is skipped, which the PNG tests check)."""
+    from matplotlib.figure import Figure
+
+    figures = []
+    original = Figure.savefig
+
+    def keep(self, fname, *args, **kwargs):
+        figures.append(self)
+        if render:
+            return original(self, fname, *args, **kwargs)
+        Path(fname).write_bytes(b"")
+
+    monkeypatch.setattr(Figure, "savefig", keep)
+    return figures
+
+
+@pytest.fixture()
+def saved_figures(monkeypatch):
+    return _capture(monkeypatch, render=True)
+
+
+@pytest.fixture()
+def built_figures(monkeypatch):
+    return _capture(monkeypatch, render=False)
+
+
+def _axis(fig, ylabel: str):
+    (ax,) = [a for a in fig.axes if a.get_ylabel() == ylabel]
+    return ax
+
+
+def _line(ax, label: str):
+    (line,) = [ln for ln in ax.get_lines() if ln.get_label() == label]
+    return np.asarray(line.get_xdata(), float), np.asarray(line.get_ydata(), float)
+
+
+def test_plot_operating_point_draws_the_result(rotor, tmp_path, saved_figures):
+    """The curves are the result's station values (φ and α in degrees, loads scaled to the
+    unit in the axis label), against span in m, and the title states the totals."""
+    model = BEMTModel(rotor)
+    result = model.solve(8.0, 18.0, 0.0)
+    assert result.converged
+    path = plots.plot_operating_point(result, tmp_path / "op.png", title="test", rotor=rotor)
+    w, h = png_size(path)
+    assert w > 1200 and h > 800
+    (fig,) = saved_figures
+    st = result.to_dict()["stations"]
+    r = np.asarray(st["r_m"], float)
+    inner = np.asarray(st["region"]) != "end"
+    a_ax = _axis(fig, "induction factor (–)")
+    x, y = _line(a_ax, "axial a")
+    np.testing.assert_allclose(x, r[inner], rtol=1e-15)
+    np.testing.assert_allclose(y, np.asarray(result.stations["a"])[inner], rtol=1e-15)
+    ang = _axis(fig, "angle (deg)")
+    _, y = _line(ang, "inflow angle φ")
+    np.testing.assert_allclose(y, np.degrees(np.asarray(result.stations["phi"]))[inner],
+                               rtol=1e-14)
+    _, y = _line(ang, "angle of attack α")
+    np.testing.assert_allclose(y, np.degrees(np.asarray(result.stations["alpha"]))[inner],
+                               rtol=1e-14)
+    (load_ax,) = [a for a in fig.axes if a.get_ylabel().startswith("load per unit span (")]
+    unit = load_ax.get_ylabel().removeprefix("load per unit span (").removesuffix(")")
+    scale = {"N/m": 1.0, "kN/m": 1e-3, "MN/m": 1e-6}[unit]
+    x, y = _line(load_ax, "normal N' (out of plane)")
+    np.testing.assert_allclose(x, r, rtol=1e-15)
+    np.testing.assert_allclose(y, scale * np.asarray(result.stations["Np"]), rtol=1e-14)
+    assert 1.0 <= np.max(np.abs(y)) < 1000.0  # the prefix puts the largest load in 1..1000
+    for ax in fig.axes:
+        if ax.get_xlabel():
+            assert ax.get_xlabel() == "span r (m)"
+    title = fig.get_suptitle()
+    assert "V = 8 m/s" in title and "Ω = 18 rpm" in title and f"$C_P$ = {result.cp:.3f}" in title
+
+
+def test_plot_surface_draws_the_surface_and_marks_its_maximum(tmp_path, built_figures):
+    """Contours of C_P, C_T, C_Q over λ and θ (labelled with units), the star at the
+    largest converged C_P, and for a single row curves that are the surface's values."""
+    s = _surface()
+    plots.plot_surface(s, tmp_path / "surface.png", title="test")
+    fig = built_figures[-1]
+    main = [a for a in fig.axes if a.get_xlabel() == "tip-speed ratio λ (–)"]
+    assert len(main) == 3 and all(a.get_ylabel() == "blade pitch θ (deg)" for a in main)
+    assert [a.get_title() for a in main] == ["power coefficient $C_P$",
+                                             "thrust coefficient $C_T$",
+                                             "torque coefficient $C_Q$"]
+    i, j = plots.surface_maximum(s)
+    for ax in main:
+        (star,) = [ln for ln in ax.get_lines() if ln.get_marker() == "*"]
+        assert (star.get_xdata()[0], star.get_ydata()[0]) == (s.tsr[i], s.pitch_deg[j])
+    # one pitch: C_P against λ as a curve of the surface's numbers
+    one = _surface(n_pitch=1)
+    plots.plot_surface(one, tmp_path / "line.png")
+    fig = built_figures[-1]
+    ax_p = _axis(fig, "power coefficient $C_P$ (–)")
+    x, y = _line(ax_p, f"θ = {one.pitch_deg[0]:g}°")
+    np.testing.assert_array_equal(x, one.tsr)
+    np.testing.assert_array_equal(y, one.cp[:, 0])
+    assert ax_p.get_xlabel() == "tip-speed ratio λ (–)"
 
 
 def test_other_formats_follow_the_extension_and_typos_are_input_errors(tmp_path):

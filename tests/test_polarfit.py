@@ -57,14 +57,67 @@ def test_spline_is_c2_across_knots():
     assert worst2 < 1e-5 * scale2
 
 
-def test_a_c1_only_interpolant_would_fail_the_c2_check():
-    """The same one-sided check flags a slope jump: the piecewise-linear table has them."""
-    p = full_range_polar()
-    x = np.radians(p.alpha_deg)
-    h = 1e-7
-    jumps = [abs((np.interp(k + h, x, p.cl) - np.interp(k, x, p.cl)) / h
-                 - (np.interp(k, x, p.cl) - np.interp(k - h, x, p.cl)) / h) for k in x[1:-1]]
-    assert max(jumps) > 1e-3
+def test_fit_reproduces_a_cubic_exactly_between_the_nodes():
+    """A not-a-knot cubic spline reproduces any cubic polynomial exactly, off the nodes too:
+    a table of C_L = c(α) and ln C_D = d(α) (cubics in α, rad, with equal values at ±180° as
+    a full-range table has) at irregular nodes (1° ± 0.3°, so the fit's 5° filler grid adds
+    none) is fitted to rounding (1e-12) at 2001 angles between the nodes. A piecewise-linear
+    interpolant misses by ~1e-4 here (checked below), and a fit with other end conditions,
+    a linear resampling or a shifted knot vector misses the cubic too."""
+    rng = np.random.default_rng(7)
+    inner = np.arange(-179.0, 179.5, 1.0) + rng.uniform(-0.3, 0.3, 359)
+    alpha_deg = np.concatenate([[-180.0], inner, [180.0]])
+    x = np.radians(alpha_deg)
+    pi2 = np.pi**2
+
+    def cl_true(a):  # c(−π) = c(π)
+        return 0.1 - 0.3 * a**2 + 0.05 * (a**3 - pi2 * a)
+
+    def lcd_true(a):  # d(−π) = d(π)
+        return -3.0 + 0.15 * a**2 - 0.02 * (a**3 - pi2 * a)
+
+    p = Polar(alpha_deg, cl_true(x), np.exp(lcd_true(x)), re=1e6, source="cubic")
+    st = SplineTable.from_polar(p)
+    between = np.radians(np.linspace(-179.9, 179.9, 2001))
+    cl, cd = st.evaluate(between, np.zeros(between.size, int))
+    np.testing.assert_allclose(cl, cl_true(between), rtol=0, atol=1e-12)
+    np.testing.assert_allclose(np.log(cd), lcd_true(between), rtol=0, atol=1e-12)
+    # the same check would catch a piecewise-linear fit of the same table
+    linear = np.interp(between, x, cl_true(x))
+    assert np.max(np.abs(linear - cl_true(between))) > 1e-5
+
+
+def _sine_fit_error(h: float) -> float:
+    """Largest |fit − 1.1 sin 2α| at the midpoints of a table of C_L = 1.1 sin 2α every h deg."""
+    alpha_deg = np.arange(-180.0, 180.0 + 1e-9, h)
+    x = np.radians(alpha_deg)
+    st = SplineTable.from_polar(Polar(alpha_deg, 1.1 * np.sin(2 * x), 0.01 + 0.0 * x, re=1e6,
+                                      source="sin"))
+    mid = np.radians(alpha_deg[:-1] + 0.5 * h)
+    return float(np.max(np.abs(st.cl(mid, np.zeros(mid.size, int)) - 1.1 * np.sin(2 * mid))))
+
+
+def _spline_bound(h: float) -> float:
+    """(5/384) h^4 max|f''''| for f = 1.1 sin 2α (max|f''''| = 1.1 * 16), h in deg."""
+    return 5.0 / 384.0 * np.radians(h) ** 4 * 1.1 * 16.0
+
+
+def test_fit_of_a_smooth_table_converges_at_fourth_order():
+    """C_L = 1.1 sin 2α tabulated every 1° and every 0.5°: the interpolating cubic spline's
+    largest error between the nodes is within the cubic-spline bound (5/384) h^4 max|f''''|
+    and falls by 2^4 = 16 when h halves (fourth order)."""
+    e1, e05 = _sine_fit_error(1.0), _sine_fit_error(0.5)
+    assert e1 <= 1.01 * _spline_bound(1.0) and e05 <= 1.01 * _spline_bound(0.5)
+    assert 14.0 < e1 / e05 < 17.0
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    "polars.fit.union_grid adds its 5-deg filler nodes where the nearest table node is "
+    ">= 1 deg away, so a table on a regular 2-deg grid gets a filler at every odd multiple "
+    "of 5 deg with a linearly resampled value: the fit of 1.1 sin 2a then misses by 6.70e-4 "
+    "(the linear-interpolation error h^2/8 |f''|) instead of <= 3.4e-7"))
+def test_a_table_on_a_2_degree_grid_is_fitted_as_a_spline_of_its_own_nodes():
+    assert _sine_fit_error(2.0) <= 1.01 * _spline_bound(2.0)
 
 
 def test_drag_stays_positive_everywhere_even_with_zero_table_values():

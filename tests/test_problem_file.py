@@ -327,5 +327,23 @@ def test_bundled_problems_parse(name):
             assert kinds["thrust"].fraction == 0.9
 
 
-def test_design_module_is_importable_without_running():
-    assert callable(design.run_problem)
+def test_the_valid_base_problem_passes_every_check_and_reaches_the_solve(turbine_dir, no_solve):
+    """The counterpart of the rejections above: the unchanged base problem is not refused,
+    so each rejection is caused by its one change. It gets as far as the SAND solve (which
+    the ``no_solve`` fixture turns into an AssertionError), with the problem's numbers."""
+    seen = {}
+
+    def record(self, *args, **kwargs):
+        seen["points"] = [(sp.wind, sp.tsr, sp.pitch_deg) for sp in self.points]
+        seen["variables"] = self.variables
+        raise AssertionError("reached the SAND solve")
+
+    path = write_problem(turbine_dir, base_problem())
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(nlp.SANDProblem, "solve", record)
+        with pytest.raises(AssertionError, match="reached the SAND solve"):
+            design.run_problem(path, turbine_dir / "out")
+    assert seen["points"][-1] == (8.0, 7.0, 0.0)
+    dv = seen["variables"]
+    assert (dv.chord_points, dv.twist_points, dv.chord_bounds) == (5, 5, (0.2, 6.0))
+    assert dv.freeze_root_chord

@@ -113,7 +113,14 @@ def test_envelope_sweep_has_no_nan_and_flags_every_non_windmill_station(sweep_mo
     flagged = sum(v for k, v in counts.items() if k in FLAGGED)
     print(f"\n{model.rotor.name}: {n_points} operating points, station counts {dict(counts)}, "
           f"{flagged} flagged stations")
-    assert n_points == TSRS.size * PITCHES.size + len(EXTRA_POINTS)
+    # what the sweep must reach for its checks to mean something: every station of the
+    # three parked points (Ω = 0) parked, flagged stations (the propeller brake at high TSR
+    # and negative pitch) so that the flag checks are not vacuous, and most stations windmill
+    n_int = int(model.interior.sum())
+    n_parked = sum(1 for _, rpm, _ in EXTRA_POINTS if rpm == 0.0)
+    assert counts[reference.PARKED] == n_parked * n_int
+    assert counts[reference.BRAKE] > 0
+    assert sum(counts.values()) == n_points * n_int
     assert counts[reference.WINDMILL] > 0.8 * sum(counts.values())
 
 

@@ -297,7 +297,6 @@ def test_schedule_run_is_optimal_and_complete(schedule_run_):
         assert (out / name).is_file() and (out / name).stat().st_size > 0, name
     assert not list(out.glob(".*.tmp")), "temporary files left behind"
     s = json.loads((out / "summary.json").read_text())
-    assert s == json.loads(json.dumps(o.summary))
     assert set(s["files"]) == {p.name for p in out.iterdir() if p.name != ".rotoropt-manifest.json"}
     manifest = json.loads((out / ".rotoropt-manifest.json").read_text())
     assert manifest["status"] == "complete" and set(manifest["files"]) == set(s["files"])
@@ -349,6 +348,44 @@ def test_schedule_csv_has_a_row_per_wind_speed_with_units(schedule_run_):
     regions = [r["region"] for r in rows]
     assert regions[0] == "1.5" and regions[-1] == "3" and "2" in regions
     assert "rated power" in rows[-1]["active_constraints"]
+
+
+def test_schedule_csv_reanalysed_independently(schedule_run_):
+    """Every row of schedule.csv re-analysed afresh with the public API (the bundled turbine
+    at 12 stations, tilt and shear off, as the problem says) at its wind, rotor speed and
+    pitch gives the row's aerodynamic power, thrust and torque (1e-6: the verification's
+    tolerance), and the rows obey the physical identities P = Q Ω, C_P = P / (½ρAV³),
+    C_T = T / (½ρAV²), λ = Ω R / V, tip speed = Ω R_tip; the electrical power is the aerodynamic
+    power times the generator efficiency and never exceeds the rated 15 MW."""
+    import rotoropt as ro
+
+    header, rows = _csv(schedule_run_["out"] / "schedule.csv")
+    s = json.loads((schedule_run_["out"] / "summary.json").read_text())
+    rotor = ro.load_turbine("IEA-15-240-RWT", n_stations=12)
+    model = ro.BEMTModel(rotor, ro.AnalysisOptions(tilt=False, shear=False))
+    R, A, rho = model.rotor_radius, rotor.swept_area, rotor.environment.rho
+    assert s["rotor_radius_m"] == pytest.approx(R, rel=1e-14)
+    eff = s["control"]["efficiency"]
+    for row in rows:
+        V, rpm, pitch = (float(row[k]) for k in ("wind_m_s", "rotor_speed_rpm", "pitch_deg"))
+        P, T, Q = (float(row[k]) for k in ("aerodynamic_power_W", "thrust_N", "torque_Nm"))
+        omega = rpm * math.pi / 30.0
+        r = model.solve(V, rpm, pitch)
+        assert r.converged and r.windmill, V
+        assert r.power == pytest.approx(P, rel=1e-6), V
+        assert r.thrust == pytest.approx(T, rel=1e-6), V
+        assert r.torque == pytest.approx(Q, rel=1e-6), V
+        assert P == pytest.approx(Q * omega, rel=1e-8)
+        assert float(row["CP"]) == pytest.approx(P / (0.5 * rho * A * V**3), rel=1e-8)
+        assert float(row["CT"]) == pytest.approx(T / (0.5 * rho * A * V**2), rel=1e-8)
+        assert float(row["tsr"]) == pytest.approx(omega * R / V, rel=1e-8)
+        # WISDEM's convention: the blade tip radius, not the swept radius R (precone, prebend)
+        assert float(row["tip_speed_m_s"]) == pytest.approx(omega * rotor.tip_radius, rel=1e-8)
+        assert float(row["electrical_power_W"]) == pytest.approx(eff * P, rel=1e-8)
+        assert float(row["electrical_power_W"]) <= 15e6 * (1 + 1e-6)
+    # above rated the electrical power is the rated 15 MW
+    rated = [float(r["electrical_power_W"]) for r in rows if r["region"] == "3"]
+    assert rated and np.allclose(rated, 15e6, rtol=1e-6)
 
 
 def test_rosco_table_reads_back(schedule_run_):

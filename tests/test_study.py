@@ -416,8 +416,10 @@ def test_two_dimensional_sweep_in_snake_order_with_contour(folder):
 
 
 def test_schedule_study_sweeps_the_thrust_cap(tmp_path):
-    """A schedule problem (rotoropt.runs.schedule) along a thrust cap: AEP front, Wh per N."""
-    pytest.importorskip("rotoropt.runs.schedule")
+    """A schedule problem (rotoropt.runs.schedule) along a thrust cap: AEP front, Wh per N.
+
+    Runs unconditionally: the bundled IEA-15-240-RWT needs no optional package, and a
+    schedule study that cannot import its own runner is a failure, not a skip."""
     sched = {"name": "sched", "kind": "schedule", "turbine": "IEA-15-240-RWT", "n_stations": 20,
              "model": {"tilt": False, "n_sectors": 1},
              "control": {"from_turbine": True, "thrust_cap": 2.0e6, "a_max": False},
