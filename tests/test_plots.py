@@ -86,12 +86,26 @@ def test_plot_polar_writes_a_png_with_data_table_and_fit(tmp_path, saved_figures
     assert path.stat().st_mode & 0o777 == 0o666 & ~mask  # not mkstemp's private 0600
 
 
-def test_plot_polar_takes_several_tables(tmp_path):
+def test_plot_polar_takes_several_tables(tmp_path, saved_figures):
     p1, p2 = flat_plate_polar("a", 0.01), flat_plate_polar("b", 0.02)
     p2 = Polar(p2.alpha_deg, p2.cl, p2.cd, re=4e6, source="b")
     fits = [SplineTable.from_polar(p1), SplineTable.from_polar(p2)]
     path = plots.plot_polar([p1, p2], tmp_path / "two.png", fit=fits)
     png_size(path)
+    # each table drawn with its own Reynolds-number label, data and fit
+    (fig,) = saved_figures
+    ax_cd = [a for a in fig.axes if a.get_title() == "drag, full range"][0]
+    ax_cl = [a for a in fig.axes if a.get_title() == "lift, full range"][0]
+    for p, fit, tag in ((p1, fits[0], "Re 2e+06"), (p2, fits[1], "Re 4e+06")):
+        x, y = _line(ax_cl, f"data ({tag})")
+        np.testing.assert_array_equal(y, p.cl)
+        x, y = _line(ax_cl, f"fitted spline ({tag})")
+        np.testing.assert_allclose(y, fit.cl(np.radians(x), np.zeros(x.size, int)), atol=1e-14)
+    # the drag panel's markers are the two tables' C_D (unlabelled: the legend is C_L's)
+    markers = [np.asarray(ln.get_ydata()) for ln in ax_cd.get_lines() if ln.get_marker() == "o"]
+    assert len(markers) == 2
+    np.testing.assert_array_equal(markers[0], p1.cd)
+    np.testing.assert_array_equal(markers[1], p2.cd)
     with pytest.raises(ValueError):
         plots.plot_polar([p1, p2], tmp_path / "bad.png", fit=fits[:1] * 3)
 
@@ -103,10 +117,28 @@ def test_station_thickness_falls_back_to_the_airfoils(rotor):
     assert np.all(np.diff(tc) <= 1e-12)
 
 
-def test_plot_rotor_writes_a_png(rotor, tmp_path):
+def test_plot_rotor_writes_a_png(rotor, tmp_path, saved_figures):
     path = plots.plot_rotor(rotor, tmp_path / "deep" / "rotor.png")
     w, h = png_size(path)
     assert w > 1200 and h > 800
+    # the planform panels draw the blade's numbers against span in m
+    (fig,) = saved_figures
+    b = rotor.blade
+    for ylabel, values in (("chord c (m)", b.chord), ("twist β (deg, + to feather)", b.twist_deg),
+                           ("relative thickness t/c (%)", 100.0 * plots.station_thickness(rotor))):
+        ax = _axis(fig, ylabel)
+        assert ax.get_xlabel() == "span s (m)"
+        (line,) = [ln for ln in ax.get_lines() if ln.get_linestyle() == "-"]
+        np.testing.assert_array_equal(line.get_xdata(), b.span)
+        np.testing.assert_allclose(line.get_ydata(), values, rtol=1e-15)
+    # the lift panel: one solid curve per airfoil, the table as it interpolates
+    ax_l = _axis(fig, "lift coefficient $C_L$ (–)")
+    for name in ("thick", "thin"):
+        p = rotor.airfoils[name].polars[0]
+        (label,) = [ln.get_label() for ln in ax_l.get_lines() if ln.get_label().startswith(name)]
+        x, y = _line(ax_l, label)
+        np.testing.assert_allclose(y, np.interp(x, p.alpha_deg, p.cl), rtol=1e-15)
+    assert "B = 3, R = 30.00 m" in fig.get_suptitle()
 
 
 def _surface(converged=None, n_tsr=6, n_pitch=5):
