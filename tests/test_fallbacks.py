@@ -47,17 +47,19 @@ def _reference_totals(model, V, rpm, pitch_deg):
                                                              model.parameters(V, omega, pitch))])
 
 
-def _failing_newton(monkeypatch, fail_calls: set[int]):
-    """Wrap reference.newton_phi: on the listed calls (0 = first) the stations of point BAD
-    get a NaN residual, so the batch check rejects that point. Returns the call log."""
+def _failing_newton(monkeypatch, model, fail_calls: set[int]):
+    """Wrap reference.newton_phi: on the listed calls (0 = first) the unknowns of point BAD
+    get a NaN residual, so the batch check rejects that point. The first call holds every
+    point (point-major, n_interior × n_sectors unknowns each), a restart only the rejected
+    one. Returns the call log (start φ, solution φ)."""
     original = reference.newton_phi
+    m = model.n_interior * model.n_sectors
     log = []
 
     def wrapped(ctx, phi0, **kwargs):
         sol = original(ctx, phi0, **kwargs)
         log.append((np.array(phi0, float), sol.phi.copy()))
         if len(log) - 1 in fail_calls:
-            m = sol.phi.size // (TSRS.size if len(log) == 1 else 1)
             start = BAD * m if len(log) == 1 else 0
             sol.residual = sol.residual.copy()
             sol.residual[start:start + m] = np.nan
@@ -85,20 +87,19 @@ def test_undisturbed_batch_accepts_every_point_at_the_first_attempt(model):
 
 
 def test_rejected_point_restarts_from_its_nearest_accepted_neighbour(model, monkeypatch):
-    log = _failing_newton(monkeypatch, fail_calls={0})
+    log = _failing_newton(monkeypatch, model, fail_calls={0})
     out = model.solve_many(*_points(model))
     # two batch Newton calls: all points, then the rejected one alone, started from the φ
     # its nearest accepted neighbour (point 1: the first of the two equally near) found
     assert len(log) == 2
-    m = log[0][1].size // TSRS.size
-    first_phi = log[0][1].reshape(TSRS.size, m)
+    first_phi = log[0][1].reshape(TSRS.size, model.n_interior * model.n_sectors)
     np.testing.assert_array_equal(log[1][0], first_phi[BAD - 1])
     assert out.rechecked == 0  # accepted at the second attempt, no bracketing
     _check_against_reference(model, out)
 
 
 def test_point_rejected_twice_is_bracketed_one_by_one(model, monkeypatch):
-    log = _failing_newton(monkeypatch, fail_calls={0, 1})
+    log = _failing_newton(monkeypatch, model, fail_calls={0, 1})
     out = model.solve_many(*_points(model))
     assert len(log) == 2
     assert out.rechecked == 1  # the last resort: model.solve with bracketing, for BAD only

@@ -232,20 +232,18 @@ def test_plot_operating_point_draws_the_result(rotor, tmp_path, saved_figures):
     a_ax = _axis(fig, "induction factor (–)")
     x, y = _line(a_ax, "axial a")
     np.testing.assert_allclose(x, r[inner], rtol=1e-15)
-    np.testing.assert_allclose(y, np.asarray(result.stations["a"])[inner], rtol=1e-15)
+    np.testing.assert_allclose(y, np.asarray(st["a"], float)[inner], rtol=1e-15)
     ang = _axis(fig, "angle (deg)")
     _, y = _line(ang, "inflow angle φ")
-    np.testing.assert_allclose(y, np.degrees(np.asarray(result.stations["phi"]))[inner],
-                               rtol=1e-14)
+    np.testing.assert_allclose(y, np.asarray(st["phi_deg"], float)[inner], rtol=1e-14)
     _, y = _line(ang, "angle of attack α")
-    np.testing.assert_allclose(y, np.degrees(np.asarray(result.stations["alpha"]))[inner],
-                               rtol=1e-14)
+    np.testing.assert_allclose(y, np.asarray(st["alpha_deg"], float)[inner], rtol=1e-14)
     (load_ax,) = [a for a in fig.axes if a.get_ylabel().startswith("load per unit span (")]
     unit = load_ax.get_ylabel().removeprefix("load per unit span (").removesuffix(")")
     scale = {"N/m": 1.0, "kN/m": 1e-3, "MN/m": 1e-6}[unit]
     x, y = _line(load_ax, "normal N' (out of plane)")
     np.testing.assert_allclose(x, r, rtol=1e-15)
-    np.testing.assert_allclose(y, scale * np.asarray(result.stations["Np"]), rtol=1e-14)
+    np.testing.assert_allclose(y, scale * np.asarray(st["Np_N_m"], float), rtol=1e-14)
     assert 1.0 <= np.max(np.abs(y)) < 1000.0  # the prefix puts the largest load in 1..1000
     for ax in fig.axes:
         if ax.get_xlabel():

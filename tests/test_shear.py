@@ -30,13 +30,14 @@ def rotor():
 
 
 def _hand_sector_average(rotor, n_sectors: int):
-    """(T, Q) from single-wind solves of the unsheared model, station by station."""
+    """(T, Q, φ per sector and station) from single-wind solves of the unsheared model."""
     flat = ro.BEMTModel(rotor, ro.AnalysisOptions(shear=False))
     assert flat.n_sectors == 1
     s = rotor.blade.span
     H = rotor.hub_height
     nodes = np.concatenate([[rotor.hub_radius], s, [rotor.tip_radius]])
     T = Q = 0.0
+    phi = np.zeros((n_sectors, s.size))
     for k in range(n_sectors):
         psi = 2.0 * np.pi * k / n_sectors
         v_local = V_HUB * ((H + s * np.cos(psi)) / H) ** SHEAR
@@ -46,11 +47,12 @@ def _hand_sector_average(rotor, n_sectors: int):
             assert r.converged and r.windmill
             st = r.to_dict()["stations"]
             Np[i], Tp[i] = st["Np_N_m"][i], st["Tp_N_m"][i]
+            phi[k, i] = np.radians(st["phi_deg"][i])
         n_full = np.concatenate([[0.0], Np, [0.0]])
         t_full = np.concatenate([[0.0], Tp, [0.0]])
         T += rotor.n_blades * np.trapezoid(n_full, nodes) / n_sectors
         Q += rotor.n_blades * np.trapezoid(t_full * nodes, nodes) / n_sectors
-    return T, Q
+    return T, Q, phi
 
 
 def test_sheared_rotor_is_the_hand_computed_sector_average(rotor):
@@ -58,10 +60,15 @@ def test_sheared_rotor_is_the_hand_computed_sector_average(rotor):
     assert model.n_sectors == 4 and model.shear == SHEAR  # CCBlade's default with shear
     r = model.solve(V_HUB, RPM_, PITCH)
     assert r.converged and r.windmill
-    T, Q = _hand_sector_average(rotor, 4)
+    T, Q, phi = _hand_sector_average(rotor, 4)
     assert r.thrust == pytest.approx(T, rel=1e-10)
     assert r.torque == pytest.approx(Q, rel=1e-10)
     assert r.power == pytest.approx(Q * RPM_ * np.pi / 30.0, rel=1e-10)
+    # sector by sector (phi_points: sector-major, sector k at ψ = 2πk/4 from the blade up):
+    # the blade pointing up (ψ = 0) sees the fastest wind, the one pointing down the slowest;
+    # the totals alone could not tell the height's sign, the inflow angles can
+    np.testing.assert_allclose(np.reshape(r.phi_points, phi.shape), phi, rtol=0, atol=1e-10)
+    assert np.all(phi[0] > phi[1]) and np.all(phi[1] > phi[2])
     # the shear matters at this size: the check above is not one of equal numbers
     flat = ro.BEMTModel(rotor, ro.AnalysisOptions(shear=False)).solve(V_HUB, RPM_, PITCH)
     assert abs(r.power / flat.power - 1.0) > 1e-3
@@ -70,7 +77,7 @@ def test_sheared_rotor_is_the_hand_computed_sector_average(rotor):
 def test_eight_sectors_are_the_eight_sector_average(rotor):
     model = ro.BEMTModel(rotor, ro.AnalysisOptions(n_sectors=8))
     r = model.solve(V_HUB, RPM_, PITCH)
-    T, Q = _hand_sector_average(rotor, 8)
+    T, Q, _ = _hand_sector_average(rotor, 8)
     assert r.thrust == pytest.approx(T, rel=1e-10)
     assert r.torque == pytest.approx(Q, rel=1e-10)
 
