@@ -15,8 +15,8 @@ test does, the thrust reference has the rotor-weight component 110 t · 9.81 m/s
 94.05 kN removed. Tolerances:
 
 * for U < 15 m/s, CCBlade's own acceptance in that test: |ΔP| ≤ 200 kW, |ΔT| ≤ 150 kN,
-  |ΔQ| ≤ 150 kNm (measured max 176 kW at 14 m/s, 22.5 kN, 140 kNm; CCBlade itself
-  157 kW / 23 kN / 124 kNm, benchmarks/README.md);
+  |ΔQ| ≤ 150 kNm (measured max 176 kW at 14 m/s, 22.5 kN, 139 kNm; CCBlade itself
+  157 kW / 23 kN / 124 kNm with 4 sectors, benchmarks/README.md);
 * tighter, in region 2 (5–11 m/s, Ω below rated, pitch 0): P and Q within 4 %, T within
   5 % of the reference (measured −3.4 % … −1.9 % in P and −4.1 % … −2.4 % in T; the
   remaining gap is the polar fit, which the benchmark isolates);

@@ -62,7 +62,7 @@ def test_fit_reproduces_a_cubic_exactly_between_the_nodes():
     a table of C_L = c(α) and ln C_D = d(α) (cubics in α, rad, with equal values at ±180° as
     a full-range table has) at irregular nodes (1° ± 0.3°, so the fit's 5° filler grid adds
     none) is fitted to rounding (1e-12) at 2001 angles between the nodes. A piecewise-linear
-    interpolant misses by ~1e-4 here (checked below), and a fit with other end conditions,
+    interpolant misses by 1.3e-4 here (checked below), and a fit with other end conditions,
     a linear resampling or a shifted knot vector misses the cubic too."""
     rng = np.random.default_rng(7)
     inner = np.arange(-179.0, 179.5, 1.0) + rng.uniform(-0.3, 0.3, 359)
@@ -84,7 +84,7 @@ def test_fit_reproduces_a_cubic_exactly_between_the_nodes():
     np.testing.assert_allclose(np.log(cd), lcd_true(between), rtol=0, atol=1e-12)
     # the same check would catch a piecewise-linear fit of the same table
     linear = np.interp(between, x, cl_true(x))
-    assert np.max(np.abs(linear - cl_true(between))) > 1e-5
+    assert np.max(np.abs(linear - cl_true(between))) > 1e-4
 
 
 def _sine_fit_error(h: float) -> float:
