@@ -22,6 +22,10 @@ test does, the thrust reference has the rotor-weight component 110 t · 9.81 m/s
   remaining gap is the polar fit, which the benchmark isolates);
 * above 15 m/s CCBlade's test asserts nothing (the reference pitches do not reproduce rated
   power in either BEM code): only convergence, the windmill branch and P = Q Ω.
+
+With wisdem installed, the same case also runs in CCBlade itself (``wisdem.ccblade``) on the
+tables rotoropt read, and rotoropt runs on CCBlade's fitted splines: then the two codes
+must agree to 1e-6 (measured 2.1e-8 in P and Q, 1e-9 in T).
 """
 
 from __future__ import annotations
@@ -104,3 +108,74 @@ def test_region_2_within_a_few_percent(result, schedule):
     assert np.max(np.abs(rel_P)) < 0.04, rel_P
     assert np.max(np.abs(rel_Q)) < 0.04, rel_Q
     assert np.max(np.abs(rel_T)) < 0.05, rel_T
+
+
+# ------------------------------------------------------------- CCBlade itself (wisdem)
+# Skipped without wisdem (``pip install wisdem``; not in the test extra). Importing the wisdem
+# package loads its whole OpenMDAO glue code, 20-40 s once per session; the comparisons
+# themselves take about a second.
+
+
+def _ccblade(rotor, airfoils: dict):
+    """wisdem.ccblade's CCBlade on the same 17 stations, settings and tables (skip without it)."""
+    ccb = pytest.importorskip("wisdem.ccblade.ccblade")
+    b = rotor.blade
+    af = {}
+    for nm, a in airfoils.items():
+        p = a.polars[0]
+        cm = p.cm if p.cm is not None else np.zeros_like(p.cl)
+        af[nm] = ccb.CCAirfoil(np.asarray(p.alpha_deg), [p.re or 1e6], np.asarray(p.cl),
+                               np.asarray(p.cd), np.asarray(cm))
+    per_station = [st[0][0] for st in b.airfoils]  # one airfoil (weight 1) per station
+    return ccb.CCBlade(b.span, b.chord, b.twist_deg, [af[nm] for nm in per_station],
+                       EXAMPLE["Rhub"], EXAMPLE["Rtip"], EXAMPLE["B"], EXAMPLE["rho"], EXAMPLE["mu"],
+                       EXAMPLE["precone"], EXAMPLE["tilt"], 0.0, shearExp=EXAMPLE["shear"],
+                       hubHt=EXAMPLE["hub_height"], nSector=EXAMPLE["n_sector"], tiploss=True,
+                       hubloss=True, wakerotation=True, usecd=True), af
+
+
+def _example_model(rotor):
+    rotor = rotor.replace(environment=ro.Environment(rho=EXAMPLE["rho"], mu=EXAMPLE["mu"],
+                                                     shear_exponent=EXAMPLE["shear"]))
+    return ro.BEMTModel(rotor, ro.options(preset="ccblade", n_sectors=EXAMPLE["n_sector"]))
+
+
+@pytest.fixture(scope="module")
+def ccblade_case(schedule):
+    rotor = nrel5mw_rotor(tilt_deg=EXAMPLE["tilt"])
+    cc, af = _ccblade(rotor, rotor.airfoils)
+    out, _ = cc.evaluate(schedule["U_mps"], schedule["rotor_speed_rpm"], schedule["pitch_deg"])
+    return rotor, af, {k: np.asarray(out[k], float) for k in ("P", "T", "Q")}
+
+
+def test_ccblade_on_the_same_tables_agrees_but_for_its_polar_smoothing(ccblade_case, result):
+    """CCBlade fed the tables rotoropt read (its airfoilprep reader is not used): thrust
+    within 0.5 % and power within 50 kW at every schedule point (measured 0.29 % and 40.8 kW;
+    the cause is CCBlade's smoothing splines against rotoropt's interpolating one, see
+    benchmarks/README.md; torque differs up to 9.9 % at 3 m/s, where it is 59 kNm)."""
+    _, _, cc = ccblade_case
+    _, out = result
+    np.testing.assert_allclose(out.thrust, cc["T"], rtol=0.005)
+    assert np.max(np.abs(out.power - cc["P"])) < 50e3
+    np.testing.assert_allclose(out.torque, cc["Q"], rtol=0.12, atol=40e3)
+
+
+def test_ccblade_polars_in_rotoropt_give_ccblades_numbers(ccblade_case, schedule):
+    """CCBlade's fitted splines sampled every 0.25° and given to rotoropt as tables (which its
+    interpolating spline reproduces): the equations, kinematics, shear, sectors, integration
+    and root choice are then the only thing compared, and P, T, Q agree to 1e-6 relative
+    (measured 2.1e-8 in P and Q, 9.5e-10 in T, as benchmarks/README.md found)."""
+    rotor, af, cc = ccblade_case
+    alpha = np.arange(-180.0, 180.0 + 1e-9, 0.25)
+    a = np.radians(alpha)
+    tables = {}
+    for nm, f in af.items():
+        cl, cd = f.cl_spline.ev(a, 1e6), f.cd_spline.ev(a, 1e6)
+        tables[nm] = ro.Airfoil(nm, (ro.Polar(alpha, cl, np.maximum(cd, 1e-4), re=1e6,
+                                              source=f"CCBlade spline of {nm}"),))
+    model = _example_model(rotor.replace(airfoils=tables))
+    out = model.solve_many(schedule["U_mps"], schedule["rotor_speed_rpm"], schedule["pitch_deg"])
+    assert out.converged.all() and out.windmill.all()
+    np.testing.assert_allclose(out.power, cc["P"], rtol=1e-6)
+    np.testing.assert_allclose(out.thrust, cc["T"], rtol=1e-6)
+    np.testing.assert_allclose(out.torque, cc["Q"], rtol=1e-6)
