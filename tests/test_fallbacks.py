@@ -17,7 +17,8 @@ from rotors import synthetic_rotor
 
 import rotoropt as ro
 from rotoropt.analysis import reference
-from rotoropt.schedule.optimal import ControlSpec, ScheduleOptimizer
+from rotoropt.problem.problemfile import control_spec_from_turbine
+from rotoropt.schedule.optimal import ScheduleOptimizer
 
 RPM = np.pi / 30.0
 
@@ -134,7 +135,10 @@ def iea15():
     except ro.InputError as exc:
         pytest.skip(f"IEA-15-240-RWT not available: {exc}")
     model = ro.BEMTModel(rotor, ro.AnalysisOptions(tilt=False, shear=False))
-    spec = ControlSpec.from_windio_control(rotor.info["control"], cut_in=3.0, cut_out=25.0)
+    # the windIO control section's limits, with the efficiency and tip-speed limit left out
+    # as the windIO mapping of these tests has always been read
+    spec = control_spec_from_turbine(rotor.info, cut_in=3.0, cut_out=25.0, efficiency=1.0,
+                                     max_tip_speed=None)
     return model, spec
 
 
