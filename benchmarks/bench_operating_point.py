@@ -181,7 +181,6 @@ def casadi_breakdown(model, *, repeats: int = 30, U: float = POINT["U"],
     Uses the model's public CasADi functions (``rootfinder``, ``residual_function``,
     ``check_function`` and, if present, ``outputs_function``); ``solve`` = the whole call.
     """
-    from rotoropt.bemt import station_state
 
     rpm = point_rpm(model.rotor_radius, U)
     om, th = rpm * common.RPM, np.radians(pitch)
@@ -200,7 +199,7 @@ def casadi_breakdown(model, *, repeats: int = 30, U: float = POINT["U"],
         newton_warm_iters=warm_iters,
         residual=common.median_time(lambda: model.residual_function(phi, p), repeats),
         check=common.median_time(lambda: model.check_function(phi, p), repeats),
-        float_state=common.median_time(lambda: station_state(phi, **ctx), repeats),
+        float_state=common.median_time(lambda: ctx.state(phi), repeats),
     )
     if hasattr(model, "outputs_function"):
         out["outputs"] = common.median_time(lambda: model.outputs_function(phi, p), repeats)

@@ -140,7 +140,7 @@ class Case:
         t[self.idx] = twist_deg
         model = BEMTModel(self.rotor.with_blade(chord=c, twist_deg=t), options())
         r = model.solve(WIND, self.rpm, PITCH)
-        a = r.stations["a"][self.idx]
+        a = r.stations.a[self.idx]
         return float(r.cp), float(a.max()), bool(r.converged and r.windmill)
 
 

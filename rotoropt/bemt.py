@@ -24,19 +24,25 @@ momentum balances A.35/A.38 (light) and A.44/A.45 (heavy loading) fix a(k).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from types import SimpleNamespace
+from collections.abc import Callable
+from dataclasses import dataclass, replace
+from typing import Any
 
 import numpy as np
 
-from rotoropt.symbolic import ops, smooth_step
+from rotoropt.symbolic import Expr, ops, smooth_step, weighted_sum
+
+#: Tip-loss model names (problem files, CLI): :class:`Prandtl`, :class:`Xu`, :class:`NoLoss`.
+LOSS_MODELS = ("prandtl", "xu", "none")
+#: Momentum model names (problem files, CLI): :class:`WilsonWalker`, :class:`Classical`.
+MOMENTUM_MODELS = ("wilson-walker", "classical")
 
 # --------------------------------------------------------------------------
 # Tip and hub loss (A.31, A.41–A.43)
 # --------------------------------------------------------------------------
 
 
-def prandtl(B, distance, radius, phi):
+def prandtl(B: int, distance: Expr, radius: Expr, phi: Expr) -> Expr:
     """Prandtl's factor (2/π) acos(exp(−f)), f = B d / (2 r |sin φ|) (A.41, A.42).
 
     ``distance`` is R − s (tip) or s − R_hub (hub), ``radius`` is s (tip) or
@@ -53,10 +59,12 @@ def prandtl(B, distance, radius, phi):
 class NoLoss:
     """No tip or hub loss: F = 1."""
 
-    def factor(self, B, s, R, R_hub, phi, alpha=None, alpha_stall=None):
+    def factor(self, B: int, s: Expr, R: float, R_hub: float, phi: Expr, alpha: Expr = None,
+               alpha_stall: Expr = None) -> Expr:
         return 0.0 * phi + 1.0
 
-    def tip_factor(self, B, s, R, R_hub, phi, alpha=None, alpha_stall=None):
+    def tip_factor(self, B: int, s: Expr, R: float, R_hub: float, phi: Expr,
+                   alpha: Expr = None, alpha_stall: Expr = None) -> Expr:
         return 0.0 * phi + 1.0
 
 
@@ -67,13 +75,15 @@ class Prandtl:
     tip: bool = True
     hub: bool = True
 
-    def tip_factor(self, B, s, R, R_hub, phi, alpha=None, alpha_stall=None):
+    def tip_factor(self, B: int, s: Expr, R: float, R_hub: float, phi: Expr,
+                   alpha: Expr = None, alpha_stall: Expr = None) -> Expr:
         return prandtl(B, R - s, s, phi) if self.tip else 0.0 * phi + 1.0
 
-    def hub_factor(self, B, s, R, R_hub, phi):
+    def hub_factor(self, B: int, s: Expr, R: float, R_hub: float, phi: Expr) -> Expr:
         return prandtl(B, s - R_hub, R_hub, phi) if (self.hub and R_hub > 0) else 0.0 * phi + 1.0
 
-    def factor(self, B, s, R, R_hub, phi, alpha=None, alpha_stall=None):
+    def factor(self, B: int, s: Expr, R: float, R_hub: float, phi: Expr, alpha: Expr = None,
+               alpha_stall: Expr = None) -> Expr:
         return self.tip_factor(B, s, R, R_hub, phi, alpha, alpha_stall) * self.hub_factor(
             B, s, R, R_hub, phi
         )
@@ -98,7 +108,8 @@ class Xu(Prandtl):
     alpha_width: float = np.radians(1.0)
     span_width: float = 0.01
 
-    def tip_factor(self, B, s, R, R_hub, phi, alpha=None, alpha_stall=None):
+    def tip_factor(self, B: int, s: Expr, R: float, R_hub: float, phi: Expr,
+                   alpha: Expr = None, alpha_stall: Expr = None) -> Expr:
         if not self.tip:
             return 0.0 * phi + 1.0
         m = ops(phi, alpha)
@@ -139,14 +150,14 @@ class WilsonWalker:
 
     a_c: float | None = 0.4
 
-    def heavy_coefficients(self, F):
+    def heavy_coefficients(self, F: Expr) -> tuple[Expr, Expr, Expr]:
         ac = self.a_c
         b0 = 2.0 / (1.0 - ac) ** 2 - 4.0 * F
         b1 = 4.0 * F - 4.0 * ac / (1.0 - ac) ** 2
         b2 = 2.0 * ac**2 / (1.0 - ac) ** 2
         return b0, b1, b2
 
-    def thrust_coefficient(self, a, F):
+    def thrust_coefficient(self, a: Expr, F: Expr) -> Expr:
         """Annulus C_T(a) (A.38, A.45)."""
         m = ops(a, F)
         light = 4.0 * a * F * (1.0 - a)
@@ -155,11 +166,11 @@ class WilsonWalker:
         b0, b1, b2 = self.heavy_coefficients(F)
         return m.where(a <= self.a_c, light, b0 * a**2 + b1 * a + b2)
 
-    def k_switch(self, F):
+    def k_switch(self, F: Expr) -> Expr:
         """k at which a reaches a_c."""
         return self.a_c / (1.0 - self.a_c) + 0.0 * F
 
-    def axial_induction(self, k, F):
+    def axial_induction(self, k: Expr, F: Expr) -> Expr:
         """a from k = σ' c_n κ_T / (4 F sin²φ) (A.75 in k-form).
 
         Light loading: 4 a F (1 − a) = 4 F k (1 − a)², a = k / (1 + k).
@@ -172,7 +183,7 @@ class WilsonWalker:
         b0, b1, b2 = self.heavy_coefficients(F)
         return m.where(k <= self.k_switch(F), light, _heavy_root(m, b0, b1, b2, F, k))
 
-    def one_minus_a_inverse(self, k, F):
+    def one_minus_a_inverse(self, k: Expr, F: Expr) -> Expr:
         """1/(1 − a): written as 1 + k in light loading, which has no pole at k = −1."""
         m = ops(k, F)
         light = 1.0 + k
@@ -182,7 +193,7 @@ class WilsonWalker:
         heavy = 1.0 / (1.0 - _heavy_root(m, b0, b1, b2, F, k))
         return m.where(k <= self.k_switch(F), light, heavy)
 
-    def swirl_fraction(self, kp, a, F):
+    def swirl_fraction(self, kp: Expr, a: Expr, F: Expr) -> Expr:
         """a'/(1 + a') from the tangential balance: k' (A.39)."""
         return kp
 
@@ -199,7 +210,7 @@ class Classical:
 
     a_c: float | None = 0.4
 
-    def heavy_coefficients(self, F):
+    def heavy_coefficients(self, F: Expr) -> tuple[Expr, Expr, Expr]:
         ac = self.a_c
         d = (1.0 - ac) ** 2
         a0 = (2.0 - 4.0 * F + 4.0 * F**2 * ac * (2.0 - ac)) / d
@@ -207,7 +218,8 @@ class Classical:
         a2 = 2.0 * ac**2 * (1.0 - 2.0 * F + 2.0 * F**2) / d
         return a0, a1, a2
 
-    def thrust_coefficient(self, a, F):
+    def thrust_coefficient(self, a: Expr, F: Expr) -> Expr:
+        """Annulus C_T(a) (A.35, A.44)."""
         m = ops(a, F)
         light = 4.0 * a * F * (1.0 - a * F)
         if self.a_c is None:
@@ -215,7 +227,8 @@ class Classical:
         a0, a1, a2 = self.heavy_coefficients(F)
         return m.where(a <= self.a_c, light, a0 * a**2 + a1 * a + a2)
 
-    def k_switch(self, F):
+    def k_switch(self, F: Expr) -> Expr:
+        """k at which a reaches a_c."""
         ac = self.a_c
         return ac * (1.0 - ac * F) / (1.0 - ac) ** 2
 
@@ -223,7 +236,8 @@ class Classical:
         # a (1 − aF) = k (1 − a)²  →  (k + F) a² − (2k + 1) a + k = 0, the root → 0 as k → 0
         return 2.0 * k / ((2.0 * k + 1.0) + _sqrt_pos(m, 1.0 + 4.0 * k * (1.0 - F)))
 
-    def axial_induction(self, k, F):
+    def axial_induction(self, k: Expr, F: Expr) -> Expr:
+        """a from k: the light-loading root of a (1 − aF) = k (1 − a)², A.44 above a_c."""
         m = ops(k, F)
         light = self._light(m, k, F)
         if self.a_c is None:
@@ -231,11 +245,12 @@ class Classical:
         a0, a1, a2 = self.heavy_coefficients(F)
         return m.where(k <= self.k_switch(F), light, _heavy_root(m, a0, a1, a2, F, k))
 
-    def one_minus_a_inverse(self, k, F):
+    def one_minus_a_inverse(self, k: Expr, F: Expr) -> Expr:
+        """1/(1 − a)."""
         m = ops(k, F)
         return 1.0 / (1.0 - self.axial_induction(k, F)) + 0.0 * m.sin(k)
 
-    def swirl_fraction(self, kp, a, F):
+    def swirl_fraction(self, kp: Expr, a: Expr, F: Expr) -> Expr:
         """a'/(1 + a') from C_M0 = 4 a'(1 − aF) λ_r: k' F (1 − a)/(1 − aF)."""
         return kp * F * (1.0 - a) / (1.0 - a * F)
 
@@ -256,7 +271,9 @@ def _heavy_root(m, c2h, c1h, c0h, F, k):
 # --------------------------------------------------------------------------
 
 
-def curvature(span, precurve, presweep, precone):
+def curvature(span: np.ndarray, precurve: np.ndarray, presweep: np.ndarray,
+              precone: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray,
+                                       np.ndarray]:
     """Blade reference-axis geometry in the azimuthal frame (as CCBlade models it).
 
     Returns ``x_az`` (downwind), ``y_az`` (in-plane, sweep), ``z_az``
@@ -285,8 +302,10 @@ def curvature(span, precurve, presweep, precone):
     return x_az, y_az, z_az, cone, arc
 
 
-def wind_components(V, omega, azimuth, *, x_az, y_az, z_az, cone, tilt=0.0, yaw=0.0,
-                    hub_height=100.0, shear=0.0):
+def wind_components(V: Expr, omega: Expr, azimuth: float, *, x_az: np.ndarray,
+                    y_az: np.ndarray, z_az: np.ndarray, cone: np.ndarray, tilt: float = 0.0,
+                    yaw: float = 0.0, hub_height: float = 100.0,
+                    shear: float = 0.0) -> tuple[Expr, Expr]:
     """Inflow normal (Vx) and tangential (Vy) to the blade at each station.
 
     The exact kinematics of a coned, tilted, yawed rotor in a power-law shear,
@@ -320,12 +339,18 @@ def wind_components(V, omega, azimuth, *, x_az, y_az, z_az, cone, tilt=0.0, yaw=
 # --------------------------------------------------------------------------
 
 
-def angle_of_attack(phi, twist, pitch, elastic_twist=0.0, delta_alpha=0.0):
-    """α = φ − β₀ − β_e − θ_p + Δα (A.55), all angles in rad, twist positive toward feather."""
+def angle_of_attack(phi: Expr, twist: Expr, pitch: Expr, elastic_twist: Expr = 0.0,
+                    delta_alpha: Expr = 0.0) -> Expr:
+    """α = φ − β₀ − β_e − θ_p + Δα (A.55), all angles in rad, twist positive toward feather.
+
+    >>> round(float(np.degrees(angle_of_attack(np.radians(10.0), np.radians(4.0), 0.0))), 12)
+    6.0
+    """
     return phi - twist - elastic_twist - pitch + delta_alpha
 
 
-def cascade_correction(phi0, a, ap, lambda_r, cos_delta, *, B, r, chord, thickness):
+def cascade_correction(phi0: Expr, a: Expr, ap: Expr, lambda_r: Expr, cos_delta: Expr, *,
+                       B: int, r: Expr, chord: Expr, thickness: Expr) -> Expr:
     """Cascade correction Δα_c = Δα₁ + Δα₂ (A.57–A.59), rad.
 
     Δα₁ = B A_a cos φ₀ / (2 π r c), A_a ≈ 0.68 c t_max (A.58), φ₀ the inflow
@@ -345,7 +370,8 @@ def cascade_correction(phi0, a, ap, lambda_r, cos_delta, *, B, r, chord, thickne
     return d1 + d2
 
 
-def force_coefficients(cl, cd, phi, use_drag=True):
+def force_coefficients(cl: Expr, cd: Expr, phi: Expr,
+                       use_drag: bool = True) -> tuple[Expr, Expr]:
     """Normal and tangential coefficients c_n = C_L cos φ + C_D sin φ, c_t = C_L sin φ − C_D cos φ.
 
     (A.46, A.53, A.79); with ``use_drag=False`` the drag-free forms of A.71/A.72.
@@ -357,8 +383,15 @@ def force_coefficients(cl, cd, phi, use_drag=True):
     return cl * cp, cl * sp
 
 
-def solidity(B, chord, span):
-    """σ' = B c / (2 π s) along the blade; σ_r of A.52 is σ'/cos δ."""
+def solidity(B: int, chord: Expr, span: Expr) -> Expr:
+    """σ' = B c / (2 π s) along the blade; σ_r of A.52 is σ'/cos δ.
+
+    The one definition: the analysis's stations, the NLP's symbolic chord and its
+    solidity constraints all call it.
+
+    >>> round(float(solidity(3, 2.0, 30.0)), 6)  # three 2 m chords at 30 m
+    0.031831
+    """
     return B * chord / (2.0 * np.pi * span)
 
 
@@ -453,15 +486,84 @@ def model_preset(name: str) -> ModelPreset:
                          f"{', '.join(MODEL_PRESETS)}") from None
 
 
-def station_state(phi, *, st, polar, closure: Closure, pitch, vx, vy):
-    """Every station quantity as a function of the inflow angle φ.
+@dataclass(frozen=True)
+class StationState:
+    """Every station quantity at an inflow angle φ, as :func:`station_state` returns it.
+
+    ``residual`` is Ning's R(φ) (zero at a BEMT solution); ``a``, ``ap`` the axial and
+    tangential induction; ``F`` the loss factor; ``k``, ``kp`` the induction parameters
+    k, k'; ``alpha`` (rad), ``cl``, ``cd`` the element's angle and coefficients; ``W``
+    the relative speed (m/s); ``phi`` the angle they belong to. Each is a float, a numpy
+    array (one entry per station) or a CasADi expression, like φ.
+    """
+
+    residual: Expr
+    a: Expr
+    ap: Expr
+    F: Expr
+    k: Expr
+    kp: Expr
+    alpha: Expr
+    cl: Expr
+    cd: Expr
+    W: Expr
+    phi: Expr
+
+
+@dataclass(frozen=True)
+class StationContext:
+    """Everything :func:`station_state` needs besides φ: the station data, the polar, the
+    model choices, the pitch (rad; one value or one per station) and the inflow (m/s).
+
+    ``st`` is a station record (:class:`rotoropt.analysis.operating.Stations`: ``B, s, R,
+    R_hub, chord, twist, elastic_twist, sigma, cone, alpha_stall, thickness``); ``polar``
+    the callable α → (C_L, C_D) of the same stations. The float solvers
+    (:mod:`rotoropt.analysis.reference`) take one and evaluate :meth:`state` many times.
+    """
+
+    st: Any
+    polar: Callable
+    closure: Closure
+    pitch: Expr
+    vx: Expr
+    vy: Expr
+
+    def state(self, phi: Expr) -> StationState:
+        """:func:`station_state` at φ."""
+        return station_state(phi, st=self.st, polar=self.polar, closure=self.closure,
+                             pitch=self.pitch, vx=self.vx, vy=self.vy)
+
+    @property
+    def size(self) -> int:
+        """Number of stations (points) in this context."""
+        return int(np.size(self.vx))
+
+    def subset(self, mask: np.ndarray) -> StationContext:
+        """The context of the stations selected by ``mask`` (boolean or indices)."""
+        pol = self.polar
+        pitch = self.pitch
+        if np.ndim(pitch) == 1 and np.size(pitch) == np.size(self.vx):  # one pitch per station
+            pitch = np.asarray(pitch)[mask]
+        return replace(self, st=self.st.subset(mask), vx=self.vx[mask], vy=self.vy[mask],
+                       polar=pol.subset(mask) if hasattr(pol, "subset") else pol, pitch=pitch)
+
+    @property
+    def shares_prefix(self) -> bool:
+        """R(φ) depends on the inflow only through its last term λ_r = vy/vx (no cascade
+        correction, no operating-point stall delay): see :func:`station_state`."""
+        return not self.closure.cascade and getattr(self.polar, "stall_delay", None) is None
+
+
+def station_state(phi: Expr, *, st: Any, polar: Callable, closure: Closure, pitch: Expr,
+                  vx: Expr, vy: Expr) -> StationState:
+    """Every station quantity as a function of the inflow angle φ (A.71–A.76, Ning's form).
 
     Parameters
     ----------
     phi
         Inflow angle (rad), one per station (array or CasADi column).
     st
-        Station data (:class:`rotoropt.analysis.operating.Stations`-like namespace with
+        Station data (:class:`rotoropt.analysis.operating.Stations`-like record with
         ``B, s, R, R_hub, chord, twist, elastic_twist, sigma, cone, alpha_stall,
         thickness``).
     polar
@@ -475,9 +577,22 @@ def station_state(phi, *, st, polar, closure: Closure, pitch, vx, vy):
 
     Returns
     -------
-    SimpleNamespace
+    StationState
         ``residual`` (Ning's R(φ); zero at a BEMT solution) and a, a', F, k, k',
         α, C_L, C_D, W.
+
+    A thin-airfoil station (C_L = 2π α, no drag) at λ_r = 7 with φ = 6°:
+
+    >>> from types import SimpleNamespace
+    >>> st = SimpleNamespace(B=3, s=np.array([40.0]), R=50.0, R_hub=2.0,
+    ...     chord=np.array([2.0]), twist=np.array([0.0]), elastic_twist=0.0,
+    ...     sigma=solidity(3, np.array([2.0]), np.array([40.0])), cone=np.array([0.0]),
+    ...     alpha_stall=np.array([0.25]), thickness=np.array([0.2]))
+    >>> x = station_state(np.radians([6.0]), st=st, closure=Closure(),
+    ...     polar=lambda al: (2 * np.pi * al, 0.0 * al), pitch=0.0,
+    ...     vx=np.array([1.0]), vy=np.array([7.0]))
+    >>> bool(0.0 < x.a[0] < 0.5), round(float(np.degrees(x.alpha[0])), 9)
+    (True, 6.0)
     """
     m = ops(phi, vx, vy, pitch)
     state = _state(m, phi, st, polar, closure, pitch, vx, vy, 0.0)
@@ -490,7 +605,8 @@ def station_state(phi, *, st, polar, closure: Closure, pitch, vx, vy):
     return state
 
 
-def ning_residual(sin_phi, cos_phi, k, kp, a, F, closure: Closure, lam):
+def ning_residual(sin_phi: Expr, cos_phi: Expr, k: Expr, kp: Expr, a: Expr, F: Expr,
+                  closure: Closure, lam: Expr) -> tuple[Expr, Expr]:
     """Ning's one-unknown residual R(φ) = sin φ/(1 − a) − cos φ (1 − a'/(1 + a'))/λ_r
     from the induction parameters k, k′ (A.44/A.45 through ``closure.momentum``), the
     axial induction a and the loss factor F; returns (R, a'/(1 + a')).
@@ -530,15 +646,9 @@ def _state(m, phi, st, polar, closure, pitch, vx, vy, delta_alpha):
     residual, frac = ning_residual(sp, cp, k, kp, a, F, closure, vy / vx)
     ap = frac / (1.0 - frac)
     W = m.sqrt((vx * (1.0 - a)) ** 2 + (vy * (1.0 + ap)) ** 2)
-    return SimpleNamespace(
+    return StationState(
         residual=residual, a=a, ap=ap, F=F, k=k, kp=kp, alpha=alpha, cl=cl, cd=cd, W=W, phi=phi
     )
-
-
-def inflow_angle(a, ap, vx, vy):
-    """tan φ = Vx (1 − a) / (Vy (1 + a')) (A.16; A.11 with the yaw terms in Vx, Vy)."""
-    m = ops(a, ap, vx, vy)
-    return m.arctan2(vx * (1.0 - a), vy * (1.0 + ap))
 
 
 # --------------------------------------------------------------------------
@@ -546,7 +656,8 @@ def inflow_angle(a, ap, vx, vy):
 # --------------------------------------------------------------------------
 
 
-def distributed_loads(rho, W, chord, cl, cd, phi):
+def distributed_loads(rho: float, W: Expr, chord: Expr, cl: Expr, cd: Expr,
+                      phi: Expr) -> tuple[Expr, Expr]:
     """Normal and tangential load per unit span of one blade, N/m (A.46–A.49, A.79).
 
     N' = ½ ρ W² c (C_L cos φ + C_D sin φ), T' = ½ ρ W² c (C_L sin φ − C_D cos φ).
@@ -556,7 +667,7 @@ def distributed_loads(rho, W, chord, cl, cd, phi):
     return q * cn, q * ct
 
 
-def trapezoid_weights(x):
+def trapezoid_weights(x: np.ndarray) -> np.ndarray:
     """Weights w with Σ w_i y_i = trapezoid integral of y over the nodes x."""
     x = np.asarray(x, float)
     dx = np.diff(x)
@@ -566,7 +677,7 @@ def trapezoid_weights(x):
     return w
 
 
-def simpson_weights(x):
+def simpson_weights(x: np.ndarray) -> np.ndarray:
     """Weights of the composite Simpson rule on the nodes x (any spacing).
 
     Pairs of panels (h₀, h₁) take the three-point rule of the parabola through
@@ -594,7 +705,7 @@ def simpson_weights(x):
     return w
 
 
-def integration_weights(x, rule: str = "trapezoid"):
+def integration_weights(x: np.ndarray, rule: str = "trapezoid") -> np.ndarray:
     """Quadrature weights on the nodes x: ``"trapezoid"`` or ``"simpson"``."""
     if rule == "trapezoid":
         return trapezoid_weights(x)
@@ -603,7 +714,7 @@ def integration_weights(x, rule: str = "trapezoid"):
     raise ValueError(f"integration must be one of {', '.join(INTEGRATIONS)}")
 
 
-def flap_moment_matrix(arc):
+def flap_moment_matrix(arc: np.ndarray) -> np.ndarray:
     """Matrix M with (M @ f)[j] = ∫_{s_j}^{R} f(η) (η − s_j) dη by the trapezoid rule (A.80).
 
     The integrand f is given at the nodes ``arc`` (including the end nodes).
@@ -616,3 +727,45 @@ def flap_moment_matrix(arc):
         w = trapezoid_weights(xs)
         out[j, j:] = w * (xs - x[j])
     return out
+
+
+def rotor_totals(Np: Expr, Tp: Expr, *, n_blades: int, w_thrust: np.ndarray,
+                 w_torque: np.ndarray, w_flap: np.ndarray, xi: Expr,
+                 omega: Expr) -> tuple[Expr, Expr, Expr, Expr]:
+    """Thrust, torque, power and root flap moment from the distributed loads (A.77–A.81).
+
+    T = B Σ w_T N', Q = B Σ w_Q T', P = Ω Q, M_flap = Σ w_M (N' cos ξ + T' sin ξ), with
+    the quadrature weights of the stations (w_T includes cos δ, w_Q the radius, w_M the
+    lever arm of :func:`flap_moment_matrix`'s root row; all include the sector mean) and
+    ξ = β₀ + β_e + θ at the root (A.81). The loads are a CasADi column (one solve) or a
+    numpy array with one row per operating point (``xi`` and ``omega`` then one per row,
+    ``xi`` as a column).
+
+    >>> T, Q, P, M = rotor_totals(np.array([1.0, 2.0]), np.array([0.5, 0.5]), n_blades=3,
+    ...     w_thrust=np.array([1.0, 1.0]), w_torque=np.array([2.0, 4.0]),
+    ...     w_flap=np.array([3.0, 1.0]), xi=0.0, omega=2.0)
+    >>> float(T), float(Q), float(P), float(M)
+    (9.0, 9.0, 18.0, 5.0)
+    """
+    m = ops(Np, Tp, xi, omega)
+    T = n_blades * weighted_sum(w_thrust, Np)
+    Q = n_blades * weighted_sum(w_torque, Tp)
+    Mf = weighted_sum(w_flap, Np * m.cos(xi) + Tp * m.sin(xi))
+    return T, Q, omega * Q, Mf
+
+
+def rotor_coefficients(power: Expr, thrust: Expr, torque: Expr, *, rho: float, wind: Expr,
+                       area: float, radius: float) -> tuple[Expr, Expr, Expr]:
+    """C_P = P / (q V), C_T = T / q, C_Q = Q / (q R) with q = ½ ρ V² A (A.78).
+
+    The one normalisation of every table, schedule and design result: the swept area
+    and radius are the rotor's (precone and prebend included). Works on floats, arrays
+    (one entry per operating point) and CasADi expressions.
+
+    >>> cp, ct, cq = rotor_coefficients(0.5, 1.0, 0.25, rho=1.0, wind=1.0, area=2.0,
+    ...                                 radius=0.5)
+    >>> float(cp), float(ct), float(cq)
+    (0.5, 1.0, 0.5)
+    """
+    q = 0.5 * rho * area * wind**2
+    return power / (q * wind), thrust / q, torque / (q * radius)

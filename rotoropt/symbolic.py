@@ -14,8 +14,13 @@ import numpy as np
 
 _CASADI = (ca.MX, ca.SX, ca.DM)
 
+#: What the physics functions take and return: a number, a numpy array or a CasADi
+#: expression (the same formula serves the float solver and the NLP).
+Expr = float | np.ndarray | ca.MX | ca.SX | ca.DM
+
 
 def is_symbolic(*args) -> bool:
+    """True if any argument is a CasADi matrix or expression."""
     return any(isinstance(x, _CASADI) for x in args)
 
 
@@ -46,7 +51,23 @@ def ops(*args) -> SimpleNamespace:
     return CASADI if is_symbolic(*args) else NUMPY
 
 
-def smooth_step(x, width):
-    """A logistic step 0 → 1 around x = 0 with the given width (C∞)."""
+def smooth_step(x: Expr, width: float) -> Expr:
+    """A logistic step 0 → 1 around x = 0 with the given width (C∞).
+
+    >>> round(float(smooth_step(0.0, 1.0)), 6)
+    0.5
+    """
     m = ops(x)
     return 0.5 * (1.0 + m.tanh(x / width))
+
+
+def weighted_sum(w: np.ndarray, x: Expr) -> Expr:
+    """Σ_i w_i x_i over the last axis of x: ``x @ w`` on numpy arrays (one sum per row of
+    a 2-D x), ``dot(w, x)`` on a CasADi column. ``w`` are numbers (quadrature weights).
+
+    >>> float(weighted_sum(np.array([0.5, 0.5]), np.array([1.0, 3.0])))
+    2.0
+    """
+    if is_symbolic(x):
+        return ca.dot(ca.DM(w), x)
+    return np.asarray(x) @ w

@@ -3,6 +3,7 @@ the files' names on results, short reprs."""
 
 from __future__ import annotations
 
+import dataclasses
 import pickle
 
 import numpy as np
@@ -103,23 +104,24 @@ def test_array_solve_takes_rpm_and_refuses_bad_input(model):
 def test_results_answer_to_the_files_names_and_units(model):
     r = model.solve(8.0, 12.0, 1.0)
     st = r.stations
-    np.testing.assert_array_equal(st["a_prime"], st["ap"])
-    np.testing.assert_allclose(st["phi_deg"], np.degrees(st["phi"]))
-    np.testing.assert_allclose(st["alpha_deg"], np.degrees(st["alpha"]))
-    assert "phi_deg" in st and "a_prime" in st and "nonsense" not in st
-    assert "phi_deg" not in list(st)  # iteration still gives the solver's names only
-    with pytest.raises(KeyError):
-        st["nonsense"]
     cols = st.columns()
+    np.testing.assert_array_equal(cols["a_prime"], st.ap)
+    np.testing.assert_allclose(cols["phi_deg"], np.degrees(st.phi))
+    np.testing.assert_allclose(cols["alpha_deg"], np.degrees(st.alpha))
+    assert "phi_deg" not in st.arrays() and "ap" in st.arrays()  # solver names, SI and rad
+    with pytest.raises(AttributeError):
+        st.nonsense  # noqa: B018
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        st.a = st.a  # a record, not a bag
     assert list(cols)[:-1] == [c for _, c, _ in STATION_COLUMNS]
     assert r.power_W == r.power and r.CP == r.cp and r.root_flap_moment_Nm == r.root_flap_moment
     assert r.rpm == r.rotor_speed_rpm
     d = r.to_dict()
-    np.testing.assert_allclose(d["stations"]["phi_deg"], st["phi_deg"])
+    np.testing.assert_allclose(d["stations"]["phi_deg"], cols["phi_deg"])
     with pytest.raises(AttributeError):
         r.nonsense  # noqa: B018
     r2 = pickle.loads(pickle.dumps(r))  # process pools send results between processes
-    np.testing.assert_array_equal(r2.stations["a_prime"], st["ap"])
+    np.testing.assert_array_equal(r2.stations.ap, st.ap)
 
 
 def test_reprs_are_short():

@@ -16,7 +16,7 @@ from rotors import synthetic_rotor
 
 from rotoropt.analysis import reference
 from rotoropt.analysis.operating import RPM, AnalysisOptions, BEMTModel, _PiecewiseCubic, surface
-from rotoropt.bemt import Closure, station_state
+from rotoropt.bemt import Closure
 from rotoropt.formats.turbine import load_turbine
 
 IEA15_TOML = REPO / "problems" / "turbines" / "IEA-15-240-RWT.toml"
@@ -100,13 +100,13 @@ def test_newton_phi_converges_and_stays_on_the_windmill_interval(model):
     om, th = rpm * RPM, np.radians(pitch)
     ctx = model._batch_context(wind, om, th)
     # a poor start: everything at the top of the interval, and one non-finite value
-    phi0 = np.full(ctx["vx"].size, np.pi / 2)
+    phi0 = np.full(ctx.vx.size, np.pi / 2)
     phi0[0] = np.nan
     sol = reference.newton_phi(ctx, phi0)
     assert np.all((sol.phi > 0) & (sol.phi <= np.pi / 2))
     good = np.abs(sol.residual) < 1e-13
     assert good.mean() > 0.9
-    res = station_state(sol.phi, **ctx).residual
+    res = ctx.state(sol.phi).residual
     np.testing.assert_array_equal(np.abs(res[good]) < 1e-13, True)
 
 
@@ -114,8 +114,8 @@ def test_newton_phi_budget_is_honest():
     """Stopped early, the reported residual is the residual at the returned φ."""
     m = BEMTModel(synthetic_rotor())
     ctx = m.numeric_context(8.0, 1.2, 0.0)
-    sol = reference.newton_phi(ctx, np.full(ctx["vx"].size, 1.5), max_iter=1)
-    np.testing.assert_allclose(sol.residual, station_state(sol.phi, **ctx).residual,
+    sol = reference.newton_phi(ctx, np.full(ctx.vx.size, 1.5), max_iter=1)
+    np.testing.assert_allclose(sol.residual, ctx.state(sol.phi).residual,
                                rtol=0, atol=1e-15)
     assert np.any(np.abs(sol.residual) > 1e-13)
 
@@ -127,7 +127,7 @@ def test_grouped_largest_root_check_equals_the_plain_one(iea15, cascade):
     wind, rpm, pitch = _grid(model, np.array([3.0, 6.0, 9.0, 12.0]), np.array([0.0, 0.0, 5.0]))
     om, th = rpm * RPM, np.radians(pitch)
     ctx = model._batch_context(wind, om, th)
-    sol = reference.newton_phi(ctx, np.full(ctx["vx"].size, 0.3))
+    sol = reference.newton_phi(ctx, np.full(ctx.vx.size, 0.3))
     m = model.stations.s.size
     _, pid = np.unique(th, return_inverse=True)
     groups = np.repeat(pid, m) * m + np.tile(np.arange(m), wind.size)
@@ -142,7 +142,7 @@ def test_grouped_largest_root_check_equals_the_plain_one(iea15, cascade):
         grid = np.linspace(reference.EPS, np.pi / 2, 48)
         jj, gg = np.nonzero(np.ones((phi.size, 48), bool))
         shared = reference._grid_residuals(ctx, grid, jj, gg, groups, 48)
-        direct = station_state(grid[gg], **reference._subset(ctx, jj)).residual
+        direct = ctx.subset(jj).state(grid[gg]).residual
         fin = np.isfinite(direct)
         np.testing.assert_array_equal(np.isfinite(shared), fin)
         np.testing.assert_allclose(shared[fin], direct[fin], rtol=1e-13, atol=1e-15)

@@ -21,6 +21,7 @@ from rotoropt.bemt import (
     Closure,
     NoLoss,
     Prandtl,
+    StationContext,
     WilsonWalker,
     Xu,
     prandtl,
@@ -222,10 +223,10 @@ def test_swirl_closure_reduces_to_a76_in_light_loading(cone_deg, sigma_scale, mo
         np.testing.assert_allclose(frac[light], np.broadcast_to(expect, frac.shape)[light],
                                    rtol=1e-12)
     # at the solution: A.76 / A.74 exactly
-    ctx = dict(st=st, polar=polar, closure=closure, pitch=0.0, vx=vx, vy=vy)
+    ctx = StationContext(st=st, polar=polar, closure=closure, pitch=0.0, vx=vx, vy=vy)
     sol = reference.solve_phi(ctx)
     assert np.all(sol.region == reference.WINDMILL)
-    x = station_state(sol.phi, **ctx)
+    x = ctx.state(sol.phi)
     assert np.all(np.abs(x.residual) < 1e-12)
     assert np.all(x.a < model.a_c), "case meant to be in light loading"
     np.testing.assert_allclose(np.tan(sol.phi), (1 - x.a) * np.cos(delta) / (lam_r * (1 + x.ap)),
@@ -240,9 +241,9 @@ def test_swirl_closure_departs_from_a76_in_heavy_loading():
     st, polar, closure = _light_loading_station(6.0, 0.0, NoLoss())
     vx = np.full(st.s.size, 8.0)
     vy = 56.0 * st.s
-    ctx = dict(st=st, polar=polar, closure=closure, pitch=0.0, vx=vx, vy=vy)
+    ctx = StationContext(st=st, polar=polar, closure=closure, pitch=0.0, vx=vx, vy=vy)
     sol = reference.solve_phi(ctx)
-    x = station_state(sol.phi, **ctx)
+    x = ctx.state(sol.phi)
     heavy = x.a > 0.45
     assert heavy.any()
     lam_r = vy / vx
@@ -329,7 +330,7 @@ def test_yawed_path_at_zero_yaw_equals_zero_yaw_path():
     r = tiny.solve(V, rpm, pitch)
     for name in ("power", "thrust", "torque", "root_flap_moment"):
         assert getattr(r, name) == pytest.approx(getattr(base, name), rel=1e-10), name
-    np.testing.assert_allclose(r.stations["a"], base.stations["a"], rtol=0, atol=1e-10)
+    np.testing.assert_allclose(r.stations.a, base.stations.a, rtol=0, atol=1e-10)
 
 
 def test_sector_averaging_of_axisymmetric_inflow_equals_one_sector():
@@ -342,7 +343,8 @@ def test_sector_averaging_of_axisymmetric_inflow_equals_one_sector():
         for name in ("power", "thrust", "torque", "root_flap_moment", "cp", "ct"):
             assert getattr(r4, name) == pytest.approx(getattr(r1, name), rel=1e-10, abs=1e-10), name
         for key in ("a", "ap", "phi", "Np", "Tp", "flap_moment"):
-            np.testing.assert_allclose(r4.stations[key], r1.stations[key], rtol=1e-10, atol=1e-10)
+            np.testing.assert_allclose(getattr(r4.stations, key), getattr(r1.stations, key),
+                                       rtol=1e-10, atol=1e-10)
     # and the sectors do see yaw when there is some
     r_yaw = BEMTModel(rotor, AnalysisOptions(yaw_deg=20.0, n_sectors=4)).solve(8.0, 14.0, 0.0)
     assert r_yaw.power < 0.97 * one.solve(8.0, 14.0, 0.0).power

@@ -308,10 +308,10 @@ def test_constrained_design_satisfies_every_constraint(case, unconstrained_free_
     assert np.all(np.abs(_slopes(x, res.chord)) <= bounds["chord_slope"] * (1 + tol))
     assert np.all(np.abs(_slopes(x, res.twist_deg)) <= bounds["twist_slope"] * (1 + tol))
     if "stall_margin" in bounds:
-        alpha = an.stations["alpha"][model.interior]
+        alpha = an.stations.alpha[model.interior]
         stall = m2.polars.alpha_stall[model.interior]
         assert np.all(alpha <= stall - np.radians(bounds["stall_margin"]) + tol)
-    assert np.all(an.stations["a"][model.interior] <= bounds["max_induction"] + tol)
+    assert np.all(an.stations.a[model.interior] <= bounds["max_induction"] + tol)
     assert res.rpm[0] * RPM * model.rotor_radius <= bounds["tip_speed"] * (1 + tol)
     assert np.all(solidity(B, res.chord, x) <= bounds["solidity_max"] * (1 + tol))
 

@@ -100,7 +100,7 @@ def test_blade_csv_holds_every_station(small_run):
     # a <= a_max = 0.5 (IPOPT may overstep its bounds by ~1e-8)
     assert np.all((col["a"][inner] > 0) & (col["a"][inner] < 0.5 + 1e-6))
     np.testing.assert_allclose(col["alpha_deg"],
-                               np.degrees(o.designs[0].analyses[0].stations["alpha"]), rtol=1e-9)
+                               np.degrees(o.designs[0].analyses[0].stations.alpha), rtol=1e-9)
     # stall margin = α_stall − α: one airfoil, so one stall angle, within the polar's range
     stall = (col["alpha_deg"] + col["stall_margin_deg"])[inner]
     np.testing.assert_allclose(stall, stall[0], rtol=1e-9)
@@ -295,9 +295,9 @@ def test_bundled_glauert_problem_reaches_glauerts_optimum(tmp_path):
     assert 0.0 <= glauert_cp(7.5) - cp < 1e-7
     assert cp == pytest.approx(0.5808, abs=1e-4)
     res = o.designs[0].analyses[0].stations
-    inner = res["region"] == "windmill"
-    a_g, _, _ = glauert_design(7.5 * res["r"][inner] / 50.0)
-    np.testing.assert_allclose(res["a"][inner], a_g, atol=1e-5)
+    inner = res.region == "windmill"
+    a_g, _, _ = glauert_design(7.5 * res.r[inner] / 50.0)
+    np.testing.assert_allclose(res.a[inner], a_g, atol=1e-5)
     assert inner.sum() == 201
 
 

@@ -19,7 +19,7 @@ from scipy.optimize import brentq
 
 from rotoropt.analysis import reference
 from rotoropt.analysis.operating import RPM, AnalysisOptions, BEMTModel
-from rotoropt.bemt import Closure, NoLoss, WilsonWalker, station_state, trapezoid_weights
+from rotoropt.bemt import Closure, NoLoss, StationContext, WilsonWalker, trapezoid_weights
 from rotoropt.polars.table import Airfoil
 from rotoropt.rotor import Blade, Rotor
 from rotoropt.sections import PolarOptions
@@ -108,8 +108,9 @@ def test_station_state_reproduces_glauert_optimum_annulus(alpha_deg):
         return 2 * np.pi * alpha, 0.0 * alpha
 
     V = 7.0
-    ctx = dict(st=st, polar=polar, closure=IDEAL, pitch=0.0, vx=np.full(s.size, V), vy=V * lam_r)
-    x = station_state(phi, **ctx)
+    ctx = StationContext(st=st, polar=polar, closure=IDEAL, pitch=0.0, vx=np.full(s.size, V),
+                         vy=V * lam_r)
+    x = ctx.state(phi)
     assert np.all(np.abs(x.residual) < 1e-12)
     np.testing.assert_allclose(x.a, a, rtol=0, atol=1e-12)
     np.testing.assert_allclose(x.ap, ap, rtol=1e-10)
@@ -170,10 +171,10 @@ def test_designed_blade_solves_to_glauert_induction_at_design_tsr(glauert_blade)
     assert r.converged and r.windmill
     assert r.tsr == pytest.approx(DESIGN_TSR, rel=1e-14)
     np.testing.assert_allclose(r.phi_points, g["phi"], rtol=0, atol=1e-8)
-    np.testing.assert_allclose(r.stations["a"], g["a"], rtol=0, atol=1e-6)
-    np.testing.assert_allclose(r.stations["ap"], g["ap"], rtol=1e-6)
-    np.testing.assert_allclose(r.stations["alpha"], DESIGN_ALPHA, atol=1e-8)
-    np.testing.assert_allclose(r.stations["cd"], 0.0, atol=0)
+    np.testing.assert_allclose(r.stations.a, g["a"], rtol=0, atol=1e-6)
+    np.testing.assert_allclose(r.stations.ap, g["ap"], rtol=1e-6)
+    np.testing.assert_allclose(r.stations.alpha, DESIGN_ALPHA, atol=1e-8)
+    np.testing.assert_allclose(r.stations.cd, 0.0, atol=0)
 
 
 def test_designed_blade_power_coefficient_is_glauerts(glauert_blade):

@@ -11,7 +11,6 @@ from rotors import nrel5mw_rotor, synthetic_rotor, thin_airfoil_polar
 
 from rotoropt.analysis import reference
 from rotoropt.analysis.operating import RPM, BEMTModel
-from rotoropt.bemt import station_state
 from rotoropt.polars.table import Airfoil
 
 TSR_GRID = (3.0, 4.5, 6.0, 7.5, 9.0, 11.0)
@@ -55,7 +54,7 @@ def test_newton_and_bracketing_agree_at_every_windmill_station(model):
             assert phi.shape == ref.phi.shape
             np.testing.assert_allclose(phi[wm], ref.phi[wm], rtol=0, atol=1e-8,
                                        err_msg=f"phi at TSR {tsr}, pitch {pitch}")
-            x_n, x_r = station_state(phi, **ctx), station_state(ref.phi, **ctx)
+            x_n, x_r = ctx.state(phi), ctx.state(ref.phi)
             np.testing.assert_allclose(x_n.a[wm], x_r.a[wm], rtol=0, atol=1e-8)
             np.testing.assert_allclose(x_n.ap[wm], x_r.ap[wm], rtol=0, atol=1e-8)
             assert np.all(np.abs(x_n.residual[wm]) < 1e-9)
@@ -64,7 +63,7 @@ def test_newton_and_bracketing_agree_at_every_windmill_station(model):
                 # the reported (sector-mean) station values are those of the float solution
                 n = model.n_interior
                 a_mean = x_r.a.reshape(model.n_sectors, n).mean(axis=0)
-                np.testing.assert_allclose(r.stations["a"][model.interior], a_mean, atol=1e-8)
+                np.testing.assert_allclose(r.stations.a[model.interior], a_mean, atol=1e-8)
             n_points += 1
             n_windmill += int(wm.sum())
     assert n_points >= 20 and n_windmill > 0
@@ -159,7 +158,7 @@ def _assert_no_nan(r):
         if isinstance(v, (float, int, np.floating)):
             assert np.isfinite(v), f.name
     assert np.all(np.isfinite(r.phi_points))
-    for key, v in r.stations.items():
+    for key, v in r.stations.arrays().items():
         if key != "region":
             assert np.all(np.isfinite(np.asarray(v, float))), key
 
@@ -185,10 +184,10 @@ def test_result_is_finite_and_self_consistent(model, V, tsr, pitch):
     assert (r.wind, r.rotor_speed_rpm, r.pitch_deg) == pytest.approx((V, rpm, pitch), rel=1e-14)
     assert 0.0 < r.cp < 16.0 / 27.0
     st = r.stations
-    assert set(st["region"]) <= {"windmill", "end"}
+    assert set(st.region) <= {"windmill", "end"}
     assert r.failed_stations() == []
-    np.testing.assert_array_equal(st["r"], rotor.blade.span)
-    F = st["F"][model.interior]
+    np.testing.assert_array_equal(st.r, rotor.blade.span)
+    F = st.F[model.interior]
     assert np.all((F > 0) & (F <= 1))
     assert r.to_dict()["converged"] is True
 
@@ -199,9 +198,9 @@ def test_thrust_and_torque_are_the_integrals_of_the_distributed_loads(synthetic_
     rotor = m.rotor
     r = m.solve(8.0, 14.0, 0.0)
     st = r.stations
-    nodes = np.concatenate([[rotor.hub_radius], st["r"], [rotor.tip_radius]])
-    Np = np.concatenate([[0.0], st["Np"], [0.0]])
-    Tp = np.concatenate([[0.0], st["Tp"], [0.0]])
+    nodes = np.concatenate([[rotor.hub_radius], st.r, [rotor.tip_radius]])
+    Np = np.concatenate([[0.0], st.Np, [0.0]])
+    Tp = np.concatenate([[0.0], st.Tp, [0.0]])
     d = np.cos(rotor.precone)
     T = rotor.n_blades * np.trapezoid(Np * d, nodes)
     Q = rotor.n_blades * np.trapezoid(Tp * nodes * d, nodes)
@@ -225,15 +224,17 @@ def test_end_stations_at_hub_and_tip_change_nothing():
         a, b = m_in.solve(V, rpm, pitch), m_end.solve(V, rpm, pitch)
         _assert_no_nan(b)
         assert b.converged
-        reg = b.stations["region"]
+        reg = b.stations.region
         assert reg[0] == "end" and reg[-1] == "end"
         assert set(reg[1:-1]) == {"windmill"}
         for key in ("Np", "Tp", "a", "ap", "local_ct"):
-            assert b.stations[key][0] == 0.0 and b.stations[key][-1] == 0.0, key
+            end = getattr(b.stations, key)
+            assert end[0] == 0.0 and end[-1] == 0.0, key
         for name in ("thrust", "torque", "power", "root_flap_moment", "cp", "ct"):
             assert getattr(b, name) == pytest.approx(getattr(a, name), rel=1e-12), name
         for key in ("a", "ap", "phi", "alpha", "Np", "Tp", "F", "W", "flap_moment"):
-            np.testing.assert_allclose(b.stations[key][1:-1], a.stations[key], rtol=1e-12,
+            np.testing.assert_allclose(getattr(b.stations, key)[1:-1], getattr(a.stations, key),
+                                       rtol=1e-12,
                                        atol=1e-12, err_msg=key)
     # different chord and twist at the end stations: still no load there, same T, Q, P
     blade = ended.blade

@@ -17,7 +17,6 @@ from rotors import nrel5mw_rotor, synthetic_rotor
 
 from rotoropt.analysis import reference
 from rotoropt.analysis.operating import RPM, BEMTModel
-from rotoropt.bemt import station_state
 
 TSRS = np.geomspace(0.5, 25.0, 12)
 PITCHES = np.linspace(-5.0, 30.0, 8)
@@ -58,12 +57,12 @@ def _check_point(model, V, rpm, pitch, r, counts):
     for name in ("power", "thrust", "torque", "cp", "ct", "cq", "root_flap_moment", "tsr"):
         assert np.isfinite(getattr(r, name)), f"{name} at {label}"
     assert np.all(np.isfinite(r.phi_points)), label
-    for key, v in r.stations.items():
+    for key, v in r.stations.arrays().items():
         if key != "region":
             assert np.all(np.isfinite(np.asarray(v, float))), f"{key} at {label}"
     interior = model.interior
-    regions = r.stations["region"][interior]
-    assert np.all(r.stations["region"][~interior] == reference.END)
+    regions = r.stations.region[interior]
+    assert np.all(r.stations.region[~interior] == reference.END)
     counts.update(str(g) for g in regions)
     omega = rpm * RPM
     if omega == 0.0:
@@ -80,7 +79,7 @@ def _check_point(model, V, rpm, pitch, r, counts):
     assert r.windmill == bool(np.all(ref.region == reference.WINDMILL)), label
     # windmill points are roots, the ones the bracketing picks
     wm = ref.region == reference.WINDMILL
-    x = station_state(np.asarray(r.phi_points), **ctx)
+    x = ctx.state(np.asarray(r.phi_points))
     assert np.all(np.abs(x.residual[wm]) < 1e-9), label
     np.testing.assert_allclose(np.asarray(r.phi_points)[wm], ref.phi[wm], atol=1e-8, err_msg=label)
     assert r.power == pytest.approx(omega * r.torque, rel=1e-13)
@@ -101,8 +100,8 @@ def test_envelope_sweep_has_no_nan_and_flags_every_non_windmill_station(sweep_mo
             _check_point(model, WIND, rpm, float(pitch), r, counts)
             if previous is not None:
                 w = model.solve(WIND, rpm, float(pitch), warm_start=previous)
-                wm = r.stations["region"] == reference.WINDMILL
-                np.testing.assert_allclose(w.stations["phi"][wm], r.stations["phi"][wm], atol=1e-8)
+                wm = r.stations.region == reference.WINDMILL
+                np.testing.assert_allclose(w.stations.phi[wm], r.stations.phi[wm], atol=1e-8)
                 assert w.converged == r.converged
             previous = r.phi_points
             n_points += 1

@@ -16,7 +16,7 @@ from rotors import synthetic_rotor, thin_airfoil_polar
 
 from rotoropt.analysis import reference
 from rotoropt.analysis.operating import RPM, AnalysisOptions, BEMTModel
-from rotoropt.bemt import Closure, Prandtl, WilsonWalker, station_state
+from rotoropt.bemt import Closure, Prandtl, WilsonWalker
 from rotoropt.polars.table import Airfoil, Polar
 from rotoropt.rotor import Blade, Rotor
 
@@ -48,10 +48,10 @@ def _phase6_rotor() -> Rotor:
 def _fine_roots(model, V, rpm, pitch_deg, station, n=20001):
     """Every sign change of the float residual of one station on a fine grid of (0, π/2]."""
     ctx = model.numeric_context(V, rpm * RPM, np.radians(pitch_deg))
-    sub = reference._subset(ctx, np.full(n, station))
+    sub = ctx.subset(np.full(n, station))
     grid = np.linspace(1e-6, np.pi / 2, n)
     with np.errstate(all="ignore"):
-        r = station_state(grid, **sub).residual
+        r = sub.state(grid).residual
     ok = np.isfinite(r[:-1]) & np.isfinite(r[1:])
     return grid[:-1][ok & (np.sign(r[:-1]) * np.sign(r[1:]) < 0)]
 
@@ -91,16 +91,16 @@ def test_the_check_rejects_the_smaller_roots(phase6_model):
     ctx = m.numeric_context(V, rpm * RPM, np.radians(pitch))
     ref = reference.solve_phi(ctx)
     j = int(np.argmin(np.abs(m.stations.s - 5.0)))
-    sub = reference._subset(ctx, np.array([j]))
+    sub = ctx.subset(np.array([j]))
     assert reference.largest_root_check(sub, ref.phi[[j]], tol=1e-9)[0]
     for lo in _fine_roots(m, V, rpm, pitch, j)[:-1]:
         # polish the scan's bracket to a root of the float residual
         a = np.array([lo])
         b = a + np.pi / 2 / 20000
-        fa = station_state(a, **sub).residual
-        fb = station_state(b, **sub).residual
+        fa = sub.state(a).residual
+        fb = sub.state(b).residual
         root = reference._refine(reference.WINDMILL, a, b, fa, fb, sub)
-        assert abs(station_state(root, **sub).residual[0]) < 1e-9
+        assert abs(sub.state(root).residual[0]) < 1e-9
         assert not reference.largest_root_check(sub, root, tol=1e-9)[0]
 
 

@@ -18,7 +18,7 @@ from rotoropt.analysis import reference
 from rotoropt.analysis.operating import RPM, AnalysisOptions, BEMTModel, surface
 from rotoropt.errors import InputError
 from rotoropt.schedule.aep import HOURS_PER_YEAR, Rayleigh, annual_energy, iec_class
-from rotoropt.schedule.optimal import ControlSpec, ScheduleOptimizer, optimise_schedule
+from rotoropt.schedule.optimal import ControlSpec, ScheduleOptimizer
 
 WINDS = np.arange(3.0, 25.0 + 1e-9, 1.0)
 #: Relative tolerance on "power equals rated" and "thrust below the cap": IPOPT's tol is 1e-10
@@ -80,7 +80,14 @@ def capped(optimizer):
 
 @pytest.fixture(scope="module")
 def peak_shaved(model):
-    return optimise_schedule(model, make_spec(model, peak_shaving=0.8), WINDS)
+    # peak shaving as the schedule run poses it (rotoropt.runs.schedule): two continuation
+    # runs of one optimizer, the cap 0.8 times the unconstrained schedule's peak thrust
+    spec = make_spec(model, peak_shaving=0.8)
+    opt = ScheduleOptimizer(model, spec)
+    free = opt.run(WINDS)
+    out = opt.run(WINDS, thrust_cap=spec.peak_shaving * float(np.max(free.column("thrust"))))
+    out.unconstrained = free
+    return out
 
 
 @pytest.fixture(scope="module")
@@ -264,7 +271,7 @@ def test_cut_in_point_is_not_beaten_by_a_feasible_grid_point(feather, model, spe
         for th in np.arange(max(spec.pitch_min_deg, 2.0), 7.0 + 1e-9, 0.1):
             r = model.solve(p.wind, rpm, th, warm_start=warm)
             warm = r.phi_points if r.windmill else None
-            if r.windmill and r.stations["a"].max() <= spec.a_max:
+            if r.windmill and r.stations.a.max() <= spec.a_max:
                 best = max(best, r.power)
     assert np.isfinite(best)
     assert p.power >= best * (1 - 1e-9)
@@ -383,6 +390,6 @@ def test_binding_induction_bound_is_reported(feather, model, spec):
     (θ ≈ 3.8° instead of 4.6°, N = 30 in benchmarks/schedule.py); the point must say which
     constraint holds it."""
     p = feather.points[0]
-    a = model.solve(p.wind, p.rpm, p.pitch_deg).stations["a"]
+    a = model.solve(p.wind, p.rpm, p.pitch_deg).stations.a
     assert a.max() >= spec.a_max - 1e-6  # the bound binds ...
     assert any("induction" in s or "a_max" in s for s in p.active), p.active  # ... and is named

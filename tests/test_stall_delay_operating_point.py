@@ -101,9 +101,9 @@ def test_operating_point_form_equals_the_preprocessed_tables_at_their_tsr(name):
     r1 = live.solve(V, tsr * V / live.rotor_radius / RPM, -2.0)
     r2 = pre.solve(V, tsr * V / pre.rotor_radius / RPM, -2.0)
     assert r1.converged and r2.converged
-    assert np.max(r1.stations["alpha"]) > np.radians(15.0)  # inboard sections are stalled
-    np.testing.assert_allclose(r1.stations["cl"], r2.stations["cl"], atol=2e-3)
-    np.testing.assert_allclose(r1.stations["cd"], r2.stations["cd"], atol=2e-3)
+    assert np.max(r1.stations.alpha) > np.radians(15.0)  # inboard sections are stalled
+    np.testing.assert_allclose(r1.stations.cl, r2.stations.cl, atol=2e-3)
+    np.testing.assert_allclose(r1.stations.cd, r2.stations.cd, atol=2e-3)
     assert r1.power == pytest.approx(r2.power, rel=2e-3)
 
 
@@ -116,14 +116,12 @@ def test_stall_delay_follows_the_rotor_speed_and_the_chord():
     cl_2d, _ = plain._np_polar(alpha)
 
     def cl_at(omega, chord_scale):
-        from rotoropt.bemt import station_state
-
         ctx = model.numeric_context(10.0, omega, 0.0)
         import dataclasses
 
         stc = dataclasses.replace(st, chord=st.chord * chord_scale)
         phi = alpha + stc.twist
-        return station_state(phi, **{**ctx, "st": stc}).cl
+        return dataclasses.replace(ctx, st=stc).state(phi).cl
 
     slow, fast = cl_at(0.5, 1.0), cl_at(5.0, 1.0)
     assert np.all(slow >= cl_2d - 1e-12) and np.all(fast >= cl_2d - 1e-12)

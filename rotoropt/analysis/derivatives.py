@@ -175,8 +175,8 @@ def _check_root(model: BEMTModel, phi, p, wind, rpm, pitch_deg) -> None:
     if not np.all(np.isfinite(phi)) or np.any(phi <= 0) or np.any(phi > np.pi / 2):
         raise SolverError(f"Newton left the windmill range of φ at {where}; start closer "
                           "(warm_start) or move the geometry less")
-    outs = model.outputs_function(phi, p)
-    res, a = np.array(outs[0]).ravel(), np.array(outs[1]).ravel()
+    outs = model.outputs_function.call({"phi": phi, "p": p})
+    res, a = np.array(outs["residual"]).ravel(), np.array(outs["a"]).ravel()
     tol = 10 * model.options.residual_tol
     if np.any(np.abs(res) > tol) or np.any(a >= 1.0):
         raise SolverError(f"no converged windmill root at {where} (largest residual "

@@ -28,22 +28,25 @@ that fail it solved by :meth:`BEMTModel.solve` with bracketing.
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from functools import cached_property
-from types import SimpleNamespace
 
 import casadi as ca
 import numpy as np
 from scipy.interpolate import BSpline, PPoly
 
 from rotoropt.analysis import reference
-from rotoropt.analysis.results import OperatingPointResult
+from rotoropt.analysis.results import OperatingPointResult, StationResults
 from rotoropt.bemt import (
     Closure,
+    StationContext,
     curvature,
     distributed_loads,
     flap_moment_matrix,
     integration_weights,
+    rotor_coefficients,
+    rotor_totals,
     solidity,
     station_state,
     wind_components,
@@ -54,6 +57,8 @@ from rotoropt.rotor import Rotor
 from rotoropt.sections import PolarOptions, station_polars
 
 RPM = 2.0 * np.pi / 60.0
+#: Output names of the rotor totals, in the order of :attr:`BEMTModel.totals_function`.
+TOTALS = ("thrust", "torque", "power", "root_flap_moment")
 #: Unknowns (φ of every point, sector and station) solved together by a batch chunk.
 _BATCH_UNKNOWNS = 16384
 
@@ -263,6 +268,8 @@ class BEMTModel:
         self._wQ = np.tile(w_int * z_az[ii], self.n_sectors) / self.n_sectors
         flap = flap_moment_matrix(arc)  # rows: full nodes; columns: full nodes
         self._flap = flap[:, ii]
+        # the root row of the flap-moment quadrature over the flattened points (sector mean)
+        self._flap_row = np.tile(self._flap[0], self.n_sectors) / self.n_sectors
         self._pieces = _PiecewiseCubic(self.polars)
         self._np_polar = _NumpyPolar(self.polars, ps, self._pieces)
         self._last_phi = None
@@ -281,10 +288,13 @@ class BEMTModel:
             return ca.vertcat(*vx), ca.vertcat(*vy)
         return np.concatenate(vx), np.concatenate(vy)
 
-    def numeric_context(self, V, omega, pitch, st=None):
+    def numeric_context(self, V: float, omega: float, pitch: float,
+                        st: Stations | None = None) -> StationContext:
+        """The float solvers' input at one operating point (m/s, rad/s, rad); ``st``
+        replaces the model's station data (a designed blade)."""
         vx, vy = self._vxvy(V, omega)
-        return dict(st=st or self.stations, polar=self._np_polar, closure=self.options.closure,
-                    pitch=pitch, vx=vx, vy=vy)
+        return StationContext(st=st or self.stations, polar=self._np_polar,
+                              closure=self.options.closure, pitch=pitch, vx=vx, vy=vy)
 
     # ----------------------------------------------------------------- CasADi
     @cached_property
@@ -338,18 +348,13 @@ class BEMTModel:
         s = self._symbols
         st = s["state"]
         Np, Tp = distributed_loads(self.rho, st.W, s["chord_pts"], st.cl, st.cd, phi)
-        B = self.rotor.n_blades
-        T = B * ca.dot(ca.DM(self._wT), Np)
-        Q = B * ca.dot(ca.DM(self._wQ), Tp)
-        P = s["omega"] * Q
         b = self.rotor.blade
         # ξ = φ − α = β₀ + β_e + θ at the root node (A.81); the hub node takes the first
         # station's twist, a design variable when that station is interior
         root_twist = s["twist"][0] if self.interior[0] else np.radians(b.twist_deg[0])
         xi = root_twist + np.radians(b.elastic_twist_deg[0]) + s["pitch"]
-        row = np.tile(self._flap[0], self.n_sectors) / self.n_sectors
-        Mf = ca.dot(ca.DM(row), Np * ca.cos(xi) + Tp * ca.sin(xi))
-        return T, Q, P, Mf
+        return rotor_totals(Np, Tp, n_blades=self.rotor.n_blades, w_thrust=self._wT,
+                            w_torque=self._wQ, w_flap=self._flap_row, xi=xi, omega=s["omega"])
 
     @cached_property
     def totals_function(self) -> ca.Function:
@@ -357,7 +362,7 @@ class BEMTModel:
         s = self._symbols
         T, Q, P, Mf = self._totals_expr(s["phi"], s["p"])
         return ca.Function("bemt_totals", [s["phi"], s["p"]], [T, Q, P, Mf],
-                           ["phi", "p"], ["thrust", "torque", "power", "root_flap_moment"])
+                           ["phi", "p"], list(TOTALS))
 
     @cached_property
     def point_function(self) -> ca.Function:
@@ -379,11 +384,15 @@ class BEMTModel:
         p = ca.MX.sym("p", self._symbols["p"].shape[0])
         g = ca.MX.sym("phi0", self._symbols["phi"].shape[0])
         phi = self.rootfinder(g, p)
-        out = ca.vertcat(*self.totals_function(phi, p))
+        tot = self.totals_function.call({"phi": phi, "p": p})
+        out = ca.vertcat(*(tot[k] for k in TOTALS))
         return ca.Function("bemt_sensitivity", [g, p], [out, ca.jacobian(out, p)],
                            ["phi0", "p"], ["totals", "jacobian"])
 
-    def parameters(self, V, omega, pitch, chord=None, twist=None) -> np.ndarray:
+    def parameters(self, V: float, omega: float, pitch: float, chord: np.ndarray | None = None,
+                   twist: np.ndarray | None = None) -> np.ndarray:
+        """The parameter vector p = (V, Ω, θ, chord, twist) of the CasADi functions (SI, rad);
+        chord and twist at the interior stations default to the rotor's."""
         b = self.rotor.blade
         idx = np.flatnonzero(self.interior)
         c = b.chord[idx] if chord is None else np.asarray(chord, float)
@@ -391,7 +400,7 @@ class BEMTModel:
         return np.concatenate([[V, omega, pitch], c, t])
 
     # ------------------------------------------------------------------ solve
-    def cold_guess(self, V, omega) -> np.ndarray:
+    def cold_guess(self, V: float, omega: float) -> np.ndarray:
         """φ with a = 1/3, a' = 0: the optimum-rotor induction, a good windmill start."""
         vx, vy = self._vxvy(V, omega)
         return np.arctan2(vx * (2.0 / 3.0), vy)
@@ -413,7 +422,7 @@ class BEMTModel:
         fell_back = False
         if omega == 0.0:
             # parked: a' = ∞·0 is undefined; the rotor induces nothing, the blade sees V
-            phi = np.arctan2(ctx["vx"], ctx["vy"])
+            phi = np.arctan2(ctx.vx, ctx.vy)
             region = np.full(phi.size, reference.PARKED, dtype=object)
             return self._result(V, omega, pitch, phi, region, ctx, time.perf_counter() - t0, False,
                                 p)
@@ -433,7 +442,8 @@ class BEMTModel:
     def check_function(self) -> ca.Function:
         """(φ, p) → residual and a at φ (CasADi's side of the acceptance check)."""
         s = self._symbols
-        return ca.Function("bemt_check", [s["phi"], s["p"]], [s["state"].residual, s["state"].a])
+        return ca.Function("bemt_check", [s["phi"], s["p"]], [s["state"].residual, s["state"].a],
+                           ["phi", "p"], ["residual", "a"])
 
     def _accept(self, phi, ctx, p) -> bool:
         """Newton's roots are on the physical branch: finite, tiny residual, windmill, largest φ.
@@ -443,7 +453,8 @@ class BEMTModel:
         """
         if not np.all(np.isfinite(phi)) or np.any(phi <= 0) or np.any(phi > np.pi / 2):
             return False
-        res, a = (np.array(x).ravel() for x in self.check_function(phi, p))
+        out = self.check_function.call({"phi": phi, "p": p})
+        res, a = (np.array(out[k]).ravel() for k in ("residual", "a"))
         if not (np.all(np.abs(res) < self.options.residual_tol) and np.all(a < 1.0)):
             return False
         return bool(np.all(reference.largest_root_check(ctx, phi, tol=self._float_tol)))
@@ -465,7 +476,9 @@ class BEMTModel:
         return out, ref.region, bool(np.any(wind & ~good))
 
     # ---------------------------------------------------------------- batches
-    def solve_many(self, wind, rpm, pitch_deg, *, chunk: int = 1024, progress=None) -> BatchResult:
+    def solve_many(self, wind: np.ndarray, rpm: np.ndarray, pitch_deg: np.ndarray, *,
+                   chunk: int = 1024, progress: Callable[[int, int], None] | None = None
+                   ) -> BatchResult:
         """Many operating points: a vectorised float Newton per chunk, every point verified.
 
         All unknowns of a chunk — every (point, sector, station) φ — are solved at
@@ -493,7 +506,7 @@ class BEMTModel:
         phis = np.zeros((m, n))
         # the largest-root proof evaluates up to 48 angles per unknown: bound the unknowns
         # (four times more where points of one pitch share that work, see _batch_float)
-        shared = reference._shares_prefix(self.numeric_context(1.0, 1.0, 0.0))
+        shared = self.numeric_context(1.0, 1.0, 0.0).shares_prefix
         chunk = max(1, min(int(chunk), (4 if shared else 1) * _BATCH_UNKNOWNS // m))
         for start in range(0, n, chunk):
             idx = np.arange(start, min(n, start + chunk))
@@ -521,11 +534,16 @@ class BEMTModel:
             T[i], Q[i], P[i], M[i] = r.thrust, r.torque, r.power, r.root_flap_moment
             conv[i], wm[i] = r.converged, r.windmill
             rechecked += 1
-        q = 0.5 * self.rho * wind**2 * self.area
+        cp, ct, cq = self.coefficients(P, T, Q, wind)
         return BatchResult(wind=wind, rpm=rpm, pitch_deg=pitch_deg, power=P, thrust=T, torque=Q,
-                           root_flap_moment=M, cp=P / (q * wind), ct=T / q,
-                           cq=Q / (q * self.rotor_radius), converged=conv, windmill=wm,
+                           root_flap_moment=M, cp=cp, ct=ct, cq=cq, converged=conv, windmill=wm,
                            rechecked=rechecked)
+
+    def coefficients(self, power, thrust, torque, wind):
+        """(C_P, C_T, C_Q) of totals at ``wind`` with this model's ρ, swept area and radius
+        (:func:`rotoropt.bemt.rotor_coefficients`)."""
+        return rotor_coefficients(power, thrust, torque, rho=self.rho, wind=wind,
+                                  area=self.area, radius=self.rotor_radius)
 
     def _batch_context(self, wind, omega, pitch):
         """station_state keywords for the points (wind, ω, pitch), flattened point by point."""
@@ -533,10 +551,10 @@ class BEMTModel:
         m = self.stations.s.size
         vx, vy = zip(*(self._vxvy(wind[j], omega[j]) for j in range(k)))
         ps = np.tile(np.arange(m), k)
-        return dict(st=self.stations.subset(ps),
-                    polar=_NumpyPolar(self.polars, self.point_station[ps], self._pieces),
-                    closure=self.options.closure, pitch=np.repeat(pitch, m),
-                    vx=np.concatenate(vx), vy=np.concatenate(vy))
+        return StationContext(st=self.stations.subset(ps),
+                              polar=_NumpyPolar(self.polars, self.point_station[ps], self._pieces),
+                              closure=self.options.closure, pitch=np.repeat(pitch, m),
+                              vx=np.concatenate(vx), vy=np.concatenate(vy))
 
     def _batch_float(self, idx, guess, wind, rpm, pitch_deg):
         """Float Newton from ``guess`` for the points ``idx``: (accepted, φ, totals).
@@ -559,7 +577,7 @@ class BEMTModel:
             # stations of equal index and pitch differ only in their inflow: share the rest
             _, pid = np.unique(th, return_inverse=True)
             groups = (np.repeat(pid.ravel(), m) * m + np.tile(np.arange(m), k))[sel]
-            good = reference.largest_root_check(reference._subset(ctx, sel), flat[sel],
+            good = reference.largest_root_check(ctx.subset(sel), flat[sel],
                                                 tol=self._float_tol, groups=groups)
             ok[cols] = good.reshape(cols.size, m).all(axis=1)
         phi = flat.reshape(k, m).T
@@ -570,45 +588,43 @@ class BEMTModel:
         m = self.stations.s.size
         k = omega.size
         with np.errstate(all="ignore"):
-            st = station_state(flat, **ctx)
-        Np, Tp = distributed_loads(self.rho, st.W, ctx["st"].chord, st.cl, st.cd, flat)
-        Np, Tp = Np.reshape(k, m), Tp.reshape(k, m)
-        B = self.rotor.n_blades
-        T = B * (Np @ self._wT)
-        Q = B * (Tp @ self._wQ)
-        b = self.rotor.blade
-        xi = np.radians(b.twist_deg[0]) + np.radians(b.elastic_twist_deg[0]) + pitch
-        row = np.tile(self._flap[0], self.n_sectors) / self.n_sectors
-        Mf = (Np @ row) * np.cos(xi) + (Tp @ row) * np.sin(xi)
-        out = np.stack([T, Q, omega * Q, Mf])
+            st = ctx.state(flat)
+            Np, Tp = distributed_loads(self.rho, st.W, ctx.st.chord, st.cl, st.cd, flat)
+            b = self.rotor.blade
+            xi = np.radians(b.twist_deg[0]) + np.radians(b.elastic_twist_deg[0]) + pitch
+            out = np.stack(rotor_totals(Np.reshape(k, m), Tp.reshape(k, m),
+                                        n_blades=self.rotor.n_blades, w_thrust=self._wT,
+                                        w_torque=self._wQ, w_flap=self._flap_row,
+                                        xi=xi[:, None], omega=omega))
         return np.where(np.isfinite(out), out, 0.0)
 
     # -------------------------------------------------------------- results
     def _result(self, V, omega, pitch, phi, region, ctx, elapsed, fell_back, p):
         outs = self.outputs_function.call({"phi": phi, "p": p})
-        st = SimpleNamespace(**{k: np.array(v).ravel() for k, v in outs.items()})
+        st = {k: np.array(v).ravel() for k, v in outs.items()}  # by the Function's names
         if region is None:
             region = np.full(phi.size, reference.WINDMILL, dtype=object)
         brake = region == reference.BRAKE
         if brake.any():
             # in the propeller-brake state CCBlade's induction is a = k/(k − 1)
-            st.a = np.where(brake, st.k / (st.k - 1.0), st.a)
-            st.W = np.sqrt((ctx["vx"] * (1 - st.a)) ** 2 + (ctx["vy"] * (1 + st.ap)) ** 2)
+            st["a"] = np.where(brake, st["k"] / (st["k"] - 1.0), st["a"])
+            st["W"] = np.sqrt((ctx.vx * (1 - st["a"])) ** 2 + (ctx.vy * (1 + st["ap"])) ** 2)
         parked = region == reference.PARKED
         if parked.any():
-            st.a = np.where(parked, 0.0, st.a)
-            st.ap = np.where(parked, 0.0, st.ap)
-            st.F = np.where(parked, 1.0, st.F)
-            st.W = np.where(parked, np.hypot(ctx["vx"], ctx["vy"]), st.W)
+            st["a"] = np.where(parked, 0.0, st["a"])
+            st["ap"] = np.where(parked, 0.0, st["ap"])
+            st["F"] = np.where(parked, 1.0, st["F"])
+            st["W"] = np.where(parked, np.hypot(ctx.vx, ctx.vy), st["W"])
         no_root = region == reference.NO_ROOT
-        Np, Tp = distributed_loads(self.rho, st.W, self.stations.chord, st.cl, st.cd, phi)
+        Np, Tp = distributed_loads(self.rho, st["W"], self.stations.chord, st["cl"], st["cd"], phi)
         B = self.rotor.n_blades
-        T = B * float(self._wT @ Np)
-        Q = B * float(self._wQ @ Tp)
-        P = omega * Q
         b = self.rotor.blade
         xi_full = np.radians(np.interp(self.full_span, b.span, b.twist_deg + b.elastic_twist_deg)) \
             + pitch
+        # the root flap moment is reported from the spanwise distribution below
+        T, Q, P, _ = (float(x) for x in rotor_totals(
+            Np, Tp, n_blades=B, w_thrust=self._wT, w_torque=self._wQ, w_flap=self._flap_row,
+            xi=xi_full[0], omega=omega))
         nsec = self.n_sectors
         n = self.n_interior
         # sector means of the station quantities
@@ -617,7 +633,7 @@ class BEMTModel:
         Np_m, Tp_m = mean(Np), mean(Tp)
         flap = (self._flap @ Np_m) * np.cos(xi_full) + (self._flap @ Tp_m) * np.sin(xi_full)
         q = 0.5 * self.rho * V**2
-        A = self.area
+        cp, ct, cq = self.coefficients(P, T, Q, V)
         converged = not no_root.any()
         z = self._geo["z_az"]
         local_ct = B * Np_m * np.cos(self._geo["cone"]) / (q * 2 * np.pi * z)
@@ -626,7 +642,7 @@ class BEMTModel:
         out = dict(
             wind=V, rotor_speed_rpm=omega / RPM, pitch_deg=float(np.degrees(pitch)),
             tsr=omega * self.rotor_radius / V, power=P, thrust=T, torque=Q,
-            cp=P / (q * V * A), ct=T / (q * A), cq=Q / (q * A * self.rotor_radius),
+            cp=cp, ct=ct, cq=cq,
             root_flap_moment=float(flap[0]), converged=converged,
             windmill=bool(np.all(region == reference.WINDMILL)),
             parked=bool(np.all(parked)),
@@ -644,7 +660,7 @@ class BEMTModel:
         s_all = self.rotor.blade.span
         regions_all = np.full(n_all, reference.END, dtype=object)
         regions_all[interior] = reg_m
-        vx_m, vy_m = mean(ctx["vx"]), mean(ctx["vy"])
+        vx_m, vy_m = mean(ctx.vx), mean(ctx.vy)
         phi_end = np.arctan2(np.interp(s_all, s_all[interior], vx_m),
                              np.interp(s_all, s_all[interior], vy_m))
         twist_all = np.radians(self.rotor.blade.twist_deg + self.rotor.blade.elastic_twist_deg)
@@ -652,11 +668,11 @@ class BEMTModel:
         cl_end, cd_end = self.polars.evaluate(alpha_end)
         phi_all = np.where(interior, full(mean(phi)), phi_end)
         stations = dict(
-            r=s_all, a=full(mean(st.a)), ap=full(mean(st.ap)), phi=phi_all,
-            alpha=np.where(interior, full(mean(st.alpha)), alpha_end),
-            cl=np.where(interior, full(mean(st.cl)), cl_end),
-            cd=np.where(interior, full(mean(st.cd)), cd_end),
-            F=full(mean(st.F)), W=full(mean(st.W)), Np=full(Np_m), Tp=full(Tp_m),
+            r=s_all, a=full(mean(st["a"])), ap=full(mean(st["ap"])), phi=phi_all,
+            alpha=np.where(interior, full(mean(st["alpha"])), alpha_end),
+            cl=np.where(interior, full(mean(st["cl"])), cl_end),
+            cd=np.where(interior, full(mean(st["cd"])), cd_end),
+            F=full(mean(st["F"])), W=full(mean(st["W"])), Np=full(Np_m), Tp=full(Tp_m),
             local_ct=full(local_ct), region=regions_all,
             flap_moment=np.interp(s_all, self.full_span, flap),
         )
@@ -666,7 +682,8 @@ class BEMTModel:
                 stations[k] = np.where(bad, 0.0, v)
                 regions_all[bad] = reference.NO_ROOT
                 out["converged"] = False
-        return OperatingPointResult(**out, stations=stations, phi_points=np.asarray(phi))
+        return OperatingPointResult(**out, stations=StationResults(**stations),
+                                    phi_points=np.asarray(phi))
 
 
 def _worst_region(reg2d):
@@ -691,41 +708,10 @@ class _SymStations:
         self.chord = chord
         self.twist = twist
         self.elastic_twist = st.elastic_twist
-        self.sigma = st.B * chord / (2.0 * np.pi * st.s)
+        self.sigma = solidity(st.B, chord, st.s)
         self.cone = st.cone
         self.alpha_stall = st.alpha_stall
         self.thickness = st.thickness
-
-
-_MODEL_CACHE: dict = {}
-
-
-def solve_operating_point(rotor: Rotor, wind: float, rotor_speed: float, pitch: float,
-                          options: AnalysisOptions | None = None) -> OperatingPointResult:
-    """Analyse one operating point.
-
-    Parameters
-    ----------
-    rotor
-        The rotor.
-    wind
-        Hub-height wind speed (m/s).
-    rotor_speed
-        Rotor speed (rpm).
-    pitch
-        Blade pitch (deg, positive toward feather).
-    options
-        :class:`AnalysisOptions`.
-
-    The model (fitted polars and CasADi functions) is cached per rotor and options.
-    """
-    key = (id(rotor), options)
-    model = _MODEL_CACHE.get(key)
-    if model is None:
-        model = BEMTModel(rotor, options)
-        _MODEL_CACHE.clear()
-        _MODEL_CACHE[key] = model
-    return model.solve(wind, rotor_speed, pitch)
 
 
 @dataclass(frozen=True)

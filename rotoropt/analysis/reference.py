@@ -18,11 +18,11 @@ region ``"no-root"``; nothing is silently zeroed.
 
 from __future__ import annotations
 
-from types import SimpleNamespace
+from dataclasses import dataclass
 
 import numpy as np
 
-from rotoropt.bemt import ning_residual, station_state
+from rotoropt.bemt import StationContext, StationState, ning_residual
 
 EPS = 1e-7
 #: Region codes, as stored in results.
@@ -31,7 +31,24 @@ WINDMILL, BRAKE, REVERSED, NO_ROOT, END = "windmill", "propeller-brake", "revers
 PARKED = "parked"
 
 
-def brake_residual(phi, state, vx, vy):
+@dataclass(frozen=True)
+class PhiSolution:
+    """φ of every station (rad) and the region its root lies in (one string each)."""
+
+    phi: np.ndarray
+    region: np.ndarray
+
+
+@dataclass(frozen=True)
+class NewtonSolution:
+    """φ of every station (rad) after :func:`newton_phi` and the float residual there."""
+
+    phi: np.ndarray
+    residual: np.ndarray
+
+
+def brake_residual(phi: np.ndarray, state: StationState, vx: np.ndarray,
+                   vy: np.ndarray) -> np.ndarray:
     """CCBlade's propeller-brake residual: sin φ (1 − k) − cos φ (1 − k')/λ_r."""
     frac = state.kp
     return np.sin(phi) * (1.0 - state.k) - np.cos(phi) * (1.0 - frac) / (vy / vx)
@@ -40,16 +57,16 @@ def brake_residual(phi, state, vx, vy):
 def _residual(region, phi, ctx):
     with np.errstate(all="ignore"):
         # scans cross poles of R(φ) (cos φ → 0, F → 0); non-finite values are discarded
-        stt = station_state(phi, **ctx)
+        stt = ctx.state(phi)
         if region == BRAKE:
-            return brake_residual(phi, stt, ctx["vx"], ctx["vy"])
+            return brake_residual(phi, stt, ctx.vx, ctx.vy)
         return stt.residual
 
 
 def _scan(region, lo, hi, n, ctx, pick_largest=True):
     """Find a bracket per station on a grid of n angles; return (found, a, b, fa, fb)."""
     grid = np.linspace(lo, hi, n)
-    m = ctx["vx"].size
+    m = ctx.vx.size
     vals = np.empty((n, m))
     for i, g in enumerate(grid):
         vals[i] = _residual(region, np.full(m, g), ctx)
@@ -94,12 +111,12 @@ def _refine(region, a, b, fa, fb, ctx, tol=1e-13, maxiter=200):
     return np.where(pick_a, a, b)
 
 
-def solve_phi(ctx, *, n_scan: int = 48) -> SimpleNamespace:
-    """Solve every station's φ by bracketing. ``ctx`` holds the station_state keywords.
+def solve_phi(ctx: StationContext, *, n_scan: int = 48) -> PhiSolution:
+    """Solve every station's φ by bracketing.
 
     Returns ``phi`` and ``region`` (one string per station).
     """
-    m = ctx["vx"].size
+    m = ctx.vx.size
     phi = np.zeros(m)
     region = np.full(m, NO_ROOT, dtype=object)
     todo = np.ones(m, dtype=bool)
@@ -110,33 +127,20 @@ def solve_phi(ctx, *, n_scan: int = 48) -> SimpleNamespace:
     ):
         if not todo.any():
             break
-        sub = _subset(ctx, todo)
+        sub = ctx.subset(todo)
         found, a, b, fa, fb = _scan(reg, lo, hi, n_scan, sub, pick_largest=largest)
         if found.any():
-            sub2 = _subset(sub, found)
+            sub2 = sub.subset(found)
             root = _refine(reg, a[found], b[found], fa[found], fb[found], sub2)
             idx = np.flatnonzero(todo)[found]
             phi[idx] = root
             region[idx] = reg
         todo[np.flatnonzero(todo)[found]] = False
-    return SimpleNamespace(phi=phi, region=region)
+    return PhiSolution(phi=phi, region=region)
 
 
-def _subset(ctx, mask):
-    st = ctx["st"]
-    out = dict(ctx)
-    out["st"] = st.subset(mask)
-    out["vx"] = ctx["vx"][mask]
-    out["vy"] = ctx["vy"][mask]
-    pol = ctx["polar"]
-    out["polar"] = pol.subset(mask) if hasattr(pol, "subset") else pol
-    pitch = ctx.get("pitch")
-    if np.ndim(pitch) == 1 and np.size(pitch) == ctx["vx"].size:  # one pitch per station
-        out["pitch"] = np.asarray(pitch)[mask]
-    return out
-
-
-def is_windmill_root(ctx, phi, *, tol: float = 1e-9, n_check: int = 8) -> np.ndarray:
+def is_windmill_root(ctx: StationContext, phi: np.ndarray, *, tol: float = 1e-9,
+                     n_check: int = 8) -> np.ndarray:
     """Per station: φ is a root of the float residual on the windmill branch, the largest one.
 
     The cheap check of a solution found elsewhere (a CasADi solve): |R(φ)| < tol,
@@ -145,12 +149,12 @@ def is_windmill_root(ctx, phi, *, tol: float = 1e-9, n_check: int = 8) -> np.nda
     """
     phi = np.asarray(phi, float)
     with np.errstate(all="ignore"):
-        st = station_state(phi, **ctx)
+        st = ctx.state(phi)
         ok = (np.abs(st.residual) < tol) & (phi > 0) & (phi <= np.pi / 2) & (st.a < 1.0)
         gap = np.pi / 2 - phi
-        base = np.sign(station_state(phi + 1e-3 * gap + 1e-9, **ctx).residual)
+        base = np.sign(ctx.state(phi + 1e-3 * gap + 1e-9).residual)
         for f in np.linspace(0.05, 0.999, n_check):
-            r = station_state(phi + f * gap, **ctx).residual
+            r = ctx.state(phi + f * gap).residual
             ok &= ~(np.sign(r) * base < 0)
     return ok
 
@@ -159,7 +163,7 @@ def is_windmill_root(ctx, phi, *, tol: float = 1e-9, n_check: int = 8) -> np.nda
 ABOVE_ROOT = 1e-6
 
 
-def largest_root_check(ctx, phi, *, tol: float = 1e-9, n_scan: int = 48,
+def largest_root_check(ctx: StationContext, phi: np.ndarray, *, tol: float = 1e-9, n_scan: int = 48,
                        groups: np.ndarray | None = None) -> np.ndarray:
     """Per station: φ is a windmill root of the float residual, the one bracketing picks.
 
@@ -186,12 +190,12 @@ def largest_root_check(ctx, phi, *, tol: float = 1e-9, n_scan: int = 48,
     grid = np.linspace(EPS, np.pi / 2, n_scan)
     x0 = np.minimum(np.where(np.isfinite(phi), phi, 0.0) + ABOVE_ROOT, np.pi / 2)
     jj, gg = np.nonzero(grid[None, :] > x0[:, None])
-    shared = groups is not None and _shares_prefix(ctx)
+    shared = groups is not None and ctx.shares_prefix
     # one float evaluation: the roots, the points just above them, the grid above them
     idx = np.concatenate([np.arange(m), np.arange(m)] + ([] if shared else [jj]))
     x = np.concatenate([phi, x0] + ([] if shared else [grid[gg]]))
     with np.errstate(all="ignore"):
-        st = station_state(x, **_subset(ctx, idx))
+        st = ctx.subset(idx).state(x)
         res = st.residual
         ok = (np.isfinite(phi) & (phi > 0) & (phi <= np.pi / 2) & (np.abs(res[:m]) < tol)
               & (st.a[:m] < 1.0))
@@ -206,23 +210,17 @@ def largest_root_check(ctx, phi, *, tol: float = 1e-9, n_scan: int = 48,
     return ok if m else np.zeros(0, bool)
 
 
-def _shares_prefix(ctx) -> bool:
-    """R(φ) depends on the inflow only through its last term λ_r = vy/vx (no cascade
-    correction, no operating-point stall delay): see :func:`rotoropt.bemt.station_state`."""
-    return not ctx["closure"].cascade and getattr(ctx["polar"], "stall_delay", None) is None
-
-
 def _grid_residuals(ctx, grid, jj, gg, groups, n_scan):
     """R(grid[gg]) at stations jj, the inflow-free part evaluated once per (group, angle):
     k, k', a and F of the group's first station, then :func:`rotoropt.bemt.ning_residual`
     with each station's own λ_r."""
     key = groups[jj] * n_scan + gg
     _, first, inv = np.unique(key, return_index=True, return_inverse=True)
-    su = station_state(grid[gg[first]], **_subset(ctx, jj[first]))
-    lam = ctx["vy"][jj] / ctx["vx"][jj]
+    su = ctx.subset(jj[first]).state(grid[gg[first]])
+    lam = ctx.vy[jj] / ctx.vx[jj]
     x = grid[gg]
     res, _ = ning_residual(np.sin(x), np.cos(x), su.k[inv], su.kp[inv], su.a[inv], su.F[inv],
-                           ctx["closure"], lam)
+                           ctx.closure, lam)
     return res
 
 
@@ -230,8 +228,8 @@ def _grid_residuals(ctx, grid, jj, gg, groups, n_scan):
 MAX_STEP = 0.2
 
 
-def newton_phi(ctx, phi0, *, tol: float = 1e-13, max_iter: int = 30,
-               h: float = 1e-7) -> SimpleNamespace:
+def newton_phi(ctx: StationContext, phi0: np.ndarray, *, tol: float = 1e-13,
+               max_iter: int = 30, h: float = 1e-7) -> NewtonSolution:
     """Float Newton on every station's windmill residual at once, from ``phi0``.
 
     Each station's R(φ) depends on its own φ only, so the Jacobian is diagonal;
@@ -257,7 +255,7 @@ def newton_phi(ctx, phi0, *, tol: float = 1e-13, max_iter: int = 30,
             break
         if not keep.all():
             active, r = active[keep], r[keep]
-            sub = _subset(sub, keep)
+            sub = sub.subset(keep)
         xa = x[active]
         dh = np.where(xa + h <= np.pi / 2, h, -h)
         with np.errstate(all="ignore"):
@@ -279,5 +277,5 @@ def newton_phi(ctx, phi0, *, tol: float = 1e-13, max_iter: int = 30,
             if not keep.any():
                 break
             active, r = active[keep], r[keep]
-            sub = _subset(sub, keep)
-    return SimpleNamespace(phi=x, residual=res)
+            sub = sub.subset(keep)
+    return NewtonSolution(phi=x, residual=res)

@@ -9,7 +9,7 @@ from __future__ import annotations
 import csv
 import json
 import os
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 
 import numpy as np
 
@@ -37,41 +37,48 @@ TOTAL_COLUMNS = (
     ("cp", "CP"), ("ct", "CT"), ("cq", "CQ"), ("root_flap_moment", "root_flap_moment_Nm"),
 )
 _TOTAL_ALIASES = {col: key for key, col in TOTAL_COLUMNS if col != key}
-_STATION_ALIASES = {col: (key, scale) for key, col, scale in STATION_COLUMNS if col != key}
 
 
-class StationTable(dict):
-    """The station arrays of a result, under the solver's names (``ap``, ``phi`` in rad)
-    and, read-only, under the files' names and units (``a_prime``, ``phi_deg``, ``r_m``).
+@dataclass(frozen=True, eq=False)
+class StationResults:
+    """The per-station arrays of a result, one entry per blade station (end nodes included),
+    in SI and radians under the solver's names.
 
-    Iteration and ``keys()`` give the solver's names only, as before; ``st["phi_deg"]``
-    is ``degrees(st["phi"])``.
+    ``r`` span (m); ``a``, ``ap`` axial and tangential induction; ``phi``, ``alpha``
+    inflow angle and angle of attack (rad); ``cl``, ``cd``; ``F`` loss factor; ``W``
+    relative speed (m/s); ``Np``, ``Tp`` normal and tangential load per unit span (N/m);
+    ``local_ct``; ``flap_moment`` (N m); ``region`` the branch of each station
+    (``windmill``, ``propeller-brake``, ``reversed``, ``no-root``, ``parked``, ``end``).
+    :meth:`columns` gives them under the files' names and units (``a_prime``, ``phi_deg``).
     """
 
-    def __missing__(self, name):
-        if name in _STATION_ALIASES:
-            key, scale = _STATION_ALIASES[name]
-            if dict.__contains__(self, key):
-                return np.asarray(dict.__getitem__(self, key), float) * scale
-        raise KeyError(name)
+    r: np.ndarray
+    a: np.ndarray
+    ap: np.ndarray
+    phi: np.ndarray
+    alpha: np.ndarray
+    cl: np.ndarray
+    cd: np.ndarray
+    F: np.ndarray
+    W: np.ndarray
+    Np: np.ndarray
+    Tp: np.ndarray
+    local_ct: np.ndarray
+    flap_moment: np.ndarray
+    region: np.ndarray
 
-    def __contains__(self, name) -> bool:
-        return dict.__contains__(self, name) or (
-            name in _STATION_ALIASES and dict.__contains__(self, _STATION_ALIASES[name][0]))
-
-    def get(self, name, default=None):
-        return self[name] if name in self else default
+    def arrays(self) -> dict[str, np.ndarray]:
+        """Every numeric array under its solver name (``region`` left out)."""
+        return {f.name: getattr(self, f.name) for f in fields(self) if f.name != "region"}
 
     def columns(self) -> dict[str, np.ndarray]:
         """Every station column under its file name and unit (as ``blade.csv``, ``--json``)."""
-        out = {col: np.asarray(self[key]) * scale for key, col, scale in STATION_COLUMNS
-               if dict.__contains__(self, key)}
-        if dict.__contains__(self, "region"):
-            out["region"] = np.asarray(self["region"], dtype=object)
+        out = {col: np.asarray(getattr(self, key)) * scale for key, col, scale in STATION_COLUMNS}
+        out["region"] = np.asarray(self.region, dtype=object)
         return out
 
-    def __reduce__(self):
-        return (StationTable, (dict(self),))
+    def __repr__(self) -> str:
+        return f"StationResults({len(self.r)} stations)"
 
 
 @dataclass(frozen=True)
@@ -102,12 +109,8 @@ class OperatingPointResult:
     parked: bool
     solve_time: float
     fallback: bool
-    stations: dict = field(repr=False)
+    stations: StationResults = field(repr=False)
     phi_points: np.ndarray = field(repr=False)
-
-    def __post_init__(self) -> None:
-        if not isinstance(self.stations, StationTable):
-            object.__setattr__(self, "stations", StationTable(self.stations))
 
     def __getattr__(self, name):
         # the files' names of the totals (``power_W``, ``CP``) as read-only aliases
@@ -121,8 +124,8 @@ class OperatingPointResult:
 
     def failed_stations(self) -> list[tuple[float, str]]:
         """(r, region) of every station not on the windmill branch (ends excluded)."""
-        reg = self.stations["region"]
-        return [(float(r), str(g)) for r, g in zip(self.stations["r"], reg)
+        reg = self.stations.region
+        return [(float(r), str(g)) for r, g in zip(self.stations.r, reg)
                 if g not in ("windmill", "end", "parked")]
 
     def to_dict(self) -> dict:
@@ -146,9 +149,9 @@ class OperatingPointResult:
             "solve_time_s": self.solve_time,
             "failed_stations": [{"r_m": r, "region": g} for r, g in self.failed_stations()],
             "stations": {
-                **{col: (np.asarray(s[key]) * scale).tolist() for key, col, scale in
+                **{col: (np.asarray(getattr(s, key)) * scale).tolist() for key, col, scale in
                    STATION_COLUMNS},
-                "region": [str(x) for x in s["region"]],
+                "region": [str(x) for x in s.region],
             },
         }
 
@@ -195,6 +198,6 @@ def write_csv(path, header: list[str], rows) -> None:
 def stations_table(result: OperatingPointResult) -> tuple[list[str], list[list]]:
     s = result.stations
     header = [col for _, col, _ in STATION_COLUMNS] + ["region"]
-    cols = [np.asarray(s[k]) * sc for k, _, sc in STATION_COLUMNS]
-    rows = [[float(c[i]) for c in cols] + [str(s["region"][i])] for i in range(len(s["r"]))]
+    cols = [np.asarray(getattr(s, k)) * sc for k, _, sc in STATION_COLUMNS]
+    rows = [[float(c[i]) for c in cols] + [str(s.region[i])] for i in range(len(s.r))]
     return header, rows

@@ -11,14 +11,85 @@ from __future__ import annotations
 
 import threading
 import weakref
-from typing import TYPE_CHECKING
+from dataclasses import dataclass, replace
+from typing import Protocol
 
 import casadi as ca
 import numpy as np
 from scipy.interpolate import BSpline
 
-if TYPE_CHECKING:
-    from rotoropt.nlp.spec import SANDProblem
+from rotoropt.analysis.operating import BEMTModel
+from rotoropt.bemt import solidity
+from rotoropt.nlp.records import Constraint, OperatingSpec, SolverSettings
+
+
+class ProblemLike(Protocol):
+    """What :class:`BuiltProblem` reads of a :class:`~rotoropt.nlp.spec.SANDProblem`."""
+
+    model: BEMTModel
+    points: list[OperatingSpec]
+    objective_kind: str
+    constraints: list[Constraint]
+    settings: SolverSettings
+    bound_rows: bool
+    x_stations: np.ndarray
+    chord: Distribution
+    twist: Distribution
+
+    @property
+    def structure(self) -> tuple: ...
+
+
+@dataclass(frozen=True)
+class PointSymbols:
+    """The symbols of one operating point k of a built problem: its inputs (V, Ω, θ, the
+    objective weight w, the dynamic pressure times area q), the totals of the model's point
+    function (T, Q, P, root flap moment Mf), the station α and a, and the tie-break term;
+    :meth:`coefficients` gives (C_P, C_T, C_Q) of the point."""
+
+    V: ca.MX
+    omega: ca.MX
+    pitch: ca.MX
+    T: ca.MX
+    Q: ca.MX
+    P: ca.MX
+    Mf: ca.MX
+    alpha: ca.MX
+    a: ca.MX
+    w: ca.MX
+    tie: ca.MX | float
+    model: BEMTModel
+
+    def coefficients(self) -> tuple[ca.MX, ca.MX, ca.MX]:
+        return self.model.coefficients(self.P, self.T, self.Q, self.V)
+
+
+@dataclass(frozen=True)
+class RowBlock:
+    """One symbolic block of a named constraint: ``expr`` ≤ (``upper``) or ≥ a bound.
+
+    index
+        Position of the constraint in the problem's list; −1 is the induction safeguard.
+    scale
+        The name of a reference scale (``"T"``, ``"P"``, ``"M"``: parameters of the built
+        problem) or a number; the rows are ``expr / scale``.
+    bound
+        Which bound: ``"bound"`` (the constraint's), ``"neg"`` (its negative) or ``"zero"``.
+    rows
+        The block's rows of g, or ``None`` for a quantity the problem does not vary, which
+        ``fixed`` (p → expr) evaluates per solve instead.
+    """
+
+    expr: ca.MX
+    scale: str | float
+    unit: str
+    upper: bool = True
+    point: int | None = None
+    bound: str = "bound"
+    suffix: str | None = None
+    index: int = -1
+    rows: slice | None = None
+    fixed: ca.Function | None = None
 
 
 def bspline_basis(x: np.ndarray, n_points: int, degree: int = 3) -> np.ndarray:
@@ -112,12 +183,9 @@ class BuiltProblem:
     Rows g carry structured ids ``(kind, point, row)``.
     """
 
-    def __init__(self, prob: SANDProblem, chord: Distribution, twist: Distribution):
-        from rotoropt.nlp.spec import Constraint
-
+    def __init__(self, prob: ProblemLike, chord: Distribution, twist: Distribution):
         m = prob.model
         R = m.rotor_radius
-        q_area = 0.5 * m.rho * m.area
         self.xs: dict[str, slice] = {}
         self.ps: dict[str, slice] = {}
         xsyms, psyms = [], []
@@ -181,49 +249,48 @@ class BuiltProblem:
             phi = var(f"phi{k}", n)
             rs = par(f"rowscale{k}", n)
             w = par(f"w{k}")
-            res, T, Q, P, Mf, alpha, a, _cl = m.point_function(
-                phi, ca.vertcat(V, omega, pitch, cv, tv))
-            rows.append(res * rs)
+            out = m.point_function.call({"phi": phi, "p": ca.vertcat(V, omega, pitch, cv, tv)})
+            rows.append(out["residual"] * rs)
             ids.extend(("bemt", k, i) for i in range(n))
-            pts.append(dict(V=V, omega=omega, pitch=pitch, T=T, Q=Q, P=P, Mf=Mf, alpha=alpha,
-                            a=a, q=q_area * V**2, w=w, tie=tie))
+            pts.append(PointSymbols(V=V, omega=omega, pitch=pitch, T=out["thrust"],
+                                    Q=out["torque"], P=out["power"], Mf=out["root_flap_moment"],
+                                    alpha=out["alpha"], a=out["a"], w=w, tie=tie, model=m))
         scales = {"T": par("T_ref"), "P": par("P_ref"), "M": par("M_ref")}
         E_ref = par("E_ref")
         tie_break = par("tie_break")
         kind = prob.objective_kind
         if kind == "max_cp":
-            J = sum(p["w"] * p["P"] / (p["q"] * p["V"]) for p in pts)
+            J = sum(p.w * p.coefficients()[0] for p in pts)
         elif kind == "max_energy":
-            J = sum(p["w"] * p["P"] for p in pts) / E_ref
+            J = sum(p.w * p.P for p in pts) / E_ref
         elif kind == "max_power":
-            J = sum(p["w"] * p["P"] for p in pts) / scales["P"]
+            J = sum(p.w * p.P for p in pts) / scales["P"]
         elif kind == "min_thrust":
-            J = -sum(p["w"] * p["T"] for p in pts) / scales["T"]
+            J = -sum(p.w * p.T for p in pts) / scales["T"]
         else:
-            J = -sum(p["w"] * p["Mf"] for p in pts) / scales["M"]
-        tie = tie_break * sum(p["tie"] for p in pts)
+            J = -sum(p.w * p.Mf for p in pts) / scales["M"]
+        tie = tie_break * sum(p.tie for p in pts)
         self.x = ca.vertcat(*xsyms)
         self.p = ca.vertcat(*psyms)
         # constraint blocks; index -1 is the induction safeguard
-        self.handles = []
+        self.handles: list[RowBlock] = []
         blocks = [(-1, Constraint("max_induction", 0.0))] if prob.settings.a_max is not None else []
         blocks += list(enumerate(prob.constraints))
-        x_st = prob._x_stations
+        x_st = prob.x_stations
         for ci, c in blocks:
-            for h in _constraint_rows(m, c, pts, cv, tv, x_st, chord, scales):
-                h["index"] = ci
-                g = h["expr"] / h["scale_sym"]
+            for h in _constraint_rows(m, c, pts, cv, tv, x_st, chord):
+                scale_sym = scales[h.scale] if isinstance(h.scale, str) else h.scale
+                g = h.expr / scale_sym
                 if c.kind == "pitch_monotonic" and not ca.depends_on(g, self.x):
                     continue  # two fixed pitches: nothing to keep on a branch
                 if not ca.depends_on(g, self.x):
                     # a constraint on a quantity the problem does not vary: checked per solve
-                    h["fixed"] = ca.Function("fixed", [self.p], [h["expr"]])
-                    h["rows"] = None
+                    h = replace(h, index=ci, fixed=ca.Function("fixed", [self.p], [h.expr]))
                 else:
                     off = nrows()
-                    h["rows"] = slice(off, off + g.shape[0])
+                    h = replace(h, index=ci, rows=slice(off, off + g.shape[0]))
                     rows.append(g)
-                    ids.extend((c.kind, h["point"], i) for i in range(g.shape[0]))
+                    ids.extend((c.kind, h.point, i) for i in range(g.shape[0]))
                 self.handles.append(h)
         self.g = ca.vertcat(*rows)
         #: one structured id (kind, point, row) per constraint row
@@ -236,9 +303,9 @@ class BuiltProblem:
         self._solvers: dict[bool, ca.Function] = {}
         self.values = ca.Function(
             "sand_values", [self.x, self.p],
-            [cv, tv, J, self.g, ca.vertcat(*[p["omega"] for p in pts]),
-             ca.vertcat(*[p["pitch"] for p in pts]),
-             ca.vertcat(*[ca.vertcat(p["T"], p["Q"], p["P"], p["Mf"]) for p in pts])],
+            [cv, tv, J, self.g, ca.vertcat(*[p.omega for p in pts]),
+             ca.vertcat(*[p.pitch for p in pts]),
+             ca.vertcat(*[ca.vertcat(p.T, p.Q, p.P, p.Mf) for p in pts])],
             ["x", "p"], ["chord", "twist", "J", "g", "omega", "pitch", "totals"])
 
     def solver(self, warm: bool = False) -> ca.Function:
@@ -256,18 +323,17 @@ class BuiltProblem:
                          if k == kind and (point is None or pt == point)], int)
 
 
-def _constraint_rows(m, c, pts, cv, tv, x, chord, scales) -> list[dict]:
+def _constraint_rows(m, c, pts, cv, tv, x, chord) -> list[RowBlock]:
     """The symbolic blocks of constraint c: expression, scale, sense, unit, bound rule."""
     out = []
 
     def add(expr, scale, unit, upper=True, point=None, bound="bound", suffix=None):
-        scale_sym = scales[scale] if isinstance(scale, str) else scale
-        out.append(dict(expr=expr, scale=scale, scale_sym=scale_sym, unit=unit, upper=upper,
-                        point=point, bound=bound, suffix=suffix))
+        out.append(RowBlock(expr=expr, scale=scale, unit=unit, upper=upper, point=point,
+                            bound=bound, suffix=suffix))
 
     if c.kind == "pitch_monotonic":
         for k in range((c.point or 0), len(pts) - 1):
-            d = pts[k + 1]["pitch"] - pts[k]["pitch"]
+            d = pts[k + 1].pitch - pts[k].pitch
             add(d, 1.0, "rad", upper=False, point=k, bound="zero", suffix=f" [{k}→{k + 1}]")
         return out
     load = ("thrust", "ct", "root_flap_moment", "power_min", "power_max", "tip_speed",
@@ -278,26 +344,26 @@ def _constraint_rows(m, c, pts, cv, tv, x, chord, scales) -> list[dict]:
             p = pts[k]
             suf = None if len(sel) == 1 else f" [point {k}]"
             if c.kind == "thrust":
-                add(p["T"], "T", "N", point=k, suffix=suf)
+                add(p.T, "T", "N", point=k, suffix=suf)
             elif c.kind == "ct":
-                add(p["T"] / p["q"], 1.0, "-", point=k, suffix=suf)
+                add(p.coefficients()[1], 1.0, "-", point=k, suffix=suf)
             elif c.kind == "root_flap_moment":
-                add(p["Mf"], "M", "N m", point=k, suffix=suf)
+                add(p.Mf, "M", "N m", point=k, suffix=suf)
             elif c.kind == "power_min":
-                add(p["P"], "P", "W", upper=False, point=k, suffix=suf)
+                add(p.P, "P", "W", upper=False, point=k, suffix=suf)
             elif c.kind == "power_max":
-                add(p["P"], "P", "W", point=k, suffix=suf)
+                add(p.P, "P", "W", point=k, suffix=suf)
             elif c.kind == "tip_speed":
-                add(p["omega"] * m.rotor.tip_radius, 100.0, "m/s", point=k, suffix=suf)
+                add(p.omega * m.rotor.tip_radius, 100.0, "m/s", point=k, suffix=suf)
             elif c.kind == "stall_margin":
                 # margin = α_stall − α (deg) ≥ bound, at the lifting sections only
                 lifting = np.flatnonzero(m.polars.lifting[m.point_station])
                 if lifting.size:
                     margin = (ca.DM(m.stations.alpha_stall[lifting])
-                              - p["alpha"][lifting.tolist()]) * 180 / np.pi
+                              - p.alpha[lifting.tolist()]) * 180 / np.pi
                     add(margin, 1.0, "deg", upper=False, point=k, suffix=suf)
             else:
-                add(p["a"], 1.0, "-", point=k, suffix=suf)
+                add(p.a, 1.0, "-", point=k, suffix=suf)
         return out
     cs = chord_scale(chord)
     if c.kind == "max_chord":
@@ -317,7 +383,7 @@ def _constraint_rows(m, c, pts, cv, tv, x, chord, scales) -> list[dict]:
         add(slope, 1.0, unit)
         add(slope, 1.0, unit, upper=False, bound="neg", suffix=" (negative)")
     elif c.kind in ("solidity_max", "solidity_min"):
-        sig = m.rotor.n_blades * cv / (2 * np.pi * x)
+        sig = solidity(m.rotor.n_blades, cv, x)
         add(sig, 1.0, "-", upper=c.kind == "solidity_max")
     return out
 
@@ -327,7 +393,7 @@ _BUILT: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 _BUILT_LOCK = threading.Lock()
 
 
-def built_problem(prob: SANDProblem) -> BuiltProblem:
+def built_problem(prob: ProblemLike) -> BuiltProblem:
     """The built problem of ``prob``'s structure on its model (built on first use)."""
     key = prob.structure
     with _BUILT_LOCK:

@@ -25,18 +25,36 @@ dJ*/db = λ J_ref / G_ref.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
 
-from rotoropt.analysis.operating import RPM, BEMTModel
+from rotoropt.analysis.operating import RPM, TOTALS, BEMTModel
 from rotoropt.errors import InputError
+from rotoropt.nlp.records import (  # noqa: F401  (re-exported: the problem's public records)
+    ACCEPTABLE,
+    CONSTRAINT_KINDS,
+    GAUGE_MESSAGE,
+    INFEASIBLE,
+    INFEASIBLE_TOL,
+    OBJECTIVES,
+    OPTIMAL,
+    Constraint,
+    ConstraintReport,
+    DesignResult,
+    DesignVariables,
+    OperatingSpec,
+    SolverSettings,
+    has_pitch_twist_gauge,
+    ipopt_verdict,
+)
 from rotoropt.nlp.sand import (  # noqa: F401
     ACTIVE_TOL,
     WARM_START,
     BuiltProblem,
     Distribution,
+    RowBlock,
     activity,
     bspline_basis,
     built_problem,
@@ -44,245 +62,41 @@ from rotoropt.nlp.sand import (  # noqa: F401
     clear_built,
 )
 
-#: IPOPT statuses that mean "optimal": anything else is reported as not optimal.
-OPTIMAL = ("Solve_Succeeded",)
-ACCEPTABLE = ("Solved_To_Acceptable_Level",)
-INFEASIBLE = ("Infeasible_Problem_Detected", "Restoration_Failed",
-              "Local_Infeasibility", "Error_In_Step_Computation")
-
-#: Primal infeasibility of a stopped solve above which no feasible design was found.
-INFEASIBLE_TOL = 1e-4
-
-
-def ipopt_verdict(status: str) -> str:
-    """rotoropt's verdict on an IPOPT return status: optimal only if IPOPT says so."""
-    if status in OPTIMAL:
-        return "optimal"
-    if status in ACCEPTABLE:
-        return "acceptable"
-    if status in INFEASIBLE:
-        return "infeasible"
-    return "failed"
-
-
-OBJECTIVES = ("max_cp", "max_power", "max_energy", "min_thrust", "min_root_flap_moment")
-CONSTRAINT_KINDS = ("thrust", "ct", "root_flap_moment", "power_min", "power_max", "max_chord",
-                    "min_chord",
-                    "chord_monotonic", "chord_slope", "twist_slope", "stall_margin",
-                    "max_induction", "tip_speed", "solidity_max", "solidity_min",
-                    "pitch_monotonic")
-
 
 @dataclass(frozen=True)
-class OperatingSpec:
-    """One design operating point.
+class ConstraintHandle:
+    """A row block of a built problem with this problem's numbers: the constraint it
+    belongs to, its bound and scale, its label, and (for a quantity the problem does not
+    vary) the value checked at set-up."""
 
-    ``tsr`` or ``rpm`` fixes the rotor speed; ``tsr_bounds`` frees it.
-    ``pitch_bounds`` frees the pitch (deg). ``weight`` weights the point in a
-    multi-point objective.
-    """
-
-    wind: float = 10.0
-    tsr: float | None = None
-    rpm: float | None = None
-    pitch_deg: float = 0.0
-    tsr_bounds: tuple[float, float] | None = None
-    pitch_bounds: tuple[float, float] | None = None
-    weight: float = 1.0
-
-    def __post_init__(self) -> None:
-        if not (np.isfinite(self.wind) and self.wind > 0):
-            raise InputError("wind speed must be > 0 m/s", field="wind", value=self.wind)
-        if self.tsr is None and self.rpm is None and self.tsr_bounds is None:
-            raise InputError("an operating point needs tsr, rpm or tsr_bounds", field="tsr")
-        if self.tsr is not None and self.rpm is not None:
-            raise InputError("give tsr or rpm, not both", field="tsr/rpm",
-                             value=(self.tsr, self.rpm))
-        for nm in ("tsr_bounds", "pitch_bounds"):
-            b = getattr(self, nm)
-            if b is not None and not (len(b) == 2 and b[0] <= b[1]):
-                raise InputError("bounds must be [low, high] with low <= high", field=nm, value=b)
-        if self.weight < 0:
-            raise InputError("weight must be >= 0", field="weight", value=self.weight)
-        for nm in ("tsr", "rpm"):
-            v = getattr(self, nm)
-            if v is not None and not (np.isfinite(v) and v > 0):
-                raise InputError(f"{nm} must be > 0", field=nm, value=v)
-        if self.tsr is not None and self.tsr_bounds is not None and not (
-                self.tsr_bounds[0] <= self.tsr <= self.tsr_bounds[1]):
-            raise InputError("tsr must lie within tsr_bounds", field="tsr", value=self.tsr)
-        if self.pitch_bounds is not None and not (
-                self.pitch_bounds[0] <= self.pitch_deg <= self.pitch_bounds[1]):
-            raise InputError("pitch_deg must lie within pitch_bounds", field="pitch_deg",
-                             value=self.pitch_deg)
-
-
-@dataclass(frozen=True)
-class DesignVariables:
-    """Chord and twist as B-spline control points along the span.
-
-    ``chord_points``/``twist_points``: number of control points (0 freezes the
-    distribution; a value ≥ the station count puts one per station).
-    Bounds are in m and deg. ``freeze_root_chord``/``freeze_root_twist`` hold the
-    innermost control point at its reference value.
-    """
-
-    chord_points: int = 8
-    twist_points: int = 8
-    chord_bounds: tuple[float, float] = (0.05, 20.0)
-    twist_bounds_deg: tuple[float, float] = (-20.0, 45.0)
-    freeze_root_chord: bool = True
-    freeze_root_twist: bool = False
-
-    def __post_init__(self) -> None:
-        for nm in ("chord_points", "twist_points"):
-            v = getattr(self, nm)
-            if not isinstance(v, (int, np.integer)) or v < 0 or v in (1, 2, 3):
-                raise InputError("control points must be 0 (frozen) or >= 4", field=nm, value=v)
-        if not (0 < self.chord_bounds[0] < self.chord_bounds[1]):
-            raise InputError("chord bounds must satisfy 0 < low < high", field="chord_bounds",
-                             value=self.chord_bounds)
-        if not (self.twist_bounds_deg[0] < self.twist_bounds_deg[1]):
-            raise InputError("twist bounds must satisfy low < high", field="twist_bounds_deg",
-                             value=self.twist_bounds_deg)
-
-
-GAUGE_MESSAGE = ("pitch and twist share a gauge: with the pitch free at every operating point "
-                 "and every twist control point free, a constant added to the twist and taken "
-                 "from every pitch leaves the rotor unchanged, so the optimum is not unique (the "
-                 "pitch drifts to a bound); hold the root twist (freeze_root_twist = true) or "
-                 "fix the pitch at one point")
-
-
-def has_pitch_twist_gauge(points, variables: DesignVariables) -> bool:
-    """True when twist + c, pitch_k − c (every k) is an exact symmetry of the problem.
-
-    That is when the twist is designed with its root control point free and the pitch
-    is a variable at every operating point (a clamped B-spline reproduces a constant
-    shift exactly; one fixed pitch or one held control point pins the gauge).
-    """
-    return (bool(points) and variables.twist_points > 0 and not variables.freeze_root_twist
-            and all(sp.pitch_bounds is not None for sp in points))
-
-
-@dataclass(frozen=True)
-class Constraint:
-    """A named design constraint.
-
-    kind
-        One of :data:`CONSTRAINT_KINDS`. Caps are upper bounds (thrust N, ct,
-        root_flap_moment N m, max_chord m, chord_slope and twist_slope per m of
-        span (twist in deg/m), max_induction, tip_speed m/s, solidity_max);
-        ``power_max`` (W, e.g. rated power) is an upper bound too;
-        ``pitch_monotonic`` requires θ_{k+1} ≥ θ_k for the points from ``point`` on
-        (the feather branch of a schedule);
-        ``power_min`` (W), ``min_chord`` (m) and ``solidity_min`` are lower
-        bounds; ``stall_margin`` (deg) requires α ≤ α_stall − margin at every
-        station; ``chord_monotonic`` needs no bound.
-    point
-        The operating point (index) a load constraint applies to; ``None`` = all.
-    """
-
-    kind: str
-    bound: float = 0.0
-    point: int | None = None
-    name: str = ""
-
-    def __post_init__(self) -> None:
-        if self.kind not in CONSTRAINT_KINDS:
-            raise InputError(f"unknown constraint kind; known: {', '.join(CONSTRAINT_KINDS)}",
-                             field="constraints.kind", value=self.kind)
-        if not np.isfinite(self.bound):
-            raise InputError("bound must be finite", field=f"constraints.{self.kind}",
-                             value=self.bound)
-        if not self.name:
-            object.__setattr__(self, "name", self.kind.replace("_", " "))
-
-
-@dataclass(frozen=True)
-class SolverSettings:
-    """IPOPT settings and model safeguards.
-
-    ``a_max`` bounds the axial induction at every station (the optimiser would
-    otherwise farm the empirical heavy-loading law); ``tie_break`` adds
-    ε Σ λ_k/λ_max,k to the objective so that degenerate optima (rated power)
-    prefer the highest rotor speed, as in :mod:`rotoropt.schedule.optimal`.
-    """
-
-    max_iter: int = 500
-    tol: float = 1e-9
-    print_level: int = 0
-    a_max: float | None = 0.5
-    tie_break: float = 0.0
-
-
-@dataclass
-class ConstraintReport:
-    name: str
-    kind: str
-    value: float
+    block: RowBlock
+    constraint: Constraint
     bound: float
-    active: bool
-    shadow_price: float
-    unit: str
-    shadow_price_power: float | None = None
-    power_unit: str | None = None
-    violation: float = 0.0
-    multiplier: float = 0.0
-    #: the rows of the block as structured ids (kind, point, row); () for a fixed quantity
-    ids: tuple = ()
-
-    def as_dict(self) -> dict:
-        d = {"name": self.name, "kind": self.kind, "value": self.value, "bound": self.bound,
-             "active": self.active, "violation": self.violation,
-             "shadow_price": self.shadow_price, "shadow_price_unit": self.unit}
-        if self.shadow_price_power is not None:
-            d["shadow_price_power"] = self.shadow_price_power
-            d["shadow_price_power_unit"] = self.power_unit
-        return d
-
-    def describe(self) -> str:
-        """'thrust: 0.83 W of power per N' style, for summaries."""
-        if self.shadow_price_power is not None:
-            return f"{self.name}: {self.shadow_price_power:.4g} {self.power_unit}"
-        return f"{self.name}: {self.shadow_price:.4g} {self.unit}"
+    scale: float
+    label: str
+    fixed_value: np.ndarray | None = None
 
 
-@dataclass
-class DesignResult:
-    """What a SAND solve returns. ``status`` is ``optimal`` only if IPOPT said so."""
+@dataclass(frozen=True)
+class Arguments:
+    """The numbers of one solve of a built problem: IPOPT's start, parameters and bounds,
+    the constraint handles, the objective's reference and unit, and ½ρAV² per point."""
 
-    status: str
-    solver_status: str
-    iterations: int
-    solve_time: float
-    objective: float
-    chord: np.ndarray
-    twist_deg: np.ndarray
-    pitch_deg: np.ndarray
-    rpm: np.ndarray
-    phi: list
-    cp: np.ndarray
-    ct: np.ndarray
-    power: np.ndarray
-    thrust: np.ndarray
-    root_flap_moment: np.ndarray
-    constraints: list = field(default_factory=list)
-    chord_ctrl: np.ndarray | None = None
-    twist_ctrl: np.ndarray | None = None
-    tsr: np.ndarray | None = None
-    build_time: float = 0.0
-    message: str = ""
-    #: IPOPT's primal point and multipliers, and the structure they belong to (warm starts)
-    x: np.ndarray | None = None
-    lam_x: np.ndarray | None = None
-    lam_g: np.ndarray | None = None
-    structure: str | None = None
+    x0: np.ndarray
+    p: np.ndarray
+    lbx: np.ndarray
+    ubx: np.ndarray
+    lbg: np.ndarray
+    ubg: np.ndarray
+    handles: list[ConstraintHandle]
+    J_ref: float
+    J_unit: str
+    q: list[float]
 
-    @property
-    def optimal(self) -> bool:
-        return self.status == "optimal"
-
+    def solver_args(self) -> dict[str, np.ndarray]:
+        """The keywords of IPOPT's call."""
+        return dict(x0=self.x0, p=self.p, lbx=self.lbx, ubx=self.ubx, lbg=self.lbg,
+                    ubg=self.ubg)
 
 class SANDProblem:
     """A design NLP on a :class:`~rotoropt.analysis.operating.BEMTModel`.
@@ -321,7 +135,8 @@ class SANDProblem:
         m = model
         idx = np.flatnonzero(m.interior)
         x = m.rotor.blade.span[idx]
-        self._x_stations = x
+        #: span (m) of the interior stations the distributions live on
+        self.x_stations = x
         v = self.variables
         self.chord = Distribution(x, m.rotor.blade.chord[idx], min(v.chord_points, x.size),
                                    v.chord_bounds, v.freeze_root_chord)
@@ -351,7 +166,7 @@ class SANDProblem:
         """The built problem of this structure on this model (built on first use)."""
         return built_problem(self)
 
-    def arguments(self, b: BuiltProblem, initial: DesignResult | None = None) -> dict:
+    def arguments(self, b: BuiltProblem, initial: DesignResult | None = None) -> Arguments:
         """The numbers of this problem for the built problem b: x0, p, lbx, ubx, lbg, ubg."""
         m = self.model
         R = m.rotor_radius
@@ -396,7 +211,7 @@ class SANDProblem:
             # Ning's residual grows like 1/λ_r near the hub; rows scaled by λ_r/(1 + λ_r)
             # (at the start) weigh every station alike in IPOPT's feasibility measure
             ctx = m.numeric_context(V, omega0, th0)
-            lam_r = np.abs(ctx["vy"] / ctx["vx"])
+            lam_r = np.abs(ctx.vy / ctx.vx)
             p[b.ps[f"rowscale{k}"]] = lam_r / (1.0 + lam_r)
             qs.append(q_area * V**2)
         weights = np.array([sp.weight for sp in self.points], float)
@@ -426,27 +241,28 @@ class SANDProblem:
         lbg, ubg = np.zeros(ng), np.zeros(ng)
         handles = []
         for h in b.handles:
-            c = self.constraints[h["index"]] if h["index"] >= 0 else Constraint(
+            c = self.constraints[h.index] if h.index >= 0 else Constraint(
                 "max_induction", self.settings.a_max, name="induction safeguard a <= a_max")
-            bound = {"bound": c.bound, "neg": -c.bound, "zero": 0.0}[h["bound"]]
-            sc = scale[h["scale"]] if isinstance(h["scale"], str) else float(h["scale"])
-            label = c.name + (h["suffix"] or "")
-            hh = dict(h, constraint=c, bound=bound, scale=sc, label=label)
-            if h["rows"] is None:
-                val = np.atleast_1d(np.array(h["fixed"](p), float)).ravel() / sc
+            bound = {"bound": c.bound, "neg": -c.bound, "zero": 0.0}[h.bound]
+            sc = scale[h.scale] if isinstance(h.scale, str) else float(h.scale)
+            label = c.name + (h.suffix or "")
+            fixed_value = None
+            if h.rows is None:
+                val = np.atleast_1d(np.array(h.fixed(p), float)).ravel() / sc
                 gb = bound / sc
-                ok = np.all(val <= gb + 1e-12) if h["upper"] else np.all(val >= gb - 1e-12)
+                ok = np.all(val <= gb + 1e-12) if h.upper else np.all(val >= gb - 1e-12)
                 if not ok:
                     raise InputError(f"constraint '{label}' acts on a fixed quantity "
                                      "and is violated; free the variable or change the bound",
                                      field=f"constraints.{c.kind}", value=c.bound)
-                hh["fixed_value"] = val * sc
+                fixed_value = val * sc
             else:
-                if h["upper"]:
-                    lbg[h["rows"]], ubg[h["rows"]] = -np.inf, bound / sc
+                if h.upper:
+                    lbg[h.rows], ubg[h.rows] = -np.inf, bound / sc
                 else:
-                    lbg[h["rows"]], ubg[h["rows"]] = bound / sc, np.inf
-            handles.append(hh)
+                    lbg[h.rows], ubg[h.rows] = bound / sc, np.inf
+            handles.append(ConstraintHandle(block=h, constraint=c, bound=bound, scale=sc,
+                                            label=label, fixed_value=fixed_value))
         if initial is not None:
             self._warm_start(b, x0, initial)
         if b.bound_rows:
@@ -455,8 +271,8 @@ class SANDProblem:
             for name, row in b.freeze_rows.items():
                 lbg[row] = ubg[row] = getattr(self, name).root
             lbx, ubx = np.full(nx, -np.inf), np.full(nx, np.inf)
-        return dict(x0=x0, p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg, handles=handles,
-                    J_ref=J_ref, J_unit=J_unit, q=qs)
+        return Arguments(x0=x0, p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg, handles=handles,
+                         J_ref=J_ref, J_unit=J_unit, q=qs)
 
     def _consistent_start(self, ref, V, omega, pitch, c0, t0) -> np.ndarray:
         """φ that solves the BEMT equations for the *spline-fitted* start blade.
@@ -493,8 +309,8 @@ class SANDProblem:
         parameters substituted, and its start (tests of structure and derivatives)."""
         b = self.built()
         a = self.arguments(b)
-        f, g = ca.substitute([b.f, b.g], [b.p], [ca.DM(a["p"])])
-        return b.x, f, g, a["x0"]
+        f, g = ca.substitute([b.f, b.g], [b.p], [ca.DM(a.p)])
+        return b.x, f, g, a.x0
 
     # ----------------------------------------------------------------- solve
     def solve(self, initial: DesignResult | None = None, *,
@@ -513,7 +329,7 @@ class SANDProblem:
                 and np.size(initial.lam_g) == b.g.shape[0])
         solver = b.solver(warm=dual)
         t_build = time.perf_counter() - t0
-        args = {k: a[k] for k in ("x0", "p", "lbx", "ubx", "lbg", "ubg")}
+        args = a.solver_args()
         if dual:
             args.update(lam_x0=initial.lam_x, lam_g0=initial.lam_g)
         try:
@@ -531,26 +347,26 @@ class SANDProblem:
             verdict = "infeasible"
         x = np.array(sol["x"]).ravel()
         lam_g = np.array(sol["lam_g"]).ravel()
-        cv, tv, J, g, om, th, _tot = (np.array(v).ravel() for v in b.values(x, a["p"]))
-        reports = [self._report(h, g, lam_g, a["J_ref"], a["J_unit"], verdict == "optimal")
-                   for h in a["handles"]]
-        phis, totals = self._polish(b, x, a["p"], cv, tv, om, th, verdict)
+        vals = {k: np.array(v).ravel() for k, v in b.values.call({"x": x, "p": a.p}).items()}
+        cv, tv, om, th = vals["chord"], vals["twist"], vals["omega"], vals["pitch"]
+        reports = [self._report(h, vals["g"], lam_g, a.J_ref, a.J_unit, verdict == "optimal")
+                   for h in a.handles]
+        phis, totals = self._polish(b, x, a.p, cv, tv, om, th, verdict)
         R = self.model.rotor_radius
         Vs = np.array([sp.wind for sp in self.points])
-        qs = np.array(a["q"])
+        P = np.array([t[2] for t in totals])
+        T = np.array([t[0] for t in totals])
+        cp, ct, _ = self.model.coefficients(P, T, np.array([t[1] for t in totals]), Vs)
         res = DesignResult(
             status=verdict, solver_status=status, iterations=iters,
             solve_time=time.perf_counter() - t0,
-            objective=float(J[0]) * (a["J_ref"] if a["J_unit"] != "CP" else 1.0),
+            objective=float(vals["J"][0]) * (a.J_ref if a.J_unit != "CP" else 1.0),
             chord=cv, twist_deg=np.degrees(tv),
             chord_ctrl=None if self.chord.frozen else x[b.xs["chord"]].copy(),
             twist_ctrl=None if self.twist.frozen else x[b.xs["twist"]].copy(),
             tsr=om * R / Vs, build_time=t_build, pitch_deg=np.degrees(th), rpm=om / RPM,
             phi=phis,
-            cp=np.array([t[2] for t in totals]) / (qs * Vs),
-            ct=np.array([t[0] for t in totals]) / qs,
-            power=np.array([t[2] for t in totals]),
-            thrust=np.array([t[0] for t in totals]),
+            cp=cp, ct=ct, power=P, thrust=T,
             root_flap_moment=np.array([t[3] for t in totals]),
             constraints=reports, x=x, lam_x=np.array(sol["lam_x"]).ravel(), lam_g=lam_g,
             structure=self.structure_key,
@@ -585,34 +401,37 @@ class SANDProblem:
                 if np.all(np.isfinite(new)) and np.max(np.abs(new - phi)) < 1e-6:
                     phi = new
             phis.append(phi)
-            totals.append([float(v) for v in m.totals_function(phi, par)])
+            out = m.totals_function.call({"phi": phi, "p": par})
+            totals.append([float(out[k]) for k in TOTALS])
         return phis, totals
 
-    def _report(self, h, g_all, lam_all, J_ref, J_unit, optimal: bool) -> ConstraintReport:
+    def _report(self, h: ConstraintHandle, g_all, lam_all, J_ref, J_unit,
+                optimal: bool) -> ConstraintReport:
         """Value, activity and shadow price of one named constraint (possibly many rows)."""
-        sc = h["scale"]
-        if h["rows"] is None:
-            expr = np.atleast_1d(h["fixed_value"])
+        sc = h.scale
+        blk = h.block
+        if blk.rows is None:
+            expr = np.atleast_1d(h.fixed_value)
             lam = np.zeros_like(expr)
             g = expr / sc
             ids = ()
         else:
-            g = g_all[h["rows"]]
-            lam = lam_all[h["rows"]]
+            g = g_all[blk.rows]
+            lam = lam_all[blk.rows]
             expr = g * sc
-            ids = tuple((h["constraint"].kind, h["point"], i) for i in range(g.size))
-        i, active, lam_sum, slack = activity(g, h["bound"] / sc, h["upper"], lam, optimal)
+            ids = tuple((h.constraint.kind, blk.point, i) for i in range(g.size))
+        i, active, lam_sum, slack = activity(g, h.bound / sc, blk.upper, lam, optimal)
         # moving the bound moves every row: dJ*/d(bound) = Σ λ_i J_ref / scale (sign flips
         # for a lower bound)
-        price = lam_sum * J_ref / sc * (1.0 if h["upper"] else -1.0)
+        price = lam_sum * J_ref / sc * (1.0 if blk.upper else -1.0)
         rep = ConstraintReport(
-            name=h["label"], kind=h["constraint"].kind, value=float(expr[i]),
-            bound=float(h["bound"]), active=active, shadow_price=price,
-            unit=f"{J_unit} per {h['unit']}", violation=float(max(0.0, -slack[i]) * sc),
+            name=h.label, kind=h.constraint.kind, value=float(expr[i]),
+            bound=float(h.bound), active=active, shadow_price=price,
+            unit=f"{J_unit} per {blk.unit}", violation=float(max(0.0, -slack[i]) * sc),
             multiplier=float(np.max(np.abs(lam))) if lam.size else 0.0, ids=ids)
         if J_unit == "CP":
             rep.shadow_price_power = price * self._cp_to_power
-            rep.power_unit = f"W of power per {h['unit']}"
+            rep.power_unit = f"W of power per {blk.unit}"
         return rep
 
     def _failed(self, message, t0):

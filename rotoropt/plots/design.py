@@ -145,7 +145,7 @@ def _legend_styles(ax, optimised_only: bool) -> None:
 
 def _solved(stations) -> np.ndarray:
     """Stations with a BEMT solution: the hub and tip end nodes carry none (zero load)."""
-    reg = np.asarray(stations.get("region", ["windmill"] * len(stations["r"])), dtype=object)
+    reg = np.asarray(stations.region, dtype=object)
     return reg != "end"
 
 
@@ -158,14 +158,14 @@ def plot_induction(optimised, path, *, reference=None, labels: Sequence[str] | N
     for k, (res, col) in enumerate(zip(optimised, _colors(len(optimised)))):
         s = res.stations
         m = _solved(s)
-        ax_a.plot(s["r"][m], s["a"][m], "-", color=col, label=f"{labels[k]} optimised")
-        ax_ap.plot(s["r"][m], s["ap"][m], "-", color=col, label=labels[k])
+        ax_a.plot(s.r[m], s.a[m], "-", color=col, label=f"{labels[k]} optimised")
+        ax_ap.plot(s.r[m], s.ap[m], "-", color=col, label=labels[k])
         if reference is not None:
             r = reference[k].stations
             mr = _solved(r)
-            ax_a.plot(r["r"][mr], r["a"][mr], "--", color=col, alpha=0.6,
+            ax_a.plot(r.r[mr], r.a[mr], "--", color=col, alpha=0.6,
                       label=f"{labels[k]} reference")
-            ax_ap.plot(r["r"][mr], r["ap"][mr], "--", color=col, alpha=0.6)
+            ax_ap.plot(r.r[mr], r.ap[mr], "--", color=col, alpha=0.6)
     ax_a.axhline(1.0 / 3.0, color="0.6", linewidth=0.8, linestyle=":", label="a = 1/3")
     ax_a.set_xlabel("span (m)")
     ax_a.set_ylabel("axial induction a (–)")
@@ -183,14 +183,14 @@ def plot_alpha_stall(optimised, alpha_stall_deg, path, *, reference=None,
     """α (deg) at every station against the fitted polars' stall angle α_stall."""
     fig, (ax,) = _axes(1, title)
     labels = _labels(labels, len(optimised))
-    r0 = optimised[0].stations["r"]
+    r0 = optimised[0].stations.r
     ax.plot(r0, alpha_stall_deg, "-", color="k", linewidth=1.4, label=r"$\alpha_{stall}$ (fitted polar)")
     for k, (res, col) in enumerate(zip(optimised, _colors(len(optimised)))):
         s = res.stations
-        ax.plot(s["r"], np.degrees(s["alpha"]), "-", color=col, label=f"{labels[k]} optimised")
+        ax.plot(s.r, np.degrees(s.alpha), "-", color=col, label=f"{labels[k]} optimised")
         if reference is not None:
             r = reference[k].stations
-            ax.plot(r["r"], np.degrees(r["alpha"]), "--", color=col, alpha=0.6,
+            ax.plot(r.r, np.degrees(r.alpha), "--", color=col, alpha=0.6,
                     label=f"{labels[k]} reference")
     ax.set_xlabel("span (m)")
     ax.set_ylabel("angle of attack α (deg)")
@@ -205,13 +205,13 @@ def plot_spanwise_loads(optimised, path, *, reference=None, labels: Sequence[str
     labels = _labels(labels, len(optimised))
     for k, (res, col) in enumerate(zip(optimised, _colors(len(optimised)))):
         s = res.stations
-        ax_n.plot(s["r"], s["Np"] / 1e3, "-", color=col, label=f"{labels[k]} optimised")
-        ax_t.plot(s["r"], s["Tp"] / 1e3, "-", color=col, label=labels[k])
+        ax_n.plot(s.r, s.Np / 1e3, "-", color=col, label=f"{labels[k]} optimised")
+        ax_t.plot(s.r, s.Tp / 1e3, "-", color=col, label=labels[k])
         if reference is not None:
             r = reference[k].stations
-            ax_n.plot(r["r"], r["Np"] / 1e3, "--", color=col, alpha=0.6,
+            ax_n.plot(r.r, r.Np / 1e3, "--", color=col, alpha=0.6,
                       label=f"{labels[k]} reference")
-            ax_t.plot(r["r"], r["Tp"] / 1e3, "--", color=col, alpha=0.6)
+            ax_t.plot(r.r, r.Tp / 1e3, "--", color=col, alpha=0.6)
     ax_n.set_xlabel("span (m)")
     ax_n.set_ylabel("normal load N' (kN/m)")
     ax_n.set_title("normal to the rotor plane, N'", fontsize="medium")

@@ -383,8 +383,8 @@ def plot_operating_point(result, path, *, title: str | None = None, rotor=None) 
     the load and moment panels, with the root flap moment at R_hub.
     """
     st = result.stations
-    r = np.asarray(st["r"], float)
-    region = np.asarray(st["region"], dtype=object)
+    r = np.asarray(st.r, float)
+    region = np.asarray(st.region, dtype=object)
     interior = region != "end"
     odd = (region != "windmill") & interior
 
@@ -395,7 +395,7 @@ def plot_operating_point(result, path, *, title: str | None = None, rotor=None) 
     ri = r[interior]
 
     def inner(key, scale=1.0):
-        return scale * np.asarray(st[key], float)[interior]
+        return scale * np.asarray(getattr(st, key), float)[interior]
 
     def mark(ax, y):
         if np.any(odd):
@@ -409,18 +409,18 @@ def plot_operating_point(result, path, *, title: str | None = None, rotor=None) 
     ax_a.axhline(1.0 / 3.0, color="0.5", ls=":", lw=0.9)
     ax_a.annotate("a = 1/3", (ri[0], 1.0 / 3.0), xytext=(2, 3), textcoords="offset points",
                   fontsize="small", color="0.4")
-    mark(ax_a, st["a"])
+    mark(ax_a, st.a)
     _style(ax_a, None, "induction factor (–)", "induction")
 
     deg = 180.0 / np.pi
     ax_ang.plot(ri, inner("phi", deg), "-o", ms=2.5, label="inflow angle φ")
     ax_ang.plot(ri, inner("alpha", deg), "-o", ms=2.5, label="angle of attack α")
-    mark(ax_ang, np.degrees(st["alpha"]))
+    mark(ax_ang, np.degrees(st.alpha))
     ax_ang.legend(fontsize="small")
     _style(ax_ang, None, "angle (deg)", "inflow and angle of attack")
 
     ax_cl.plot(ri, inner("cl"), "-o", ms=2.5, color="C0", label="$C_L$")
-    mark(ax_cl, st["cl"])
+    mark(ax_cl, st.cl)
     ax_cd = ax_cl.twinx()
     ax_cd.plot(ri, inner("cd"), "-", color="C3", lw=1.1)
     ax_cd.set_ylabel("drag coefficient $C_D$ (–)", color="C3")
@@ -430,7 +430,7 @@ def plot_operating_point(result, path, *, title: str | None = None, rotor=None) 
     ax_cl.legend(fontsize="small", loc="lower center")
     _style(ax_cl, None, "lift coefficient $C_L$ (–)", "section coefficients")
 
-    np_, tp = np.asarray(st["Np"]), np.asarray(st["Tp"])
+    np_, tp = np.asarray(st.Np), np.asarray(st.Tp)
     f, unit = _engineering(np.concatenate([np_, tp]), "N/m")
     ax_load.plot(r, f * np_, "-o", ms=2.5, label="normal N' (out of plane)")
     ax_load.plot(r, f * tp, "-o", ms=2.5, label="tangential T' (in plane)")
@@ -449,7 +449,7 @@ def plot_operating_point(result, path, *, title: str | None = None, rotor=None) 
     ax_load.legend(fontsize="small")
     _style(ax_load, "span r (m)", f"load per unit span ({unit})", "distributed loads")
 
-    mflap = np.asarray(st["flap_moment"])
+    mflap = np.asarray(st.flap_moment)
     f, unit = _engineering(mflap, "N·m")
     ax_m.plot(r, f * mflap, "-o", ms=2.5, color="C2")
     for x_end, k in ends:

@@ -51,7 +51,7 @@ STALL_SEARCH_DEG = (-5.0, 30.0)
 # --------------------------------------------------------------------------- helpers
 
 
-def _smoothstep(t: np.ndarray) -> np.ndarray:
+def smoothstep(t: np.ndarray) -> np.ndarray:
     """Cubic 0→1 ramp with zero slope at both ends (C¹ blends, no kinks at the joins)."""
     t = np.clip(t, 0.0, 1.0)
     return t * t * (3.0 - 2.0 * t)
@@ -154,7 +154,7 @@ def aspect_ratio_correction(
     a = polar.alpha_deg
     cl = polar.cl
     if fade_deg > 0.0:
-        w = 1.0 - _smoothstep((np.abs(a) - alpha_max_deg) / fade_deg)
+        w = 1.0 - smoothstep((np.abs(a) - alpha_max_deg) / fade_deg)
     else:
         w = (np.abs(a) <= alpha_max_deg).astype(float)
     k = 1.0 / (np.pi * ar)
@@ -599,7 +599,7 @@ def flat_plate_extrapolate(
         x = np.concatenate([np.linspace(a_end, a_w, n + 1)[1:]]
                            + (rest if gap > w + 1e-9 else []))
         t = np.abs(x - a_end) / w
-        fade = 1.0 - _smoothstep(t)
+        fade = 1.0 - smoothstep(t)
         pl_end = plate(a_end)
         pl_cl, pl_cd = plate(x)
         cl = pl_cl + fade * (c_end[0] - pl_end[0])

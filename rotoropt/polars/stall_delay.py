@@ -61,7 +61,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from rotoropt.errors import InputError
-from rotoropt.polars.poststall import _smoothstep
+from rotoropt.polars.poststall import smoothstep
 from rotoropt.polars.table import Polar
 
 #: Angle-of-attack window (deg) of the linear fit for C_L,pot (CCBlade's default).
@@ -213,7 +213,7 @@ def stall_delay_weight(
     """Weight of the correction: 0 below α_0, 1 up to α_full, smoothstep to 0 at α_zero."""
     a = np.asarray(alpha_rad, dtype=float)
     full, zero = np.radians(alpha_full_deg), np.radians(alpha_zero_deg)
-    w = 1.0 - _smoothstep((a - full) / (zero - full))
+    w = 1.0 - smoothstep((a - full) / (zero - full))
     return np.where(a >= alpha0_rad, w, 0.0)
 
 

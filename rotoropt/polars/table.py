@@ -275,7 +275,3 @@ class Airfoil:
     @property
     def reynolds(self) -> tuple[float | None, ...]:
         return tuple(p.re for p in self.polars)
-
-    def with_polars(self, polars, note: str | None = None) -> Airfoil:
-        notes = self.notes + ((note,) if note else ())
-        return replace(self, polars=tuple(polars), notes=notes)

@@ -202,7 +202,6 @@ def verify_design(model: BEMTModel, result: DesignResult, points: list[Operating
     """
     if result.chord.size == 0:
         return Verification(False, float("nan"), message="no design to verify")
-    q_area = 0.5 * model.rho * model.area
     st = _station_data(model, result.chord, result.twist_deg)
     per_point = []
     worst = 0.0
@@ -215,10 +214,11 @@ def verify_design(model: BEMTModel, result: DesignResult, points: list[Operating
         sol = reference.solve_phi(ctx)
         windmill = bool(np.all(sol.region == reference.WINDMILL))
         p = model.parameters(V, omega, pitch, result.chord, np.radians(result.twist_deg))
-        P_float = float(model.totals_function(sol.phi, p)[2])
-        P_nlp_phi = float(model.totals_function(np.asarray(result.phi[k], float), p)[2])
-        cp_float = P_float / (q_area * V**3)
-        cp_phi = P_nlp_phi / (q_area * V**3)
+        P_float = float(model.totals_function.call({"phi": sol.phi, "p": p})["power"])
+        phi_nlp = np.asarray(result.phi[k], float)
+        P_nlp_phi = float(model.totals_function.call({"phi": phi_nlp, "p": p})["power"])
+        cp_float = float(model.coefficients(P_float, 0.0, 0.0, V)[0])
+        cp_phi = float(model.coefficients(P_nlp_phi, 0.0, 0.0, V)[0])
         cp_nlp = float(result.cp[k])
         d = max(abs(cp_nlp - cp_float), abs(cp_phi - cp_float))
         if not np.isfinite(d):
@@ -348,11 +348,11 @@ def _blade_rows(rotor: Rotor, res: OperatingPointResult, alpha_stall: np.ndarray
     b = rotor.blade
     rows = []
     for i in range(b.n_stations):
-        rows.append([float(s["r"][i]), float(b.chord[i]), float(b.twist_deg[i]),
-                     float(s["a"][i]), float(s["ap"][i]), math.degrees(s["phi"][i]),
-                     math.degrees(s["alpha"][i]), float(s["cl"][i]), float(s["cd"][i]),
-                     float(s["F"][i]), math.degrees(alpha_stall[i] - s["alpha"][i]),
-                     float(s["Np"][i]), float(s["Tp"][i]), str(s["region"][i])])
+        rows.append([float(s.r[i]), float(b.chord[i]), float(b.twist_deg[i]),
+                     float(s.a[i]), float(s.ap[i]), math.degrees(s.phi[i]),
+                     math.degrees(s.alpha[i]), float(s.cl[i]), float(s.cd[i]),
+                     float(s.F[i]), math.degrees(alpha_stall[i] - s.alpha[i]),
+                     float(s.Np[i]), float(s.Tp[i]), str(s.region[i])])
     return rows
 
 

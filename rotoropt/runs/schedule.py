@@ -202,7 +202,6 @@ def _nlp_points(model: BEMTModel, spec: ControlSpec, res: DesignResult, winds: n
         om = float(res.rpm[k]) * RPM
         th = math.radians(float(res.pitch_deg[k]))
         P, T = float(res.power[k]), float(res.thrust[k])
-        q = 0.5 * model.rho * V**2 * model.area
         active = []
         if om <= om_lo + _OMEGA_TOL * om_hi:
             active.append("min rotor speed")
@@ -231,7 +230,8 @@ def _nlp_points(model: BEMTModel, spec: ControlSpec, res: DesignResult, winds: n
             iterations=res.iterations, rpm=om / RPM, pitch_deg=math.degrees(th),
             tsr=om * R / V, tip_speed=om * model.rotor.tip_radius, power=P, thrust=T,
             torque=P / om if om else 0.0,
-            cp=float(res.cp[k]), ct=float(res.ct[k]), cq=(P / om) / (q * R) if om else 0.0,
+            cp=float(res.cp[k]), ct=float(res.ct[k]),
+            cq=float(model.coefficients(P, T, P / om, V)[2]) if om else 0.0,
             root_flap_moment=float(res.root_flap_moment[k]), region=control_region(active),
             active=active, thrust_price=price if thrust_cap is not None else 0.0,
             phi=np.asarray(res.phi[k], float) if k < len(res.phi) else None))

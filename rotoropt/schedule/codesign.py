@@ -24,7 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from rotoropt.analysis.operating import RPM, BEMTModel
+from rotoropt.analysis.operating import BEMTModel
 from rotoropt.errors import InputError
 from rotoropt.nlp.spec import (
     Constraint,
@@ -34,7 +34,13 @@ from rotoropt.nlp.spec import (
     SANDProblem,
     SolverSettings,
 )
-from rotoropt.schedule.optimal import TIE_BREAK, ControlSpec, Schedule, ScheduleOptimizer
+from rotoropt.schedule.optimal import (
+    TIE_BREAK,
+    ControlSpec,
+    Schedule,
+    ScheduleOptimizer,
+    omega_limits,
+)
 
 
 def energy_weights(winds, distribution, annual_energy) -> np.ndarray:
@@ -83,10 +89,7 @@ def design_with_schedule(model: BEMTModel, spec: ControlSpec, winds, distributio
                          field="winds", value=bad)
     ref_aep = float(annual_energy(winds, ref.column("power"), distribution))
     R = model.rotor_radius
-    om_lo = spec.rpm_min * RPM
-    om_hi = spec.rpm_max * RPM
-    if spec.max_tip_speed is not None:
-        om_hi = min(om_hi, spec.max_tip_speed / model.rotor.tip_radius)
+    om_lo, om_hi, _ = omega_limits(model, spec)
     points = []
     for p, w in zip(ref.points, weights):
         V = p.wind

@@ -192,6 +192,24 @@ class Schedule:
         return None
 
 
+@dataclass(frozen=True)
+class PointSolve:
+    """One IPOPT solve of the schedule problem at one wind speed.
+
+    ``x`` = (φ of every station, Ω rad/s, θ rad); ``lam`` = (λ_x, λ_g) IPOPT's multipliers
+    (the next speed's warm start); ``stats`` IPOPT's statistics; ``totals`` = (T, Q, P,
+    M_flap); ``n`` the number of φ; ``bounds`` = (lower x, upper x, scaled power cap,
+    scaled thrust cap).
+    """
+
+    x: np.ndarray
+    lam: tuple[np.ndarray, np.ndarray]
+    stats: dict
+    totals: np.ndarray
+    n: int
+    bounds: tuple
+
+
 def omega_limits(model: BEMTModel, spec: ControlSpec) -> tuple[float, float, bool]:
     """(Ω_min, Ω_max) in rad/s, Ω_max = min(rpm_max, v_tip / R_tip), and whether the tip
     speed sets Ω_max.
@@ -281,7 +299,9 @@ class ScheduleOptimizer:
         x[b.xs["phi0"]] = x_old[:n]
         return x
 
-    def solve_point(self, V: float, x0, lam0=None, pitch_bounds=None, thrust_cap=None):
+    def solve_point(self, V: float, x0: np.ndarray, lam0: tuple | None = None,
+                    pitch_bounds: tuple[float, float] | None = None,
+                    thrust_cap: float | None = None) -> PointSolve:
         """Re-solve the built problem at wind speed V from x0 = (φ, Ω, θ) (and multipliers)."""
         b, p0, rows = self._problem
         n = b.n_phi
@@ -315,19 +335,21 @@ class ScheduleOptimizer:
         bounds = (np.concatenate([np.full(n, 1e-4), [self.omega_bounds[0], th_lo]]),
                   np.concatenate([np.full(n, np.pi / 2), [self.omega_bounds[1], th_hi]]),
                   p_cap, t_cap)
-        totals = b.values(xn, p)[6]
-        return x, lam, st, totals, n, bounds
+        totals = b.values.call({"x": xn, "p": p})["totals"]
+        return PointSolve(x=x, lam=lam, stats=st, totals=np.array(totals).ravel(), n=n,
+                          bounds=bounds)
 
-    def _point(self, V, x, lam, st, totals, n, bounds, thrust_cap) -> SchedulePoint:
+    def _point(self, V: float, sol: PointSolve) -> SchedulePoint:
         m = self.model
         b, _p, rows = self._problem
-        lbx, ubx, p_cap, t_cap = bounds
+        x, lam, st, n = sol.x, sol.lam, sol.stats, sol.n
+        lbx, ubx, p_cap, t_cap = sol.bounds
         status_raw = str(st.get("return_status", "unknown"))
         status = ipopt_verdict(status_raw)
-        T, Q, P, Mf = (float(v) for v in np.array(totals).ravel())
+        T, Q, P, Mf = (float(v) for v in sol.totals)
         om, th = x[n], x[n + 1]
         R = m.rotor_radius
-        q = 0.5 * m.rho * V**2 * m.area
+        cp, ct, cq = m.coefficients(P, T, Q, V)
         active = []
         tol = 1e-7
         lam_x, lam_g = lam
@@ -364,7 +386,7 @@ class ScheduleOptimizer:
         pt = SchedulePoint(
             wind=V, status=status, solver_status=status_raw, iterations=int(st.get("iter_count", -1)),
             rpm=om / RPM, pitch_deg=float(np.degrees(th)), tsr=om * R / V, tip_speed=om * m.rotor.tip_radius,
-            power=P, thrust=T, torque=Q, cp=P / (q * V), ct=T / q, cq=Q / (q * R),
+            power=P, thrust=T, torque=Q, cp=cp, ct=ct, cq=cq,
             root_flap_moment=Mf, region=region, active=active, thrust_price=thrust_price,
             tip_speed_price=tip_price, phi=x[:n].copy(),
         )
@@ -389,9 +411,9 @@ class ScheduleOptimizer:
                 return
             phi = ref.phi
         p = m.parameters(pt.wind, omega, pitch)
-        P_ref = float(m.totals_function(phi, p)[2])
-        q = 0.5 * m.rho * pt.wind**3 * m.area
-        dcp = abs(P_ref / q - pt.cp)
+        P_ref = float(m.totals_function.call({"phi": phi, "p": p})["power"])
+        cp_ref, _, _ = m.coefficients(P_ref, 0.0, 0.0, pt.wind)
+        dcp = abs(cp_ref - pt.cp)
         pt.verified = dcp <= tol
         if not pt.verified:
             self._fail(pt, f"re-analysis mismatch dCP={dcp:.2e}")
@@ -459,36 +481,23 @@ class ScheduleOptimizer:
                 V = float(winds[k])
                 bounded = direction == 1 and (rated_seen or self.spec.branch == "stall")
                 pb = self._branch_bounds(theta_ref) if bounded else None
-                x, lam, st, outs, n, bounds = self.solve_point(V, x0, lam0, pb, thrust_cap)
-                pt = self._point(V, x, lam, st, outs, n, bounds, thrust_cap)
+                sol = self.solve_point(V, x0, lam0, pb, thrust_cap)
+                pt = self._point(V, sol)
                 if pt.status != "optimal" and lam0 is not None:
                     # retry cold from the same guess: multipliers of the neighbour can mislead
-                    x, lam, st, outs, n, bounds = self.solve_point(V, x0, None, pb, thrust_cap)
-                    pt = self._point(V, x, lam, st, outs, n, bounds, thrust_cap)
+                    sol = self.solve_point(V, x0, None, pb, thrust_cap)
+                    pt = self._point(V, sol)
                 self.verify(pt)
                 pts[k] = pt
                 done += 1
                 if progress is not None:
                     progress(done, winds.size)
                 if pt.status == "optimal":
-                    x0, lam0 = x, lam
+                    x0, lam0 = sol.x, sol.lam
                     if "rated power" not in pt.active:
-                        theta_ref = x[n + 1]
+                        theta_ref = sol.x[sol.n + 1]
                     else:
                         rated_seen = True
         ordered = [pts[k] for k in range(winds.size)]
         return Schedule(points=ordered, spec=self.spec, thrust_cap=thrust_cap,
                         solve_time=time.perf_counter() - t0)
-
-
-def optimise_schedule(model: BEMTModel, spec: ControlSpec, winds, *, progress=None) -> Schedule:
-    """The schedule for ``spec``; with ``peak_shaving`` the cap is that fraction of the
-    unconstrained schedule's peak thrust (two runs)."""
-    opt = ScheduleOptimizer(model, spec)
-    if spec.peak_shaving is None:
-        return opt.run(winds, progress=progress)
-    free = opt.run(winds, progress=progress, thrust_cap=None)
-    cap = spec.peak_shaving * float(np.max(free.column("thrust")))
-    out = opt.run(winds, progress=progress, thrust_cap=cap)
-    out.unconstrained = free
-    return out
