@@ -400,7 +400,10 @@ def solidity(B: int, chord: Expr, span: Expr) -> Expr:
 # --------------------------------------------------------------------------
 
 
+#: Spanwise quadratures of :class:`Closure` (``integration``).
 INTEGRATIONS = ("trapezoid", "simpson")
+#: Precone closures of :class:`Closure` (``precone_closure``).
+PRECONE_CLOSURES = ("seed", "ccblade")
 
 
 @dataclass(frozen=True)
@@ -446,7 +449,7 @@ class Closure:
     integration: str = "trapezoid"
 
     def __post_init__(self) -> None:
-        if self.precone_closure not in ("seed", "ccblade"):
+        if self.precone_closure not in PRECONE_CLOSURES:
             raise ValueError("precone_closure must be 'seed' or 'ccblade'")
         if self.integration not in INTEGRATIONS:
             raise ValueError(f"integration must be one of {', '.join(INTEGRATIONS)}")

@@ -47,7 +47,9 @@ from rotoropt.analysis.limits import (
     MAX_WIND,
     MIN_WIND,
 )
+from rotoropt.bemt import LOSS_MODELS, MOMENTUM_MODELS
 from rotoropt.errors import EnvironmentFault, InputError, RotoroptError, SolverError
+from rotoropt.polars.options import EXTRAPOLATIONS
 from rotoropt.runtime import interrupts
 from rotoropt.runtime.progress import Progress
 
@@ -56,9 +58,7 @@ EXIT_OK = 0
 EXIT_FAILURE = 1  # solver failures, unexpected errors
 EXIT_USAGE = 2  # bad options and bad input data
 
-MOMENTUM_MODELS = ("wilson-walker", "classical")
-TIP_LOSSES = ("prandtl", "xu", "none")
-EXTRAPOLATIONS = ("viterna", "flat-plate", "none")
+TIP_LOSSES = LOSS_MODELS
 #: A grid larger than this is refused (a typo such as a step of 0.001).
 MAX_GRID_POINTS = 200_000
 

@@ -23,6 +23,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from rotoropt.analysis.operating import RPM, BEMTModel
 from rotoropt.errors import InputError, SolverError
@@ -106,8 +107,9 @@ def _station_values(model: BEMTModel, values, name: str, scale: float) -> np.nda
     return arr * scale
 
 
-def evaluate(model: BEMTModel, wind: float, rpm: float, pitch_deg: float, *, chord=None,
-             twist_deg=None, warm_start: np.ndarray | None = None) -> Derivatives:
+def evaluate(model: BEMTModel, wind: float, rpm: float, pitch_deg: float, *,
+             chord: ArrayLike | None = None, twist_deg: ArrayLike | None = None,
+             warm_start: np.ndarray | None = None) -> Derivatives:
     """Totals and their exact derivatives at one operating point.
 
     Parameters
@@ -129,6 +131,14 @@ def evaluate(model: BEMTModel, wind: float, rpm: float, pitch_deg: float, *, cho
     SolverError
         No verified windmill solution was found (the derivatives of a station without
         a root, or on a spurious root, would mean nothing).
+
+    Example: dP/dV of the IEA-15 at 8 m/s, 6 rpm, 0° (W per m/s) and its C_P:
+
+    >>> import rotoropt as ro
+    >>> model = ro.BEMTModel(ro.load_turbine("IEA-15-240-RWT"))
+    >>> d = ro.evaluate(model, 8.0, 6.0, 0.0)
+    >>> round(d.cp, 3), round(d.d["power"]["wind"] / 1e6, 2)
+    (0.462, 2.68)
     """
     b = model.rotor.blade
     interior = model.interior
@@ -152,7 +162,8 @@ def evaluate(model: BEMTModel, wind: float, rpm: float, pitch_deg: float, *, cho
     p = model.parameters(float(wind), omega, pitch, c, t)
     phi = np.array(model.rootfinder(guess, p)).ravel()
     _check_root(model, phi, p, wind, rpm, pitch_deg)
-    totals, jac = model.sensitivity_function(phi, p)
+    out = model.sensitivity_function.call({"phi0": phi, "p": p})
+    totals, jac = out["totals"], out["jacobian"]
     totals = np.array(totals).ravel()
     jac = np.array(jac)
     q_va = 0.5 * model.rho * wind**3 * model.area

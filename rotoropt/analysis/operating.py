@@ -34,6 +34,7 @@ from functools import cached_property
 
 import casadi as ca
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy.interpolate import BSpline, PPoly
 
 from rotoropt.analysis import reference
@@ -55,6 +56,7 @@ from rotoropt.errors import InputError
 from rotoropt.polars.fit import DEGREE, SplineTable, wrap_angle
 from rotoropt.rotor import Rotor
 from rotoropt.sections import PolarOptions, station_polars
+from rotoropt.symbolic import Expr
 
 RPM = 2.0 * np.pi / 60.0
 #: Output names of the rotor totals, in the order of :attr:`BEMTModel.totals_function`.
@@ -117,7 +119,7 @@ class Stations:
     alpha_stall: np.ndarray
     thickness: np.ndarray
 
-    def subset(self, mask) -> Stations:
+    def subset(self, mask: ArrayLike) -> Stations:
         sel = {k: getattr(self, k)[mask] for k in
                ("s", "chord", "twist", "elastic_twist", "sigma", "cone", "alpha_stall",
                 "thickness")}
@@ -411,6 +413,18 @@ class BEMTModel:
 
         ``warm_start`` is the ``phi_points`` of a neighbouring result; ``bracket=True``
         skips the first Newton attempt and brackets every station (then polishes).
+
+        The IEA-15 at 8 m/s and 6 rpm: every station on the windmill branch, C_P and
+        power, and the angle of attack at one station (``stations`` is a record of arrays):
+
+        >>> import numpy as np
+        >>> import rotoropt as ro
+        >>> model = ro.BEMTModel(ro.load_turbine("IEA-15-240-RWT"))
+        >>> r = model.solve(8.0, 6.0, 0.0)
+        >>> r.converged, r.windmill, round(r.cp, 3), round(r.power / 1e6, 2)
+        (True, True, 0.462, 6.6)
+        >>> round(float(np.degrees(r.stations.alpha[10])), 2)
+        8.59
         """
         _check_operating_point(wind, rotor_speed_rpm, pitch_deg)
         t0 = time.perf_counter()
@@ -539,7 +553,8 @@ class BEMTModel:
                            root_flap_moment=M, cp=cp, ct=ct, cq=cq, converged=conv, windmill=wm,
                            rechecked=rechecked)
 
-    def coefficients(self, power, thrust, torque, wind):
+    def coefficients(self, power: Expr, thrust: Expr, torque: Expr,
+                     wind: Expr) -> tuple[Expr, Expr, Expr]:
         """(C_P, C_T, C_Q) of totals at ``wind`` with this model's ρ, swept area and radius
         (:func:`rotoropt.bemt.rotor_coefficients`)."""
         return rotor_coefficients(power, thrust, torque, rho=self.rho, wind=wind,
@@ -729,7 +744,8 @@ class Surface:
     solve_time: float
 
 
-def surface(model: BEMTModel, tsr, pitch_deg, wind: float, *, progress=None) -> Surface:
+def surface(model: BEMTModel, tsr: ArrayLike, pitch_deg: ArrayLike, wind: float, *,
+            progress: Callable[[int, int], None] | None = None) -> Surface:
     """C_P/C_T/C_Q surfaces over a tip-speed-ratio × pitch grid at one wind speed.
 
     The grid is solved by :meth:`BEMTModel.solve_many` (vectorised float Newton, every

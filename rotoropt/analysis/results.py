@@ -180,11 +180,11 @@ def atomic_write_text(path: str | os.PathLike, text: str) -> None:
     write(path, text)
 
 
-def write_json(path, data) -> None:
+def write_json(path: str | os.PathLike, data: dict) -> None:
     atomic_write_text(path, json.dumps(data, indent=2) + "\n")
 
 
-def write_csv(path, header: list[str], rows) -> None:
+def write_csv(path: str | os.PathLike, header: list[str], rows: list[list]) -> None:
     import io
 
     buf = io.StringIO()

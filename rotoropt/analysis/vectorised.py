@@ -10,9 +10,11 @@ the same names and units as the files).
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, fields
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from rotoropt.analysis.operating import RPM, BEMTModel
 from rotoropt.analysis.results import TOTAL_COLUMNS
@@ -66,8 +68,9 @@ class ArrayResult:
                 f"C_P {np.nanmin(self.cp):.4g}…{np.nanmax(self.cp):.4g})")
 
 
-def solve(model: BEMTModel, wind, rpm=None, pitch_deg=0.0, *, tsr=None,
-          progress=None) -> ArrayResult:
+def solve(model: BEMTModel, wind: ArrayLike, rpm: ArrayLike | None = None,
+          pitch_deg: ArrayLike = 0.0, *, tsr: ArrayLike | None = None,
+          progress: Callable[[int, int], None] | None = None) -> ArrayResult:
     """Solve every operating point of broadcast arrays of V, Ω (or λ) and θ.
 
     Parameters
@@ -86,7 +89,13 @@ def solve(model: BEMTModel, wind, rpm=None, pitch_deg=0.0, *, tsr=None,
         Optional ``progress(done, total)``.
 
     Example: a C_P grid over λ × θ at 10 m/s is
-    ``solve(model, 10.0, tsr=lam[:, None], pitch_deg=theta[None, :]).cp``.
+    ``solve(model, 10.0, tsr=lam[:, None], pitch_deg=theta[None, :]).cp``; three
+    tip-speed ratios of the IEA-15 at 8 m/s:
+
+    >>> import rotoropt as ro
+    >>> model = ro.BEMTModel(ro.load_turbine("IEA-15-240-RWT"))
+    >>> ro.solve(model, 8.0, tsr=[7.0, 9.0, 11.0], pitch_deg=0.0).cp.round(3)
+    array([0.425, 0.465, 0.422])
     """
     if (rpm is None) == (tsr is None):
         raise InputError("give the rotor speed (rpm) or the tip-speed ratio (tsr), not both",

@@ -124,7 +124,7 @@ GAUGE_MESSAGE = ("pitch and twist share a gauge: with the pitch free at every op
                  "fix the pitch at one point")
 
 
-def has_pitch_twist_gauge(points, variables: DesignVariables) -> bool:
+def has_pitch_twist_gauge(points: list[OperatingSpec], variables: DesignVariables) -> bool:
     """True when twist + c, pitch_k − c (every k) is an exact symmetry of the problem.
 
     That is when the twist is designed with its root control point free and the pitch

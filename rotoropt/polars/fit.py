@@ -24,13 +24,16 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass, field
 from functools import cached_property
+from typing import Any
 
 import casadi as ca
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy.interpolate import make_interp_spline, make_smoothing_spline
 
 from rotoropt.errors import InputError
 from rotoropt.polars.table import Polar
+from rotoropt.symbolic import Expr
 
 #: Floor of C_D before taking its logarithm (a table with C_D = 0 is accepted).
 CD_FLOOR = 1e-4
@@ -44,14 +47,14 @@ STALL_SEARCH_DEG = (0.0, 30.0)
 DEGREE = 3
 
 
-def wrap_angle(alpha):
+def wrap_angle(alpha: Expr) -> Expr:
     """Wrap an angle (rad) into [−π, π); works on floats, arrays and CasADi symbols."""
     if isinstance(alpha, (ca.MX, ca.SX, ca.DM)):
         return alpha - 2 * np.pi * ca.floor((alpha + np.pi) / (2 * np.pi))
     return alpha - 2 * np.pi * np.floor((np.asarray(alpha) + np.pi) / (2 * np.pi))
 
 
-def union_grid(grids, min_spacing_deg: float = MIN_NODE_SPACING_DEG) -> np.ndarray:
+def union_grid(grids: list[ArrayLike], min_spacing_deg: float = MIN_NODE_SPACING_DEG) -> np.ndarray:
     """Merge several α grids (deg) into one increasing grid over −180…180°.
 
     Nodes within ``min_spacing_deg`` of an already kept node are dropped, so that
@@ -191,7 +194,7 @@ class SplineTable:
         cls,
         tables: list[tuple[np.ndarray, np.ndarray, np.ndarray]],
         grid_deg: np.ndarray,
-        labels,
+        labels: list[str],
         *,
         smoothing: float = 0.0,
     ) -> SplineTable:
@@ -221,7 +224,8 @@ class SplineTable:
         )
 
     @classmethod
-    def from_polar(cls, polar: Polar, *, smoothing: float = 0.0, label: str | None = None):
+    def from_polar(cls, polar: Polar, *, smoothing: float = 0.0,
+                   label: str | None = None) -> SplineTable:
         """Fit one full-range table on its own nodes."""
         grid = union_grid([polar.alpha_deg])
         return cls.fit([resample(polar, grid)], grid, [label or polar.source], smoothing=smoothing)
@@ -252,24 +256,26 @@ class SplineTable:
             return np.arange(self.n_sections)
         return sections
 
-    def cl(self, alpha, sections=None) -> np.ndarray:
+    def cl(self, alpha: ArrayLike, sections: ArrayLike | None = None) -> np.ndarray:
         """C_L at α (rad); α's last axis is the section axis unless ``sections`` is given."""
         return self._eval(self.cl_coef, alpha, self._sections(alpha, sections))
 
-    def cd(self, alpha, sections=None) -> np.ndarray:
+    def cd(self, alpha: ArrayLike, sections: ArrayLike | None = None) -> np.ndarray:
         return self.drag_factor * np.exp(self._eval(self.logcd_coef, alpha,
                                                     self._sections(alpha, sections)))
 
-    def cm(self, alpha, sections=None) -> np.ndarray:
+    def cm(self, alpha: ArrayLike, sections: ArrayLike | None = None) -> np.ndarray:
         return self._eval(self.cm_coef, alpha, self._sections(alpha, sections))
 
-    def evaluate(self, alpha, sections=None) -> tuple[np.ndarray, np.ndarray]:
+    def evaluate(self, alpha: ArrayLike,
+                 sections: ArrayLike | None = None) -> tuple[np.ndarray, np.ndarray]:
         """(C_L, C_D) at α (rad), numpy."""
         sec = self._sections(alpha, sections)
         cl, lcd = self._eval(self.cl_coef, alpha, sec, self.logcd_coef)
         return cl, self.drag_factor * np.exp(lcd)
 
-    def increments(self, alpha, sections=None) -> tuple[np.ndarray, np.ndarray]:
+    def increments(self, alpha: ArrayLike,
+                   sections: ArrayLike | None = None) -> tuple[np.ndarray, np.ndarray]:
         """Stall-delay increments (ΔC_L, ΔC_D) per unit factor at α (rad), numpy."""
         sec = self._sections(alpha, sections)
         if self.stall_delay is None:
@@ -284,7 +290,8 @@ class SplineTable:
         return tuple(np.sum(N * c[rows, cols], axis=1).reshape(alpha.shape)
                      for c in (self.dcl_coef, self.dcd_coef))
 
-    def with_stall_delay(self, law, tables, grid_deg) -> SplineTable:
+    def with_stall_delay(self, law: Any, tables: list[tuple[np.ndarray, np.ndarray]],
+                         grid_deg: np.ndarray) -> SplineTable:
         """This table with operating-point stall delay: ``tables`` holds (ΔC_L, ΔC_D) on
         ``grid_deg`` per section (per unit factor of ``law``)."""
         x = np.radians(np.asarray(grid_deg, dtype=float))
@@ -350,9 +357,10 @@ class SplineTable:
         return ca.Function("polars", [a], [ca.vertcat(*cls), ca.vertcat(*cds)],
                            ["alpha"], ["cl", "cd"])
 
-    def casadi(self, alpha):
+    def casadi(self, alpha: ca.MX) -> tuple[ca.MX, ca.MX]:
         """(C_L, C_D) for a CasADi column of α, one per section."""
-        return self.casadi_function(alpha)
+        out = self.casadi_function.call({"alpha": alpha})
+        return out["cl"], out["cd"]
 
     @cached_property
     def increments_function(self) -> ca.Function:
@@ -372,7 +380,7 @@ class SplineTable:
         """The station polar for :func:`rotoropt.bemt.station_state` on CasADi symbols."""
         return CasadiPolar(self)
 
-    def subset(self, index) -> SplineTable:
+    def subset(self, index: ArrayLike) -> SplineTable:
         """The sections at ``index`` (a list of ints), same knots."""
         idx = np.asarray(index, dtype=int)
         return SplineTable(
@@ -398,8 +406,9 @@ class CasadiPolar:
         self.table = table
         self.stall_delay = table.stall_delay
 
-    def __call__(self, alpha):
-        return self.table.casadi_function(alpha)
+    def __call__(self, alpha: ca.MX) -> tuple[ca.MX, ca.MX]:
+        return self.table.casadi(alpha)
 
-    def increments(self, alpha):
-        return self.table.increments_function(alpha)
+    def increments(self, alpha: ca.MX) -> tuple[ca.MX, ca.MX]:
+        out = self.table.increments_function.call({"alpha": alpha})
+        return out["dcl"], out["dcd"]

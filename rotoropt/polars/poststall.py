@@ -28,6 +28,7 @@ never both (the seed offers them as alternatives).
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from rotoropt.errors import InputError
 from rotoropt.polars.table import Polar
@@ -191,7 +192,7 @@ def viterna_cd_max(aspect_ratio: float | None) -> float:
 
 
 def viterna_coefficients(
-    alpha_rad,
+    alpha_rad: ArrayLike,
     cl_s: float,
     cd_s: float,
     alpha_s: float,
@@ -452,7 +453,7 @@ def viterna_extrapolate(
 # --------------------------------------------------------------------------- A.68–A.70
 
 
-def flat_plate_cn90(F=1.0) -> np.ndarray:
+def flat_plate_cn90(F: ArrayLike = 1.0) -> np.ndarray:
     """Flat-plate normal force at 90° as a function of the tip-loss factor (A.70).
 
     ::
@@ -482,7 +483,8 @@ def flat_plate_cn90(F=1.0) -> np.ndarray:
     return CN90_FULL - (CN90_FULL - CN90_LOW) * np.tanh(arg) / full
 
 
-def flat_plate_coefficients(alpha_rad, F=1.0) -> tuple[np.ndarray, np.ndarray]:
+def flat_plate_coefficients(alpha_rad: ArrayLike,
+                            F: ArrayLike = 1.0) -> tuple[np.ndarray, np.ndarray]:
     """Flat-plate lift and drag over the full circle (A.68–A.70), vectorised.
 
     ::

@@ -59,10 +59,12 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from rotoropt.errors import InputError
 from rotoropt.polars.poststall import smoothstep
 from rotoropt.polars.table import Polar
+from rotoropt.symbolic import Expr
 
 #: Angle-of-attack window (deg) of the linear fit for C_L,pot (CCBlade's default).
 LINEAR_FIT_DEG = (-5.0, 5.0)
@@ -204,7 +206,7 @@ def _lift_line_or_none(polar: Polar, fit_deg: tuple[float, float], lift_slope: f
 
 
 def stall_delay_weight(
-    alpha_rad,
+    alpha_rad: ArrayLike,
     alpha0_rad: float,
     *,
     alpha_full_deg: float = 30.0,
@@ -274,7 +276,8 @@ class _FadedStallDelay:
     def _corrected(self, polar: Polar, station: RotatingStation, m: float, a0: float) -> Polar:
         raise NotImplementedError
 
-    def increment_table(self, polar: Polar, *, line_from: Polar | None = None):
+    def increment_table(self, polar: Polar, *, line_from: Polar | None = None
+                        ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Increments per unit factor on the rows of ``polar``: (α deg, ΔC_L, ΔC_D).
 
         ``polar`` is typically the full-range (extrapolated) 2-D table; the attached
@@ -379,7 +382,8 @@ def du_selig_factors(
     return float(f_l), float(f_d)
 
 
-def du_selig_bracket(chord_over_r, lambda_r, r_over_R, *, a=1.0, b=1.0, d=1.0, clip=True):
+def du_selig_bracket(chord_over_r: Expr, lambda_r: Expr, r_over_R: Expr, *, a: float = 1.0,
+                     b: float = 1.0, d: float = 1.0, clip: bool = True) -> tuple[Expr, Expr]:
     """m f_L and m f_D of :func:`du_selig_factors` at the local speed ratio λ_r (symbolic).
 
     Works on floats, arrays and CasADi symbols. (c/r)^e is written exp(min(e ln(c/r), 50))
@@ -479,7 +483,7 @@ class DuSelig(_FadedStallDelay):
                                 d=self.d, clip=self.clip_negative)
 
 
-def eggers_drag_ratio(alpha):
+def eggers_drag_ratio(alpha: ArrayLike) -> np.ndarray:
     """ΔC_D/ΔC_L = (sin α − 0.12 cos α)/(cos α + 0.12 sin α) (Eggers et al. 2003)."""
     return (np.sin(alpha) - 0.12 * np.cos(alpha)) / (np.cos(alpha) + 0.12 * np.sin(alpha))
 

@@ -17,6 +17,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field, replace
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from rotoropt.errors import InputError
 
@@ -153,14 +154,14 @@ class Polar:
     @classmethod
     def from_rows(
         cls,
-        alpha_deg,
-        cl,
-        cd,
-        cm=None,
+        alpha_deg: ArrayLike,
+        cl: ArrayLike,
+        cd: ArrayLike,
+        cm: ArrayLike | None = None,
         *,
         re: float | None = None,
         source: str = "<polar>",
-        rows=None,
+        rows: list[int] | None = None,
         duplicates: str = "error",
     ) -> tuple[Polar, list[str]]:
         """Build a polar from raw rows, handling exact duplicate rows.
@@ -210,7 +211,8 @@ class Polar:
         """True if the table spans (nearly) −180…180°."""
         return self.alpha_deg[0] <= -FULL_RANGE_DEG and self.alpha_deg[-1] >= FULL_RANGE_DEG
 
-    def with_table(self, alpha_deg, cl, cd, cm=None, *, note: str = "") -> Polar:
+    def with_table(self, alpha_deg: ArrayLike, cl: ArrayLike, cd: ArrayLike,
+                   cm: ArrayLike | None = None, *, note: str = "") -> Polar:
         """A copy with a new table (used by corrections), keeping Re and source."""
         src = f"{self.source} [{note}]" if note else self.source
         return replace(self, alpha_deg=alpha_deg, cl=cl, cd=cd, cm=cm, source=src, rows=None)

@@ -187,7 +187,19 @@ import numpy as np
 
 from rotoropt.analysis import limits
 from rotoropt.analysis.operating import AnalysisOptions
-from rotoropt.bemt import Classical, Closure, NoLoss, Prandtl, WilsonWalker, Xu
+from rotoropt.bemt import (
+    INTEGRATIONS,
+    LOSS_MODELS,
+    MODEL_PRESETS,
+    MOMENTUM_MODELS,
+    PRECONE_CLOSURES,
+    Classical,
+    Closure,
+    NoLoss,
+    Prandtl,
+    WilsonWalker,
+    Xu,
+)
 from rotoropt.errors import InputError
 from rotoropt.files.tomlfile import read_toml
 from rotoropt.nlp.spec import (
@@ -198,6 +210,7 @@ from rotoropt.nlp.spec import (
     OperatingSpec,
     SolverSettings,
 )
+from rotoropt.schedule.optimal import BRANCHES
 from rotoropt.sections import PolarOptions, polar_options_from_table
 
 __all__ = [
@@ -239,7 +252,6 @@ _SCHEDULE_SOLVER_KEYS = ("max_iter", "tol", "compile")
 _CODESIGN_SOLVER_KEYS = ("max_iter", "tol", "print_level", "compile")
 SCHEDULE_MODES = ("continuation", "joint")
 DISTRIBUTIONS = ("weibull", "rayleigh")
-BRANCHES = ("feather", "stall")
 #: Constraint kinds a design+schedule problem accepts; each applies at every wind speed
 #: (loads) or to the blade.
 CODESIGN_CONSTRAINT_KINDS = ("max_chord", "min_chord", "chord_monotonic", "chord_slope",
@@ -266,11 +278,9 @@ _CONSTRAINT_KEYS = ("kind", "bound", "bound_fraction_of_reference",
 _SOLVER_KEYS = ("max_iter", "tol", "a_max", "print_level", "tie_break", "compile")
 _OUTPUT_KEYS = ("figures",)
 
-LOSSES = ("prandtl", "xu", "none")
-MOMENTUM = ("wilson-walker", "classical")
-PRECONE_CLOSURES = ("seed", "ccblade")
-PRESETS = ("ccblade", "seed")
-INTEGRATIONS = ("trapezoid", "simpson")
+LOSSES = LOSS_MODELS
+MOMENTUM = MOMENTUM_MODELS
+PRESETS = tuple(MODEL_PRESETS)
 
 #: Constraints that act on an operating point (may name one with ``point``).
 POINT_KINDS = ("thrust", "ct", "root_flap_moment", "power_min", "power_max", "tip_speed",

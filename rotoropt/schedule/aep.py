@@ -28,6 +28,7 @@ import re
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from rotoropt.errors import InputError
 
@@ -108,13 +109,13 @@ class Weibull:
         """Mean wind speed (m/s): A Γ(1 + 1/k)."""
         return self.A * math.gamma(1.0 + 1.0 / self.k)
 
-    def cdf(self, V):
+    def cdf(self, V: ArrayLike) -> np.ndarray:
         """Probability that the wind speed is below ``V`` (0 for V ≤ 0)."""
         v = _as_speeds(V)
         x = np.maximum(v, 0.0) / self.A
         return _out(-np.expm1(-(x**self.k)))
 
-    def pdf(self, V):
+    def pdf(self, V: ArrayLike) -> np.ndarray:
         """Probability density (per m/s) at ``V``: (k/A)(V/A)^(k−1) exp(−(V/A)^k), 0 for V < 0."""
         v = _as_speeds(V)
         x = np.maximum(v, 0.0) / self.A
@@ -142,7 +143,7 @@ class Rayleigh(Weibull):
         """Mean wind speed (m/s), as given."""
         return self._mean
 
-    def cdf(self, V):
+    def cdf(self, V: ArrayLike) -> np.ndarray:
         """1 − exp(−π/4 (V/mean)²), WISDEM's ``RayleighCDF_func`` (0 for V ≤ 0)."""
         v = np.maximum(_as_speeds(V), 0.0)
         return _out(-np.expm1(-np.pi / 4.0 * (v / self._mean) ** 2))
@@ -208,9 +209,9 @@ def _clip(V: np.ndarray, P: np.ndarray, lo: float, hi: float) -> tuple[np.ndarra
 
 
 def annual_energy(
-    wind_speeds,
-    power,
-    distribution,
+    wind_speeds: ArrayLike,
+    power: ArrayLike,
+    distribution: Weibull | Rayleigh,
     *,
     availability: float = 1.0,
     losses: float = 0.0,

@@ -20,9 +20,11 @@ leaves the rotor unchanged); the default design variables hold the root twist.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from rotoropt.analysis.operating import BEMTModel
 from rotoropt.errors import InputError
@@ -34,6 +36,7 @@ from rotoropt.nlp.spec import (
     SANDProblem,
     SolverSettings,
 )
+from rotoropt.schedule.aep import Rayleigh, Weibull
 from rotoropt.schedule.optimal import (
     TIE_BREAK,
     ControlSpec,
@@ -43,7 +46,8 @@ from rotoropt.schedule.optimal import (
 )
 
 
-def energy_weights(winds, distribution, annual_energy) -> np.ndarray:
+def energy_weights(winds: ArrayLike, distribution: Weibull | Rayleigh,
+                   annual_energy: Callable) -> np.ndarray:
     """∂AEP/∂P_i (hours) of ``annual_energy`` (linear in P) at these wind speeds."""
     winds = np.asarray(winds, float)
     w = np.empty(winds.size)
@@ -68,7 +72,8 @@ class CodesignResult:
         return self.aep_Wh / self.reference_aep_Wh - 1.0
 
 
-def design_with_schedule(model: BEMTModel, spec: ControlSpec, winds, distribution, *,
+def design_with_schedule(model: BEMTModel, spec: ControlSpec, winds: ArrayLike,
+                         distribution: Weibull | Rayleigh, *,
                          variables: DesignVariables | None = None,
                          constraints: list[Constraint] = (),
                          settings: SolverSettings | None = None) -> CodesignResult:

@@ -30,10 +30,12 @@ inferior local optima that cold solves find at low wind.
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from functools import cached_property
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from rotoropt.analysis import reference
 from rotoropt.analysis.operating import RPM, BEMTModel, surface
@@ -455,7 +457,8 @@ class ScheduleOptimizer:
             return (max(lo, theta_ref - 1e-9), hi)
         return (lo, min(hi, theta_ref + 1e-9))
 
-    def run(self, winds, *, progress=None, thrust_cap=None) -> Schedule:
+    def run(self, winds: ArrayLike, *, progress: Callable[[int, int], None] | None = None,
+            thrust_cap: float | None = None) -> Schedule:
         """Solve every wind speed by continuation outward from a region-2 start."""
         t0 = time.perf_counter()
         winds = np.asarray(winds, float)
