@@ -15,7 +15,8 @@ from conftest import REPO
 from rotors import synthetic_rotor
 
 from rotoropt.analysis import reference
-from rotoropt.analysis.operating import RPM, AnalysisOptions, BEMTModel, _PiecewiseCubic, surface
+from rotoropt.analysis.floatpolar import PiecewiseCubic
+from rotoropt.analysis.operating import RPM, AnalysisOptions, BEMTModel, surface
 from rotoropt.bemt import Closure
 from rotoropt.formats.turbine import load_turbine
 
@@ -151,7 +152,7 @@ def test_grouped_largest_root_check_equals_the_plain_one(iea15, cascade):
 
 def test_piecewise_cubic_polar_equals_the_spline_table(iea15):
     table = BEMTModel(iea15).polars
-    pieces = _PiecewiseCubic(table)
+    pieces = PiecewiseCubic(table)
     rng = np.random.default_rng(3)
     alpha = np.concatenate([rng.uniform(-7.0, 7.0, 20000), [-np.pi, np.pi, 0.0],
                             table.knots[3:-3]])

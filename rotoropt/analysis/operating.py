@@ -35,13 +35,14 @@ from functools import cached_property
 import casadi as ca
 import numpy as np
 from numpy.typing import ArrayLike
-from scipy.interpolate import BSpline, PPoly
 
 from rotoropt.analysis import reference
+from rotoropt.analysis.floatpolar import NumpyPolar, PiecewiseCubic
 from rotoropt.analysis.results import OperatingPointResult, StationResults
 from rotoropt.bemt import (
     Closure,
     StationContext,
+    StationState,
     curvature,
     distributed_loads,
     flap_moment_matrix,
@@ -53,7 +54,6 @@ from rotoropt.bemt import (
     wind_components,
 )
 from rotoropt.errors import InputError
-from rotoropt.polars.fit import DEGREE, SplineTable, wrap_angle
 from rotoropt.rotor import Rotor
 from rotoropt.sections import PolarOptions, station_polars
 from rotoropt.symbolic import Expr
@@ -124,68 +124,6 @@ class Stations:
                ("s", "chord", "twist", "elastic_twist", "sigma", "cone", "alpha_stall",
                 "thickness")}
         return replace(self, **sel)
-
-
-class _PiecewiseCubic:
-    """The C_L and log C_D splines of a SplineTable as cubic polynomials per knot interval.
-
-    The same functions as :meth:`SplineTable.evaluate` (to rounding), evaluated by one
-    interval search and Horner's rule instead of de Boor's recursion: about three
-    times faster, which is most of the float residual's cost in batches.
-    """
-
-    def __init__(self, table: SplineTable) -> None:
-        def pieces(coef):
-            return np.stack([PPoly.from_spline(BSpline(table.knots, c, DEGREE)).c
-                             for c in coef], 0)  # (section, power, interval)
-
-        left = table.knots[:-1]
-        keep = np.diff(table.knots) > 0  # repeated end knots give empty intervals
-        both = np.stack([pieces(table.cl_coef), pieces(table.logcd_coef)], -1)[:, :, keep]
-        self.left = left[keep]
-        n_sec, n_pow, n_int, _ = both.shape
-        self.n_int = n_int
-        # one flat array per (output, power), indexed by section × interval: np.take on
-        # 1-D arrays is several times faster than gathering rows of a 3-D array
-        flat = both.transpose(3, 1, 0, 2).reshape(2, n_pow, n_sec * n_int)
-        self.cl_pow = [np.ascontiguousarray(c) for c in flat[0]]  # highest power first
-        self.lcd_pow = [np.ascontiguousarray(c) for c in flat[1]]
-        self.drag_factor = table.drag_factor
-
-    def __call__(self, alpha, sections):
-        alpha = np.asarray(alpha, float)
-        x = wrap_angle(alpha).reshape(-1)
-        i = np.clip(np.searchsorted(self.left, x, side="right") - 1, 0, self.n_int - 1)
-        d = x - self.left[i]
-        row = np.broadcast_to(sections, alpha.shape).reshape(-1) * self.n_int + i
-        cl = self.cl_pow[0].take(row)
-        lcd = self.lcd_pow[0].take(row)
-        for c_cl, c_lcd in zip(self.cl_pow[1:], self.lcd_pow[1:]):
-            cl = cl * d + c_cl.take(row)
-            lcd = lcd * d + c_lcd.take(row)
-        return cl.reshape(alpha.shape), self.drag_factor * np.exp(lcd).reshape(alpha.shape)
-
-
-class _NumpyPolar:
-    """α → (C_L, C_D) for given sections of a SplineTable, numpy."""
-
-    def __init__(self, table: SplineTable, index: np.ndarray,
-                 pieces: _PiecewiseCubic | None = None) -> None:
-        self.table = table
-        self.index = np.asarray(index, int)
-        self.stall_delay = table.stall_delay  # operating-point stall delay, or None
-        self.pieces = pieces
-
-    def __call__(self, alpha):
-        if self.pieces is not None:
-            return self.pieces(alpha, self.index)
-        return self.table.evaluate(alpha, sections=self.index)
-
-    def increments(self, alpha):
-        return self.table.increments(alpha, sections=self.index)
-
-    def subset(self, mask):
-        return _NumpyPolar(self.table, self.index[mask], self.pieces)
 
 
 def _check_operating_point(wind, rpm, pitch_deg):
@@ -272,8 +210,8 @@ class BEMTModel:
         self._flap = flap[:, ii]
         # the root row of the flap-moment quadrature over the flattened points (sector mean)
         self._flap_row = np.tile(self._flap[0], self.n_sectors) / self.n_sectors
-        self._pieces = _PiecewiseCubic(self.polars)
-        self._np_polar = _NumpyPolar(self.polars, ps, self._pieces)
+        self._pieces = PiecewiseCubic(self.polars)
+        self._np_polar = NumpyPolar(self.polars, ps, self._pieces)
         self._last_phi = None
 
     # ------------------------------------------------------------- kinematics
@@ -300,7 +238,7 @@ class BEMTModel:
 
     # ----------------------------------------------------------------- CasADi
     @cached_property
-    def _symbols(self):
+    def _symbols(self) -> _Symbols:
         n = self.n_interior
         m = n * self.n_sectors
         phi = ca.MX.sym("phi", m)
@@ -319,22 +257,22 @@ class BEMTModel:
         polar = self.polars.subset(self.point_station).casadi_polar()
         state = station_state(phi, st=st_sym, polar=polar, closure=self.options.closure,
                               pitch=pitch, vx=vx, vy=vy)
-        return dict(phi=phi, p=p, state=state, vx=vx, vy=vy, chord_pts=chord_pts,
-                    twist_pts=twist_pts, twist=twist, pitch=pitch, omega=omega, V=V)
+        return _Symbols(phi=phi, p=p, state=state, chord_pts=chord_pts, twist=twist,
+                        pitch=pitch, omega=omega)
 
     @cached_property
     def residual_function(self) -> ca.Function:
         s = self._symbols
-        return ca.Function("bemt_residual", [s["phi"], s["p"]], [s["state"].residual],
+        return ca.Function("bemt_residual", [s.phi, s.p], [s.state.residual],
                            ["phi", "p"], ["R"])
 
     @cached_property
     def outputs_function(self) -> ca.Function:
         """(φ, p) → every station quantity the result reports, in one call."""
         s = self._symbols
-        st = s["state"]
+        st = s.state
         names = ["residual", "a", "ap", "F", "k", "alpha", "cl", "cd", "W"]
-        return ca.Function("bemt_outputs", [s["phi"], s["p"]], [getattr(st, n) for n in names],
+        return ca.Function("bemt_outputs", [s.phi, s.p], [getattr(st, n) for n in names],
                            ["phi", "p"], names)
 
     @cached_property
@@ -348,22 +286,22 @@ class BEMTModel:
     def _totals_expr(self, phi, p_syms):
         """Thrust, torque, power and root flap moment as CasADi expressions of φ and p."""
         s = self._symbols
-        st = s["state"]
-        Np, Tp = distributed_loads(self.rho, st.W, s["chord_pts"], st.cl, st.cd, phi)
+        st = s.state
+        Np, Tp = distributed_loads(self.rho, st.W, s.chord_pts, st.cl, st.cd, phi)
         b = self.rotor.blade
         # ξ = φ − α = β₀ + β_e + θ at the root node (A.81); the hub node takes the first
         # station's twist, a design variable when that station is interior
-        root_twist = s["twist"][0] if self.interior[0] else np.radians(b.twist_deg[0])
-        xi = root_twist + np.radians(b.elastic_twist_deg[0]) + s["pitch"]
+        root_twist = s.twist[0] if self.interior[0] else np.radians(b.twist_deg[0])
+        xi = root_twist + np.radians(b.elastic_twist_deg[0]) + s.pitch
         return rotor_totals(Np, Tp, n_blades=self.rotor.n_blades, w_thrust=self._wT,
-                            w_torque=self._wQ, w_flap=self._flap_row, xi=xi, omega=s["omega"])
+                            w_torque=self._wQ, w_flap=self._flap_row, xi=xi, omega=s.omega)
 
     @cached_property
     def totals_function(self) -> ca.Function:
         """(φ, p) → (thrust, torque, power, root flap moment)."""
         s = self._symbols
-        T, Q, P, Mf = self._totals_expr(s["phi"], s["p"])
-        return ca.Function("bemt_totals", [s["phi"], s["p"]], [T, Q, P, Mf],
+        T, Q, P, Mf = self._totals_expr(s.phi, s.p)
+        return ca.Function("bemt_totals", [s.phi, s.p], [T, Q, P, Mf],
                            ["phi", "p"], list(TOTALS))
 
     @cached_property
@@ -374,17 +312,17 @@ class BEMTModel:
         equations as the analysis, with φ a variable of the optimiser.
         """
         s = self._symbols
-        st = s["state"]
-        T, Q, P, Mf = self._totals_expr(s["phi"], s["p"])
+        st = s.state
+        T, Q, P, Mf = self._totals_expr(s.phi, s.p)
         names = ["residual", "thrust", "torque", "power", "root_flap_moment", "alpha", "a", "cl"]
         outs = [st.residual, T, Q, P, Mf, st.alpha, st.a, st.cl]
-        return ca.Function("bemt_point", [s["phi"], s["p"]], outs, ["phi", "p"], names)
+        return ca.Function("bemt_point", [s.phi, s.p], outs, ["phi", "p"], names)
 
     @cached_property
     def sensitivity_function(self) -> ca.Function:
         """(φ guess, p) → totals and their Jacobians d(T, Q, P, M)/dp through the solve."""
-        p = ca.MX.sym("p", self._symbols["p"].shape[0])
-        g = ca.MX.sym("phi0", self._symbols["phi"].shape[0])
+        p = ca.MX.sym("p", self._symbols.p.shape[0])
+        g = ca.MX.sym("phi0", self._symbols.phi.shape[0])
         phi = self.rootfinder(g, p)
         tot = self.totals_function.call({"phi": phi, "p": p})
         out = ca.vertcat(*(tot[k] for k in TOTALS))
@@ -456,7 +394,7 @@ class BEMTModel:
     def check_function(self) -> ca.Function:
         """(φ, p) → residual and a at φ (CasADi's side of the acceptance check)."""
         s = self._symbols
-        return ca.Function("bemt_check", [s["phi"], s["p"]], [s["state"].residual, s["state"].a],
+        return ca.Function("bemt_check", [s.phi, s.p], [s.state.residual, s.state.a],
                            ["phi", "p"], ["residual", "a"])
 
     def _accept(self, phi, ctx, p) -> bool:
@@ -567,7 +505,7 @@ class BEMTModel:
         vx, vy = zip(*(self._vxvy(wind[j], omega[j]) for j in range(k)))
         ps = np.tile(np.arange(m), k)
         return StationContext(st=self.stations.subset(ps),
-                              polar=_NumpyPolar(self.polars, self.point_station[ps], self._pieces),
+                              polar=NumpyPolar(self.polars, self.point_station[ps], self._pieces),
                               closure=self.options.closure, pitch=np.repeat(pitch, m),
                               vx=np.concatenate(vx), vy=np.concatenate(vy))
 
@@ -712,6 +650,20 @@ def _worst_region(reg2d):
                 out[j] = r
                 break
     return out
+
+
+@dataclass(frozen=True)
+class _Symbols:
+    """The CasADi symbols of a model's functions: φ (every point), p = (V, Ω, θ, chord,
+    twist), the station state at them, and the pieces the totals read."""
+
+    phi: ca.MX
+    p: ca.MX
+    state: StationState
+    chord_pts: ca.MX
+    twist: ca.MX
+    pitch: ca.MX
+    omega: ca.MX
 
 
 class _SymStations:

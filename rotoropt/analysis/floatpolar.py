@@ -1,0 +1,77 @@
+"""The fitted station polars in numpy, fast: what the float solvers evaluate.
+
+:class:`PiecewiseCubic` re-expresses the C_L and log C_D splines of a
+:class:`~rotoropt.polars.fit.SplineTable` as cubic pieces (one interval search and
+Horner's rule); :class:`NumpyPolar` is the α → (C_L, C_D) callable of
+:class:`~rotoropt.bemt.StationContext` for chosen sections.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import ArrayLike
+from scipy.interpolate import BSpline, PPoly
+
+from rotoropt.polars.fit import DEGREE, SplineTable, wrap_angle
+
+
+class PiecewiseCubic:
+    """The C_L and log C_D splines of a SplineTable as cubic polynomials per knot interval.
+
+    The same functions as :meth:`SplineTable.evaluate` (to rounding), evaluated by one
+    interval search and Horner's rule instead of de Boor's recursion: about three
+    times faster, which is most of the float residual's cost in batches.
+    """
+
+    def __init__(self, table: SplineTable) -> None:
+        def pieces(coef):
+            return np.stack([PPoly.from_spline(BSpline(table.knots, c, DEGREE)).c
+                             for c in coef], 0)  # (section, power, interval)
+
+        left = table.knots[:-1]
+        keep = np.diff(table.knots) > 0  # repeated end knots give empty intervals
+        both = np.stack([pieces(table.cl_coef), pieces(table.logcd_coef)], -1)[:, :, keep]
+        self.left = left[keep]
+        n_sec, n_pow, n_int, _ = both.shape
+        self.n_int = n_int
+        # one flat array per (output, power), indexed by section × interval: np.take on
+        # 1-D arrays is several times faster than gathering rows of a 3-D array
+        flat = both.transpose(3, 1, 0, 2).reshape(2, n_pow, n_sec * n_int)
+        self.cl_pow = [np.ascontiguousarray(c) for c in flat[0]]  # highest power first
+        self.lcd_pow = [np.ascontiguousarray(c) for c in flat[1]]
+        self.drag_factor = table.drag_factor
+
+    def __call__(self, alpha: ArrayLike, sections: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
+        alpha = np.asarray(alpha, float)
+        x = wrap_angle(alpha).reshape(-1)
+        i = np.clip(np.searchsorted(self.left, x, side="right") - 1, 0, self.n_int - 1)
+        d = x - self.left[i]
+        row = np.broadcast_to(sections, alpha.shape).reshape(-1) * self.n_int + i
+        cl = self.cl_pow[0].take(row)
+        lcd = self.lcd_pow[0].take(row)
+        for c_cl, c_lcd in zip(self.cl_pow[1:], self.lcd_pow[1:]):
+            cl = cl * d + c_cl.take(row)
+            lcd = lcd * d + c_lcd.take(row)
+        return cl.reshape(alpha.shape), self.drag_factor * np.exp(lcd).reshape(alpha.shape)
+
+
+class NumpyPolar:
+    """α → (C_L, C_D) for given sections of a SplineTable, numpy."""
+
+    def __init__(self, table: SplineTable, index: np.ndarray,
+                 pieces: PiecewiseCubic | None = None) -> None:
+        self.table = table
+        self.index = np.asarray(index, int)
+        self.stall_delay = table.stall_delay  # operating-point stall delay, or None
+        self.pieces = pieces
+
+    def __call__(self, alpha: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
+        if self.pieces is not None:
+            return self.pieces(alpha, self.index)
+        return self.table.evaluate(alpha, sections=self.index)
+
+    def increments(self, alpha: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
+        return self.table.increments(alpha, sections=self.index)
+
+    def subset(self, mask: ArrayLike) -> NumpyPolar:
+        return NumpyPolar(self.table, self.index[mask], self.pieces)
