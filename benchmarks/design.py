@@ -108,7 +108,7 @@ class Case:
 
     def __init__(self, n: int) -> None:
         rotor0 = load_turbine(TURBINE, n_stations=n)
-        self.tsr = float(rotor0.info.get("control", {}).get("optimal_tsr", 9.0))
+        self.tsr = float((rotor0.control or {}).get("optimal_tsr", 9.0))
         self.rotor = rotor0.replace(precone_deg=0.0, tilt_deg=0.0)
         t0 = time.perf_counter()
         self.model = BEMTModel(self.rotor, options())

@@ -95,7 +95,7 @@ def build_model(n_stations: int, closure: str, precurve: bool) -> BEMTModel:
 
 
 def make_spec(model: BEMTModel) -> ControlSpec:
-    return ControlSpec.from_windio_control(model.rotor.info["control"], cut_in=3.0, cut_out=25.0)
+    return ControlSpec.from_windio_control(model.rotor.control, cut_in=3.0, cut_out=25.0)
 
 
 def run_rotoropt(model, spec, winds, repeats: int, top: int):
@@ -352,7 +352,7 @@ def run_ccblade(model, spec, winds, ro_sched, t_ro):
     print(f"CCBlade rotor and {model.n_interior} CCAirfoils (interpolating splines) built from "
           f"rotoropt's station polars in {t_build:.2f} s (not counted below)")
     om_max_rpm = ScheduleOptimizer(model, spec).omega_bounds[1] / RPM
-    tsr_guess = float(model.rotor.info["control"].get("optimal_tsr", 9.0))
+    tsr_guess = float(model.rotor.control.get("optimal_tsr", 9.0))
     nested = CCBladeSchedule(cc, spec, om_max_rpm, tsr_guess, model.rotor_radius)
     t0 = time.perf_counter()
     rows = nested.run(winds)

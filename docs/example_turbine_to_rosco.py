@@ -70,7 +70,7 @@ def main(argv: list[str] | None = None) -> int:
 
     # 4. the schedule, with the limits the windIO file gives (rated power, rotor speeds,
     #    fine pitch); no induction bound on a fixed blade (a_max=None)
-    control = rotor.info.get("control")
+    control = rotor.control
     if control is None:
         print("the turbine file has no control section: give the limits to ControlSpec",
               file=sys.stderr)

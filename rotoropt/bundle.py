@@ -181,8 +181,8 @@ def write_bundled_turbine(
     info = {k: rotor.info[k] for k in _INFO_KEYS if rotor.info.get(k) is not None}
     info["converted_from"] = f"windIO package examples/turbine/{yaml_path.name}"
     info["generated_by"] = "python -m rotoropt.bundle"
-    if isinstance(rotor.info.get("control"), dict):
-        info["control"] = rotor.info["control"]
+    if isinstance(rotor.control, dict):
+        info["control"] = rotor.control
     gearbox = (((doc.get("components") or {}).get("drivetrain") or {}).get("gearbox") or {})
     if isinstance(gearbox.get("efficiency"), (int, float)):
         info["gearbox_efficiency"] = float(gearbox["efficiency"])

@@ -319,7 +319,7 @@ def _analysis_options(args, rotor):
         changes["stall_delay"] = stall_delay_model(args.stall_delay)
     polars = None
     if changes:
-        base = rotor.info.get("polar_options") if isinstance(rotor.info, dict) else None
+        base = rotor.polar_options
         polars = dataclasses.replace(base if isinstance(base, PolarOptions) else PolarOptions(),
                                      **changes)
     return AnalysisOptions(closure=_closure(args), yaw_deg=args.yaw, n_sectors=args.sectors,

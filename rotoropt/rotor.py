@@ -22,10 +22,12 @@ between neighbouring airfoils by relative thickness (windIO's way).
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
+from typing import Any
 
 import numpy as np
 
 from rotoropt.errors import InputError
+from rotoropt.polars.options import PolarOptions
 from rotoropt.polars.table import Airfoil
 
 StationAirfoils = tuple[tuple[str, float], ...]
@@ -207,6 +209,14 @@ class Rotor:
         Shaft tilt (deg, positive nose up).
     hub_height
         Hub height (m), used with wind shear.
+    control
+        The turbine file's control section as read (windIO ``control``: rated power,
+        rotor speeds, pitch limits, ...; a TOML turbine's ``[info.control]``), or ``None``.
+    polar_options
+        The turbine file's own polar options (a TOML turbine's ``[polars]`` table), or
+        ``None`` for the defaults; an analysis's options take precedence.
+    info
+        Plain metadata of the file (format, version, notes, rated power, ...).
     """
 
     n_blades: int
@@ -221,6 +231,8 @@ class Rotor:
     source: str = "<rotor>"
     environment: Environment = field(default_factory=Environment)
     info: dict = field(default_factory=dict, compare=False, repr=False)
+    control: dict[str, Any] | None = field(default=None, compare=False, repr=False)
+    polar_options: PolarOptions | None = field(default=None, compare=False, repr=False)
 
     def __post_init__(self) -> None:
         src = self.source

@@ -75,7 +75,8 @@ def test_default_analysis_at_the_published_region2_point(iea15):
 def test_bundled_schedule_reaches_the_published_rated_point(tmp_path):
     pytest.importorskip("windIO")
     p = load_problem(REPO / "problems" / "iea15_pitch_schedule.toml")
-    spec = p.control.spec(load_turbine(p.turbine).info, p.source)
+    t = load_turbine(p.turbine)
+    spec = p.control.spec({**t.info, "control": t.control}, p.source)
     assert spec.max_tip_speed == 95.0 and spec.efficiency == pytest.approx(0.95756)
     # region 2, the last point below rated and two above (the whole curve is the bundled run)
     p = dataclasses.replace(p, wind=WindSpec(speeds=(8.0, 10.5, 11.0, 13.0)), figures=False,

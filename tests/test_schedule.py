@@ -49,7 +49,7 @@ def model():
 
 
 def make_spec(model, **overrides) -> ControlSpec:
-    return ControlSpec.from_windio_control(model.rotor.info["control"], cut_in=3.0, cut_out=25.0,
+    return ControlSpec.from_windio_control(model.rotor.control, cut_in=3.0, cut_out=25.0,
                                            **overrides)
 
 

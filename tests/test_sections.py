@@ -87,7 +87,22 @@ def test_polars_table_of_a_turbine_file_is_read_and_checked(tmp_path):
         'airfoil = ["af", "af", "af"]\n[[airfoils]]\nname = "af"\nfile = "af.csv"\n'
         '[polars]\nextrapolation = "flat-plate"\n')
     rotor = read_turbine_toml(toml)
-    assert rotor.info["polar_options"].extrapolation == "flat-plate"
+    assert rotor.polar_options.extrapolation == "flat-plate"
+    assert "polar_options" not in rotor.info and rotor.control is None  # typed fields, not info
+    # the turbine file's options reach the analysis unless the analysis gives its own
+    from rotoropt.analysis.operating import AnalysisOptions, BEMTModel
+
+    assert BEMTModel(rotor).polar_options.extrapolation == "flat-plate"
+    own = PolarOptions(extrapolation="viterna")
+    assert BEMTModel(rotor, AnalysisOptions(polars=own)).polar_options is own
     toml.write_text(toml.read_text() + 'bogus = 1\n')
     with pytest.raises(InputError, match=r"t\.toml.*polars\.bogus"):
         read_turbine_toml(toml)
+
+
+def test_bundled_turbine_carries_its_control_section_as_a_field():
+    from rotoropt.formats.turbine import load_turbine
+
+    rotor = load_turbine("IEA-15-240-RWT")
+    assert rotor.control["rated_power"] == pytest.approx(15.0e6)
+    assert "control" not in rotor.info

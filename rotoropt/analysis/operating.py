@@ -156,7 +156,7 @@ class BEMTModel:
         axisym = self.shear == 0.0 and self.tilt == 0.0 and self.yaw == 0.0
         n_sec = options.n_sectors or (1 if axisym else 4)
         self.n_sectors = int(n_sec)
-        polar_options = options.polars or rotor.info.get("polar_options") or PolarOptions()
+        polar_options = options.polars or rotor.polar_options or PolarOptions()
         self.polar_options = polar_options
         self.polars = station_polars(rotor, polar_options)
 
@@ -499,7 +499,8 @@ class BEMTModel:
                                   area=self.area, radius=self.rotor_radius)
 
     def _batch_context(self, wind, omega, pitch):
-        """station_state keywords for the points (wind, ω, pitch), flattened point by point."""
+        """The float solvers' input (a StationContext) for the points (wind, ω, pitch), flattened
+        point by point."""
         k = np.size(wind)
         m = self.stations.s.size
         vx, vy = zip(*(self._vxvy(wind[j], omega[j]) for j in range(k)))

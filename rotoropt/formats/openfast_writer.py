@@ -106,7 +106,7 @@ def station_polar_tables(rotor: Rotor, options=None, *, polars=None) -> list[Sta
     from rotoropt.sections import PolarOptions, station_polars
 
     if options is None:
-        options = rotor.info.get("polar_options") or PolarOptions()
+        options = rotor.polar_options or PolarOptions()
     table = polars if polars is not None else station_polars(rotor, options)
     n = rotor.blade.n_stations
     if table.n_sections != n:
@@ -382,7 +382,7 @@ def write_openfast_set(
                          source=os.fspath(out)) from exc
     for old in (out / "Airfoils").glob(f"{stem}_AeroDyn15_Polar_*.dat"):
         old.unlink(missing_ok=True)  # a previous set may have had more distinct polars
-    opts = options or rotor.info.get("polar_options") or PolarOptions()
+    opts = options or rotor.polar_options or PolarOptions()
     if opts.stall_delay is not None and opts.stall_delay_form != "preprocessed":
         # a table cannot follow the operating point: AeroDyn gets the correction at the
         # design tip-speed ratio (for Snel, which follows c/r only, the same correction)

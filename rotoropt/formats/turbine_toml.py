@@ -513,7 +513,7 @@ def read_turbine_toml(
         info["airfoil_blend"] = airfoil_blend
     polars = rd.table(doc, "polars", "", required=False)
     if polars is not None:
-        info["polar_options"] = polar_options_from_table(polars, source=src)
+        rotor_kw["polar_options"] = polar_options_from_table(polars, source=src)
 
     bl = Blade(
         span=geo["span"], chord=geo["chord"], twist_deg=geo["twist_deg"], airfoils=stations,
@@ -521,7 +521,7 @@ def read_turbine_toml(
         presweep=geo["presweep"], source=src,
     )
     return Rotor(blade=bl, airfoils=airfoils, tip_radius=tip_radius, name=name, source=src,
-                 environment=environment, info=info, **rotor_kw)
+                 environment=environment, info=info, control=info.pop("control", None), **rotor_kw)
 
 
 # --------------------------------------------------------------------------- writer

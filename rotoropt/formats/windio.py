@@ -812,7 +812,7 @@ def rotor_from_windio(
         if assembly.get(key) is not None:
             info[key] = _plain(assembly[key])
     if isinstance(data.get("control"), Mapping):
-        info["control"] = _plain(data["control"])
+        extra["control"] = _plain(data["control"])
     notes = list(ctx.notes)
     for af in airfoils.values():
         notes.extend(af.notes)

@@ -368,7 +368,7 @@ def _prepare(problem: Problem):
             raise InputError(exc.message, source=problem.source, field="turbine",
                              value=exc.value) from None
         raise
-    base = rotor.info.get("polar_options") if isinstance(rotor.info, dict) else None
+    base = rotor.polar_options
     polars = problem.polar_options(base if isinstance(base, PolarOptions) else None)
     polars = polars or PolarOptions()
     # Pin Viterna's aspect ratio to the reference blade's, so that the fresh model of

@@ -384,7 +384,7 @@ def _spec_dict(spec: ControlSpec, origin: dict) -> dict:
 def _prepare(problem: Problem):
     """Rotor, model, control, wind speeds, distribution: all input errors, before a solve."""
     rotor, model, _ = dsg._prepare(problem)
-    info = rotor.info if isinstance(rotor.info, dict) else {}
+    info = {**rotor.info, "control": rotor.control}  # the control section beside the metadata
     ctl = problem.control
     _, origin = ctl.resolve(info, problem.source)
     spec = ctl.spec(info, problem.source)
