@@ -108,7 +108,7 @@ class Case:
 
     def __init__(self, n: int) -> None:
         rotor0 = load_turbine(TURBINE, n_stations=n)
-        self.tsr = float(rotor0.info.get("control", {}).get("optimal_tsr", 9.0))
+        self.tsr = float((rotor0.control or {}).get("optimal_tsr", 9.0))
         self.rotor = rotor0.replace(precone_deg=0.0, tilt_deg=0.0)
         t0 = time.perf_counter()
         self.model = BEMTModel(self.rotor, options())
@@ -140,7 +140,7 @@ class Case:
         t[self.idx] = twist_deg
         model = BEMTModel(self.rotor.with_blade(chord=c, twist_deg=t), options())
         r = model.solve(WIND, self.rpm, PITCH)
-        a = r.stations["a"][self.idx]
+        a = r.stations.a[self.idx]
         return float(r.cp), float(a.max()), bool(r.converged and r.windmill)
 
 

@@ -49,7 +49,7 @@ import common  # noqa: E402
 from rotoropt.analysis.operating import RPM, AnalysisOptions, BEMTModel  # noqa: E402
 from rotoropt.bemt import Closure  # noqa: E402
 from rotoropt.formats.turbine import load_turbine  # noqa: E402
-from rotoropt.problem.problemfile import control_spec_from_turbine  # noqa: E402
+from rotoropt.problem.problemfile import control_spec_from_turbine, turbine_metadata  # noqa: E402
 from rotoropt.schedule.aep import Rayleigh, annual_energy  # noqa: E402
 from rotoropt.schedule.optimal import TIE_BREAK, ControlSpec, ScheduleOptimizer  # noqa: E402
 
@@ -96,7 +96,7 @@ def build_model(n_stations: int, closure: str, precurve: bool) -> BEMTModel:
 
 
 def make_spec(model: BEMTModel) -> ControlSpec:
-    return control_spec_from_turbine(model.rotor.info, cut_in=3.0, cut_out=25.0,
+    return control_spec_from_turbine(turbine_metadata(model.rotor), cut_in=3.0, cut_out=25.0,
                                      efficiency=1.0, max_tip_speed=None)
 
 
@@ -354,7 +354,7 @@ def run_ccblade(model, spec, winds, ro_sched, t_ro):
     print(f"CCBlade rotor and {model.n_interior} CCAirfoils (interpolating splines) built from "
           f"rotoropt's station polars in {t_build:.2f} s (not counted below)")
     om_max_rpm = ScheduleOptimizer(model, spec).omega_bounds[1] / RPM
-    tsr_guess = float(model.rotor.info["control"].get("optimal_tsr", 9.0))
+    tsr_guess = float(model.rotor.control.get("optimal_tsr", 9.0))
     nested = CCBladeSchedule(cc, spec, om_max_rpm, tsr_guess, model.rotor_radius)
     t0 = time.perf_counter()
     rows = nested.run(winds)

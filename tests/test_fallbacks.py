@@ -17,7 +17,7 @@ from rotors import synthetic_rotor
 
 import rotoropt as ro
 from rotoropt.analysis import reference
-from rotoropt.problem.problemfile import control_spec_from_turbine
+from rotoropt.problem.problemfile import control_spec_from_turbine, turbine_metadata
 from rotoropt.schedule.optimal import ScheduleOptimizer
 
 RPM = np.pi / 30.0
@@ -137,7 +137,7 @@ def iea15():
     model = ro.BEMTModel(rotor, ro.AnalysisOptions(tilt=False, shear=False))
     # the windIO control section's limits, with the efficiency and tip-speed limit left out
     # as the windIO mapping of these tests has always been read
-    spec = control_spec_from_turbine(rotor.info, cut_in=3.0, cut_out=25.0, efficiency=1.0,
+    spec = control_spec_from_turbine(turbine_metadata(rotor), cut_in=3.0, cut_out=25.0, efficiency=1.0,
                                      max_tip_speed=None)
     return model, spec
 

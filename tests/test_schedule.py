@@ -17,7 +17,7 @@ import pytest
 from rotoropt.analysis import reference
 from rotoropt.analysis.operating import RPM, AnalysisOptions, BEMTModel, surface
 from rotoropt.errors import InputError
-from rotoropt.problem.problemfile import control_spec_from_turbine
+from rotoropt.problem.problemfile import control_spec_from_turbine, turbine_metadata
 from rotoropt.schedule.aep import HOURS_PER_YEAR, Rayleigh, annual_energy, iec_class
 from rotoropt.schedule.optimal import ControlSpec, ScheduleOptimizer
 
@@ -54,7 +54,7 @@ def make_spec(model, **overrides) -> ControlSpec:
     # and cut-out, efficiency and tip speed of these tests
     kw = dict(cut_in=3.0, cut_out=25.0, efficiency=1.0, max_tip_speed=None)
     kw.update(overrides)
-    return control_spec_from_turbine(model.rotor.info, **kw)
+    return control_spec_from_turbine(turbine_metadata(model.rotor), **kw)
 
 
 @pytest.fixture(scope="module")
@@ -275,7 +275,7 @@ def test_cut_in_point_is_not_beaten_by_a_feasible_grid_point(feather, model, spe
         for th in np.arange(max(spec.pitch_min_deg, 2.0), 7.0 + 1e-9, 0.1):
             r = model.solve(p.wind, rpm, th, warm_start=warm)
             warm = r.phi_points if r.windmill else None
-            if r.windmill and r.stations["a"].max() <= spec.a_max:
+            if r.windmill and r.stations.a.max() <= spec.a_max:
                 best = max(best, r.power)
     assert np.isfinite(best)
     assert p.power >= best * (1 - 1e-9)
@@ -394,6 +394,6 @@ def test_binding_induction_bound_is_reported(feather, model, spec):
     (θ ≈ 3.8° instead of 4.6°, N = 30 in benchmarks/schedule.py); the point must say which
     constraint holds it."""
     p = feather.points[0]
-    a = model.solve(p.wind, p.rpm, p.pitch_deg).stations["a"]
+    a = model.solve(p.wind, p.rpm, p.pitch_deg).stations.a
     assert a.max() >= spec.a_max - 1e-6  # the bound binds ...
     assert any("induction" in s or "a_max" in s for s in p.active), p.active  # ... and is named

@@ -109,7 +109,7 @@ def station_polar_tables(rotor: Rotor, options: PolarOptions | None = None, *,
         to write instead of fitting (e.g. ``model.polars`` of a design run).
     """
     if options is None:
-        options = rotor.info.get("polar_options") or PolarOptions()
+        options = rotor.polar_options or PolarOptions()
     table = polars if polars is not None else station_polars(rotor, options)
     n = rotor.blade.n_stations
     if table.n_sections != n:
@@ -383,7 +383,7 @@ def write_openfast_set(
                          source=os.fspath(out)) from exc
     for old in (out / "Airfoils").glob(f"{stem}_AeroDyn15_Polar_*.dat"):
         old.unlink(missing_ok=True)  # a previous set may have had more distinct polars
-    opts = options or rotor.info.get("polar_options") or PolarOptions()
+    opts = options or rotor.polar_options or PolarOptions()
     if opts.stall_delay is not None and opts.stall_delay_form != "preprocessed":
         # a table cannot follow the operating point: AeroDyn gets the correction at the
         # design tip-speed ratio (for Snel, which follows c/r only, the same correction)

@@ -391,7 +391,7 @@ def read_turbine_toml(
     if airfoil_blend is not None:
         info["airfoil_blend"] = airfoil_blend
     if doc.polars is not None:
-        info["polar_options"] = polar_options_from_table(raw["polars"], source=src)
+        rotor_kw["polar_options"] = polar_options_from_table(raw["polars"], source=src)
 
     bl = Blade(
         span=geo["span"], chord=geo["chord"], twist_deg=geo["twist_deg"], airfoils=stations,
@@ -399,7 +399,7 @@ def read_turbine_toml(
         presweep=geo["presweep"], source=src,
     )
     return Rotor(blade=bl, airfoils=airfoils, tip_radius=tip_radius, name=name, source=src,
-                 environment=environment, info=info, **rotor_kw)
+                 environment=environment, info=info, control=info.pop("control", None), **rotor_kw)
 
 
 # --------------------------------------------------------------------------- writer

@@ -539,7 +539,7 @@ def rotor_from_windio(
         if assembly.get(key) is not None:
             info[key] = plain(assembly[key], string_keys=True)
     if isinstance(data.get("control"), Mapping):
-        info["control"] = plain(data["control"], string_keys=True)
+        extra["control"] = plain(data["control"], string_keys=True)
     notes = list(ctx.notes)
     for af in airfoils.values():
         notes.extend(af.notes)

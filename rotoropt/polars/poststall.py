@@ -28,6 +28,7 @@ never both (the seed offers them as alternatives).
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from rotoropt.errors import InputError
 from rotoropt.polars.table import Polar
@@ -51,7 +52,7 @@ STALL_SEARCH_DEG = (-5.0, 30.0)
 # --------------------------------------------------------------------------- helpers
 
 
-def _smoothstep(t: np.ndarray) -> np.ndarray:
+def smoothstep(t: np.ndarray) -> np.ndarray:
     """Cubic 0→1 ramp with zero slope at both ends (C¹ blends, no kinks at the joins)."""
     t = np.clip(t, 0.0, 1.0)
     return t * t * (3.0 - 2.0 * t)
@@ -154,7 +155,7 @@ def aspect_ratio_correction(
     a = polar.alpha_deg
     cl = polar.cl
     if fade_deg > 0.0:
-        w = 1.0 - _smoothstep((np.abs(a) - alpha_max_deg) / fade_deg)
+        w = 1.0 - smoothstep((np.abs(a) - alpha_max_deg) / fade_deg)
     else:
         w = (np.abs(a) <= alpha_max_deg).astype(float)
     k = 1.0 / (np.pi * ar)
@@ -191,7 +192,7 @@ def viterna_cd_max(aspect_ratio: float | None) -> float:
 
 
 def viterna_coefficients(
-    alpha_rad,
+    alpha_rad: ArrayLike,
     cl_s: float,
     cd_s: float,
     alpha_s: float,
@@ -452,7 +453,7 @@ def viterna_extrapolate(
 # --------------------------------------------------------------------------- A.68–A.70
 
 
-def flat_plate_cn90(F=1.0) -> np.ndarray:
+def flat_plate_cn90(F: ArrayLike = 1.0) -> np.ndarray:
     """Flat-plate normal force at 90° as a function of the tip-loss factor (A.70).
 
     ::
@@ -482,7 +483,8 @@ def flat_plate_cn90(F=1.0) -> np.ndarray:
     return CN90_FULL - (CN90_FULL - CN90_LOW) * np.tanh(arg) / full
 
 
-def flat_plate_coefficients(alpha_rad, F=1.0) -> tuple[np.ndarray, np.ndarray]:
+def flat_plate_coefficients(alpha_rad: ArrayLike,
+                            F: ArrayLike = 1.0) -> tuple[np.ndarray, np.ndarray]:
     """Flat-plate lift and drag over the full circle (A.68–A.70), vectorised.
 
     ::
@@ -599,7 +601,7 @@ def flat_plate_extrapolate(
         x = np.concatenate([np.linspace(a_end, a_w, n + 1)[1:]]
                            + (rest if gap > w + 1e-9 else []))
         t = np.abs(x - a_end) / w
-        fade = 1.0 - _smoothstep(t)
+        fade = 1.0 - smoothstep(t)
         pl_end = plate(a_end)
         pl_cl, pl_cd = plate(x)
         cl = pl_cl + fade * (c_end[0] - pl_end[0])

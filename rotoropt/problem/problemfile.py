@@ -39,6 +39,7 @@ from rotoropt.problem.records import (
     SurfaceSpec,
     WindSpec,
     control_spec_from_turbine,
+    turbine_metadata,
 )
 
 __all__ = [
@@ -59,6 +60,7 @@ __all__ = [
     "SurfaceSpec",
     "WindSpec",
     "control_spec_from_turbine",
+    "turbine_metadata",
     "defaults_used",
     "load_problem",
     "problem_from_dict",

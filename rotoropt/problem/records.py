@@ -14,6 +14,7 @@ from rotoropt.analysis.operating import AnalysisOptions
 from rotoropt.bemt import Classical, Closure, NoLoss, Prandtl, WilsonWalker, Xu
 from rotoropt.errors import InputError
 from rotoropt.nlp.spec import Constraint, DesignVariables, OperatingSpec, SolverSettings
+from rotoropt.rotor import Rotor
 from rotoropt.sections import PolarOptions, polar_options_from_table
 
 __all__ = [
@@ -42,6 +43,7 @@ __all__ = [
     "SurfaceSpec",
     "WindSpec",
     "control_spec_from_turbine",
+    "turbine_metadata",
     "even_grid",
 ]
 
@@ -337,6 +339,16 @@ class ControlInput:
                 if self.from_turbine else ""
             raise InputError(exc.message + where, source=source, field=field_,
                              value=exc.value) from None
+
+
+def turbine_metadata(rotor: Rotor) -> dict:
+    """What ``[control] from_turbine`` and ``[energy]`` read of a turbine: its plain metadata
+    (``Rotor.info``: cut-in, cut-out, tip-speed limit, efficiencies, turbine class) with its
+    windIO control section (``Rotor.control``) under ``"control"``."""
+    info = dict(rotor.info) if isinstance(rotor.info, Mapping) else {}
+    if rotor.control is not None:
+        info["control"] = rotor.control
+    return info
 
 
 def control_spec_from_turbine(info: Mapping | None, *, source: str = "<turbine>", **overrides):

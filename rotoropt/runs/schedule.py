@@ -77,7 +77,7 @@ from rotoropt.errors import InputError
 from rotoropt.files.atomicfile import write_csv, write_json
 from rotoropt.files.outfolder import open_folder, results_folder
 from rotoropt.nlp.spec import DesignVariables, OperatingSpec, SolverSettings
-from rotoropt.problem.problemfile import Problem, load_problem
+from rotoropt.problem.problemfile import Problem, load_problem, turbine_metadata
 from rotoropt.runs.designfiles import write_design
 from rotoropt.runs.model import build_model
 from rotoropt.runs.records import GOOD_STATUSES, DesignRecord
@@ -167,7 +167,7 @@ def _joint_solve(model, spec, winds, dist, variables, constraints, problem: Prob
 def _prepare(problem: Problem):
     """Rotor, model, control, wind speeds, distribution: all input errors, before a solve."""
     rotor, model = build_model(problem)
-    info = rotor.info if isinstance(rotor.info, dict) else {}
+    info = turbine_metadata(rotor)
     ctl = problem.control
     _, origin = ctl.resolve(info, problem.source)
     spec = ctl.spec(info, problem.source)

@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from rotoropt.files.jsonsafe import json_safe
-from rotoropt.problem.problemfile import Problem, defaults_used
+from rotoropt.problem.problemfile import Problem, defaults_used, turbine_metadata
 from rotoropt.runs.records import worst_status
 from rotoropt.runs.schedulenlp import nlp_constraints
 from rotoropt.schedule.aep import HOURS_PER_YEAR, annual_energy
@@ -138,7 +138,7 @@ def schedule_summary(problem, rotor, model, spec, origin, winds, dist, weights, 
     blade, labels = blade_labels
     m = problem.model
     eff = spec.efficiency
-    info = rotor.info if isinstance(rotor.info, dict) else {}
+    info = turbine_metadata(rotor)
     rec = schedule_record(sched.points, winds, weights, dist, problem, spec, cap)
     status = rec["status"]
     mode = "joint" if problem.kind == "design+schedule" else problem.schedule_mode

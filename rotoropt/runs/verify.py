@@ -47,7 +47,6 @@ def verify_design(model: BEMTModel, result: DesignResult, points: list[Operating
     """
     if result.chord.size == 0:
         return Verification(False, float("nan"), message="no design to verify")
-    q_area = 0.5 * model.rho * model.area
     st = _station_data(model, result.chord, result.twist_deg)
     per_point = []
     worst = 0.0
@@ -60,10 +59,11 @@ def verify_design(model: BEMTModel, result: DesignResult, points: list[Operating
         sol = reference.solve_phi(ctx)
         windmill = bool(np.all(sol.region == reference.WINDMILL))
         p = model.parameters(V, omega, pitch, result.chord, np.radians(result.twist_deg))
-        P_float = float(model.totals_function(sol.phi, p)[2])
-        P_nlp_phi = float(model.totals_function(np.asarray(result.phi[k], float), p)[2])
-        cp_float = P_float / (q_area * V**3)
-        cp_phi = P_nlp_phi / (q_area * V**3)
+        P_float = float(model.totals_function.call({"phi": sol.phi, "p": p})["power"])
+        phi_nlp = np.asarray(result.phi[k], float)
+        P_nlp_phi = float(model.totals_function.call({"phi": phi_nlp, "p": p})["power"])
+        cp_float = float(model.coefficients(P_float, 0.0, 0.0, V)[0])
+        cp_phi = float(model.coefficients(P_nlp_phi, 0.0, 0.0, V)[0])
         cp_nlp = float(result.cp[k])
         d = max(abs(cp_nlp - cp_float), abs(cp_phi - cp_float))
         if not np.isfinite(d):

@@ -20,11 +20,13 @@ leaves the rotor unchanged); the default design variables hold the root twist.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
-from rotoropt.analysis.operating import RPM, BEMTModel
+from rotoropt.analysis.operating import BEMTModel
 from rotoropt.errors import InputError
 from rotoropt.nlp.spec import (
     Constraint,
@@ -34,10 +36,18 @@ from rotoropt.nlp.spec import (
     SANDProblem,
     SolverSettings,
 )
-from rotoropt.schedule.optimal import TIE_BREAK, ControlSpec, Schedule, ScheduleOptimizer
+from rotoropt.schedule.aep import Rayleigh, Weibull
+from rotoropt.schedule.optimal import (
+    TIE_BREAK,
+    ControlSpec,
+    Schedule,
+    ScheduleOptimizer,
+    omega_limits,
+)
 
 
-def energy_weights(winds, distribution, annual_energy) -> np.ndarray:
+def energy_weights(winds: ArrayLike, distribution: Weibull | Rayleigh,
+                   annual_energy: Callable) -> np.ndarray:
     """∂AEP/∂P_i (hours) of ``annual_energy`` (linear in P) at these wind speeds."""
     winds = np.asarray(winds, float)
     w = np.empty(winds.size)
@@ -62,7 +72,8 @@ class CodesignResult:
         return self.aep_Wh / self.reference_aep_Wh - 1.0
 
 
-def design_with_schedule(model: BEMTModel, spec: ControlSpec, winds, distribution, *,
+def design_with_schedule(model: BEMTModel, spec: ControlSpec, winds: ArrayLike,
+                         distribution: Weibull | Rayleigh, *,
                          variables: DesignVariables | None = None,
                          constraints: list[Constraint] = (),
                          settings: SolverSettings | None = None) -> CodesignResult:
@@ -83,10 +94,7 @@ def design_with_schedule(model: BEMTModel, spec: ControlSpec, winds, distributio
                          field="winds", value=bad)
     ref_aep = float(annual_energy(winds, ref.column("power"), distribution))
     R = model.rotor_radius
-    om_lo = spec.rpm_min * RPM
-    om_hi = spec.rpm_max * RPM
-    if spec.max_tip_speed is not None:
-        om_hi = min(om_hi, spec.max_tip_speed / model.rotor.tip_radius)
+    om_lo, om_hi, _ = omega_limits(model, spec)
     points = []
     for p, w in zip(ref.points, weights):
         V = p.wind
