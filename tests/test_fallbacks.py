@@ -11,6 +11,8 @@ whose fallback fails as well must not be reported optimal.
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 from rotors import synthetic_rotor
@@ -62,8 +64,9 @@ def _failing_newton(monkeypatch, model, fail_calls: set[int]):
         log.append((np.array(phi0, float), sol.phi.copy()))
         if len(log) - 1 in fail_calls:
             start = BAD * m if len(log) == 1 else 0
-            sol.residual = sol.residual.copy()
-            sol.residual[start:start + m] = np.nan
+            residual = sol.residual.copy()
+            residual[start:start + m] = np.nan
+            sol = dataclasses.replace(sol, residual=residual)
         return sol
 
     monkeypatch.setattr(reference, "newton_phi", wrapped)
@@ -113,8 +116,7 @@ def test_every_point_rejected_goes_to_bracketing(model, monkeypatch):
 
     def never(ctx, phi0, **kwargs):
         sol = original(ctx, phi0, **kwargs)
-        sol.residual = np.full_like(sol.residual, np.inf)
-        return sol
+        return dataclasses.replace(sol, residual=np.full_like(sol.residual, np.inf))
 
     monkeypatch.setattr(reference, "newton_phi", never)
     out = model.solve_many(*_points(model))
@@ -158,9 +160,8 @@ def _failing_warm_start(monkeypatch, *, retry_fails: bool):
         out = original(self, V, x0, lam0, pitch_bounds, thrust_cap)
         calls.append((V, lam0 is not None))
         if V == RETRY_WIND and (lam0 is not None or retry_fails):
-            x, lam, st, totals, n, bounds = out
-            st = dict(st, return_status="Maximum_Iterations_Exceeded", success=False)
-            out = (x, lam, st, totals, n, bounds)
+            stats = dict(out.stats, return_status="Maximum_Iterations_Exceeded", success=False)
+            out = dataclasses.replace(out, stats=stats)
         return out
 
     monkeypatch.setattr(ScheduleOptimizer, "solve_point", wrapped)

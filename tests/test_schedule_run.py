@@ -42,11 +42,6 @@ PITCH = [-2.0, 0.0, 2.0, 4.0, 6.0, 8.0, 10.0, 12.0, 14.0, 16.0, 18.0, 20.0]
 #: them separable but for the feather-branch rows): their AEPs agree to IPOPT's tolerance.
 #: Seen: 3e-10 relative; allowed 1e-6.
 JOINT_AEP_RTOL = 1e-6
-#: The codesign weakness this suite works around, see _codesign_bug.
-CODESIGN_BUG = ("rotoropt.schedule.codesign hands the reference schedule's Ω and θ, which IPOPT returns "
-                "up to its bound relaxation (1e-8) outside their bounds, to OperatingSpec, "
-                "which refuses them since commit 91447b4: clip them into the bounds in "
-                "codesign.design_with_schedule")
 
 
 def schedule_doc(**tables) -> dict:
@@ -79,10 +74,6 @@ def codesign_doc(**tables) -> dict:
 def _run(folder: Path, doc: dict, name: str = "problem.toml", progress=None):
     path = write_problem(folder, doc, name)
     return run_problem(path, folder / f"out_{doc['name']}", progress=progress)
-
-
-def _codesign_bug(exc: InputError) -> bool:
-    return "must lie within" in exc.message and exc.field in ("tsr", "pitch_deg")
 
 
 def _run_nlp(folder: Path, doc: dict):

@@ -6,9 +6,6 @@ read months later still says what it holds.
 
 from __future__ import annotations
 
-import csv
-import json
-import os
 from dataclasses import dataclass, field, fields
 
 import numpy as np
@@ -170,29 +167,6 @@ class RunOutcome:
         """0 for an optimal run (a schedule: every wind speed optimal and re-analysed),
         1 otherwise (acceptable, infeasible, failed)."""
         return 0 if self.optimal else 1
-
-
-def atomic_write_text(path: str | os.PathLike, text: str) -> None:
-    """Write a file so that an interrupted run never leaves half of it
-    (:func:`rotoropt.files.atomicfile.atomic_write_text`)."""
-    from rotoropt.files.atomicfile import atomic_write_text as write
-
-    write(path, text)
-
-
-def write_json(path: str | os.PathLike, data: dict) -> None:
-    atomic_write_text(path, json.dumps(data, indent=2) + "\n")
-
-
-def write_csv(path: str | os.PathLike, header: list[str], rows: list[list]) -> None:
-    import io
-
-    buf = io.StringIO()
-    w = csv.writer(buf)
-    w.writerow(header)
-    for row in rows:
-        w.writerow([f"{x:.10g}" if isinstance(x, (float, np.floating)) else x for x in row])
-    atomic_write_text(path, buf.getvalue())
 
 
 def stations_table(result: OperatingPointResult) -> tuple[list[str], list[list]]:

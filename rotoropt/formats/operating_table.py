@@ -24,7 +24,7 @@ other columns (reference values, notes) are ignored. Every problem is an
 
 :func:`totals_table` gives the header and rows of the results (one row per
 operating point, SI units in the column names), written by
-:func:`~rotoropt.analysis.results.write_csv` or as JSON.
+:func:`~rotoropt.files.atomicfile.write_csv` or as JSON.
 """
 
 from __future__ import annotations
