@@ -355,6 +355,20 @@ class Rotor:
         """π rotor_radius² (m²), the reference area of C_P, C_T and C_Q."""
         return float(np.pi * self.rotor_radius**2)
 
+    def station_thickness(self) -> np.ndarray | None:
+        """t/c per station: the blade's ``relative_thickness``, else the blend-weighted t/c of
+        each station's airfoils, else None (an airfoil without a stated t/c)."""
+        b = self.blade
+        if b.relative_thickness is not None:
+            return np.asarray(b.relative_thickness, float)
+        out = []
+        for st in b.airfoils:
+            tcs = [(self.airfoils[n].relative_thickness, w) for n, w in st]
+            if any(tc is None for tc, _ in tcs):
+                return None
+            out.append(sum(tc * w for tc, w in tcs))
+        return np.asarray(out, float)
+
     def replace(self, **changes) -> Rotor:
         return replace(self, **changes)
 

@@ -115,11 +115,6 @@ def test_correction_vanishes_linearly_as_the_solidity_goes_to_zero(thin_rotors):
     assert dpow[0] > 0 and 8.0 < dpow[0] / dpow[1] < 12.0
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "BEMTModel takes the cascade thickness term's t/c from Blade.relative_thickness only; a "
-    "blade without it whose airfoils carry relative_thickness (which plots.station_thickness "
-    "falls back to) gets t/c = 0 silently (model.stations.thickness all 0, so dalpha_1 = 0): "
-    "synthetic rotor, 8 m/s, 14 rpm: P = 714355.9 W vs 718464.7 W with t/c 0.12 on the blade"))
 def test_cascade_thickness_falls_back_to_the_airfoils_relative_thickness():
     rotor = synthetic_rotor(n_stations=10)  # airfoil t/c 0.12, blade t/c None
     assert rotor.blade.relative_thickness is None
@@ -128,3 +123,14 @@ def test_cascade_thickness_falls_back_to_the_airfoils_relative_thickness():
     a = ro.BEMTModel(rotor, CASCADE).solve(8.0, 14.0, 0.0)
     b = ro.BEMTModel(explicit, CASCADE).solve(8.0, 14.0, 0.0)
     assert a.power == pytest.approx(b.power, rel=1e-12)
+
+
+def test_cascade_without_any_thickness_is_a_clear_error():
+    rotor = synthetic_rotor(n_stations=10)
+    thin = rotor.airfoils["thin"]
+    bare = rotor.replace(airfoils={"thin": ro.Airfoil(name=thin.name, polars=thin.polars)})
+    assert bare.station_thickness() is None
+    with pytest.raises(ro.InputError, match="relative thickness"):
+        ro.BEMTModel(bare, CASCADE)
+    # without the correction the thickness is not needed
+    assert ro.BEMTModel(bare).solve(8.0, 14.0, 0.0).converged

@@ -160,7 +160,7 @@ def test_surface_has_a_cq_panel_readable_labels_and_marks_off_the_windmill_state
 
 def test_thickness_panel_shows_the_airfoils_when_no_t_c_is_known(figures, tmp_path):
     rotor = nrel5mw_rotor()  # AeroDyn polars: no relative thickness
-    assert plots.station_thickness(rotor) is None
+    assert rotor.station_thickness() is None
     plots.plot_rotor(rotor, tmp_path / "r.png")
     ax = figures[0].axes[2]
     assert ax.get_title() == "airfoil at each station"

@@ -111,7 +111,7 @@ def test_plot_polar_takes_several_tables(tmp_path, saved_figures):
 
 
 def test_station_thickness_falls_back_to_the_airfoils(rotor):
-    tc = plots.station_thickness(rotor)
+    tc = rotor.station_thickness()
     assert tc.shape == (rotor.blade.n_stations,)
     assert tc[0] == pytest.approx(0.3) and tc[-1] == pytest.approx(0.15)
     assert np.all(np.diff(tc) <= 1e-12)
@@ -125,7 +125,7 @@ def test_plot_rotor_writes_a_png(rotor, tmp_path, saved_figures):
     (fig,) = saved_figures
     b = rotor.blade
     for ylabel, values in (("chord c (m)", b.chord), ("twist β (deg, + to feather)", b.twist_deg),
-                           ("relative thickness t/c (%)", 100.0 * plots.station_thickness(rotor))):
+                           ("relative thickness t/c (%)", 100.0 * rotor.station_thickness())):
         ax = _axis(fig, ylabel)
         assert ax.get_xlabel() == "span s (m)"
         (line,) = [ln for ln in ax.get_lines() if ln.get_linestyle() == "-"]

@@ -198,9 +198,8 @@ class BEMTModel:
             elastic_twist=np.radians(b.elastic_twist_deg)[ps],
             sigma=solidity(rotor.n_blades, b.chord[ps], s[ps]), cone=cone_int,
             alpha_stall=self.polars.alpha_stall[ps],
-            # t/c for the cascade correction's thickness term; 0 where the blade gives none
-            thickness=(b.relative_thickness[ps] if b.relative_thickness is not None
-                       else np.zeros(ps.size)),
+            # t/c for the cascade correction's thickness term (the only equation using it)
+            thickness=self._cascade_thickness(rotor, options)[ps],
         )
         # Constant integration weights over the flattened points (per blade, sector mean).
         w_int = w[ii]
@@ -215,6 +214,20 @@ class BEMTModel:
         self._last_phi = None
 
     # ------------------------------------------------------------- kinematics
+    @staticmethod
+    def _cascade_thickness(rotor: Rotor, options: AnalysisOptions) -> np.ndarray:
+        """t/c per station for the cascade correction: the blade's, else its airfoils'
+        (:meth:`Rotor.station_thickness`); with the correction on and no t/c anywhere, an
+        error rather than a silent t/c = 0."""
+        tc = rotor.station_thickness()
+        if tc is not None:
+            return tc
+        if options.closure.cascade:
+            raise InputError("the cascade correction needs the relative thickness t/c of every "
+                             "station: give the blade's relative_thickness or each airfoil's",
+                             source=rotor.source, field="relative_thickness")
+        return np.zeros(rotor.blade.n_stations)
+
     def _vxvy(self, V, omega, chord=None):
         g = self._geo
         vx, vy = [], []

@@ -140,9 +140,8 @@ def cmd_show(args) -> int:
         out.append(f"    {nm}: {tcs}, Re {res}, {n_rows} rows, alpha {rng[0]:g}..{rng[-1]:g} deg")
     header = ["#", "span_m", "r/R", "chord_m", "twist_deg", "t/c", "precurve_m", "airfoils"]
     fmts = ["d", ".3f", ".4f", ".4f", ".3f", ".4f", ".4f", ""]
-    from rotoropt.plots.operating import station_thickness
 
-    tc = station_thickness(rotor)
+    tc = rotor.station_thickness()
     tc = np.full(b.n_stations, np.nan) if tc is None else tc
     trows = [[i + 1, b.span[i], b.span[i] / rotor.tip_radius, b.chord[i], b.twist_deg[i], tc[i],
               b.precurve[i], blend_text(b.airfoils[i])] for i in range(b.n_stations)]

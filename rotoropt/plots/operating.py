@@ -45,7 +45,7 @@ if TYPE_CHECKING:
 
 # check_image_path and label_contours are imported from here by the CLI and the tests.
 __all__ = ["ZOOM_DEG", "check_image_path", "label_contours", "plot_operating_point",
-           "plot_polar", "plot_rotor", "plot_surface", "station_thickness", "surface_maximum"]
+           "plot_polar", "plot_rotor", "plot_surface", "surface_maximum"]
 
 #: Angle-of-attack window (deg) of the "attached flow" zoom panels.
 ZOOM_DEG = (-20.0, 30.0)
@@ -208,20 +208,6 @@ def _representative_tables(airfoil):
     return out
 
 
-def station_thickness(rotor: Rotor) -> np.ndarray | None:
-    """t/c per station: the blade's, else the weighted t/c of the station's airfoils, else None."""
-    b = rotor.blade
-    if b.relative_thickness is not None:
-        return np.asarray(b.relative_thickness, float)
-    out = []
-    for st in b.airfoils:
-        tcs = [(rotor.airfoils[n].relative_thickness, w) for n, w in st]
-        if any(tc is None for tc, _ in tcs):
-            return None
-        out.append(sum(tc * w for tc, w in tcs))
-    return np.asarray(out, float)
-
-
 def plot_rotor(rotor: Rotor, path: ImagePath, *, title: str | None = None,
                zoom_deg: tuple[float, float] = ZOOM_DEG) -> Path:
     """Planform (chord, twist, t/c against span) and the polars of the distinct airfoils.
@@ -260,7 +246,7 @@ def plot_rotor(rotor: Rotor, path: ImagePath, *, title: str | None = None,
         ax_p.tick_params(axis="y", colors="tab:purple")
         ax_t.plot([], [], "--", color="tab:purple", lw=1.0, label="precurve (right axis)")
         ax_t.legend(fontsize="small", loc="upper right")
-    thickness = station_thickness(rotor)
+    thickness = rotor.station_thickness()
     if thickness is not None:
         tc = 100.0 * thickness
         ax_tc.plot(s, tc, "-", color="0.35", lw=1.2)
