@@ -75,19 +75,6 @@ def _blade_rows(rotor: Rotor, res: OperatingPointResult, alpha_stall: np.ndarray
     return rows
 
 
-def _blade_rows(rotor: Rotor, res: OperatingPointResult, alpha_stall: np.ndarray):
-    s = res.stations
-    b = rotor.blade
-    rows = []
-    for i in range(b.n_stations):
-        rows.append([float(s.r[i]), float(b.chord[i]), float(b.twist_deg[i]),
-                     float(s.a[i]), float(s.ap[i]), math.degrees(s.phi[i]),
-                     math.degrees(s.alpha[i]), float(s.cl[i]), float(s.cd[i]),
-                     float(s.F[i]), math.degrees(alpha_stall[i] - s.alpha[i]),
-                     float(s.Np[i]), float(s.Tp[i]), str(s.region[i])])
-    return rows
-
-
 def write_design(rec: DesignRecord, problem: Problem, rotor: Rotor, model: BEMTModel,
                  folder: Path) -> None:
     """Write the files of an optimal or acceptable design into ``folder``.
