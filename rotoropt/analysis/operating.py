@@ -394,12 +394,18 @@ class BEMTModel:
         if bracket:
             phi, region, fell_back = self._bracket_and_polish(ctx, p)
         else:
-            guess = (self.cold_guess(V, omega) if warm_start is None
+            # the cold guess of cold_guess, from the inflow already in ctx
+            guess = (np.arctan2(ctx.vx * (2.0 / 3.0), ctx.vy) if warm_start is None
                      else np.asarray(warm_start, float))
             phi = np.array(self.rootfinder(guess, p)).ravel()
             region = np.full(phi.size, reference.WINDMILL, dtype=object)
-            if not self._accept(phi, ctx, p):
-                phi, region, fell_back = self._bracket_and_polish(ctx, p)
+            # one CasADi call gives the acceptance check its residual and a, and the
+            # result every station quantity
+            outs = self._station_outputs(phi, p)
+            if self._accept(phi, ctx, p, outs):
+                return self._result(V, omega, pitch, phi, region, ctx,
+                                    time.perf_counter() - t0, False, p, outs)
+            phi, region, fell_back = self._bracket_and_polish(ctx, p)
         return self._result(V, omega, pitch, phi, region, ctx, time.perf_counter() - t0,
                             fell_back, p)
 
@@ -410,16 +416,35 @@ class BEMTModel:
         return ca.Function("bemt_check", [s.phi, s.p], [s.state.residual, s.state.a],
                            ["phi", "p"], ["residual", "a"])
 
-    def _accept(self, phi, ctx, p) -> bool:
+    _OUTPUTS = ("residual", "a", "ap", "F", "k", "alpha", "cl", "cd", "W")
+
+    @cached_property
+    def _outputs_stacked(self) -> ca.Function:
+        # the outputs of outputs_function stacked in one column: one array to convert
+        s = self._symbols
+        st = s.state
+        return ca.Function("bemt_outputs_stacked", [s.phi, s.p],
+                           [ca.vertcat(*(getattr(st, n) for n in self._OUTPUTS))])
+
+    def _station_outputs(self, phi, p) -> dict[str, np.ndarray]:
+        """outputs_function at (φ, p) as numpy arrays, by its output names."""
+        flat = np.asarray(self._outputs_stacked(phi, p), float).reshape(len(self._OUTPUTS), -1)
+        return dict(zip(self._OUTPUTS, flat))
+
+    def _accept(self, phi, ctx, p, outs=None) -> bool:
         """Newton's roots are on the physical branch: finite, tiny residual, windmill, largest φ.
 
-        CasADi's residual and a, then the float proof of
-        :func:`rotoropt.analysis.reference.largest_root_check` (independent of CasADi).
+        CasADi's residual and a (from ``outs``, the station outputs at φ, when given), then
+        the float proof of :func:`rotoropt.analysis.reference.largest_root_check`
+        (independent of CasADi).
         """
         if not np.all(np.isfinite(phi)) or np.any(phi <= 0) or np.any(phi > np.pi / 2):
             return False
-        out = self.check_function.call({"phi": phi, "p": p})
-        res, a = (np.array(out[k]).ravel() for k in ("residual", "a"))
+        if outs is None:
+            out = self.check_function.call({"phi": phi, "p": p})
+            res, a = (np.array(out[k]).ravel() for k in ("residual", "a"))
+        else:
+            res, a = outs["residual"], outs["a"]
         if not (np.all(np.abs(res) < self.options.residual_tol) and np.all(a < 1.0)):
             return False
         return bool(np.all(reference.largest_root_check(ctx, phi, tol=self._float_tol)))
@@ -566,9 +591,18 @@ class BEMTModel:
         return np.where(np.isfinite(out), out, 0.0)
 
     # -------------------------------------------------------------- results
-    def _result(self, V, omega, pitch, phi, region, ctx, elapsed, fell_back, p):
-        outs = self.outputs_function.call({"phi": phi, "p": p})
-        st = {k: np.array(v).ravel() for k, v in outs.items()}  # by the Function's names
+    @cached_property
+    def _xi_full_unpitched(self) -> np.ndarray:
+        b = self.rotor.blade
+        return np.radians(np.interp(self.full_span, b.span, b.twist_deg + b.elastic_twist_deg))
+
+    @cached_property
+    def _end_nodes(self) -> np.ndarray:
+        return np.flatnonzero(~self.interior)
+
+    def _result(self, V, omega, pitch, phi, region, ctx, elapsed, fell_back, p, outs=None):
+        # the station quantities by outputs_function's names (``outs``: already evaluated)
+        st = dict(self._station_outputs(phi, p) if outs is None else outs)
         if region is None:
             region = np.full(phi.size, reference.WINDMILL, dtype=object)
         brake = region == reference.BRAKE
@@ -585,9 +619,7 @@ class BEMTModel:
         no_root = region == reference.NO_ROOT
         Np, Tp = distributed_loads(self.rho, st["W"], self.stations.chord, st["cl"], st["cd"], phi)
         B = self.rotor.n_blades
-        b = self.rotor.blade
-        xi_full = np.radians(np.interp(self.full_span, b.span, b.twist_deg + b.elastic_twist_deg)) \
-            + pitch
+        xi_full = self._xi_full_unpitched + pitch
         # the root flap moment is reported from the spanwise distribution below
         T, Q, P, _ = (float(x) for x in rotor_totals(
             Np, Tp, n_blades=B, w_thrust=self._wT, w_torque=self._wQ, w_flap=self._flap_row,
@@ -596,7 +628,9 @@ class BEMTModel:
         n = self.n_interior
         # sector means of the station quantities
         def mean(x):
-            return np.asarray(x, float).reshape(nsec, n).mean(axis=0)
+            x = np.asarray(x, float)
+            # one sector: the mean is the values themselves
+            return x if nsec == 1 else x.reshape(nsec, n).mean(axis=0)
         Np_m, Tp_m = mean(Np), mean(Tp)
         flap = (self._flap @ Np_m) * np.cos(xi_full) + (self._flap @ Tp_m) * np.sin(xi_full)
         q = 0.5 * self.rho * V**2
@@ -632,7 +666,10 @@ class BEMTModel:
                              np.interp(s_all, s_all[interior], vy_m))
         twist_all = np.radians(self.rotor.blade.twist_deg + self.rotor.blade.elastic_twist_deg)
         alpha_end = phi_end - twist_all - pitch
-        cl_end, cd_end = self.polars.evaluate(alpha_end)
+        # the polars are needed at the end nodes only (the interior takes the solve's)
+        ends = self._end_nodes
+        cl_end, cd_end = np.zeros(n_all), np.zeros(n_all)
+        cl_end[ends], cd_end[ends] = self.polars.evaluate(alpha_end[ends], ends)
         phi_all = np.where(interior, full(mean(phi)), phi_end)
         stations = dict(
             r=s_all, a=full(mean(st["a"])), ap=full(mean(st["ap"])), phi=phi_all,
