@@ -137,6 +137,16 @@ def plot_objective(x: Sequence[float], y: Sequence[float], status: Sequence[str]
     return _save(fig, path)
 
 
+def _value_colours(values: Sequence[float]) -> tuple[colors.Normalize, colors.Colormap]:
+    """The colour scale of one line per swept value: viridis over the values' range (a
+    unit-wide range around a single value)."""
+    vals = np.asarray(values, float)
+    lo, hi = (float(vals.min()), float(vals.max())) if vals.size else (0.0, 1.0)
+    if hi == lo:
+        lo, hi = lo - 0.5, hi + 0.5
+    return colors.Normalize(lo, hi), cm.viridis
+
+
 def plot_blades(curves: Sequence[tuple[float, np.ndarray, np.ndarray, np.ndarray]],
                 path: ImagePath, *,
                 title: str, cbar_label: str) -> Path:
@@ -146,12 +156,7 @@ def plot_blades(curves: Sequence[tuple[float, np.ndarray, np.ndarray, np.ndarray
     """
     fig = new_figure(12.0, 4.4, title=title)
     ax_c, ax_t = fig.subplots(1, 2)
-    vals = np.array([c[0] for c in curves], float)
-    lo, hi = (float(vals.min()), float(vals.max())) if vals.size else (0.0, 1.0)
-    if hi == lo:
-        lo, hi = lo - 0.5, hi + 0.5
-    norm = colors.Normalize(lo, hi)
-    cmap = cm.viridis
+    norm, cmap = _value_colours([c[0] for c in curves])
     for v, r, c, t in curves:
         col = cmap(norm(v))
         ax_c.plot(r, c, color=col, lw=1.1)
@@ -197,12 +202,7 @@ def plot_schedules(curves: Sequence[tuple[float, dict]], path: ImagePath, *, tit
     """
     fig = new_figure(11.0, 7.0, title=title)
     axes = fig.subplots(2, 2, sharex=True).ravel()
-    vals = np.array([c[0] for c in curves], float)
-    lo, hi = (float(vals.min()), float(vals.max())) if vals.size else (0.0, 1.0)
-    if hi == lo:
-        lo, hi = lo - 0.5, hi + 0.5
-    norm = colors.Normalize(lo, hi)
-    cmap = cm.viridis
+    norm, cmap = _value_colours([c[0] for c in curves])
     spec = (("power_W", 1e-6, "power (MW)"), ("thrust_N", 1e-6, "thrust (MN)"),
             ("rotor_speed_rpm", 1.0, "rotor speed (rpm)"), ("pitch_deg", 1.0, "pitch (deg)"))
     for v, d in curves:

@@ -104,11 +104,11 @@ from rotoropt.files.atomicfile import write_csv, write_json
 from rotoropt.files.inputfile import tracking
 from rotoropt.files.outfolder import open_folder, results_folder
 from rotoropt.formats.turbine import load_turbine
-from rotoropt.problem.problemfile import problem_from_dict
+from rotoropt.problem.reader import problem_from_dict
 from rotoropt.runs.records import GOOD_STATUSES
 from rotoropt.runtime import interrupts
 from rotoropt.runtime.progress import StudyProgress
-from rotoropt.study.executors import open_executor
+from rotoropt.study.executors import open_executor, require_dask
 from rotoropt.study.points import OBJECTIVE_UNITS, SCHEDULE_FRONTS, solve_study_point
 from rotoropt.study.report import (
     bound_unit,
@@ -214,12 +214,7 @@ def run_study(path: str | os.PathLike | Study, out: str | os.PathLike | None = N
     if isinstance(chunks, bool) or not isinstance(chunks, int) or chunks < 1:
         raise InputError("chunks must be a whole number >= 1", field="chunks", value=chunks)
     if executor == "dask":
-        try:
-            import dask.distributed  # noqa: F401
-        except ImportError as exc:
-            raise InputError("the dask executor needs dask.distributed: pip install -e .[dask] "
-                             "(or pip install dask distributed)", field="executor",
-                             value=executor) from exc
+        require_dask()
     if scheduler is not None and executor != "dask":
         raise InputError(f"a scheduler address is used by the dask executor only, not by "
                          f"'{executor}'", field="--scheduler" if cli else "scheduler",

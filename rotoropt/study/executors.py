@@ -18,7 +18,7 @@ import signal
 from rotoropt.errors import InputError
 from rotoropt.study.spec import EXECUTORS
 
-__all__ = ["SerialExecutor", "one_line", "open_executor"]
+__all__ = ["SerialExecutor", "one_line", "open_executor", "require_dask"]
 
 
 def one_line(exc: BaseException) -> str:
@@ -43,6 +43,16 @@ def _ignore_sigint() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
+def require_dask() -> None:
+    """Refuse the dask executor, before any work, where dask.distributed is not installed."""
+    try:
+        import dask.distributed  # noqa: F401
+    except ImportError as exc:
+        raise InputError("the dask executor needs dask.distributed: pip install -e .[dask] "
+                         "(or pip install dask distributed)", field="executor",
+                         value="dask") from exc
+
+
 @contextlib.contextmanager
 def open_executor(kind: str, workers: int, scheduler: str | None = None):
     """A concurrent.futures executor: serial, a spawn process pool or Dask distributed."""
@@ -59,12 +69,8 @@ def open_executor(kind: str, workers: int, scheduler: str | None = None):
             ex.shutdown(wait=True, cancel_futures=True)
         return
     if kind == "dask":
-        try:
-            from dask.distributed import Client, LocalCluster
-        except ImportError as exc:
-            raise InputError("the dask executor needs dask.distributed: pip install -e .[dask] "
-                             "(or pip install dask distributed)", field="executor",
-                             value=kind) from exc
+        require_dask()
+        from dask.distributed import Client, LocalCluster
         cluster = None
         if scheduler:
             try:
