@@ -314,7 +314,7 @@ def ccblade_compatible_options(*, n_sectors: int | None, smoothing: float = 0.0)
     """rotoropt options that match CCBlade's defaults (Prandtl tip + hub, Buhl, usecd=True)."""
     from rotoropt.analysis.operating import AnalysisOptions
     from rotoropt.bemt import Closure
-    from rotoropt.sections import PolarOptions
+    from rotoropt.polars.options import PolarOptions
 
     return AnalysisOptions(closure=Closure(drag_in_induction=True, precone_closure="ccblade"),
                            n_sectors=n_sectors, polars=PolarOptions(smoothing=smoothing))

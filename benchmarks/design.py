@@ -72,14 +72,9 @@ import numpy as np
 from rotoropt.analysis.operating import RPM, AnalysisOptions, BEMTModel
 from rotoropt.bemt import Closure
 from rotoropt.formats.turbine import load_turbine
-from rotoropt.nlp.spec import (
-    Constraint,
-    DesignVariables,
-    OperatingSpec,
-    SANDProblem,
-    SolverSettings,
-    bspline_basis,
-)
+from rotoropt.nlp.records import Constraint, DesignVariables, OperatingSpec, SolverSettings
+from rotoropt.nlp.sand import bspline_basis
+from rotoropt.nlp.spec import SANDProblem
 
 TURBINE = "IEA-15-240-RWT"
 WIND = 10.0

@@ -49,7 +49,7 @@ import common  # noqa: E402
 from rotoropt.analysis.operating import RPM, AnalysisOptions, BEMTModel  # noqa: E402
 from rotoropt.bemt import Closure  # noqa: E402
 from rotoropt.formats.turbine import load_turbine  # noqa: E402
-from rotoropt.problem.problemfile import control_spec_from_turbine, turbine_metadata  # noqa: E402
+from rotoropt.problem.records import control_spec_from_turbine, turbine_metadata  # noqa: E402
 from rotoropt.schedule.aep import Rayleigh, annual_energy  # noqa: E402
 from rotoropt.schedule.optimal import TIE_BREAK, ControlSpec, ScheduleOptimizer  # noqa: E402
 

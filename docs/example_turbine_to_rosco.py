@@ -32,7 +32,7 @@ import rotoropt as ro
 from rotoropt.formats.rosco import read_rosco_table, surface_to_rosco
 from rotoropt.plots.operating import plot_operating_point, plot_surface
 from rotoropt.plots.schedule import plot_power_curve, plot_speed_pitch
-from rotoropt.problem.problemfile import control_spec_from_turbine, turbine_metadata
+from rotoropt.problem.records import control_spec_from_turbine, turbine_metadata
 from rotoropt.schedule.aep import annual_energy, iec_class
 from rotoropt.schedule.optimal import ScheduleOptimizer
 

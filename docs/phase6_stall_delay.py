@@ -23,9 +23,10 @@ import numpy as np  # noqa: E402
 
 from rotoropt.analysis.operating import RPM, AnalysisOptions, BEMTModel  # noqa: E402
 from rotoropt.formats.aerodyn_polar import read_aerodyn_polar  # noqa: E402
+from rotoropt.polars.options import PolarOptions
 from rotoropt.polars.table import Airfoil, Polar  # noqa: E402
 from rotoropt.rotor import Blade, Environment, Rotor  # noqa: E402
-from rotoropt.sections import PolarOptions, stall_delay_model  # noqa: E402
+from rotoropt.sections import stall_delay_model  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
 RPM_, PITCH, R, R_HUB, RHO = 71.9, 4.815, 5.029, 0.432, 1.246

@@ -24,9 +24,9 @@ from rotoropt.analysis.vectorised import ArrayResult, solve
 from rotoropt.bemt import Classical, Closure, NoLoss, Prandtl, WilsonWalker, Xu
 from rotoropt.errors import InputError, RotoroptError, SolverError
 from rotoropt.formats.turbine import load_turbine
+from rotoropt.polars.options import PolarOptions
 from rotoropt.polars.table import Airfoil, Polar
 from rotoropt.rotor import Blade, Environment, Rotor
-from rotoropt.sections import PolarOptions
 from rotoropt.version import __version__ as __version__
 
 __all__ = [

@@ -30,10 +30,7 @@ import numpy as np
 
 from rotoropt.errors import InputError
 from rotoropt.polars.fit import SplineTable, resample, union_grid
-from rotoropt.polars.options import (  # noqa: F401  (re-exported: the options live below the rotor)
-    EXTRAPOLATIONS,
-    REYNOLDS_MODES,
-    STALL_DELAY_FORMS,
+from rotoropt.polars.options import (
     PolarOptions,
 )
 from rotoropt.polars.table import Airfoil, Polar

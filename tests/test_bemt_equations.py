@@ -278,7 +278,7 @@ def test_drag_closure_with_zero_drag_equals_drag_free_closure(model, loss):
 
 
 def test_drag_closure_with_zero_drag_equals_drag_free_closure_in_the_solver():
-    from rotoropt.sections import PolarOptions
+    from rotoropt.polars.options import PolarOptions
 
     rotor = synthetic_rotor(n_stations=12, precone_deg=2.5)
     res = []

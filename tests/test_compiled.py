@@ -126,7 +126,7 @@ def test_problem_file_and_cli_switches(tmp_path, monkeypatch):
     from test_problem_file import base_problem, write_problem, write_turbine
 
     from rotoropt.errors import InputError
-    from rotoropt.problem.problemfile import load_problem
+    from rotoropt.problem.reader import load_problem
 
     write_turbine(tmp_path)
     doc = base_problem()

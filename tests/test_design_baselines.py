@@ -17,8 +17,9 @@ from test_problem_file import base_problem, write_problem, write_turbine
 from rotoropt.analysis.operating import RPM, BEMTModel
 from rotoropt.errors import InputError
 from rotoropt.formats.turbine import load_turbine
-from rotoropt.nlp.spec import DesignVariables, OperatingSpec, SANDProblem, has_pitch_twist_gauge
-from rotoropt.problem.problemfile import load_problem
+from rotoropt.nlp.records import DesignVariables, OperatingSpec, has_pitch_twist_gauge
+from rotoropt.nlp.spec import SANDProblem
+from rotoropt.problem.reader import load_problem
 from rotoropt.runs import design
 from rotoropt.runs.design import run_problem
 

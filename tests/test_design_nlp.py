@@ -23,16 +23,12 @@ from test_glauert import BETZ, IDEAL, glauert_cp, glauert_design
 from rotoropt.analysis import reference
 from rotoropt.analysis.operating import RPM, AnalysisOptions, BEMTModel
 from rotoropt.bemt import solidity, trapezoid_weights
-from rotoropt.nlp.spec import (
-    Constraint,
-    DesignVariables,
-    OperatingSpec,
-    SANDProblem,
-    bspline_basis,
-)
+from rotoropt.nlp.records import Constraint, DesignVariables, OperatingSpec
+from rotoropt.nlp.sand import bspline_basis
+from rotoropt.nlp.spec import SANDProblem
+from rotoropt.polars.options import PolarOptions
 from rotoropt.polars.table import Airfoil
 from rotoropt.rotor import Blade, Rotor
-from rotoropt.sections import PolarOptions
 
 # =========================================================================== 1. Glauert
 

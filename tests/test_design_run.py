@@ -23,9 +23,11 @@ from test_problem_file import base_problem, write_problem, write_turbine
 from rotoropt.formats.aerodyn_blade import read_aerodyn_blade, write_aerodyn_blade
 from rotoropt.formats.turbine import load_turbine
 from rotoropt.nlp import spec as nlp
-from rotoropt.problem.problemfile import load_problem
+from rotoropt.problem.reader import load_problem
 from rotoropt.runs import designfiles
-from rotoropt.runs.design import BLADE_COLUMNS, CP_TOLERANCE, run_problem, windio_outer_shape_text
+from rotoropt.runs.design import run_problem
+from rotoropt.runs.designfiles import BLADE_COLUMNS, windio_outer_shape_text
+from rotoropt.runs.records import CP_TOLERANCE
 
 FIGURES = ("planform.png", "induction.png", "alpha_stall.png", "loads.png")
 
@@ -179,7 +181,7 @@ def test_openfast_set_of_the_design_reproduces_its_fresh_analysis(small_run):
     """design_AeroDyn15.dat (+ its ElastoDyn rotor lines) read back gives blade.csv's C_P."""
     from rotoropt.analysis.operating import BEMTModel
     from rotoropt.formats.turbine import load_turbine
-    from rotoropt.sections import PolarOptions
+    from rotoropt.polars.options import PolarOptions
 
     o, out = small_run["outcome"], small_run["out"]
     for name in ("design_AeroDyn15.dat", "design_ElastoDyn_rotor.dat",

@@ -19,7 +19,7 @@ from rotors import synthetic_rotor
 
 import rotoropt as ro
 from rotoropt.analysis import reference
-from rotoropt.problem.problemfile import control_spec_from_turbine, turbine_metadata
+from rotoropt.problem.records import control_spec_from_turbine, turbine_metadata
 from rotoropt.schedule.optimal import ScheduleOptimizer
 
 RPM = np.pi / 30.0

@@ -9,7 +9,7 @@ from rotors import nrel5mw_rotor
 
 from rotoropt.analysis.operating import Surface
 from rotoropt.errors import InputError
-from rotoropt.nlp.spec import bspline_basis
+from rotoropt.nlp.sand import bspline_basis
 from rotoropt.plots import design as design_plots
 from rotoropt.plots import operating as plots
 from rotoropt.plots import schedule as schedule_plots

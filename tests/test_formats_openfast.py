@@ -29,7 +29,7 @@ from rotoropt.errors import InputError
 from rotoropt.formats.openfast import find_elastodyn, read_aerodyn_primary
 from rotoropt.formats.openfast_writer import station_polar_tables, write_openfast_set
 from rotoropt.formats.turbine import load_turbine
-from rotoropt.sections import PolarOptions
+from rotoropt.polars.options import PolarOptions
 
 IEA15_TOML = REPO / "problems" / "turbines" / "IEA-15-240-RWT.toml"
 POINTS = ((7.0, 5.5, 0.0), (10.6, 7.56, 0.0), (18.0, 7.56, 14.0))

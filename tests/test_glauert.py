@@ -20,9 +20,9 @@ from scipy.optimize import brentq
 from rotoropt.analysis import reference
 from rotoropt.analysis.operating import RPM, AnalysisOptions, BEMTModel
 from rotoropt.bemt import Closure, NoLoss, StationContext, WilsonWalker, trapezoid_weights
+from rotoropt.polars.options import PolarOptions
 from rotoropt.polars.table import Airfoil
 from rotoropt.rotor import Blade, Rotor
-from rotoropt.sections import PolarOptions
 
 BETZ = 16.0 / 27.0
 IDEAL = Closure(loss=NoLoss(), momentum=WilsonWalker(a_c=None))

@@ -22,7 +22,8 @@ from conftest import REPO
 from rotoropt.analysis.operating import AnalysisOptions, BEMTModel
 from rotoropt.bemt import SEED
 from rotoropt.formats.turbine import load_turbine
-from rotoropt.problem.problemfile import WindSpec, load_problem, turbine_metadata
+from rotoropt.problem.reader import load_problem
+from rotoropt.problem.records import WindSpec, turbine_metadata
 from rotoropt.runs.schedule import run_schedule_problem
 
 PUBLISHED_REGION2 = dict(wind=10.20965, rpm=7.253489, pitch=0.0, cp=0.46363)

@@ -14,12 +14,9 @@ from rotoropt.files.schema import validate
 from rotoropt.formats.turbine_schema import TurbineFile
 from rotoropt.formats.turbine_toml import read_turbine_toml
 from rotoropt.problem import docs
-from rotoropt.problem.problemfile import (
-    control_spec_from_turbine,
-    defaults_used,
-    load_problem,
-    problem_from_dict,
-)
+from rotoropt.problem.defaults import defaults_used
+from rotoropt.problem.reader import load_problem, problem_from_dict
+from rotoropt.problem.records import control_spec_from_turbine
 from rotoropt.problem.schema import problem_model
 from rotoropt.problem.study_schema import StudyFile
 from rotoropt.study.spec import load_study

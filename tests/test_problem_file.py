@@ -1,4 +1,4 @@
-"""Problem files (:mod:`rotoropt.problem.problemfile`): every bad input is refused before any solve.
+"""Problem files (:mod:`rotoropt.problem`): every bad input is refused before any solve.
 
 Each rejection test writes a small problem next to a small synthetic turbine, calls
 :func:`rotoropt.runs.design.run_problem` and checks that the InputError names the problem
@@ -20,7 +20,8 @@ from rotors import synthetic_rotor
 from rotoropt.errors import InputError
 from rotoropt.formats.turbine_toml import write_turbine_toml
 from rotoropt.nlp import spec as nlp
-from rotoropt.problem.problemfile import PER_STATION, load_problem, problem_from_dict
+from rotoropt.problem.reader import load_problem, problem_from_dict
+from rotoropt.problem.records import PER_STATION
 from rotoropt.runs import design
 from rotoropt.runs.design import run_problem
 

@@ -23,7 +23,7 @@ from test_problem_file import base_problem, write_problem, write_turbine
 from rotoropt.files.atomicfile import atomic_write_text, register_hook
 from rotoropt.files.jsonsafe import json_safe
 from rotoropt.files.outfolder import results_folder
-from rotoropt.problem.problemfile import load_problem
+from rotoropt.problem.reader import load_problem
 from rotoropt.runs.design import DesignRun, run_problem
 from rotoropt.runs.records import worst_status
 from rotoropt.runtime import interrupts

@@ -13,8 +13,9 @@ import pytest
 from rotors import synthetic_rotor
 
 from rotoropt.analysis.operating import BEMTModel
-from rotoropt.nlp import spec as nlp
-from rotoropt.nlp.spec import Constraint, DesignVariables, OperatingSpec, SANDProblem
+from rotoropt.nlp.records import Constraint, DesignVariables, OperatingSpec
+from rotoropt.nlp.sand import clear_built
+from rotoropt.nlp.spec import SANDProblem
 
 
 @pytest.fixture(scope="module")
@@ -44,7 +45,7 @@ def _same(a, b, tol):
 
 @pytest.mark.parametrize("free_pitch", [False, True])
 def test_resolving_with_new_numbers_equals_building_afresh(model, free_pitch):
-    nlp.clear_built()
+    clear_built()
     first = _problem(model, 10.0, 7.0, 3.0e5, free_pitch=free_pitch)
     r1 = first.solve()
     assert r1.status == "optimal", r1.message
@@ -55,7 +56,7 @@ def test_resolving_with_new_numbers_equals_building_afresh(model, free_pitch):
     assert second.built() is built  # the same built problem, not a new one
     again = second.solve()
     assert again.build_time < 0.5 * r1.build_time or r1.build_time < 0.05
-    nlp.clear_built()
+    clear_built()
     fresh_problem = _problem(model, 9.0, 7.5, cap * 0.81, max_chord=3.5, free_pitch=free_pitch)
     assert fresh_problem.built() is not built
     fresh = fresh_problem.solve()

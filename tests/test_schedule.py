@@ -17,7 +17,7 @@ import pytest
 from rotoropt.analysis import reference
 from rotoropt.analysis.operating import RPM, AnalysisOptions, BEMTModel, surface
 from rotoropt.errors import InputError
-from rotoropt.problem.problemfile import control_spec_from_turbine, turbine_metadata
+from rotoropt.problem.records import control_spec_from_turbine, turbine_metadata
 from rotoropt.schedule.aep import HOURS_PER_YEAR, Rayleigh, annual_energy, iec_class
 from rotoropt.schedule.optimal import ControlSpec, ScheduleOptimizer
 

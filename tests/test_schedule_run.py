@@ -26,7 +26,7 @@ from rotoropt.cli import main
 from rotoropt.errors import InputError
 from rotoropt.formats.rosco import read_rosco_table
 from rotoropt.nlp import spec as nlp
-from rotoropt.problem.problemfile import load_problem
+from rotoropt.problem.reader import load_problem
 from rotoropt.runs import schedule as schedule_run
 from rotoropt.runs.design import run_problem
 from rotoropt.runs.schedule import SCHEDULE_COLUMNS

@@ -7,10 +7,11 @@ import pytest
 
 from rotoropt.errors import InputError
 from rotoropt.formats.turbine_toml import read_turbine_toml
+from rotoropt.polars.options import PolarOptions
 from rotoropt.polars.stall_delay import DuSelig
 from rotoropt.polars.table import Airfoil, Polar
 from rotoropt.rotor import Blade, Rotor
-from rotoropt.sections import PolarOptions, polar_options_from_table, station_polars
+from rotoropt.sections import polar_options_from_table, station_polars
 
 
 def _airfoil(name, scale, full=True):

@@ -17,7 +17,8 @@ import pytest
 from rotors import synthetic_rotor
 
 from rotoropt.analysis.operating import BEMTModel
-from rotoropt.nlp.spec import Constraint, DesignVariables, OperatingSpec, SANDProblem
+from rotoropt.nlp.records import Constraint, DesignVariables, OperatingSpec
+from rotoropt.nlp.spec import SANDProblem
 
 WIND, TSR = 10.0, 7.0
 REL_STEP = 5e-3

@@ -10,7 +10,8 @@ from rotors import synthetic_rotor, thin_airfoil_polar
 from rotoropt.errors import InputError
 from rotoropt.formats.aerodyn_polar import read_aerodyn_polar
 from rotoropt.polars.fit import STALL_SEARCH_DEG, SplineTable
-from rotoropt.sections import PolarOptions, polar_options_from_table, station_polars
+from rotoropt.polars.options import PolarOptions
+from rotoropt.sections import polar_options_from_table, station_polars
 
 
 @pytest.mark.shared

@@ -23,6 +23,7 @@ from rotors import (
 )
 
 from rotoropt.analysis.operating import RPM, AnalysisOptions, BEMTModel
+from rotoropt.polars.options import PolarOptions
 from rotoropt.polars.stall_delay import (
     DuSelig,
     DuSeligEggers,
@@ -32,7 +33,7 @@ from rotoropt.polars.stall_delay import (
     eggers_drag_ratio,
 )
 from rotoropt.polars.table import Polar
-from rotoropt.sections import PolarOptions, stall_delay_model, station_polars
+from rotoropt.sections import stall_delay_model, station_polars
 
 OPTIONS = ("none", "snel", "du-selig", "du-selig-eggers")
 

@@ -54,8 +54,9 @@ from rotoropt.bemt import (
     wind_components,
 )
 from rotoropt.errors import InputError
+from rotoropt.polars.options import PolarOptions
 from rotoropt.rotor import Rotor
-from rotoropt.sections import PolarOptions, station_polars
+from rotoropt.sections import station_polars
 from rotoropt.symbolic import Expr
 
 RPM = 2.0 * np.pi / 60.0

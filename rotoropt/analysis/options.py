@@ -28,7 +28,7 @@ from typing import Any
 from rotoropt.analysis.operating import AnalysisOptions
 from rotoropt.bemt import Closure, model_preset
 from rotoropt.errors import InputError
-from rotoropt.sections import PolarOptions
+from rotoropt.polars.options import PolarOptions
 
 __all__ = ["Options", "flatten", "options"]
 

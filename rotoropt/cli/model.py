@@ -46,7 +46,7 @@ def analysis_options(args, rotor):
     takes the turbine file's own ``[polars]`` table if it has one.
     """
     from rotoropt.analysis.operating import AnalysisOptions
-    from rotoropt.sections import PolarOptions
+    from rotoropt.polars.options import PolarOptions
 
     changes = {k: v for k, v in (("extrapolation", args.extrapolation),
                                  ("aspect_ratio", args.aspect_ratio),
@@ -98,7 +98,7 @@ def stall_delay_name(po) -> str:
 
 def polar_options(model):
     """The polar options the model used (its own choice when the CLI gave none)."""
-    from rotoropt.sections import PolarOptions
+    from rotoropt.polars.options import PolarOptions
 
     return (getattr(model, "polar_options", None) or model.options.polars or PolarOptions())
 

@@ -45,9 +45,10 @@ from rotoropt.formats.aerodyn_blade import write_aerodyn_blade
 from rotoropt.formats.aerodyn_polar import write_aerodyn_v15
 from rotoropt.formats.textfile import keyword_line
 from rotoropt.polars.fit import SplineTable
+from rotoropt.polars.options import PolarOptions
 from rotoropt.polars.table import Airfoil, Polar
 from rotoropt.rotor import Rotor
-from rotoropt.sections import PolarOptions, station_polars
+from rotoropt.sections import station_polars
 
 __all__ = ["OpenFASTSet", "StationPolar", "station_polar_tables", "write_openfast_set"]
 

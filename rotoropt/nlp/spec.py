@@ -32,14 +32,10 @@ import numpy as np
 
 from rotoropt.analysis.operating import RPM, TOTALS, BEMTModel
 from rotoropt.errors import InputError
-from rotoropt.nlp.records import (  # noqa: F401  (re-exported: the problem's public records)
-    ACCEPTABLE,
-    CONSTRAINT_KINDS,
+from rotoropt.nlp.records import (
     GAUGE_MESSAGE,
-    INFEASIBLE,
     INFEASIBLE_TOL,
     OBJECTIVES,
-    OPTIMAL,
     Constraint,
     ConstraintReport,
     DesignResult,
@@ -49,17 +45,12 @@ from rotoropt.nlp.records import (  # noqa: F401  (re-exported: the problem's pu
     has_pitch_twist_gauge,
     ipopt_verdict,
 )
-from rotoropt.nlp.sand import (  # noqa: F401
-    ACTIVE_TOL,
-    WARM_START,
+from rotoropt.nlp.sand import (
     BuiltProblem,
     Distribution,
     RowBlock,
     activity,
-    bspline_basis,
     built_problem,
-    chord_scale,
-    clear_built,
 )
 
 

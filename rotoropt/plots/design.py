@@ -62,7 +62,7 @@ def spline_control_points(x: ArrayLike, values: ArrayLike, n_points: int
     the Greville abscissae, where a control point pulls the curve. With
     ``n_points >= len(x)`` every station is a control point.
     """
-    from rotoropt.nlp.spec import bspline_basis  # here, not at the top: it loads CasADi
+    from rotoropt.nlp.sand import bspline_basis  # here, not at the top: it loads CasADi
 
     x = np.asarray(x, float)
     values = np.asarray(values, float)

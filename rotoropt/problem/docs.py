@@ -20,7 +20,8 @@ from pydantic import BaseModel
 
 from rotoropt.files.schema import field_rows, reference_markdown
 from rotoropt.formats import turbine_schema as ts
-from rotoropt.nlp.spec import CONSTRAINT_KINDS
+from rotoropt.nlp.records import CONSTRAINT_KINDS
+from rotoropt.polars.options import PolarOptions
 from rotoropt.problem import schema as ps
 from rotoropt.problem import study_schema as ss
 from rotoropt.problem.records import (
@@ -31,7 +32,6 @@ from rotoropt.problem.records import (
     UNBOUNDED_KINDS,
     UNCONSTRAINED_KINDS,
 )
-from rotoropt.sections import PolarOptions
 
 __all__ = ["PAGES", "main", "models", "pages", "polar_rows"]
 

@@ -20,7 +20,7 @@ from rotoropt.analysis import limits
 from rotoropt.errors import InputError
 from rotoropt.files.schema import validate
 from rotoropt.files.tomlfile import read_toml
-from rotoropt.nlp.spec import CONSTRAINT_KINDS, DesignVariables, OperatingSpec, SolverSettings
+from rotoropt.nlp.records import CONSTRAINT_KINDS, DesignVariables, OperatingSpec, SolverSettings
 from rotoropt.problem.records import (
     BOUND_UNITS,
     CODESIGN_CONSTRAINT_KINDS,

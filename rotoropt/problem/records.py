@@ -13,9 +13,10 @@ import numpy as np
 from rotoropt.analysis.operating import AnalysisOptions
 from rotoropt.bemt import Classical, Closure, NoLoss, Prandtl, WilsonWalker, Xu
 from rotoropt.errors import InputError
-from rotoropt.nlp.spec import Constraint, DesignVariables, OperatingSpec, SolverSettings
+from rotoropt.nlp.records import Constraint, DesignVariables, OperatingSpec, SolverSettings
+from rotoropt.polars.options import PolarOptions
 from rotoropt.rotor import Rotor
-from rotoropt.sections import PolarOptions, polar_options_from_table
+from rotoropt.sections import polar_options_from_table
 
 __all__ = [
     "BOUND_UNITS",

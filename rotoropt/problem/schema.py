@@ -16,7 +16,7 @@ from pydantic import model_validator
 
 from rotoropt.analysis import limits
 from rotoropt.files.schema import Bool, Int, Invalid, Num, Str, Table, checked, key
-from rotoropt.nlp.spec import CONSTRAINT_KINDS, OBJECTIVES
+from rotoropt.nlp.records import CONSTRAINT_KINDS, OBJECTIVES
 from rotoropt.problem.records import (
     BRANCHES,
     DEFAULT_PITCH_RANGE,

@@ -1,7 +1,7 @@
 """Design runs end to end: problem file → SAND solve → independent check → results on disk.
 
-:func:`run_problem` takes a problem file (:mod:`rotoropt.problem.problemfile`) or a
-:class:`~rotoropt.problem.problemfile.Problem` and
+:func:`run_problem` takes a problem file (:mod:`rotoropt.problem`) or a
+:class:`~rotoropt.problem.records.Problem` and
 
 1. loads the turbine, builds the :class:`~rotoropt.analysis.operating.BEMTModel` and
    analyses the reference blade at every operating point. Where a point frees the
@@ -82,23 +82,22 @@ from rotoropt.analysis.results import OperatingPointResult, RunOutcome
 from rotoropt.errors import InputError
 from rotoropt.files.atomicfile import write_json
 from rotoropt.files.outfolder import open_folder, results_folder
-from rotoropt.nlp.spec import Constraint, DesignResult, DesignVariables, OperatingSpec, SANDProblem
-from rotoropt.problem.problemfile import Problem, load_problem
+from rotoropt.nlp.records import Constraint, DesignResult, DesignVariables, OperatingSpec
+from rotoropt.nlp.spec import SANDProblem
+from rotoropt.problem.reader import load_problem
+from rotoropt.problem.records import Problem
 from rotoropt.rotor import Rotor
-from rotoropt.runs.designfiles import BLADE_COLUMNS, windio_outer_shape_text, write_design
+from rotoropt.runs.designfiles import write_design
 from rotoropt.runs.designsummary import describe_summary, run_summary
 from rotoropt.runs.model import build_model, reference_analyses, reference_speed
-from rotoropt.runs.records import CP_TOLERANCE, GOOD_STATUSES, DesignRecord
+from rotoropt.runs.records import GOOD_STATUSES, DesignRecord
 from rotoropt.runs.schedule import run_schedule_problem
 from rotoropt.runs.verify import check_fresh_model, verify_design
 from rotoropt.runtime import interrupts
 from rotoropt.runtime.progress import say
 
-# BLADE_COLUMNS, CP_TOLERANCE and windio_outer_shape_text are re-exported: the names a
-# user of design runs reads the results with
-__all__ = ["BLADE_COLUMNS", "CP_TOLERANCE", "DesignOutcome", "DesignRun", "build_model",
-           "check_fixed_speed", "design_constraints", "resolve_reference_bounds", "run_problem",
-           "windio_outer_shape_text"]
+__all__ = ["DesignOutcome", "DesignRun", "check_fixed_speed", "design_constraints",
+           "resolve_reference_bounds", "run_problem"]
 
 @dataclass
 class DesignOutcome(RunOutcome):
@@ -471,7 +470,7 @@ def run_problem(path_or_problem: str | os.PathLike[str] | Problem,
     Parameters
     ----------
     path_or_problem
-        A problem file (TOML, :mod:`rotoropt.problem.problemfile`) or a checked :class:`Problem`.
+        A problem file (TOML, :mod:`rotoropt.problem`) or a checked :class:`Problem`.
     out_dir
         Results folder; default ``results/<name>`` under the current directory. It is
         opened by :func:`rotoropt.files.outfolder.open_folder`: one writer at a time, files

@@ -20,7 +20,7 @@ from rotoropt.analysis.results import OperatingPointResult
 from rotoropt.files.atomicfile import atomic_write_text, write_csv
 from rotoropt.formats.openfast_writer import write_openfast_set
 from rotoropt.formats.windio_writer import windio_source, write_windio_turbine
-from rotoropt.problem.problemfile import Problem
+from rotoropt.problem.records import Problem
 from rotoropt.rotor import Rotor
 from rotoropt.runs.records import DesignRecord
 

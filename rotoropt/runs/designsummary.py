@@ -15,8 +15,9 @@ from pathlib import Path
 from rotoropt.analysis.operating import RPM, BEMTModel
 from rotoropt.analysis.results import OperatingPointResult
 from rotoropt.files.jsonsafe import json_safe
-from rotoropt.nlp.spec import ConstraintReport, DesignResult, OperatingSpec
-from rotoropt.problem.problemfile import Problem, defaults_used
+from rotoropt.nlp.records import ConstraintReport, DesignResult, OperatingSpec
+from rotoropt.problem.defaults import defaults_used
+from rotoropt.problem.records import Problem
 from rotoropt.rotor import Rotor
 from rotoropt.runs.records import DesignRecord, worst_status
 

@@ -15,10 +15,11 @@ from rotoropt.analysis.operating import RPM, BEMTModel
 from rotoropt.analysis.results import OperatingPointResult
 from rotoropt.errors import InputError
 from rotoropt.formats.turbine import load_turbine
-from rotoropt.nlp.spec import GAUGE_MESSAGE, OperatingSpec, has_pitch_twist_gauge
-from rotoropt.problem.problemfile import Problem
+from rotoropt.nlp.records import GAUGE_MESSAGE, OperatingSpec, has_pitch_twist_gauge
+from rotoropt.polars.options import PolarOptions
+from rotoropt.problem.records import Problem
 from rotoropt.rotor import Rotor
-from rotoropt.sections import PolarOptions, blade_aspect_ratio
+from rotoropt.sections import blade_aspect_ratio
 
 __all__ = ["build_model", "reference_analyses", "reference_speed"]
 

@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from rotoropt.analysis.results import OperatingPointResult
-from rotoropt.nlp.spec import Constraint, DesignResult, OperatingSpec
+from rotoropt.nlp.records import Constraint, DesignResult, OperatingSpec
 from rotoropt.rotor import Rotor
 
 __all__ = ["CP_TOLERANCE", "GOOD_STATUSES", "STATUS_ORDER", "DesignRecord", "Verification", "worst_status"]

@@ -1,7 +1,7 @@
 """Schedule and design+schedule runs: problem file → solves → re-analysis → results on disk.
 
 :func:`run_schedule_problem` runs a ``kind = "schedule"`` or ``"design+schedule"``
-problem (:mod:`rotoropt.problem.problemfile`; :func:`rotoropt.runs.design.run_problem` dispatches
+problem (:mod:`rotoropt.problem`; :func:`rotoropt.runs.design.run_problem` dispatches
 here on the kind):
 
 1. loads the turbine and builds the model (as a design run does), resolves the
@@ -76,8 +76,9 @@ from rotoropt.analysis.results import RunOutcome
 from rotoropt.errors import InputError
 from rotoropt.files.atomicfile import write_csv, write_json
 from rotoropt.files.outfolder import open_folder, results_folder
-from rotoropt.nlp.spec import DesignVariables, OperatingSpec, SolverSettings
-from rotoropt.problem.problemfile import Problem, load_problem, turbine_metadata
+from rotoropt.nlp.records import DesignVariables, OperatingSpec, SolverSettings
+from rotoropt.problem.reader import load_problem
+from rotoropt.problem.records import Problem, turbine_metadata
 from rotoropt.runs.designfiles import write_design
 from rotoropt.runs.model import build_model
 from rotoropt.runs.records import GOOD_STATUSES, DesignRecord
@@ -506,7 +507,7 @@ def run_schedule_problem(path_or_problem: str | os.PathLike[str] | Problem,
     ----------
     path_or_problem
         A problem file (``kind = "schedule"`` or ``"design+schedule"``) or a checked
-        :class:`~rotoropt.problem.problemfile.Problem`.
+        :class:`~rotoropt.problem.records.Problem`.
     out_dir
         Results folder; default ``results/<name>``, opened by
         :func:`rotoropt.files.outfolder.open_folder` (one writer; other files refused unless

@@ -16,7 +16,7 @@ import math
 import numpy as np
 
 from rotoropt.analysis.operating import RPM, BEMTModel
-from rotoropt.nlp.spec import ConstraintReport, DesignResult, OperatingSpec
+from rotoropt.nlp.records import ConstraintReport, DesignResult, OperatingSpec
 from rotoropt.runs.verify import verify_design
 from rotoropt.schedule.optimal import ControlSpec, SchedulePoint, control_region, omega_limits
 

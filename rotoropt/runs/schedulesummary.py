@@ -13,7 +13,8 @@ from pathlib import Path
 import numpy as np
 
 from rotoropt.files.jsonsafe import json_safe
-from rotoropt.problem.problemfile import Problem, defaults_used, turbine_metadata
+from rotoropt.problem.defaults import defaults_used
+from rotoropt.problem.records import Problem, turbine_metadata
 from rotoropt.runs.records import worst_status
 from rotoropt.runs.schedulenlp import nlp_constraints
 from rotoropt.schedule.aep import HOURS_PER_YEAR, annual_energy

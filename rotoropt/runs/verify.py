@@ -18,7 +18,7 @@ import numpy as np
 from rotoropt.analysis import reference
 from rotoropt.analysis.operating import RPM, BEMTModel
 from rotoropt.bemt import solidity
-from rotoropt.nlp.spec import DesignResult, OperatingSpec
+from rotoropt.nlp.records import DesignResult, OperatingSpec
 from rotoropt.rotor import Rotor
 from rotoropt.runs.records import CP_TOLERANCE, DesignRecord, Verification
 

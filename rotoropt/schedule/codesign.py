@@ -28,14 +28,14 @@ from numpy.typing import ArrayLike
 
 from rotoropt.analysis.operating import BEMTModel
 from rotoropt.errors import InputError
-from rotoropt.nlp.spec import (
+from rotoropt.nlp.records import (
     Constraint,
     DesignResult,
     DesignVariables,
     OperatingSpec,
-    SANDProblem,
     SolverSettings,
 )
+from rotoropt.nlp.spec import SANDProblem
 from rotoropt.schedule.aep import Rayleigh, Weibull
 from rotoropt.schedule.optimal import (
     TIE_BREAK,

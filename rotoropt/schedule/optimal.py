@@ -40,14 +40,14 @@ from numpy.typing import ArrayLike
 from rotoropt.analysis import reference
 from rotoropt.analysis.operating import RPM, BEMTModel, surface
 from rotoropt.errors import InputError
-from rotoropt.nlp.spec import (
+from rotoropt.nlp.records import (
     Constraint,
     DesignVariables,
     OperatingSpec,
-    SANDProblem,
     SolverSettings,
     ipopt_verdict,
 )
+from rotoropt.nlp.spec import SANDProblem
 
 TIE_BREAK = 1e-6
 BRANCHES = ("feather", "stall")

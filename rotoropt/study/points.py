@@ -1,7 +1,7 @@
 """The study's point solvers: one study point's problem solved in a worker, plain data out.
 
 :func:`solve_study_point` is what the executors run (:mod:`rotoropt.study.executors`):
-it builds the point's :class:`~rotoropt.problem.problemfile.Problem` from its table,
+it builds the point's :class:`~rotoropt.problem.records.Problem` from its table,
 solves it by the solver of its kind (:data:`POINT_SOLVERS`) and returns the
 JSON-ready record stored in ``points.jsonl``. A design point is warm-started from its
 neighbour's state (control points, φ, pitch, IPOPT's multipliers) through the public
@@ -28,8 +28,9 @@ import numpy as np
 
 from rotoropt.analysis.operating import RPM
 from rotoropt.files.jsonsafe import json_safe
-from rotoropt.nlp.spec import DesignResult, SANDProblem
-from rotoropt.problem.problemfile import problem_from_dict
+from rotoropt.nlp.records import DesignResult
+from rotoropt.nlp.spec import SANDProblem
+from rotoropt.problem.reader import problem_from_dict
 from rotoropt.runs.design import DesignRun
 from rotoropt.runs.designsummary import bound_source, satisfied
 from rotoropt.runs.model import build_model

@@ -4,7 +4,7 @@ A study file (keys: ``docs/reference/study-file.md``, schema
 :mod:`rotoropt.problem.study_schema`) names a base problem and one or two parameters to
 sweep (:mod:`rotoropt.study.paths`); every study point is the base problem with the
 swept value(s) put in, and every point's problem is checked by
-:func:`~rotoropt.problem.problemfile.problem_from_dict` before anything is solved.
+:func:`~rotoropt.problem.reader.problem_from_dict` before anything is solved.
 """
 
 from __future__ import annotations
@@ -23,7 +23,7 @@ import numpy as np
 from rotoropt.errors import InputError
 from rotoropt.files.schema import validate
 from rotoropt.files.tomlfile import read_toml
-from rotoropt.problem.problemfile import problem_from_dict
+from rotoropt.problem.reader import problem_from_dict
 from rotoropt.problem.study_schema import MAX_POINTS, StudyFile, SweepTable
 from rotoropt.study.paths import BOUND_KEYS, assign, element_names, flatten, resolve_path
 from rotoropt.study.points import POINT_SOLVERS, SCHEDULE_FRONTS
