@@ -72,6 +72,7 @@ def nrel5mw_case(cc):
 
 
 def ccblade_surface(ccr, tsr, pitch, wind):
+    """ROSCO/WISDEM style: one ``evaluate`` per grid point."""
     cp = np.zeros((tsr.size, pitch.size))
     for i, lam in enumerate(tsr):
         rpm = lam * wind / ccr.rotorR / common.RPM
@@ -81,52 +82,150 @@ def ccblade_surface(ccr, tsr, pitch, wind):
     return cp
 
 
-def run_case(label, model, ccr, build, args):
-    from rotoropt import compiled
+def compile_stats() -> dict | None:
+    """``rotoropt.compiled.stats()`` as a dict (None where the module or a field is missing)."""
+    try:
+        from rotoropt import compiled
+
+        s = compiled.stats()
+    except Exception:  # the module is optional for a benchmark: report what is there
+        return None
+    out = {}
+    for k in ("codegen_time", "compile_time", "load_time", "compiled", "loaded", "rebuilt",
+              "fallbacks"):
+        v = getattr(s, k, None)
+        if v is not None:
+            out[k] = float(v)
+    return out
+
+
+def stats_delta(a: dict | None, b: dict | None) -> dict | None:
+    if a is None or b is None:
+        return None
+    return {k: b[k] - a.get(k, 0.0) for k in b}
+
+
+def describe_compile(d: dict | None) -> str:
+    if d is None:
+        return "compile stats unavailable"
+    t = d.get("codegen_time", 0.0) + d.get("compile_time", 0.0) + d.get("load_time", 0.0)
+    return (f"codegen {d.get('codegen_time', 0.0):.2f} s + compile {d.get('compile_time', 0.0):.2f} s"
+            f" + load {d.get('load_time', 0.0):.3f} s = {t:.2f} s; libraries compiled "
+            f"{int(d.get('compiled', 0))}, loaded from cache {int(d.get('loaded', 0))}, "
+            f"VM fallbacks {int(d.get('fallbacks', 0))}")
+
+
+def load_text(la0, la1) -> str:
+    if la0 is None or la1 is None:
+        return "load n/a"
+    return f"load {la0:.1f} -> {la1:.1f}, {os.cpu_count()} CPUs"
+
+
+def run_case(label, model, ccr, build, *, repeats: int = 30, surface_rounds: int = 3,
+             skip_surface: bool = False) -> dict:
+    """One case: one operating point and the 26 x 36 surface in both codes; numbers returned.
+
+    The first solve and the first surface (which build, compile or load the CasADi
+    functions) are timed on their own; the timed rounds come after them, with both codes
+    interleaved in a shuffled order every round.
+    """
     from rotoropt.analysis.operating import surface
 
-    print(f"\n{label}: {model.n_interior} stations x {model.n_sectors} sector(s)")
+    print(f"\n{label}: {model.n_interior} stations x {model.n_sectors} sector(s)", flush=True)
     U, tsr, pitch = bop.POINT["U"], bop.POINT["tsr"], bop.POINT["pitch"]
     rpm = tsr * U / model.rotor_radius / common.RPM
-    c0 = compiled.stats()
+    out: dict = dict(label=label, n_stations=int(model.n_interior),
+                     n_sectors=int(model.n_sectors), build=build)
+    c0 = compile_stats()
     t0 = time.perf_counter()
     r = model.solve(U, rpm, pitch)
     first = time.perf_counter() - t0
-    c1 = compiled.stats()
-    print(f"  cold start: build {build:.2f} s + first solve {first:.2f} s (CasADi functions; "
-          f"compile/load {c1.build_time - c0.build_time:.2f} s of it)  C_P {r.cp:.4f}")
+    cst = stats_delta(c0, compile_stats())
+    out.update(first_solve=first, compile_first=cst, cp=float(r.cp),
+               point_ok=bool(r.converged and r.windmill))
+    print(f"  build: model {build:.2f} s + first solve {first:.2f} s ({describe_compile(cst)})")
     fns = {"rotoropt": lambda: model.solve(U, rpm, pitch)}
     if ccr is not None:
         rpm_c = tsr * U / ccr.rotorR / common.RPM
         fns["CCBlade"] = lambda: common.ccblade_point(ccr, U, rpm_c, pitch)
-        print(f"  C_P: rotoropt {r.cp:.4f}, CCBlade {common.ccblade_point(ccr, U, rpm_c, pitch)['CP']:.4f}")
+        out["ccb_cp"] = common.ccblade_point(ccr, U, rpm_c, pitch)["CP"]
+        print(f"  C_P: rotoropt {r.cp:.5f}, CCBlade {out['ccb_cp']:.5f}; rotoropt point "
+              f"converged and windmill: {out['point_ok']}")
     for fn in fns.values():
         fn()
     la0 = common.load_average()
-    med = common.interleaved_medians(fns, args.repeats)
+    med = common.interleaved_medians(fns, repeats)
     la1 = common.load_average()
-    line = f"  one point: rotoropt {1e3 * med['rotoropt']:.2f} ms"
+    out["point"] = dict(rotoropt=med["rotoropt"], ccblade=med.get("CCBlade"),
+                        ratio=med["CCBlade"] / med["rotoropt"] if "CCBlade" in med else None,
+                        load=(la0, la1), rounds=repeats)
+    line = f"  one point: rotoropt {1e3 * med['rotoropt']:.3f} ms"
     if "CCBlade" in med:
-        line += (f", CCBlade {1e3 * med['CCBlade']:.2f} ms, ratio "
-                 f"{med['CCBlade'] / med['rotoropt']:.1f}x")
-    print(line + f"  [load {la0:.1f} -> {la1:.1f}, {os.cpu_count()} CPUs, {args.repeats} rounds]")
-    if args.skip_surface:
-        return
-    surface(model, bop.ROSCO_TSR[:2], bop.ROSCO_PITCH[:2], bop.SURFACE_WIND)  # map functions
-    info = bop.time_surface(model)
-    sfns = {"rotoropt": lambda: surface(model, bop.ROSCO_TSR, bop.ROSCO_PITCH, bop.SURFACE_WIND)}
+        line += f", CCBlade {1e3 * med['CCBlade']:.3f} ms, ratio {out['point']['ratio']:.1f}x"
+    print(line + f"  [{load_text(la0, la1)}, {repeats} rounds]", flush=True)
+    if skip_surface:
+        return out
+    grid = (bop.ROSCO_TSR, bop.ROSCO_PITCH, bop.SURFACE_WIND)
+    c0 = compile_stats()
+    t0 = time.perf_counter()
+    surf = surface(model, *grid)
+    first_surface = time.perf_counter() - t0
+    cst = stats_delta(c0, compile_stats())
+    # verification from the result's own flags: a point counts as verified when it is
+    # converged and on the windmill branch (solve_many accepts a root only after the float
+    # residual and the largest-root check, else re-solves it by bracketing)
+    conv = np.asarray(surf.converged, bool)
+    wm = np.asarray(surf.windmill, bool)
+    n = int(conv.size)
+    out["surface_check"] = dict(n=n, verified=int((conv & wm).sum()),
+                                not_converged=int((~conv).sum()), not_windmill=int((~wm).sum()))
+    sfns = {"rotoropt": lambda: surface(model, *grid)}
     if ccr is not None:
-        sfns["CCBlade"] = lambda: ccblade_surface(ccr, bop.ROSCO_TSR, bop.ROSCO_PITCH,
-                                                  bop.SURFACE_WIND)
+        cp_c = ccblade_surface(ccr, *grid)
+        ok = conv & wm & (cp_c > 0) & (surf.cp > 0)
+        out["surface_check"]["max_dcp_vs_ccblade"] = (float(np.max(np.abs(surf.cp - cp_c)[ok]))
+                                                      if ok.any() else None)
+        sfns["CCBlade"] = lambda: ccblade_surface(ccr, *grid)
     la0 = common.load_average()
-    med = common.interleaved_medians(sfns, args.surface_rounds)
+    med = common.interleaved_medians(sfns, surface_rounds)
     la1 = common.load_average()
-    line = f"  26 x 36 surface: rotoropt {med['rotoropt']:.2f} s"
+    out["surface"] = dict(rotoropt=med["rotoropt"], ccblade=med.get("CCBlade"),
+                          ratio=med["CCBlade"] / med["rotoropt"] if "CCBlade" in med else None,
+                          load=(la0, la1), rounds=surface_rounds, first=first_surface,
+                          compile_first=cst)
+    print(f"  surface build: first surface {first_surface:.2f} s ({describe_compile(cst)})")
+    line = f"  26 x 36 surface: rotoropt {med['rotoropt']:.3f} s"
     if "CCBlade" in med:
-        line += f", CCBlade {med['CCBlade']:.2f} s, ratio {med['CCBlade'] / med['rotoropt']:.1f}x"
-    print(line + f"  [load {la0:.1f} -> {la1:.1f}, {args.surface_rounds} rounds]")
-    print(f"    {info['accept_calls']}/{info['n']} points accepted by the batch check, "
-          f"{info['rejected']} re-solved with bracketing; {info['not_windmill']} not all-windmill")
+        line += f", CCBlade {med['CCBlade']:.3f} s, ratio {out['surface']['ratio']:.1f}x"
+    print(line + f"  [{load_text(la0, la1)}, {surface_rounds} rounds]")
+    sc = out["surface_check"]
+    msg = (f"    verified (converged and windmill, from the result flags): {sc['verified']}/{n}; "
+           f"{sc['not_converged']} not converged, {sc['not_windmill']} not all-windmill")
+    if sc.get("max_dcp_vs_ccblade") is not None:
+        msg += f"; max |dC_P| vs CCBlade {sc['max_dcp_vs_ccblade']:.4f} (own polar fits)"
+    print(msg, flush=True)
+    return out
+
+
+CASES = ("iea15-flat", "iea15-tilted", "nrel5mw")
+
+
+def run_cases(cases, cc, *, repeats: int, surface_rounds: int, skip_surface: bool = False) -> dict:
+    """The named cases (see :data:`CASES`) in order; their numbers by name."""
+    out = {}
+    kw = dict(repeats=repeats, surface_rounds=surface_rounds, skip_surface=skip_surface)
+    for case in cases:
+        if case == "iea15-flat":
+            out[case] = run_case("IEA-15 (OpenFAST deck), flat", *iea15_case(cc, False), **kw)
+        elif case == "iea15-tilted":
+            out[case] = run_case("IEA-15 (OpenFAST deck), tilt 6 + precone 4, 4 sectors",
+                                 *iea15_case(cc, True), **kw)
+        elif case == "nrel5mw":
+            out[case] = run_case("NREL 5-MW, CCBlade example settings (4 sectors)",
+                                 *nrel5mw_case(cc), **kw)
+        else:
+            raise SystemExit(f"bench_speed: unknown case {case!r}; known: {', '.join(CASES)}")
+    return out
 
 
 def main(argv=None) -> int:
@@ -134,7 +233,7 @@ def main(argv=None) -> int:
     ap.add_argument("--repeats", type=int, default=30)
     ap.add_argument("--surface-rounds", type=int, default=3)
     ap.add_argument("--skip-surface", action="store_true")
-    ap.add_argument("--cases", nargs="*", default=["iea15-flat", "iea15-tilted", "nrel5mw"])
+    ap.add_argument("--cases", nargs="*", default=list(CASES), choices=CASES)
     args = ap.parse_args(argv)
     import casadi
 
@@ -143,14 +242,8 @@ def main(argv=None) -> int:
     print(f"rotoropt {rotoropt.__version__} ({common.source_state()}), casadi {casadi.__version__}, "
           f"{os.cpu_count()} CPUs, load average {common.load_average()}")
     cc = common.ccblade_module()
-    for case in args.cases:
-        if case == "iea15-flat":
-            run_case("IEA-15 (OpenFAST deck), flat", *iea15_case(cc, False), args)
-        elif case == "iea15-tilted":
-            run_case("IEA-15 (OpenFAST deck), tilt 6 + precone 4, 4 sectors",
-                     *iea15_case(cc, True), args)
-        elif case == "nrel5mw":
-            run_case("NREL 5-MW, CCBlade example settings", *nrel5mw_case(cc), args)
+    run_cases(args.cases, cc, repeats=args.repeats, surface_rounds=args.surface_rounds,
+              skip_surface=args.skip_surface)
     return 0
 
 

@@ -119,11 +119,19 @@ class Case:
         self.rpm = self.tsr * WIND / m.rotor_radius / RPM
         self.variables = DesignVariables(chord_points=N_CTRL, twist_points=N_CTRL)
 
-    def problem(self, a_max: float | None = SolverSettings.a_max) -> SANDProblem:
-        """The design problem; ``a_max`` is rotoropt's default induction bound (None: none)."""
+    def problem(self, a_max: float | None = SolverSettings.a_max,
+                thrust_cap: float | None = None) -> SANDProblem:
+        """The design problem; ``a_max`` is rotoropt's default induction bound (None: none);
+        ``thrust_cap`` (N) adds thrust <= that cap."""
+        cons = [Constraint("max_chord", self.max_chord)]
+        if thrust_cap is not None:
+            cons.append(Constraint("thrust", float(thrust_cap)))
         return SANDProblem(self.model, [OperatingSpec(WIND, tsr=self.tsr, pitch_deg=PITCH)],
-                           self.variables, "max_cp", [Constraint("max_chord", self.max_chord)],
-                           SolverSettings(a_max=a_max))
+                           self.variables, "max_cp", cons, SolverSettings(a_max=a_max))
+
+    def reference_thrust(self) -> float:
+        """Thrust (N) of the reference blade at the design point (rotoropt's verified solve)."""
+        return float(self.model.solve(WIND, self.rpm, PITCH).thrust)
 
     # re-analysis of a design in rotoropt
     def rotoropt_cp(self, chord, twist_deg) -> tuple[float, float]:
@@ -267,8 +275,9 @@ def polar_mismatch(case: Case, afs) -> float:
 class Nested:
     """Max C_P by SLSQP over the control points, CCBlade with analytic gradients inside."""
 
-    def __init__(self, case: Case, CCBlade, afs) -> None:
+    def __init__(self, case: Case, CCBlade, afs, thrust_cap: float | None = None) -> None:
         self.case = case
+        self.thrust_cap = thrust_cap
         self.CCBlade = CCBlade
         self.afs = afs
         x = case.x
@@ -322,13 +331,23 @@ class Nested:
                                                              coefficients=True)
         self.n_eval += 1
         cp = float(out["CP"][0])
-        dc = np.asarray(d["dCP"]["dchord"])[0]  # per m
-        dt = np.asarray(d["dCP"]["dtheta"])[0]  # per degree of twist
+        grad = self._chain(d["dCP"])
+        thrust = float(out["T"][0])
+        grad_t = self._chain(d["dT"])
+        self._cache = (z.copy(), cp, grad, thrust, grad_t)
+        return cp, grad
+
+    def _chain(self, dq) -> np.ndarray:
+        """d(quantity)/dz from CCBlade's per-station derivatives (dtheta is per degree)."""
+        dc = np.asarray(dq["dchord"])[0]  # per m
+        dt = np.asarray(dq["dtheta"])[0]  # per degree of twist
         g_c = (dc @ self.Bc)[1:] * self.c_scale
         g_t = (dt @ self.Bt) * np.degrees(1.0) * self.t_scale
-        grad = np.concatenate([g_c, g_t])
-        self._cache = (z.copy(), cp, grad)
-        return cp, grad
+        return np.concatenate([g_c, g_t])
+
+    def thrust(self, z):
+        self._eval(z)
+        return self._cache[3], self._cache[4]
 
     def objective(self, z):
         return -self._eval(z)[0]
@@ -362,6 +381,11 @@ class Nested:
         cap = self.case.max_chord
         cons = [dict(type="ineq", fun=lambda z: (cap - fixed - self.c_scale * (A @ z)) / self.c_scale,
                      jac=lambda z: -A)]
+        if self.thrust_cap is not None:
+            # thrust <= cap, scaled by the cap; CCBlade's analytic dT chained like dC_P
+            tc = float(self.thrust_cap)
+            cons.append(dict(type="ineq", fun=lambda z: (tc - self.thrust(z)[0]) / tc,
+                             jac=lambda z: -self.thrust(z)[1] / tc))
         self._cache = None
         self.n_eval = 0
         w0, c0 = time.perf_counter(), time.process_time()
@@ -369,7 +393,10 @@ class Nested:
                        constraints=cons, options=dict(maxiter=maxiter, ftol=ftol))
         wall, cpu = time.perf_counter() - w0, time.process_time() - c0
         chord, twist = self.blade(res.x)
+        self._cache = None
+        thrust_opt = self.thrust(res.x)[0]
         return dict(success=bool(res.success), message=str(res.message), nit=int(res.nit),
+                    thrust=thrust_opt,
                     nfev=int(res.nfev), njev=int(res.njev), n_eval=self.n_eval, time=wall,
                     cpu=cpu, cp=-float(res.fun), chord=chord, twist_deg=twist,
                     max_chord=float(chord.max()))
@@ -444,6 +471,125 @@ def print_comparison(rows, smoothing: bool) -> None:
               f"{r['chord'].max():.4f} m")
     print("\nC_P own = the optimum re-analysed by its own code (rotoropt: fresh BEMTModel, "
           "verified solve); C_P other = the same blade in the other code.")
+
+
+# ------------------------------------------------------------- the aim's case
+
+
+def _compile_stats():
+    try:
+        from rotoropt import compiled
+
+        s = compiled.stats()
+    except Exception:  # optional: report what there is
+        return None
+    return {k: float(getattr(s, k)) for k in ("codegen_time", "compile_time", "load_time",
+                                              "compiled", "loaded", "fallbacks")
+            if getattr(s, k, None) is not None}
+
+
+def _delta(a, b):
+    return None if a is None or b is None else {k: b[k] - a.get(k, 0.0) for k in b}
+
+
+def rotoropt_design(case: Case, thrust_cap: float | None):
+    """One design solve as a user makes it: a new SANDProblem, solved; (result, wall s)."""
+    t0 = time.perf_counter()
+    r = case.problem(thrust_cap=thrust_cap).solve()
+    return r, time.perf_counter() - t0
+
+
+def aim_design(n: int, cc, *, rounds: int = 3, thrust_fraction: float | None = 0.8,
+               seed: int = 12345) -> dict:
+    """The aim's design case: rotoropt SAND against CCBlade + SLSQP in interleaved rounds.
+
+    Thrust <= ``thrust_fraction`` x the reference blade's thrust at the design point
+    (rotoropt's verified solve of the reference blade gives the one number both codes
+    use). rotoropt's first solve on a new model (symbolic build, compile or cache load,
+    solve) is timed on its own; each round then times one rotoropt re-solve and one
+    SLSQP run, in a shuffled order. C_P of both optima is printed in both codes.
+    """
+    CCBlade, CCAirfoil = cc
+    case = Case(n)
+    cap = None if thrust_fraction is None else thrust_fraction * case.reference_thrust()
+    afs = ccairfoils(case, CCAirfoil, False)
+    nested = Nested(case, CCBlade, afs, thrust_cap=cap)
+    c0 = _compile_stats()
+    first, t_first = rotoropt_design(case, cap)
+    compile_first = _delta(c0, _compile_stats())
+    rng = np.random.default_rng(seed)
+    t_rot, t_ccb, rot, ccb = [], [], first, None
+    la0 = os.getloadavg()[0] if hasattr(os, "getloadavg") else None
+    for _ in range(max(1, rounds)):
+        for k in rng.permutation(2):
+            if k == 0:
+                rot, t = rotoropt_design(case, cap)
+                t_rot.append(t)
+            else:
+                ccb = nested.solve()
+                t_ccb.append(ccb["time"])
+    la1 = os.getloadavg()[0] if hasattr(os, "getloadavg") else None
+    cp_rot_own, a_rot, ok_rot = case.rotoropt_cp(rot.chord, rot.twist_deg)
+    cp_ccb_own = nested.cp(ccb["chord"], ccb["twist_deg"])
+    cp_rot_in_ccb = nested.cp(rot.chord, rot.twist_deg)
+    cp_ccb_in_rot, a_ccb, _ = case.rotoropt_cp(ccb["chord"], ccb["twist_deg"])
+    tr, tc = float(np.median(t_rot)), float(np.median(t_ccb))
+    return dict(N=n, n_int=int(case.idx.size), thrust_cap=cap, thrust_fraction=thrust_fraction,
+                status=rot.status, iterations=int(rot.iterations), first=t_first,
+                first_build_time=float(first.build_time),
+                compile_first=compile_first, rotoropt=tr, ccblade=tc, ratio=tc / tr,
+                rounds=len(t_rot), load=(la0, la1), slsqp_success=ccb["success"],
+                slsqp_message=ccb["message"], slsqp_iterations=ccb["nit"],
+                ccblade_evals=ccb["n_eval"], cp_rot_own=cp_rot_own, cp_ccb_own=cp_ccb_own,
+                cp_rot_in_ccb=cp_rot_in_ccb, cp_ccb_in_rot=cp_ccb_in_rot,
+                thrust_rot=float(rot.thrust[0]), thrust_ccb=float(ccb["thrust"]),
+                a_max_rot=a_rot, a_max_ccb=a_ccb, reanalysis_ok=ok_rot)
+
+
+def print_aim_design(d: dict) -> None:
+    cap = ("no thrust cap" if d["thrust_cap"] is None else
+           f"thrust <= {d['thrust_fraction']:g} x reference = {d['thrust_cap'] / 1e3:.1f} kN")
+    print(f"\nDesign, N = {d['N']} ({d['n_int']} interior stations), {cap}")
+    print(f"  rotoropt build: first solve on a new model {d['first']:.2f} s (includes the symbolic "
+          f"build and any compile/load: {d['compile_first']})")
+    print(f"  rotoropt SAND re-solve {d['rotoropt']:.3f} s ({d['status']}, {d['iterations']} "
+          f"IPOPT iterations); CCBlade + SLSQP {d['ccblade']:.3f} s ({d['slsqp_iterations']} "
+          f"iterations, {d['ccblade_evals']} CCBlade evaluations with gradients, "
+          f"{'success' if d['slsqp_success'] else 'FAILED: ' + d['slsqp_message']}); ratio "
+          f"{d['ratio']:.1f}x  [load {d['load'][0]:.1f} -> {d['load'][1]:.1f}, {d['rounds']} "
+          "interleaved rounds, medians]")
+    print(f"  C_P: rotoropt optimum {d['cp_rot_own']:.6f} (rotoropt) / {d['cp_rot_in_ccb']:.6f} "
+          f"(CCBlade); CCBlade optimum {d['cp_ccb_own']:.6f} (CCBlade) / "
+          f"{d['cp_ccb_in_rot']:.6f} (rotoropt); thrust rotoropt {d['thrust_rot'] / 1e3:.1f} kN, "
+          f"CCBlade {d['thrust_ccb'] / 1e3:.1f} kN; max a {d['a_max_rot']:.3f} / {d['a_max_ccb']:.3f}")
+
+
+def sweep(sizes, *, repeats: int = 2, thrust_fraction: float | None = 0.8) -> dict:
+    """rotoropt's design at each N: first solve, median re-solve, iterations; fitted exponents."""
+    rows = []
+    for n in sizes:
+        case = Case(n)
+        cap = None if thrust_fraction is None else thrust_fraction * case.reference_thrust()
+        first, t_first = rotoropt_design(case, cap)
+        again = [rotoropt_design(case, cap) for _ in range(max(1, repeats))]
+        t = float(np.median([w for _, w in again]))
+        r = again[-1][0]
+        rows.append(dict(N=n, first=t_first, time=t, iterations=int(r.iterations),
+                         status=r.status, cp=float(r.cp[0])))
+        print(f"  N={n:4d}: {r.status}, {r.iterations} iterations, first {t_first:.2f} s, "
+              f"re-solve {t:.3f} s, C_P {float(r.cp[0]):.6f}", flush=True)
+    out = dict(rows=rows, exponent=None, exponent_iterations=None, exponent_per_iteration=None)
+    if len(rows) >= 2:
+        nn = np.log([r["N"] for r in rows])
+        tt = np.array([r["time"] for r in rows])
+        it = np.array([max(r["iterations"], 1) for r in rows], float)
+        out["exponent"] = float(np.polyfit(nn, np.log(tt), 1)[0])
+        out["exponent_iterations"] = float(np.polyfit(nn, np.log(it), 1)[0])
+        out["exponent_per_iteration"] = float(np.polyfit(nn, np.log(tt / it), 1)[0])
+        print(f"  log-log least squares over N = {rows[0]['N']}..{rows[-1]['N']}: re-solve time "
+              f"~ N^{out['exponent']:.2f}, iterations ~ N^{out['exponent_iterations']:.2f}, "
+              f"time per iteration ~ N^{out['exponent_per_iteration']:.2f}")
+    return out
 
 
 # --------------------------------------------------------------------------- main
