@@ -94,37 +94,26 @@ def time_point(model, *, repeats: int, U: float = POINT["U"], pitch: float = POI
 
 
 def time_surface(model, *, tsr=ROSCO_TSR, pitch=ROSCO_PITCH, wind: float = SURFACE_WIND):
-    """Solve the surface once (``rotoropt.analysis.operating.surface``, i.e. ``model.solve_many``).
+    """Solve the surface once (``rotoropt.analysis.operating.surface``) and count its flags.
 
-    Counts come from the batch itself: ``accept_calls`` points accepted by the batch
-    check (Newton root, CasADi residual, float largest-root proof), ``rejected``
-    re-solved one by one with bracketing. ``records`` lists the grid's points for
-    :func:`recheck`.
+    Verification comes from the result itself: ``surface`` (``solve_many``) marks a point
+    converged and windmill only after its roots passed the float residual and the
+    largest-root check, or after bracketing re-solved it; ``verified`` counts the points
+    with both flags. ``records`` lists the grid's points for :func:`recheck`.
     """
     from rotoropt.analysis.operating import RPM, surface
 
-    captured = {}
-    solve_many = model.solve_many
-
-    def wrapped(*args, **kw):
-        captured["batch"] = out = solve_many(*args, **kw)
-        return out
-
-    model.solve_many = wrapped
-    try:
-        t0 = time.perf_counter()
-        surf = surface(model, tsr, pitch, wind)
-        elapsed = time.perf_counter() - t0
-    finally:
-        del model.solve_many
-    b = captured["batch"]
+    t0 = time.perf_counter()
+    surf = surface(model, tsr, pitch, wind)
+    elapsed = time.perf_counter() - t0
     lam, th = np.meshgrid(tsr, pitch, indexing="ij")
     rpm = lam.ravel() * wind / model.rotor_radius / RPM
     records = [(float(wind), float(r), float(p)) for r, p in zip(rpm, th.ravel())]
-    n = int(b.wind.size)
-    return dict(time=elapsed, surface=surf, records=records, n=n, accept_calls=n - b.rechecked,
-                rejected=int(b.rechecked), fallback=int(b.rechecked),
-                not_windmill=int((~surf.windmill).sum()), not_converged=int((~surf.converged).sum()))
+    conv = np.asarray(surf.converged, bool)
+    wm = np.asarray(surf.windmill, bool)
+    return dict(time=elapsed, surface=surf, records=records, n=int(conv.size),
+                verified=int((conv & wm).sum()), not_windmill=int((~wm).sum()),
+                not_converged=int((~conv).sum()))
 
 
 def recheck(model, records, k: int, seed: int = 1):
@@ -239,7 +228,7 @@ def main(argv=None) -> int:
           f"point U = {POINT['U']} m/s, TSR {POINT['tsr']}, pitch {POINT['pitch']}; "
           f"surface {ROSCO_TSR.size} x {ROSCO_PITCH.size} at {SURFACE_WIND} m/s")
     print(f"{'N':>4} {'build s':>8} {'1st ms':>8} {'cold ms':>8} {'warm ms':>8} {'ref ms':>8} "
-          f"{'surface s':>10} {'checked':>8} {'fallback':>8} {'max|dphi|':>10}")
+          f"{'surface s':>10} {'verified':>8} {'not wm':>8} {'max|dphi|':>10}")
     for n in args.sizes:
         model, build = nrel5mw_model(n, example=example)
         t = time_point(model, repeats=args.repeats)
@@ -248,7 +237,7 @@ def main(argv=None) -> int:
         if not args.no_surface:
             s = time_surface(model)
             chk = recheck(model, s["records"], args.recheck)
-            line += (f" {s['time']:10.2f} {s['accept_calls']:4d}/{s['n']:<3d} {s['fallback']:8d} "
+            line += (f" {s['time']:10.2f} {s['verified']:4d}/{s['n']:<3d} {s['not_windmill']:8d} "
                      f"{chk['max_dphi']:10.1e}")
         print(line, flush=True)
     if args.profile:

@@ -82,52 +82,28 @@ def ccblade_surface(ccr, tsr, pitch, wind):
     return cp
 
 
-def compile_stats() -> dict | None:
-    """``rotoropt.compiled.stats()`` as a dict (None where the module or a field is missing)."""
-    try:
-        from rotoropt import compiled
-
-        s = compiled.stats()
-    except Exception:  # the module is optional for a benchmark: report what is there
-        return None
-    out = {}
-    for k in ("codegen_time", "compile_time", "load_time", "compiled", "loaded", "rebuilt",
-              "fallbacks"):
-        v = getattr(s, k, None)
-        if v is not None:
-            out[k] = float(v)
-    return out
-
-
-def stats_delta(a: dict | None, b: dict | None) -> dict | None:
-    if a is None or b is None:
-        return None
-    return {k: b[k] - a.get(k, 0.0) for k in b}
-
-
-def describe_compile(d: dict | None) -> str:
-    if d is None:
-        return "compile stats unavailable"
-    t = d.get("codegen_time", 0.0) + d.get("compile_time", 0.0) + d.get("load_time", 0.0)
-    return (f"codegen {d.get('codegen_time', 0.0):.2f} s + compile {d.get('compile_time', 0.0):.2f} s"
-            f" + load {d.get('load_time', 0.0):.3f} s = {t:.2f} s; libraries compiled "
-            f"{int(d.get('compiled', 0))}, loaded from cache {int(d.get('loaded', 0))}, "
-            f"VM fallbacks {int(d.get('fallbacks', 0))}")
-
-
-def load_text(la0, la1) -> str:
-    if la0 is None or la1 is None:
-        return "load n/a"
-    return f"load {la0:.1f} -> {la1:.1f}, {os.cpu_count()} CPUs"
+def ccblade_surface_sample(ccr, tsr, pitch, wind, stride: int):
+    """Every ``stride``-th point of the flattened grid (one ``evaluate`` each); C_P of those."""
+    lam, th = np.meshgrid(tsr, pitch, indexing="ij")
+    lam, th = lam.ravel()[::stride], th.ravel()[::stride]
+    cp = np.zeros(lam.size)
+    for k in range(lam.size):
+        rpm = lam[k] * wind / ccr.rotorR / common.RPM
+        out, _ = ccr.evaluate([wind], [rpm], [th[k]], coefficients=True)
+        cp[k] = out["CP"][0]
+    return cp
 
 
 def run_case(label, model, ccr, build, *, repeats: int = 30, surface_rounds: int = 3,
-             skip_surface: bool = False) -> dict:
+             skip_surface: bool = False, ccblade_stride: int = 1) -> dict:
     """One case: one operating point and the 26 x 36 surface in both codes; numbers returned.
 
     The first solve and the first surface (which build, compile or load the CasADi
     functions) are timed on their own; the timed rounds come after them, with both codes
-    interleaved in a shuffled order every round.
+    interleaved in a shuffled order every round. ``ccblade_stride`` > 1 (the quick mode)
+    times CCBlade on every stride-th grid point only and scales its time to the 936
+    points (CCBlade solves each point on its own, so its time is a sum over points);
+    the printout says so.
     """
     from rotoropt.analysis.operating import surface
 
@@ -136,14 +112,14 @@ def run_case(label, model, ccr, build, *, repeats: int = 30, surface_rounds: int
     rpm = tsr * U / model.rotor_radius / common.RPM
     out: dict = dict(label=label, n_stations=int(model.n_interior),
                      n_sectors=int(model.n_sectors), build=build)
-    c0 = compile_stats()
+    c0 = common.compile_stats()
     t0 = time.perf_counter()
     r = model.solve(U, rpm, pitch)
     first = time.perf_counter() - t0
-    cst = stats_delta(c0, compile_stats())
+    cst = common.stats_delta(c0, common.compile_stats())
     out.update(first_solve=first, compile_first=cst, cp=float(r.cp),
                point_ok=bool(r.converged and r.windmill))
-    print(f"  build: model {build:.2f} s + first solve {first:.2f} s ({describe_compile(cst)})")
+    print(f"  build: model {build:.2f} s + first solve {first:.2f} s ({common.describe_compile(cst)})")
     fns = {"rotoropt": lambda: model.solve(U, rpm, pitch)}
     if ccr is not None:
         rpm_c = tsr * U / ccr.rotorR / common.RPM
@@ -162,15 +138,15 @@ def run_case(label, model, ccr, build, *, repeats: int = 30, surface_rounds: int
     line = f"  one point: rotoropt {1e3 * med['rotoropt']:.3f} ms"
     if "CCBlade" in med:
         line += f", CCBlade {1e3 * med['CCBlade']:.3f} ms, ratio {out['point']['ratio']:.1f}x"
-    print(line + f"  [{load_text(la0, la1)}, {repeats} rounds]", flush=True)
+    print(line + f"  [{common.load_text(la0, la1)}, {repeats} rounds]", flush=True)
     if skip_surface:
         return out
     grid = (bop.ROSCO_TSR, bop.ROSCO_PITCH, bop.SURFACE_WIND)
-    c0 = compile_stats()
+    c0 = common.compile_stats()
     t0 = time.perf_counter()
     surf = surface(model, *grid)
     first_surface = time.perf_counter() - t0
-    cst = stats_delta(c0, compile_stats())
+    cst = common.stats_delta(c0, common.compile_stats())
     # verification from the result's own flags: a point counts as verified when it is
     # converged and on the windmill branch (solve_many accepts a root only after the float
     # residual and the largest-root check, else re-solves it by bracketing)
@@ -185,19 +161,30 @@ def run_case(label, model, ccr, build, *, repeats: int = 30, surface_rounds: int
         ok = conv & wm & (cp_c > 0) & (surf.cp > 0)
         out["surface_check"]["max_dcp_vs_ccblade"] = (float(np.max(np.abs(surf.cp - cp_c)[ok]))
                                                       if ok.any() else None)
-        sfns["CCBlade"] = lambda: ccblade_surface(ccr, *grid)
+        if ccblade_stride > 1:
+            n_sample = ccblade_surface_sample(ccr, *grid, ccblade_stride).size
+            scale = n / n_sample
+            sfns["CCBlade"] = lambda: ccblade_surface_sample(ccr, *grid, ccblade_stride)
+        else:
+            scale, n_sample = 1.0, n
+            sfns["CCBlade"] = lambda: ccblade_surface(ccr, *grid)
     la0 = common.load_average()
     med = common.interleaved_medians(sfns, surface_rounds)
     la1 = common.load_average()
-    out["surface"] = dict(rotoropt=med["rotoropt"], ccblade=med.get("CCBlade"),
+    if "CCBlade" in med:
+        med["CCBlade"] *= scale
+    out["surface"] = dict(ccblade_points_timed=n_sample if ccr is not None else 0,
+                          rotoropt=med["rotoropt"], ccblade=med.get("CCBlade"),
                           ratio=med["CCBlade"] / med["rotoropt"] if "CCBlade" in med else None,
                           load=(la0, la1), rounds=surface_rounds, first=first_surface,
                           compile_first=cst)
-    print(f"  surface build: first surface {first_surface:.2f} s ({describe_compile(cst)})")
+    print(f"  surface build: first surface {first_surface:.2f} s ({common.describe_compile(cst)})")
     line = f"  26 x 36 surface: rotoropt {med['rotoropt']:.3f} s"
     if "CCBlade" in med:
         line += f", CCBlade {med['CCBlade']:.3f} s, ratio {out['surface']['ratio']:.1f}x"
-    print(line + f"  [{load_text(la0, la1)}, {surface_rounds} rounds]")
+        if n_sample != n:
+            line += f" (CCBlade timed on {n_sample} of the {n} points, scaled)"
+    print(line + f"  [{common.load_text(la0, la1)}, {surface_rounds} rounds]")
     sc = out["surface_check"]
     msg = (f"    verified (converged and windmill, from the result flags): {sc['verified']}/{n}; "
            f"{sc['not_converged']} not converged, {sc['not_windmill']} not all-windmill")
@@ -210,10 +197,12 @@ def run_case(label, model, ccr, build, *, repeats: int = 30, surface_rounds: int
 CASES = ("iea15-flat", "iea15-tilted", "nrel5mw")
 
 
-def run_cases(cases, cc, *, repeats: int, surface_rounds: int, skip_surface: bool = False) -> dict:
+def run_cases(cases, cc, *, repeats: int, surface_rounds: int, skip_surface: bool = False,
+              ccblade_stride: int = 1) -> dict:
     """The named cases (see :data:`CASES`) in order; their numbers by name."""
     out = {}
-    kw = dict(repeats=repeats, surface_rounds=surface_rounds, skip_surface=skip_surface)
+    kw = dict(repeats=repeats, surface_rounds=surface_rounds, skip_surface=skip_surface,
+              ccblade_stride=ccblade_stride)
     for case in cases:
         if case == "iea15-flat":
             out[case] = run_case("IEA-15 (OpenFAST deck), flat", *iea15_case(cc, False), **kw)
@@ -233,6 +222,8 @@ def main(argv=None) -> int:
     ap.add_argument("--repeats", type=int, default=30)
     ap.add_argument("--surface-rounds", type=int, default=3)
     ap.add_argument("--skip-surface", action="store_true")
+    ap.add_argument("--ccblade-stride", type=int, default=1,
+                    help="time CCBlade's surface on every k-th grid point, scaled (default 1: all)")
     ap.add_argument("--cases", nargs="*", default=list(CASES), choices=CASES)
     args = ap.parse_args(argv)
     import casadi
@@ -243,7 +234,7 @@ def main(argv=None) -> int:
           f"{os.cpu_count()} CPUs, load average {common.load_average()}")
     cc = common.ccblade_module()
     run_cases(args.cases, cc, repeats=args.repeats, surface_rounds=args.surface_rounds,
-              skip_surface=args.skip_surface)
+              skip_surface=args.skip_surface, ccblade_stride=args.ccblade_stride)
     return 0
 
 

@@ -150,8 +150,8 @@ def timings(case: Case, sizes, surface_sizes, repeats: int, n_recheck: int, summ
         if n in surface_sizes:
             s = bop.time_surface(model)
             chk = bop.recheck(model, s["records"], n_recheck)
-            row.update(surface=s["time"], checked=s["accept_calls"], n_points=s["n"],
-                       rejected=s["rejected"], fallback=s["fallback"], not_windmill=s["not_windmill"],
+            row.update(surface=s["time"], verified=s["verified"], n_points=s["n"],
+                       not_windmill=s["not_windmill"],
                        not_converged=s["not_converged"], recheck_k=chk["k"],
                        max_dphi=chk["max_dphi"], region_mismatch=chk["region_mismatch"])
             surf = s["surface"]
@@ -210,13 +210,13 @@ def _print_timing_table(rows) -> None:
             if "ccb_surface" in r:
                 line += f"{r['ccb_surface']:7.2f} {r['ccb_surface'] / r['surface']:6.1f}"
         print(line)
-    print("\nSurface verification (every rotoropt point: Newton root checked against the float "
-          "residual and the windmill branch; rejected points re-solved by bracketing)")
+    print("\nSurface verification (from the result flags: a point is verified when it is converged "
+          "and on the windmill branch; solve_many sets them only after the float residual and the "
+          "largest-root check, or after re-solving the point by bracketing)")
     for r in rows:
         if "surface" not in r:
             continue
-        line = (f"  N={r['N']:3d}: {r['checked']}/{r['n_points']} points accepted by the batch "
-                f"check, {r['rejected']} rejected and re-solved one by one with bracketing; "
+        line = (f"  N={r['N']:3d}: {r['verified']}/{r['n_points']} points verified; "
                 f"{r['not_windmill']} not all-windmill, {r['not_converged']} with a "
                 f"no-root station; re-solved {r['recheck_k']} random points by full bracketing: "
                 f"max |Δφ| = {r['max_dphi']:.1e} rad, region mismatches {r['region_mismatch']}")

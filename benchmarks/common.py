@@ -26,6 +26,7 @@ opposite sign (NREL 5-MW: PreCone −2.5, ShftTilt −5 ↔ CCBlade 2.5, 5; IEA-
 from __future__ import annotations
 
 import csv
+import os
 import sys
 import time
 from dataclasses import dataclass
@@ -122,11 +123,51 @@ def interleaved_medians(fns: dict, repeats: int) -> dict:
 def load_average() -> float | None:
     """The 1-minute load average (None where the OS does not report it)."""
     try:
-        import os
-
         return float(os.getloadavg()[0])
     except (AttributeError, OSError):
         return None
+
+
+# ------------------------------------------------------------- compiled-function stats
+
+
+def compile_stats() -> dict | None:
+    """``rotoropt.compiled.stats()`` as a dict (None where the module or a field is missing)."""
+    try:
+        from rotoropt import compiled
+
+        s = compiled.stats()
+    except Exception:  # the module is optional for a benchmark: report what is there
+        return None
+    out = {}
+    for k in ("codegen_time", "compile_time", "load_time", "compiled", "loaded", "rebuilt",
+              "fallbacks"):
+        v = getattr(s, k, None)
+        if v is not None:
+            out[k] = float(v)
+    return out
+
+
+def stats_delta(a: dict | None, b: dict | None) -> dict | None:
+    if a is None or b is None:
+        return None
+    return {k: b[k] - a.get(k, 0.0) for k in b}
+
+
+def describe_compile(d: dict | None) -> str:
+    if d is None:
+        return "compile stats unavailable"
+    t = d.get("codegen_time", 0.0) + d.get("compile_time", 0.0) + d.get("load_time", 0.0)
+    return (f"codegen {d.get('codegen_time', 0.0):.2f} s + compile {d.get('compile_time', 0.0):.2f} s"
+            f" + load {d.get('load_time', 0.0):.3f} s = {t:.2f} s; libraries compiled "
+            f"{int(d.get('compiled', 0))}, loaded from cache {int(d.get('loaded', 0))}, "
+            f"VM fallbacks {int(d.get('fallbacks', 0))}")
+
+
+def load_text(la0, la1) -> str:
+    if la0 is None or la1 is None:
+        return "load n/a"
+    return f"load {la0:.1f} -> {la1:.1f}, {os.cpu_count()} CPUs"
 
 
 # ------------------------------------------------------------------------ the 5-MW blade

@@ -69,12 +69,16 @@ import warnings
 
 import numpy as np
 
-from rotoropt.analysis.operating import RPM, AnalysisOptions, BEMTModel
-from rotoropt.bemt import Closure
-from rotoropt.formats.turbine import load_turbine
-from rotoropt.nlp.records import Constraint, DesignVariables, OperatingSpec, SolverSettings
-from rotoropt.nlp.sand import bspline_basis
-from rotoropt.nlp.spec import SANDProblem
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+
+import common  # noqa: E402
+
+from rotoropt.analysis.operating import RPM, AnalysisOptions, BEMTModel  # noqa: E402
+from rotoropt.bemt import Closure  # noqa: E402
+from rotoropt.formats.turbine import load_turbine  # noqa: E402
+from rotoropt.nlp.records import Constraint, DesignVariables, OperatingSpec, SolverSettings  # noqa: E402
+from rotoropt.nlp.sand import bspline_basis  # noqa: E402
+from rotoropt.nlp.spec import SANDProblem  # noqa: E402
 
 TURBINE = "IEA-15-240-RWT"
 WIND = 10.0
@@ -476,22 +480,6 @@ def print_comparison(rows, smoothing: bool) -> None:
 # ------------------------------------------------------------- the aim's case
 
 
-def _compile_stats():
-    try:
-        from rotoropt import compiled
-
-        s = compiled.stats()
-    except Exception:  # optional: report what there is
-        return None
-    return {k: float(getattr(s, k)) for k in ("codegen_time", "compile_time", "load_time",
-                                              "compiled", "loaded", "fallbacks")
-            if getattr(s, k, None) is not None}
-
-
-def _delta(a, b):
-    return None if a is None or b is None else {k: b[k] - a.get(k, 0.0) for k in b}
-
-
 def rotoropt_design(case: Case, thrust_cap: float | None):
     """One design solve as a user makes it: a new SANDProblem, solved; (result, wall s)."""
     t0 = time.perf_counter()
@@ -514,9 +502,9 @@ def aim_design(n: int, cc, *, rounds: int = 3, thrust_fraction: float | None = 0
     cap = None if thrust_fraction is None else thrust_fraction * case.reference_thrust()
     afs = ccairfoils(case, CCAirfoil, False)
     nested = Nested(case, CCBlade, afs, thrust_cap=cap)
-    c0 = _compile_stats()
+    c0 = common.compile_stats()
     first, t_first = rotoropt_design(case, cap)
-    compile_first = _delta(c0, _compile_stats())
+    compile_first = common.stats_delta(c0, common.compile_stats())
     rng = np.random.default_rng(seed)
     t_rot, t_ccb, rot, ccb = [], [], first, None
     la0 = os.getloadavg()[0] if hasattr(os, "getloadavg") else None
@@ -550,8 +538,8 @@ def print_aim_design(d: dict) -> None:
     cap = ("no thrust cap" if d["thrust_cap"] is None else
            f"thrust <= {d['thrust_fraction']:g} x reference = {d['thrust_cap'] / 1e3:.1f} kN")
     print(f"\nDesign, N = {d['N']} ({d['n_int']} interior stations), {cap}")
-    print(f"  rotoropt build: first solve on a new model {d['first']:.2f} s (includes the symbolic "
-          f"build and any compile/load: {d['compile_first']})")
+    print(f"  rotoropt build: first solve on a new model {d['first']:.2f} s (the symbolic build, "
+          f"then {common.describe_compile(d['compile_first'])})")
     print(f"  rotoropt SAND re-solve {d['rotoropt']:.3f} s ({d['status']}, {d['iterations']} "
           f"IPOPT iterations); CCBlade + SLSQP {d['ccblade']:.3f} s ({d['slsqp_iterations']} "
           f"iterations, {d['ccblade_evals']} CCBlade evaluations with gradients, "

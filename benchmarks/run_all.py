@@ -3,7 +3,7 @@
 Run from the repository root::
 
     python benchmarks/run_all.py                 # everything, ~10-15 min on 2 shared cores
-    python benchmarks/run_all.py --quick         # fewer rounds and sizes, under ~3 min
+    python benchmarks/run_all.py --quick         # fewer rounds and sizes, ~3-5 min
     python benchmarks/run_all.py --json results/bench/all.json
     python benchmarks/run_all.py --only point design   # some parts (point, design, sweep,
                                                        # schedule, study, cold)
@@ -71,7 +71,7 @@ def part_point(cc, quick: bool) -> dict:
 
     hr("One operating point and the 26 x 36 ROSCO C_P surface")
     return bench_speed.run_cases(bench_speed.CASES, cc, repeats=10 if quick else 30,
-                                 surface_rounds=1 if quick else 3)
+                                 surface_rounds=1 if quick else 2, ccblade_stride=8 if quick else 1)
 
 
 def part_design(cc, quick: bool) -> dict | None:
@@ -108,13 +108,16 @@ def part_schedule(cc, quick: bool) -> dict:
     spec = sch.make_spec(model)
     build = time.perf_counter() - t0
     opt = ScheduleOptimizer(model, spec)
-    c0 = _compile_stats()
+    c0 = common.compile_stats()
     t0 = time.perf_counter()
     first = opt.run(winds)
     t_first = time.perf_counter() - t0
-    cst = _delta(c0, _compile_stats())
+    cst = common.stats_delta(c0, common.compile_stats())
     nested = None
-    if cc is not None:
+    if cc is not None and quick:
+        print("  [--quick: the nested CCBlade + SLSQP schedule (~15-50 s) is skipped; the aim is "
+              "rotoropt's absolute time]")
+    elif cc is not None:
         ccr = sch.ccblade_rotor(model, cc[0], cc[1], interpolating=True)
         om_max_rpm = opt.omega_bounds[1] / RPM
         tsr_guess = float((model.rotor.control or {}).get("optimal_tsr", 9.0))
@@ -143,7 +146,7 @@ def part_schedule(cc, quick: bool) -> dict:
                rated_wind=sched.rated_wind)
     out["ratio"] = out["ccblade"] / out["rotoropt"] if out["ccblade"] else None
     print(f"  rotoropt build: model {build:.2f} s; first run {t_first:.2f} s "
-          f"(problem built; compile/load {cst})")
+          f"(problem built; {common.describe_compile(cst)})")
     print(f"  rotoropt warm run: {out['rotoropt']:.3f} s (median of {len(t_rot)}); "
           f"{out['optimal']}/{out['n']} optimal, {out['verified']}/{out['n']} verified, rated at "
           f"{sched.rated_wind} m/s; first run's {sum(p.status == 'optimal' for p in first.points)}"
@@ -183,28 +186,16 @@ def part_study(quick: bool) -> dict:
     return out
 
 
-def part_cold() -> dict:
+def part_cold(quick: bool) -> dict:
     import cold_start
 
     hr("Cold start: fresh compile cache (first run on a new machine) vs the cache warm")
-    res = cold_start.measure()
+    res = cold_start.measure(("run",) if quick else ("run", "readme"))
     cold_start.print_results(res)
     return res
 
 
 # ------------------------------------------------------------------------------ helpers
-
-
-def _compile_stats():
-    import bench_speed
-
-    return bench_speed.compile_stats()
-
-
-def _delta(a, b):
-    import bench_speed
-
-    return bench_speed.stats_delta(a, b)
 
 
 def _load_text(la0, la1) -> str:
@@ -301,8 +292,8 @@ def print_summary(res: dict) -> list[dict]:
     cold = res.get("cold")
     if cold:
         for name, c in cold.items():
-            print(f"cold start ({name}): fresh cache {c['cold']:.1f} s, warm cache {c['warm']:.1f} s"
-                  f"  ({' && '.join(c['commands'])})")
+            print(f"cold start ({name}): fresh cache {c['cold']:.1f} s, warm cache {c['warm']:.1f} s, "
+                  f"{c['cache_files']} cache files  ({' && '.join(c['commands'])})")
     print("ratio = CCBlade time / rotoropt time, medians of interleaved rounds; '1st run' = "
           "rotoropt's first call on a new model (build, compile or cache load, solve), not in "
           "the ratio; design verdict also needs rotoropt's C_P >= CCBlade's - "
@@ -361,7 +352,7 @@ def main(argv=None) -> int:
     if "study" in args.only:
         res["study"] = part_study(args.quick)
     if "cold" in args.only:
-        res["cold"] = part_cold()
+        res["cold"] = part_cold(args.quick)
     res["summary"] = print_summary(res)
     res["wall_time"] = time.perf_counter() - t_start
     print(f"total wall time {res['wall_time']:.0f} s; load average at the end {_load()}")
