@@ -12,11 +12,16 @@ surface (TSR 2…14.5 × pitch −5…30° at 10 m/s) — CCBlade one ``evaluate
 as ROSCO/WISDEM call it, rotoropt ``surface`` (the vectorised float Newton of
 ``solve_many`` over the whole grid, every root proven the largest-φ windmill root).
 Both codes are timed in this process in interleaved rounds (order shuffled per round),
-with the 1-minute load average before and after. The first run of a model (build and
-first solve) is reported separately as the cold start.
+with the 1-minute load average before and after. The first solve and the first surface
+of a model (which build, compile or load its CasADi functions; ``rotoropt.compiled.stats()``
+splits codegen, compile and load where the installed rotoropt has it) are reported apart
+from the timed rounds. Surface verification is read from the result's flags (converged
+and windmill at every point).
 
 Run ``python benchmarks/bench_speed.py`` (``--repeats``, ``--surface-rounds``,
-``--skip-surface``). Benchmarks, not tests: nothing is asserted.
+``--skip-surface``, ``--cases``, ``--ccblade-stride K``: time CCBlade's surface on every
+K-th grid point and scale, as ``run_all.py --quick`` does). :func:`run_cases` returns the
+numbers for ``run_all.py``. Benchmarks, not tests: nothing is asserted.
 """
 
 from __future__ import annotations

@@ -563,9 +563,10 @@ def sweep(sizes, *, repeats: int = 2, thrust_fraction: float | None = 0.8) -> di
         t = float(np.median([w for _, w in again]))
         r = again[-1][0]
         rows.append(dict(N=n, first=t_first, time=t, iterations=int(r.iterations),
-                         status=r.status, cp=float(r.cp[0])))
+                         status=r.status, cp=float(r.cp[0]), setup=float(r.build_time)))
         print(f"  N={n:4d}: {r.status}, {r.iterations} iterations, first {t_first:.2f} s, "
-              f"re-solve {t:.3f} s, C_P {float(r.cp[0]):.6f}", flush=True)
+              f"re-solve {t:.3f} s (of it set-up before IPOPT {r.build_time:.3f} s), C_P "
+              f"{float(r.cp[0]):.6f}", flush=True)
     out = dict(rows=rows, exponent=None, exponent_iterations=None, exponent_per_iteration=None)
     if len(rows) >= 2:
         nn = np.log([r["N"] for r in rows])
