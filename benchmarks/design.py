@@ -480,10 +480,15 @@ def print_comparison(rows, smoothing: bool) -> None:
 # ------------------------------------------------------------- the aim's case
 
 
-def rotoropt_design(case: Case, thrust_cap: float | None):
-    """One design solve as a user makes it: a new SANDProblem, solved; (result, wall s)."""
-    t0 = time.perf_counter()
+def rotoropt_design(case: Case, thrust_cap: float | None, cpu: list | None = None):
+    """One design solve as a user makes it: a new SANDProblem, solved; (result, wall s).
+
+    ``cpu``, if given, gets the process CPU time of the solve appended.
+    """
+    t0, c0 = time.perf_counter(), time.process_time()
     r = case.problem(thrust_cap=thrust_cap).solve()
+    if cpu is not None:
+        cpu.append(time.process_time() - c0)
     return r, time.perf_counter() - t0
 
 
@@ -507,15 +512,17 @@ def aim_design(n: int, cc, *, rounds: int = 3, thrust_fraction: float | None = 0
     compile_first = common.stats_delta(c0, common.compile_stats())
     rng = np.random.default_rng(seed)
     t_rot, t_ccb, rot, ccb = [], [], first, None
+    cpu_rot, cpu_ccb = [], []
     la0 = os.getloadavg()[0] if hasattr(os, "getloadavg") else None
     for _ in range(max(1, rounds)):
         for k in rng.permutation(2):
             if k == 0:
-                rot, t = rotoropt_design(case, cap)
+                rot, t = rotoropt_design(case, cap, cpu_rot)
                 t_rot.append(t)
             else:
                 ccb = nested.solve()
                 t_ccb.append(ccb["time"])
+                cpu_ccb.append(ccb["cpu"])
     la1 = os.getloadavg()[0] if hasattr(os, "getloadavg") else None
     cp_rot_own, a_rot, ok_rot = case.rotoropt_cp(rot.chord, rot.twist_deg)
     cp_ccb_own = nested.cp(ccb["chord"], ccb["twist_deg"])
@@ -526,6 +533,7 @@ def aim_design(n: int, cc, *, rounds: int = 3, thrust_fraction: float | None = 0
                 status=rot.status, iterations=int(rot.iterations), first=t_first,
                 first_build_time=float(first.build_time),
                 compile_first=compile_first, rotoropt=tr, ccblade=tc, ratio=tc / tr,
+                cpu_rotoropt=float(np.median(cpu_rot)), cpu_ccblade=float(np.median(cpu_ccb)),
                 rounds=len(t_rot), load=(la0, la1), slsqp_success=ccb["success"],
                 slsqp_message=ccb["message"], slsqp_iterations=ccb["nit"],
                 ccblade_evals=ccb["n_eval"], cp_rot_own=cp_rot_own, cp_ccb_own=cp_ccb_own,
@@ -546,6 +554,9 @@ def print_aim_design(d: dict) -> None:
           f"{'success' if d['slsqp_success'] else 'FAILED: ' + d['slsqp_message']}); ratio "
           f"{d['ratio']:.1f}x  [load {d['load'][0]:.1f} -> {d['load'][1]:.1f}, {d['rounds']} "
           "interleaved rounds, medians]")
+    print(f"  process CPU time: rotoropt {d['cpu_rotoropt']:.3f} s, CCBlade + SLSQP "
+          f"{d['cpu_ccblade']:.3f} s, ratio {d['cpu_ccblade'] / d['cpu_rotoropt']:.1f}x (less "
+          "sensitive to the machine's load than wall time)")
     print(f"  C_P: rotoropt optimum {d['cp_rot_own']:.6f} (rotoropt) / {d['cp_rot_in_ccb']:.6f} "
           f"(CCBlade); CCBlade optimum {d['cp_ccb_own']:.6f} (CCBlade) / "
           f"{d['cp_ccb_in_rot']:.6f} (rotoropt); thrust rotoropt {d['thrust_rot'] / 1e3:.1f} kN, "

@@ -119,7 +119,8 @@ def part_schedule(cc, quick: bool) -> dict:
               "rotoropt's absolute time]")
     elif cc is not None:
         ccr = sch.ccblade_rotor(model, cc[0], cc[1], interpolating=True)
-        om_max_rpm = opt.omega_bounds[1] / RPM
+        bounds = getattr(opt, "omega_bounds", None)  # the spec's rpm_max when not exposed
+        om_max_rpm = bounds[1] / RPM if bounds is not None else spec.rpm_max
         tsr_guess = float((model.rotor.control or {}).get("optimal_tsr", 9.0))
         nested = sch.CCBladeSchedule(ccr, spec, om_max_rpm, tsr_guess, model.rotor_radius)
     rounds = 1 if quick else 2
