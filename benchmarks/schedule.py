@@ -77,14 +77,17 @@ class TimedOptimizer(ScheduleOptimizer):
         out = super().solve_point(V, *args, **kw)
         rec = self.ipopt.setdefault(float(V), [0.0, 0, 0])
         rec[0] += time.perf_counter() - t0
-        rec[1] += int(out[2].get("iter_count", 0))
+        rec[1] += int(out.stats.get("iter_count", 0))
         rec[2] += 1
         return out
 
-    def verify(self, pt, *args, **kw):
+    def verify_points(self, pts, *args, **kw):
+        # one batch for the whole schedule: its time is shared out evenly over the points
         t0 = time.perf_counter()
-        super().verify(pt, *args, **kw)
-        self.verify_time[float(pt.wind)] = time.perf_counter() - t0
+        super().verify_points(pts, *args, **kw)
+        dt = (time.perf_counter() - t0) / max(1, len(pts))
+        for pt in pts:
+            self.verify_time[float(pt.wind)] = self.verify_time.get(float(pt.wind), 0.0) + dt
 
 
 def build_model(n_stations: int, closure: str, precurve: bool) -> BEMTModel:
@@ -130,8 +133,8 @@ def run_rotoropt(model, spec, winds, repeats: int, top: int):
     print(f"  IPOPT: {t_ipopt:.3f} s in {calls} solves, {iters} iterations "
           f"({iters / winds.size:.1f} per wind speed, {1e3 * t_ipopt / max(iters, 1):.2f} ms per "
           f"iteration)")
-    print(f"  re-analysis (float bracketing, every point): {t_ver:.3f} s")
-    print(f"  start (coarse 11 x 6 C_P surface) and bookkeeping: {t_warm - t_ipopt - t_ver:.3f} s")
+    print(f"  re-analysis (one batched float solve of every point): {t_ver:.3f} s")
+    print(f"  start (coarse 11 x 3 C_P surface) and bookkeeping: {t_warm - t_ipopt - t_ver:.3f} s")
     print(f"  {n_ok}/{winds.size} optimal, {n_ver}/{winds.size} verified; rated at "
           f"{sched.rated_wind} m/s")
     print("\n   V m/s  region  Ω rpm   θ deg    P MW     T MN   iter  IPOPT ms  verify ms")

@@ -9,12 +9,11 @@ sector), from the windIO example shipped with the ``windIO`` package; the wind g
 
 from __future__ import annotations
 
-from types import SimpleNamespace
+import dataclasses
 
 import numpy as np
 import pytest
 
-from rotoropt.analysis import reference
 from rotoropt.analysis.operating import RPM, AnalysisOptions, BEMTModel, surface
 from rotoropt.errors import InputError
 from rotoropt.problem.records import control_spec_from_turbine, turbine_metadata
@@ -133,25 +132,24 @@ def test_every_point_is_optimal_and_reanalysed(request, name):
     assert np.array_equal(sched.wind, WINDS)
 
 
-@pytest.mark.parametrize("offset", [0.0, 1e-3])
+@pytest.mark.parametrize("offset", [0.0, 0.5])
 def test_a_broken_reference_solver_fails_the_points(model, spec, monkeypatch, offset):
-    """Re-analysis with φ perturbed by 1e-3 rad (ΔC_P ≈ 5e-3 to 1e-2) fails every point;
-    the same wrapper with no perturbation passes them (the wrapper itself is harmless).
+    """Re-analysis at a pitch off by 0.5° (ΔC_P ≈ 1e-3) fails every point; the same wrapper
+    with no offset passes them (the wrapper itself is harmless).
 
-    The cheap root check is forced to refuse, so every point goes through the full
-    bracketing re-solve, whose result the test perturbs."""
-    solve_phi = reference.solve_phi
+    The re-analysis is one batched float solve (BEMTModel.solve_many) of every point,
+    whose input the test perturbs (the start's C_P surface goes through it too)."""
+    solve_many = BEMTModel.solve_many
+    sizes = []
 
-    def perturbed(ctx, **kw):
-        ref = solve_phi(ctx, **kw)
-        return SimpleNamespace(phi=ref.phi + offset, region=ref.region)
+    def perturbed(self, wind, rpm, pitch_deg, **kw):
+        sizes.append(np.size(wind))
+        return solve_many(self, wind, rpm, np.asarray(pitch_deg, float) + offset, **kw)
 
-    def refuse(ctx, phi, **kw):
-        return np.zeros(np.asarray(phi).size, dtype=bool)
-
-    monkeypatch.setattr(reference, "solve_phi", perturbed)
-    monkeypatch.setattr(reference, "is_windmill_root", refuse)
-    sched = ScheduleOptimizer(model, spec).run(np.array([6.0, 8.0, 10.0, 12.0]))
+    monkeypatch.setattr(BEMTModel, "solve_many", perturbed)
+    winds = np.array([6.0, 8.0, 10.0, 12.0])
+    sched = ScheduleOptimizer(model, spec).run(winds)
+    assert sizes[-1] == winds.size  # every point in one batch
     if offset == 0.0:
         assert all(p.verified and p.status == "optimal" for p in sched.points)
         return
@@ -160,6 +158,23 @@ def test_a_broken_reference_solver_fails_the_points(model, spec, monkeypatch, of
         assert not p.verified
         assert p.status == "failed"
         assert any(a.startswith("re-analysis mismatch") for a in p.active)
+
+
+def test_batched_reanalysis_flags_what_the_single_point_one_flags(model, spec, feather):
+    """verify_points over many points fails exactly the points verify fails one by one: a
+    point whose C_P is off by 1e-5 (as a spurious NLP root would make it) among good ones."""
+    opt = ScheduleOptimizer(model, spec)
+    pts = [dataclasses.replace(p, active=list(p.active), verified=False)
+           for p in feather.points[4:9]]
+    pts[2].cp += 1e-5
+    singles = [dataclasses.replace(p, active=list(p.active)) for p in pts]
+    opt.verify_points(pts)
+    for p in singles:
+        opt.verify(p)
+    assert [p.verified for p in pts] == [p.verified for p in singles] == \
+        [True, True, False, True, True]
+    assert pts[2].status == singles[2].status == "failed"
+    assert pts[2].active[-1] == singles[2].active[-1] == "re-analysis mismatch dCP=1.00e-05"
 
 
 # --------------------------------------------------------------------------- above rated

@@ -400,14 +400,15 @@ def test_cli_runs_a_schedule_problem(tmp_path, capsys):
 
 
 def test_a_failed_reanalysis_fails_the_run(tmp_path, monkeypatch):
-    verify = schedule.ScheduleOptimizer.verify
+    verify = schedule.ScheduleOptimizer.verify_points
 
-    def broken(self, pt, tol=1e-6):
-        verify(self, pt, tol)
-        if pt.wind == 9.0:
-            self._fail(pt, "re-analysis mismatch dCP=1e-3 (test)")
+    def broken(self, pts, tol=1e-6):
+        verify(self, pts, tol)
+        for pt in pts:
+            if pt.wind == 9.0:
+                self._fail(pt, "re-analysis mismatch dCP=1e-3 (test)")
 
-    monkeypatch.setattr(schedule.ScheduleOptimizer, "verify", broken)
+    monkeypatch.setattr(schedule.ScheduleOptimizer, "verify_points", broken)
     o = _run(tmp_path, schedule_doc(surface={"enabled": False}))
     assert o.status == "failed" and o.exit_code == 1
     bad = [p for p in o.summary["points"] if p["status"] != "optimal"]

@@ -19,7 +19,8 @@
    with ``[objective] each_point = true``);
 4. re-analyses the optimum with the independent float solver
    (:func:`~rotoropt.runs.verify.verify_design`): the optimised chord and twist go into the model's
-   station data, :func:`rotoropt.analysis.reference.solve_phi` brackets every φ, and C_P
+   station data, :func:`rotoropt.runs.verify.float_reanalysis` finds every φ (float Newton,
+   each root proven the one bracketing finds, the rest bracketed), and C_P
    follows from the float φ. If it differs from the NLP's C_P by more than
    ``1e-6`` (or a station has no windmill root) the design is ``failed``,
    never ``optimal``; ``optimal`` needs IPOPT's Solve_Succeeded *and* the check;
@@ -338,11 +339,14 @@ class DesignRun:
         self.messages: list[str] = []
 
     def prepare(self, *, model: tuple[Rotor, BEMTModel] | None = None,
-                optimise_reference: bool = True) -> DesignRun:
+                optimise_reference: bool = True,
+                references: list[OperatingPointResult] | None = None) -> DesignRun:
         """Rotor and model, the reference blade's analyses and every bound they set.
 
         ``model``: a (rotor, model) pair of :func:`build_model` to reuse (a study's
-        cache). ``optimise_reference``: where a point frees the tip-speed ratio or the
+        cache); ``references``: the reference blade's analyses at the problem's points on
+        that model (:func:`~rotoropt.runs.model.reference_analyses`) to reuse; they are
+        not changed here. ``optimise_reference``: where a point frees the tip-speed ratio or the
         pitch, re-optimise the reference blade's operation first (see the module
         docstring). Every :class:`~rotoropt.errors.InputError` is raised here, before
         a solve.
@@ -350,7 +354,7 @@ class DesignRun:
         p = self.problem
         say(self.progress, f"{p.name}: loading {p.turbine}")
         self.rotor, self.model = model if model is not None else build_model(p)
-        refs = reference_analyses(p, self.model)
+        refs = list(references) if references is not None else reference_analyses(p, self.model)
         self.messages = _optimise_reference(p, self.model, refs, self.progress) \
             if optimise_reference else []
         self.reference_bounds = resolve_reference_bounds(p, self.model, refs)

@@ -1,9 +1,10 @@
 """The independent checks of a design: the float re-analysis and a fresh model.
 
 :func:`verify_design` re-solves every operating point of a SAND result with the float
-bracketing solver (:func:`rotoropt.analysis.reference.solve_phi`), independently of the
-NLP; :func:`check_fresh_model` analyses the optimised rotor, as a user would read it
-back, with a new :class:`~rotoropt.analysis.operating.BEMTModel`. A design is
+solver (:func:`float_reanalysis`: one batched float Newton, each root proven the one
+bracketing finds, the rest bracketed), independently of the NLP; :func:`check_fresh_model`
+analyses the optimised rotor, as a user would read it back, with a new
+:class:`~rotoropt.analysis.operating.BEMTModel`. A design is
 ``optimal`` only when IPOPT said Solve_Succeeded *and* both agree to
 :data:`~rotoropt.runs.records.CP_TOLERANCE`.
 """
@@ -22,7 +23,7 @@ from rotoropt.nlp.records import DesignResult, OperatingSpec
 from rotoropt.rotor import Rotor
 from rotoropt.runs.records import CP_TOLERANCE, DesignRecord, Verification
 
-__all__ = ["check_fresh_model", "rotor_with_design", "verify_design"]
+__all__ = ["check_fresh_model", "float_reanalysis", "rotor_with_design", "verify_design"]
 
 
 def _station_data(model: BEMTModel, chord: np.ndarray, twist_deg: np.ndarray):
@@ -34,12 +35,59 @@ def _station_data(model: BEMTModel, chord: np.ndarray, twist_deg: np.ndarray):
     return replace(st, chord=c, twist=t, sigma=solidity(st.B, c, st.s))
 
 
+def float_reanalysis(model: BEMTModel, points: list[tuple[float, float, float]],
+                     st=None, guess: list[np.ndarray] | None = None
+                     ) -> tuple[list[np.ndarray], list[int]]:
+    """The float roots of several operating points (V m/s, Ω rad/s, θ rad), in one batch.
+
+    Independently of CasADi: every (point, station) φ at once by the float Newton of
+    :func:`rotoropt.analysis.reference.newton_phi` from ``guess`` (per point; default the
+    a = 1/3 inflow; a design's check starts from the NLP's φ, which saves the iterations
+    but proves nothing by itself), each root accepted only when its float residual is
+    below ``residual_tol`` and :func:`rotoropt.analysis.reference.largest_root_check`
+    proves it the largest-φ windmill
+    root on the bracketing solver's grid; every other station is bracketed by
+    :func:`rotoropt.analysis.reference.solve_phi`. So the roots are those bracketing alone
+    finds (to its tolerance), at the cost of a vectorised Newton. ``st`` replaces the
+    model's station data (a designed blade). Returns per point φ and the number of its
+    stations without a windmill root.
+    """
+    if not points:
+        return [], []
+    ctxs = [model.numeric_context(V, om, th, st=st) for V, om, th in points]
+    m = ctxs[0].size
+    k = len(ctxs)
+    ctx = replace(ctxs[0].subset(np.tile(np.arange(m), k)),
+                  vx=np.concatenate([c.vx for c in ctxs]), vy=np.concatenate([c.vy for c in ctxs]),
+                  pitch=np.repeat(np.array([float(c.pitch) for c in ctxs]), m))
+    tol = model.options.residual_tol
+    with np.errstate(all="ignore"):
+        phi0 = np.arctan2(ctx.vx * (2.0 / 3.0), ctx.vy)
+        if guess is not None:
+            g = np.concatenate([np.asarray(x, float).ravel() for x in guess])
+            if g.size == phi0.size:
+                phi0 = np.where(np.isfinite(g) & (g > 0) & (g <= np.pi / 2), g, phi0)
+        sol = reference.newton_phi(ctx, phi0)
+        phi = sol.phi.copy()
+        ok = np.isfinite(sol.residual) & (np.abs(sol.residual) < tol)
+    if ok.any():
+        sel = np.flatnonzero(ok)
+        ok[sel] = reference.largest_root_check(ctx.subset(sel), phi[sel], tol=10 * tol)
+    windmill = ok.copy()
+    if not ok.all():
+        bad = np.flatnonzero(~ok)
+        ref = reference.solve_phi(ctx.subset(bad))
+        phi[bad] = ref.phi
+        windmill[bad] = ref.region == reference.WINDMILL
+    return list(phi.reshape(k, m)), [int(np.sum(~w)) for w in windmill.reshape(k, m)]
+
+
 def verify_design(model: BEMTModel, result: DesignResult, points: list[OperatingSpec], *,
                   tol: float = CP_TOLERANCE) -> Verification:
-    """Re-solve the design's operating points with the float bracketing solver.
+    """Re-solve the design's operating points with the float solver, all in one batch.
 
-    For each point, with the optimised chord and twist in the model's stations,
-    :func:`rotoropt.analysis.reference.solve_phi` finds every φ independently of the NLP;
+    With the optimised chord and twist in the model's stations, :func:`float_reanalysis`
+    finds every φ of every point independently of the NLP (the roots bracketing finds);
     the rotor totals at that φ (the model's ``totals_function``, same polars and
     quadrature) give C_P(float). The check compares it with the NLP's reported
     C_P and with the C_P of the NLP's own φ; it fails if either differs by more
@@ -48,18 +96,19 @@ def verify_design(model: BEMTModel, result: DesignResult, points: list[Operating
     if result.chord.size == 0:
         return Verification(False, float("nan"), message="no design to verify")
     st = _station_data(model, result.chord, result.twist_deg)
+    ops = [(sp.wind, float(result.rpm[k]) * RPM, math.radians(float(result.pitch_deg[k])))
+           for k, sp in enumerate(points)]
+    # Newton from the NLP's φ (one or two iterations); the proof of the branch and the
+    # bracketing of what fails it do not depend on where it started
+    phis, n_bad = float_reanalysis(model, ops, st, guess=[np.asarray(p, float)
+                                                          for p in result.phi])
     per_point = []
     worst = 0.0
     problems = []
-    for k, sp in enumerate(points):
-        V = sp.wind
-        omega = float(result.rpm[k]) * RPM
-        pitch = math.radians(float(result.pitch_deg[k]))
-        ctx = model.numeric_context(V, omega, pitch, st=st)
-        sol = reference.solve_phi(ctx)
-        windmill = bool(np.all(sol.region == reference.WINDMILL))
+    for k, (V, omega, pitch) in enumerate(ops):
+        phi_float, windmill = phis[k], n_bad[k] == 0
         p = model.parameters(V, omega, pitch, result.chord, np.radians(result.twist_deg))
-        P_float = float(model.totals_function.call({"phi": sol.phi, "p": p})["power"])
+        P_float = float(model.totals_function.call({"phi": phi_float, "p": p})["power"])
         phi_nlp = np.asarray(result.phi[k], float)
         P_nlp_phi = float(model.totals_function.call({"phi": phi_nlp, "p": p})["power"])
         cp_float = float(model.coefficients(P_float, 0.0, 0.0, V)[0])
@@ -69,14 +118,13 @@ def verify_design(model: BEMTModel, result: DesignResult, points: list[Operating
         if not np.isfinite(d):
             d = float("inf")
         worst = max(worst, d)
-        dphi = float(np.max(np.abs(np.asarray(result.phi[k]) - sol.phi)))
+        dphi = float(np.max(np.abs(phi_nlp - phi_float)))
         per_point.append({"cp_nlp": cp_nlp, "cp_float": cp_float, "cp_at_nlp_phi": cp_phi,
                           "delta_cp": d, "max_delta_phi_deg": math.degrees(dphi),
                           "all_windmill": windmill})
         if not windmill:
-            bad = int(np.sum(sol.region != reference.WINDMILL))
-            problems.append(f"point {k}: {bad} station(s) without a windmill root in the float "
-                            "re-analysis")
+            problems.append(f"point {k}: {n_bad[k]} station(s) without a windmill root in the "
+                            "float re-analysis")
         if d > tol:
             problems.append(f"point {k}: C_P(NLP) = {cp_nlp:.9f} but the float re-analysis "
                             f"gives {cp_float:.9f} (|dC_P| = {d:.2e} > {tol:g})")

@@ -37,7 +37,6 @@ from functools import cached_property
 import numpy as np
 from numpy.typing import ArrayLike
 
-from rotoropt.analysis import reference
 from rotoropt.analysis.operating import RPM, BEMTModel, surface
 from rotoropt.errors import InputError
 from rotoropt.nlp.records import (
@@ -245,6 +244,8 @@ class ScheduleOptimizer:
             raise InputError("the tip-speed limit is below the minimum rotor speed",
                              field="control.max_tip_speed", value=spec.max_tip_speed)
         self.P_scale = spec.rated_power
+        #: start each solve from the extrapolation of the last two (False: the last one)
+        self.extrapolate = True
         self.T_scale = 0.5 * model.rho * model.area * 11.0**2  # thrust at ~rated wind, CT = 1
 
     @cached_property
@@ -378,30 +379,33 @@ class ScheduleOptimizer:
         return pt
 
     def verify(self, pt: SchedulePoint, tol: float = 1e-6) -> None:
-        """Re-analyse the point with the float solver; a mismatch fails it.
+        """Re-analyse one point with the float solver (:meth:`verify_points` of one point)."""
+        self.verify_points([pt], tol)
 
-        The NLP's φ is checked against the float residual and the windmill branch
-        (:func:`rotoropt.analysis.reference.is_windmill_root`); stations that fail are solved
-        again by bracketing and the point's C_P recomputed from the float roots.
+    def verify_points(self, pts: list[SchedulePoint], tol: float = 1e-6) -> None:
+        """Re-analyse the points with the float solver, all in one batch; a mismatch fails one.
+
+        :meth:`BEMTModel.solve_many <rotoropt.analysis.operating.BEMTModel.solve_many>` solves
+        every point's (V, Ω, θ) afresh, independently of the NLP: vectorised float Newton from
+        the a = 1/3 guess, each root proven the largest-φ windmill root on the bracketing
+        grid (:func:`rotoropt.analysis.reference.largest_root_check`), points that fail it
+        bracketed. A point fails when a station has no windmill root or its C_P differs
+        from the NLP's by more than ``tol`` (a spurious NLP root gives another C_P).
         """
-        m = self.model
-        omega, pitch = pt.rpm * RPM, np.radians(pt.pitch_deg)
-        ctx = m.numeric_context(pt.wind, omega, pitch)
-        phi = pt.phi
-        good = reference.is_windmill_root(ctx, phi)
-        if not good.all():
-            ref = reference.solve_phi(ctx)
-            if not np.all(ref.region == reference.WINDMILL):
+        pts = [p for p in pts if p.phi is not None]
+        if not pts:
+            return
+        ref = self.model.solve_many(np.array([p.wind for p in pts]),
+                                    np.array([p.rpm for p in pts]),
+                                    np.array([p.pitch_deg for p in pts]))
+        for k, pt in enumerate(pts):
+            if not (ref.converged[k] and ref.windmill[k]):
                 self._fail(pt, "re-analysis: a station has no windmill root")
-                return
-            phi = ref.phi
-        p = m.parameters(pt.wind, omega, pitch)
-        P_ref = float(m.totals_function.call({"phi": phi, "p": p})["power"])
-        cp_ref, _, _ = m.coefficients(P_ref, 0.0, 0.0, pt.wind)
-        dcp = abs(cp_ref - pt.cp)
-        pt.verified = dcp <= tol
-        if not pt.verified:
-            self._fail(pt, f"re-analysis mismatch dCP={dcp:.2e}")
+                continue
+            dcp = abs(float(ref.cp[k]) - pt.cp)
+            pt.verified = bool(dcp <= tol)
+            if not pt.verified:
+                self._fail(pt, f"re-analysis mismatch dCP={dcp:.2e}")
 
     @staticmethod
     def _fail(pt: SchedulePoint, why: str) -> None:
@@ -411,12 +415,14 @@ class ScheduleOptimizer:
         pt.active.append(why)
 
     def _start(self, winds):
-        """(index, x0) of a region-2 start from the maximum of a coarse C_P surface."""
+        """(index, x0) of a region-2 start from the maximum of a coarse C_P surface (11 × 3)."""
         m = self.model
         s = self.spec
         V_mid = float(np.clip(0.5 * (s.cut_in + winds.max()), s.cut_in, 8.0))
+        # λ every 1, three pitches: the region-2 optimum sits near the fine pitch, and the
+        # start only has to lie in its basin (one batched solve of 33 points)
         tsr = np.linspace(4.0, 14.0, 11)
-        pitch = np.linspace(max(s.pitch_min_deg, -4.0), min(s.pitch_max_deg, 6.0), 6)
+        pitch = np.linspace(max(s.pitch_min_deg, -4.0), min(s.pitch_max_deg, 6.0), 3)
         surf = surface(m, tsr, pitch, V_mid)
         cp = np.where(surf.windmill, surf.cp, -np.inf)
         i, j = np.unravel_index(np.argmax(cp), cp.shape)
@@ -442,7 +448,13 @@ class ScheduleOptimizer:
 
     def run(self, winds: ArrayLike, *, progress: Callable[[int, int], None] | None = None,
             thrust_cap: float | None = None) -> Schedule:
-        """Solve every wind speed by continuation outward from a region-2 start."""
+        """Solve every wind speed by continuation outward from a region-2 start.
+
+        Each solve starts from the linear extrapolation, along the wind speed, of the last
+        two optimal solutions of its pass (primal and dual; :func:`extrapolate`), or from
+        the last one; every point is re-analysed at the end in one batch
+        (:meth:`verify_points`).
+        """
         t0 = time.perf_counter()
         winds = np.asarray(winds, float)
         if winds.ndim != 1 or winds.size == 0 or np.any(np.diff(winds) <= 0) or winds[0] <= 0:
@@ -451,10 +463,11 @@ class ScheduleOptimizer:
             thrust_cap = self.spec.thrust_cap
         k0, x_start = self._start(winds)
         pts: dict[int, SchedulePoint] = {}
+        first = None  # the solution at the start's wind speed (the downward pass starts there)
         done = 0
         for direction in (1, -1):
-            x0 = x_start
-            lam0 = None
+            # the last two optimal solutions of this pass: (V, PointSolve)
+            hist: list[tuple[float, PointSolve]] = []
             # the branch reference: the pitch of the last optimal point below rated; above it
             # the stall branch may not pitch above it, and past the first rated point the
             # feather branch not below it. Not before: in region 2.5 the best pitch can fall
@@ -463,27 +476,67 @@ class ScheduleOptimizer:
             theta_ref = None
             rated_seen = False
             ks = range(k0, winds.size) if direction == 1 else range(k0 - 1, -1, -1)
+            if direction == -1 and first is not None and self.extrapolate:
+                hist = [(float(winds[k0]), first)]
             for k in ks:
                 V = float(winds[k])
                 bounded = direction == 1 and (rated_seen or self.spec.branch == "stall")
                 pb = self._branch_bounds(theta_ref) if bounded else None
+                if hist:
+                    x0, lam0 = self.predict(hist, V, pb)
+                else:
+                    x0, lam0 = x_start, None
                 sol = self.solve_point(V, x0, lam0, pb, thrust_cap)
                 pt = self._point(V, sol)
                 if pt.status != "optimal" and lam0 is not None:
-                    # retry cold from the same guess: multipliers of the neighbour can mislead
-                    sol = self.solve_point(V, x0, None, pb, thrust_cap)
+                    # retry cold from the last solution: the (predicted) multipliers can mislead
+                    sol = self.solve_point(V, hist[-1][1].x, None, pb, thrust_cap)
                     pt = self._point(V, sol)
-                self.verify(pt)
                 pts[k] = pt
                 done += 1
                 if progress is not None:
                     progress(done, winds.size)
                 if pt.status == "optimal":
-                    x0, lam0 = sol.x, sol.lam
+                    hist = [*hist[-1:], (V, sol)]
+                    if k == k0:
+                        first = sol
                     if "rated power" not in pt.active:
                         theta_ref = sol.x[sol.n + 1]
                     else:
                         rated_seen = True
         ordered = [pts[k] for k in range(winds.size)]
+        self.verify_points(ordered)
         return Schedule(points=ordered, spec=self.spec, thrust_cap=thrust_cap,
                         solve_time=time.perf_counter() - t0)
+
+    def predict(self, hist: list[tuple[float, PointSolve]], V: float,
+                pitch_bounds: tuple[float, float] | None = None) -> tuple[np.ndarray, tuple]:
+        """The start (φ, Ω, θ) and multipliers at V from the last optimal solutions ``hist``
+        ((V, PointSolve), oldest first): the linear extrapolation of the last two, kept
+        inside the bounds (:func:`extrapolate`), or the last one."""
+        V2, s2 = hist[-1]
+        if len(hist) < 2 or not self.extrapolate:
+            return s2.x, s2.lam
+        V1, s1 = hist[-2]
+        t = (V - V2) / (V2 - V1)
+        lo, hi = s2.bounds[0].copy(), s2.bounds[1].copy()
+        if pitch_bounds is not None:
+            lo[-1], hi[-1] = pitch_bounds
+        x = extrapolate(s1.x, s2.x, t, lo, hi)
+        lam = tuple(extrapolate_multipliers(a, b, t) for a, b in zip(s1.lam, s2.lam))
+        return x, lam
+
+
+
+def extrapolate(x1: np.ndarray, x2: np.ndarray, t: float, lo: np.ndarray,
+                hi: np.ndarray) -> np.ndarray:
+    """x2 + t (x2 − x1), clipped into [lo, hi]: the predictor of a continuation step of
+    t times the last one."""
+    return np.clip(x2 + t * (x2 - x1), lo, hi)
+
+
+def extrapolate_multipliers(l1: np.ndarray, l2: np.ndarray, t: float) -> np.ndarray:
+    """l2 + t (l2 − l1), with every multiplier that would change sign set to zero (a
+    constraint leaving its bound: its multiplier ends at zero, not beyond)."""
+    lam = l2 + t * (l2 - l1)
+    return np.where(lam * l2 < 0, 0.0, lam)

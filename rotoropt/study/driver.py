@@ -233,6 +233,25 @@ def run_study(path: str | os.PathLike | Study, out: str | os.PathLike | None = N
                               on_point=on_point)
 
 
+def _step(study: Study, i0: int, i1: int, i: int) -> float | None:
+    """t with values(i) = values(i1) + t (values(i1) − values(i0)): the extrapolation step
+    of the continuation predictor; None unless the three points lie on one line of
+    numeric swept values (a 2-D sweep's snake turns are not extrapolated)."""
+    try:
+        v0, v1, v = (np.array(study.points[j].values, float) for j in (i0, i1, i))
+    except (TypeError, ValueError):
+        return None
+    d1, d = v1 - v0, v - v1
+    n1 = float(d1 @ d1)
+    if not (np.all(np.isfinite(d1)) and np.all(np.isfinite(d)) and n1 > 0):
+        return None
+    t = float(d @ d1) / n1
+    if np.linalg.norm(d - t * d1) > 1e-9 * (np.linalg.norm(d) + np.linalg.norm(d1)) or \
+            not 0 < t <= 4:
+        return None
+    return t
+
+
 #: The files of a study folder that outlive an interrupted run (the store, the definition).
 _STORE_FILES = ("points.jsonl", "study.json", "points.set-aside.jsonl")
 
@@ -329,16 +348,27 @@ def _run_in_folder(study: Study, folder, out_dir: Path, inputs, t0: float, *, wo
     solved = 0
     n_stored = 0
 
-    def task_for(i: int, warm: tuple[int, dict] | None) -> dict:
+    def task_for(i: int, c: dict) -> dict:
         p = study.points[i]
+        warm, before = c["warm"], c["before"]
+        if warm is None or not continuation:
+            warm = before = None
+        step = None if before is None else _step(study, before[0], warm[0], i)
         return {"doc": p.doc, "source": study.base_source, "folder": study.folder,
                 "kind": study.kind, "index": p.index, "ij": p.ij,
                 "values": p.values, "key": key_of(p),
-                "warm": None if warm is None or not continuation else warm[1],
-                "warm_from": None if warm is None or not continuation else warm[0],
+                "warm": None if warm is None else warm[1],
+                "warm_from": None if warm is None else warm[0],
+                "before": None if step is None else before[1], "step": step,
                 "anchor_start": continuation}
 
-    chains = [{"order": ch, "pos": 0, "warm": None} for ch in layout]
+    def advance(c: dict, i: int, rec: dict) -> None:
+        # the last two good points of the chain: the warm start and the predictor's pair
+        if rec["status"] in GOOD_STATUSES and rec.get("state"):
+            c["before"], c["warm"] = c["warm"], (i, rec["state"])
+        c["pos"] += 1
+
+    chains = [{"order": ch, "pos": 0, "warm": None, "before": None} for ch in layout]
     # the task function is module-level in rotoropt.study.points: process pools and Dask
     # pickle a reference to it, not a module's globals
     task_fn = solve_study_point
@@ -348,10 +378,8 @@ def _run_in_folder(study: Study, folder, out_dir: Path, inputs, t0: float, *, wo
             i = c["order"][c["pos"]]
             r = records[i]
             if r is None:
-                return task_for(i, c["warm"])
-            if r["status"] in GOOD_STATUSES and r.get("state"):
-                c["warm"] = (i, r["state"])
-            c["pos"] += 1
+                return task_for(i, c)
+            advance(c, i, r)
         return None
 
     def finished(c: dict, rec: dict) -> None:
@@ -372,9 +400,7 @@ def _run_in_folder(study: Study, folder, out_dir: Path, inputs, t0: float, *, wo
             say(f"point {i} ({vals}): {rec['status']}"
                 + (f", objective {obj:.6g}" if obj is not None and rec["status"] in GOOD_STATUSES
                    else "") + f", {rec.get('iterations')} it, {rec.get('solve_time_s', 0):.2f} s")
-        if rec["status"] in GOOD_STATUSES and rec.get("state"):
-            c["warm"] = (i, rec["state"])
-        c["pos"] += 1
+        advance(c, i, rec)
         if on_point is not None:
             on_point(rec, n_stored)
 

@@ -33,15 +33,16 @@ from rotoropt.nlp.spec import SANDProblem
 from rotoropt.problem.reader import problem_from_dict
 from rotoropt.runs.design import DesignRun
 from rotoropt.runs.designsummary import bound_source, satisfied
-from rotoropt.runs.model import build_model
+from rotoropt.runs.model import build_model, reference_analyses
 from rotoropt.runs.records import GOOD_STATUSES
 from rotoropt.runs.schedule import run_schedule_problem
 from rotoropt.runs.verify import verify_design
 from rotoropt.runtime import interrupts
+from rotoropt.study.resolve import ResolvedProblem, extrapolated_state, numbers_key
 from rotoropt.study.store import STORE_VERSION
 
 __all__ = ["OBJECTIVE_UNITS", "POINT_SOLVERS", "SCHEDULE_FRONTS", "WARM_DUAL", "clear_cache",
-           "solve_study_point"]
+           "PREDICT", "solve_study_point"]
 
 #: The unit of each objective's value (the study table's objective column).
 OBJECTIVE_UNITS = {"max_cp": "CP", "max_power": "W", "max_energy": "Wh", "min_thrust": "N",
@@ -53,6 +54,9 @@ _CACHE_SIZE = 8
 _CACHE_LOCK = threading.Lock()
 #: Continuation starts IPOPT from the neighbour's multipliers as well as its design.
 WARM_DUAL = True
+#: Continuation first tries the linear extrapolation of the last two neighbours
+#: (:func:`rotoropt.study.resolve.extrapolated_state`).
+PREDICT = True
 
 
 def _cached(key, make):
@@ -113,19 +117,25 @@ def _involved(res) -> tuple[list[str], list[str]]:
     return violated, active
 
 
-def _design_point(problem, warm_state: Mapping | None, *, anchor_start: bool = True) -> dict:
+def _design_point(problem, warm_state: Mapping | None, *, anchor_start: bool = True,
+                  predicted: Mapping | None = None) -> dict:
     """Solve one design study point; the JSON-ready record (without index and key).
 
     ``warm_state``: the neighbour's warm-start state (None: start from the unconstrained
     optimum if the point has one and ``anchor_start``, else from the reference blade).
+    ``predicted``: the extrapolated state of the last two neighbours (tried first).
     """
     mkey = (problem.turbine_spec, problem.n_stations, problem.model, problem.polars,
             problem.design)
-    run = DesignRun(problem).prepare(model=_cached(("model", mkey), lambda: build_model(problem)),
-                                     optimise_reference=False)
+    rotor_model = _cached(("model", mkey), lambda: build_model(problem))
+    specs = list(problem.points)
+    # the reference blade's analyses depend on the model and the points only
+    refs = _cached(("references", mkey, tuple(specs)),
+                   lambda: reference_analyses(problem, rotor_model[1]))
+    run = DesignRun(problem).prepare(model=rotor_model, optimise_reference=False,
+                                     references=refs)
     rotor, model = run.rotor, run.model
     R = model.rotor_radius
-    specs = list(problem.points)
     pts = list(range(len(specs)))
     messages: list[str] = []
     unc = None
@@ -159,17 +169,35 @@ def _design_point(problem, warm_state: Mapping | None, *, anchor_start: bool = T
     cons, notes = run.constraints(pts, unconstrained=unc)
     initial = _initial_from_state(warm_state)
     started = "neighbour" if initial is not None else "reference blade"
+    if predicted is not None:
+        # the linear extrapolation of the last two solutions; the neighbour's own state is
+        # the fallback when the predicted start does not end optimal
+        started = "neighbours (linear extrapolation)"
     if initial is None and unc is not None and anchor_start:
         # the first point of a chunk: the unconstrained optimum is a closer start than the
         # reference blade (and the same in every worker)
         initial, started = unc, "unconstrained optimum"
-    prob = SANDProblem(model, specs, problem.design, problem.objective, cons, problem.solver)
-    res = prob.solve(initial=initial, warm_dual=WARM_DUAL)
+    # one problem per model, points and constraint kinds, re-solved with each point's bounds
+    # (the reference-blade start and scales are computed once; the built problem and the
+    # IPOPT solver are shared anyway)
+    pkey = ("problem", mkey, tuple(specs), problem.objective, problem.solver,
+            numbers_key(cons))
+    prob = _cached(pkey, lambda: ResolvedProblem(model, specs, problem.design, problem.objective,
+                                                 cons, problem.solver).prime())
+    prob = prob.with_constraints(cons)
+    first = _initial_from_state(predicted) if predicted is not None else initial
+    res = prob.solve(initial=first, warm_dual=WARM_DUAL)
+    spent = 0.0
+    if res.status != "optimal" and predicted is not None:
+        # the predicted start can overshoot a change of the active set: the neighbour's
+        spent += res.solve_time
+        res = prob.solve(initial=initial, warm_dual=WARM_DUAL)
+        started = "neighbour"
     if res.status != "optimal" and WARM_DUAL and initial is not None:
         # the neighbour's multipliers can mislead (another active set): primal start only
-        spent = res.solve_time
+        spent += res.solve_time
         res = prob.solve(initial=initial)
-        res.solve_time += spent
+    res.solve_time += spent
     ver = verify_design(model, res, specs)
     status = res.status
     if res.message:
@@ -205,11 +233,13 @@ def _design_point(problem, warm_state: Mapping | None, *, anchor_start: bool = T
     return rec
 
 
-def _schedule_point(problem, warm_state: Mapping | None, *, anchor_start: bool = True) -> dict:
+def _schedule_point(problem, warm_state: Mapping | None, *, anchor_start: bool = True,
+                    predicted: Mapping | None = None) -> dict:
     """Solve one schedule / design+schedule study point with :mod:`rotoropt.runs.schedule`.
 
     The run does its own continuation over the wind speeds; a study point starts it
-    afresh (``warm_state`` is not used). Figures and the C_P surface are switched off and
+    afresh (``warm_state`` and ``predicted`` are not used). Figures and the C_P surface are
+    switched off and
     the run's files go to a temporary folder; the record keeps the AEP, the thrust cap
     and rotor-speed limit with their AEP shadow prices (Wh per N, Wh per m/s), for
     design+schedule the NLP's binding constraints, and the schedule itself.
@@ -312,15 +342,21 @@ def solve_study_point(task: Mapping) -> dict:
 
     ``task``: ``doc`` (the point's problem table), ``source`` and ``folder`` (of the base
     problem), ``kind``, ``index``, ``ij``, ``values``, ``key``, ``warm`` (the warm-start
-    state of a neighbour, or None), ``warm_from`` (its index) and ``anchor_start``.
+    state of a neighbour, or None), ``warm_from`` (its index), ``anchor_start``, and
+    optionally ``before`` (the state of the good point before the neighbour) and ``step``
+    (the step to this point over the step between the two: the extrapolation's t).
     Returns the record stored in points.jsonl.
     """
     t0 = time.perf_counter()
     problem = problem_from_dict(task["doc"], source=task["source"], folder=task["folder"],
                                 default_name=task["doc"].get("name", "problem"))
     solver = POINT_SOLVERS[task.get("kind", "design")]
+    predicted = None
+    if PREDICT and task.get("warm") and task.get("before") and task.get("step") is not None:
+        predicted = extrapolated_state(task["warm"], task["before"], task["step"])
     with _interrupt_watch() as hit:
-        rec = solver(problem, task.get("warm"), anchor_start=task.get("anchor_start", True))
+        rec = solver(problem, task.get("warm"), anchor_start=task.get("anchor_start", True),
+                     predicted=predicted)
     if hit:
         # CasADi turns a Ctrl-C inside IPOPT into a stopped solve: that is no result
         raise KeyboardInterrupt
