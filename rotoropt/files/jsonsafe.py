@@ -6,6 +6,7 @@ function that turns a result's dicts and lists into plain JSON values.
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
@@ -22,6 +23,8 @@ def json_safe(obj: Any) -> Any:
     >>> json_safe({"cp": np.float64(0.48), "bad": float("nan"), "k": np.arange(2)})
     {'cp': 0.48, 'bad': None, 'k': [0, 1]}
     """
+    if type(obj) is float:  # the most common value first (a study record has thousands)
+        return obj if math.isfinite(obj) else None
     if isinstance(obj, dict):
         return {k: json_safe(v) for k, v in obj.items()}
     if isinstance(obj, (list, tuple)):

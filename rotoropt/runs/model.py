@@ -32,16 +32,18 @@ def reference_speed(sp: OperatingSpec, R: float) -> float:
     return float(lam) * sp.wind / R / RPM
 
 
-def build_model(problem: Problem) -> tuple[Rotor, BEMTModel]:
+def build_model(problem: Problem, rotor: Rotor | None = None) -> tuple[Rotor, BEMTModel]:
     """The problem's rotor and BEMT model; every input error of the design before a solve.
 
-    The turbine is loaded (an error names the problem file's ``turbine``), the polar
+    The turbine is loaded (an error names the problem file's ``turbine``; ``rotor``: the
+    problem's turbine already loaded, e.g. by a study that hashed its files), the polar
     options resolved (Viterna's aspect ratio pinned to the reference blade's, so that
     a fresh model of the optimised blade extrapolates exactly as the NLP's did), the
     control-point counts and the pitch/twist gauge checked.
     """
     try:
-        rotor = load_turbine(problem.turbine_spec, n_stations=problem.n_stations)
+        if rotor is None:
+            rotor = load_turbine(problem.turbine_spec, n_stations=problem.n_stations)
     except InputError as exc:
         if exc.source is None:
             raise InputError(exc.message, source=problem.source, field="turbine",

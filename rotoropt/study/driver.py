@@ -109,7 +109,12 @@ from rotoropt.runs.records import GOOD_STATUSES
 from rotoropt.runtime import interrupts
 from rotoropt.runtime.progress import StudyProgress
 from rotoropt.study.executors import open_executor, require_dask
-from rotoropt.study.points import OBJECTIVE_UNITS, SCHEDULE_FRONTS, solve_study_point
+from rotoropt.study.points import (
+    OBJECTIVE_UNITS,
+    SCHEDULE_FRONTS,
+    remember_turbines,
+    solve_study_point,
+)
 from rotoropt.study.report import (
     bound_unit,
     constraint_report,
@@ -118,6 +123,7 @@ from rotoropt.study.report import (
     study_summary,
     study_table,
 )
+from rotoropt.study.resolve import extrapolation_step
 from rotoropt.study.spec import EXECUTORS, Study, StudyPoint, load_study
 from rotoropt.study.store import PointStore, point_key, read_store
 
@@ -233,25 +239,6 @@ def run_study(path: str | os.PathLike | Study, out: str | os.PathLike | None = N
                               on_point=on_point)
 
 
-def _step(study: Study, i0: int, i1: int, i: int) -> float | None:
-    """t with values(i) = values(i1) + t (values(i1) − values(i0)): the extrapolation step
-    of the continuation predictor; None unless the three points lie on one line of
-    numeric swept values (a 2-D sweep's snake turns are not extrapolated)."""
-    try:
-        v0, v1, v = (np.array(study.points[j].values, float) for j in (i0, i1, i))
-    except (TypeError, ValueError):
-        return None
-    d1, d = v1 - v0, v - v1
-    n1 = float(d1 @ d1)
-    if not (np.all(np.isfinite(d1)) and np.all(np.isfinite(d)) and n1 > 0):
-        return None
-    t = float(d @ d1) / n1
-    if np.linalg.norm(d - t * d1) > 1e-9 * (np.linalg.norm(d) + np.linalg.norm(d1)) or \
-            not 0 < t <= 4:
-        return None
-    return t
-
-
 #: The files of a study folder that outlive an interrupted run (the store, the definition).
 _STORE_FILES = ("points.jsonl", "study.json", "points.set-aside.jsonl")
 
@@ -275,6 +262,7 @@ def _check_scheduler(address: str, cli: bool) -> None:
 def _input_hashes(study: Study) -> list[dict[str, str]]:
     """Per point: ``{file: sha256}`` of every turbine, polar and blade file it reads."""
     cache: dict[tuple, dict[str, str]] = {}
+    rotors = {}
     out = []
     for p in study.points:
         with tracking() as seen:
@@ -283,9 +271,10 @@ def _input_hashes(study: Study) -> list[dict[str, str]]:
         spec = (prob.turbine_spec, prob.n_stations)
         if spec not in cache:
             with tracking() as files:
-                load_turbine(prob.turbine_spec, n_stations=prob.n_stations)
+                rotors[spec] = load_turbine(prob.turbine_spec, n_stations=prob.n_stations)
             cache[spec] = files
         out.append({**seen, **cache[spec]})
+    remember_turbines(rotors)  # a serial run builds its models from these, not the files
     return out
 
 
@@ -353,7 +342,8 @@ def _run_in_folder(study: Study, folder, out_dir: Path, inputs, t0: float, *, wo
         warm, before = c["warm"], c["before"]
         if warm is None or not continuation:
             warm = before = None
-        step = None if before is None else _step(study, before[0], warm[0], i)
+        step = None if before is None else extrapolation_step(
+            *(study.points[j].values for j in (before[0], warm[0], i)))
         return {"doc": p.doc, "source": study.base_source, "folder": study.folder,
                 "kind": study.kind, "index": p.index, "ij": p.ij,
                 "values": p.values, "key": key_of(p),

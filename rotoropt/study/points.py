@@ -42,7 +42,7 @@ from rotoropt.study.resolve import ResolvedProblem, extrapolated_state, numbers_
 from rotoropt.study.store import STORE_VERSION
 
 __all__ = ["OBJECTIVE_UNITS", "POINT_SOLVERS", "SCHEDULE_FRONTS", "WARM_DUAL", "clear_cache",
-           "PREDICT", "solve_study_point"]
+           "PREDICT", "remember_turbines", "solve_study_point"]
 
 #: The unit of each objective's value (the study table's objective column).
 OBJECTIVE_UNITS = {"max_cp": "CP", "max_power": "W", "max_energy": "Wh", "min_thrust": "N",
@@ -73,10 +73,24 @@ def _cached(key, make):
     return value
 
 
+#: The turbines the study driver loaded in this process to hash their files, by
+#: (turbine spec, stations): a serial study builds its model from them instead of reading
+#: the files again (replaced by every run, see :func:`remember_turbines`).
+_LOADED: dict = {}
+
+
+def remember_turbines(rotors: Mapping) -> None:
+    """The turbines this run loaded, ``{(turbine spec, n_stations): Rotor}`` (the last run's
+    are forgotten)."""
+    _LOADED.clear()
+    _LOADED.update(rotors)
+
+
 def clear_cache() -> None:
     """Forget this process's models and anchor solves (tests)."""
     with _CACHE_LOCK:
         _CACHE.clear()
+    _LOADED.clear()
 
 
 def _initial_from_state(state: Mapping | None):
@@ -127,7 +141,8 @@ def _design_point(problem, warm_state: Mapping | None, *, anchor_start: bool = T
     """
     mkey = (problem.turbine_spec, problem.n_stations, problem.model, problem.polars,
             problem.design)
-    rotor_model = _cached(("model", mkey), lambda: build_model(problem))
+    rotor_model = _cached(("model", mkey), lambda: build_model(
+        problem, rotor=_LOADED.get((problem.turbine_spec, problem.n_stations))))
     specs = list(problem.points)
     # the reference blade's analyses depend on the model and the points only
     refs = _cached(("references", mkey, tuple(specs)),
@@ -186,18 +201,16 @@ def _design_point(problem, warm_state: Mapping | None, *, anchor_start: bool = T
                                                  cons, problem.solver).prime())
     prob = prob.with_constraints(cons)
     first = _initial_from_state(predicted) if predicted is not None else initial
+    earlier: list[str] = []
     res = prob.solve(initial=first, warm_dual=WARM_DUAL)
-    spent = 0.0
-    if res.status != "optimal" and predicted is not None:
-        # the predicted start can overshoot a change of the active set: the neighbour's
-        spent += res.solve_time
-        res = prob.solve(initial=initial, warm_dual=WARM_DUAL)
-        started = "neighbour"
     if res.status != "optimal" and WARM_DUAL and initial is not None:
-        # the neighbour's multipliers can mislead (another active set): primal start only
-        spent += res.solve_time
+        # the (predicted) multipliers can mislead (another active set), and a predicted
+        # start can overshoot a change of the active set: the neighbour's design only
+        spent = res.solve_time
+        earlier = sum(_involved(res), [])
         res = prob.solve(initial=initial)
-    res.solve_time += spent
+        res.solve_time += spent
+        started = "neighbour"
     ver = verify_design(model, res, specs)
     status = res.status
     if res.message:
@@ -206,6 +219,10 @@ def _design_point(problem, warm_state: Mapping | None, *, anchor_start: bool = T
         status = "failed"
         messages.append(f"verification failed: {ver.message}")
     violated, active = _involved(res)
+    if status not in GOOD_STATUSES:
+        # a point without a result: the constraints the first attempt ran into are part of
+        # the conflict too (an iterate stopped at the iteration limit may show one side only)
+        active += [n for n in dict.fromkeys(earlier) if n not in violated + active]
     rec: dict[str, Any] = {
         "status": status, "solver_status": res.solver_status, "iterations": res.iterations,
         "solve_time_s": res.solve_time, "build_time_s": res.build_time,

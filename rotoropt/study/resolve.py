@@ -27,7 +27,7 @@ from rotoropt.nlp.records import Constraint, DesignResult
 from rotoropt.nlp.sand import BuiltProblem
 from rotoropt.nlp.spec import Arguments, SANDProblem
 
-__all__ = ["ResolvedProblem", "extrapolated_state", "numbers_key"]
+__all__ = ["ResolvedProblem", "extrapolated_state", "extrapolation_step", "numbers_key"]
 
 
 def numbers_key(constraints: Sequence[Constraint]) -> tuple:
@@ -143,3 +143,24 @@ def extrapolated_state(last: Mapping, before: Mapping, t: float) -> dict | None:
     except ValueError:
         return None
     return out
+
+
+def extrapolation_step(v0: Sequence, v1: Sequence, v: Sequence) -> float | None:
+    """t with v = v1 + t (v1 − v0) for the swept values of three points: the step of the
+    continuation predictor; None unless the three lie on one line of numeric values, in
+    order, at most four steps on (a 2-D sweep's snake turns are not extrapolated)."""
+    try:
+        a, b, c = (np.array(x, float) for x in (v0, v1, v))
+    except (TypeError, ValueError):
+        return None
+    d1, d = b - a, c - b
+    if d1.shape != d.shape or not (np.all(np.isfinite(d1)) and np.all(np.isfinite(d))):
+        return None
+    n1 = float(d1 @ d1)
+    if n1 <= 0:
+        return None
+    t = float(d @ d1) / n1
+    if np.linalg.norm(d - t * d1) > 1e-9 * (np.linalg.norm(d) + np.linalg.norm(d1)) or \
+            not 0 < t <= 4:
+        return None
+    return t
