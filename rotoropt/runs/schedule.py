@@ -22,7 +22,8 @@ here on the kind):
    unconstrained schedule (of the same blade; for design+schedule, of the
    reference blade), which is solved first;
 3. re-analyses every point with the float solver (a mismatch fails the point:
-   :meth:`ScheduleOptimizer.verify <rotoropt.schedule.optimal.ScheduleOptimizer.verify>` for
+   :meth:`ScheduleOptimizer.verify_points
+   <rotoropt.schedule.optimal.ScheduleOptimizer.verify_points>`, one batch, for
    continuation, :func:`rotoropt.runs.verify.verify_design` for the NLPs), and for
    design+schedule analyses the optimised blade with a fresh model and re-solves
    its schedule by continuation (a check of the joint schedule, and the source of

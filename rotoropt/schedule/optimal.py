@@ -9,7 +9,10 @@ At every wind speed the problem is
 with the inflow angles φ of every station as variables: the design NLP of
 :mod:`rotoropt.nlp.spec` with the blade frozen (chord and twist are parameters), built
 once per model and re-solved for each wind speed with new parameters and bounds,
-warm-started from its neighbour in primal and dual (continuation).
+warm-started in primal and dual from the linear extrapolation of its two neighbours on
+the side it is reached from (continuation; the first steps from the one neighbour). Every
+point is re-analysed afterwards by the float solver, all points in one batch
+(:meth:`ScheduleOptimizer.verify_points`).
 
 Above rated the maximum is degenerate (every (Ω, θ) on the rated-power contour
 is optimal). The tie-break that makes it unique is documented and explicit:
@@ -523,8 +526,31 @@ class ScheduleOptimizer:
         if pitch_bounds is not None:
             lo[-1], hi[-1] = pitch_bounds
         x = extrapolate(s1.x, s2.x, t, lo, hi)
-        lam = tuple(extrapolate_multipliers(a, b, t) for a, b in zip(s1.lam, s2.lam))
-        return x, lam
+        lam_x, lam_g = (extrapolate_multipliers(a, b, t).copy() for a, b in zip(s1.lam, s2.lam))
+        b, _p, rows = self._problem
+        n = s2.n
+        row = rows["power_max"]
+        om = s2.x[n] + t * (s2.x[n] - s1.x[n])
+        # where the step takes over a new limit, the pitch leaves its bound and regulates
+        # (its bound's multiplier, positive before, ends at zero); starting the released
+        # multiplier at its old value costs IPOPT 5-10 iterations of tiny steps
+        release = not lo[n] <= om <= hi[n]  # Ω reaches its limit: regions 1.5 and 2.5
+        if np.all(lam_g[row] < 0.5) and self._power(V, x) > s2.bounds[2] * self.P_scale:
+            # rated power: there the objective is the power itself, so the multiplier of
+            # P <= P_rated is 1 (less the 1e-6 tie-break's share), not 0
+            lam_g[row] = 1.0
+            release = True
+        if release:
+            lam_x[b.xs["pitch0"]] = 0.0
+        return x, (lam_x, lam_g)
+
+    def _power(self, V: float, x: np.ndarray) -> float:
+        """The NLP's rotor power (W) at wind speed V and x = (φ, Ω, θ)."""
+        b, p0, _ = self._problem
+        p = p0.copy()
+        p[b.ps["V0"]] = V
+        p[b.ps["inv_tsr_hi0"]] = V / (self.omega_bounds[1] * self.model.rotor_radius)
+        return float(b.values.call({"x": self._x(V, x), "p": p})["totals"][2])
 
 
 

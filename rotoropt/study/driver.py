@@ -16,7 +16,12 @@ The solve order is split into ``chunks`` contiguous pieces (default 1 for the
 serial executor, ``workers`` otherwise); within a chunk each point is warm-started
 from the last *good* (optimal or acceptable) point before it, the first point of a
 chunk starts cold (``continuation=False``, ``--cold``: every point starts cold, for
-comparison). An infeasible or failed point is recorded and the chunk goes on.
+comparison). Where the last two good points and the next lie on one line of swept
+values, a design point first starts from the linear extrapolation of the two (primal
+and dual, :func:`rotoropt.study.resolve.extrapolated_state`), and from the last one if
+that does not end optimal; a chunk's points re-solve one problem with new bounds
+(:class:`rotoropt.study.resolve.ResolvedProblem`). An infeasible or failed point is
+recorded and the chunk goes on.
 The parent process drives the chunks as chains of one-point tasks on a
 :mod:`concurrent.futures` executor (``serial``, ``process``: a spawn-context
 :class:`~concurrent.futures.ProcessPoolExecutor`, or ``dask``: a
