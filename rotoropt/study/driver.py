@@ -42,7 +42,8 @@ the table say how each point was started.
 Results (``results/<name>/``)
 -----------------------------
 * ``points.jsonl`` — the store: one JSON object per finished point, appended and
-  fsynced as the point finishes (Ctrl-C is held back during the write); keyed by a
+  flushed as the point finishes and fsynced about once a second and at the end (Ctrl-C
+  is held back during the write); keyed by a
   hash of the point's complete problem table. A rerun reuses every stored point whose
   problem is unchanged (and its warm-start state), so a resumed study solves only the
   missing points and gives the same table as an uninterrupted one with the same chunks.
@@ -117,7 +118,7 @@ from rotoropt.study.executors import open_executor, require_dask
 from rotoropt.study.points import (
     OBJECTIVE_UNITS,
     SCHEDULE_FRONTS,
-    remember_turbines,
+    remember_inputs,
     solve_study_point,
 )
 from rotoropt.study.report import (
@@ -267,19 +268,20 @@ def _check_scheduler(address: str, cli: bool) -> None:
 def _input_hashes(study: Study) -> list[dict[str, str]]:
     """Per point: ``{file: sha256}`` of every turbine, polar and blade file it reads."""
     cache: dict[tuple, dict[str, str]] = {}
-    rotors = {}
+    rotors, problems = {}, {}
     out = []
     for p in study.points:
         with tracking() as seen:
             prob = problem_from_dict(p.doc, source=study.base_source, folder=study.folder,
                                      default_name=p.doc.get("name", "problem"))
+        problems[id(p.doc)] = (p.doc, prob)
         spec = (prob.turbine_spec, prob.n_stations)
         if spec not in cache:
             with tracking() as files:
                 rotors[spec] = load_turbine(prob.turbine_spec, n_stations=prob.n_stations)
             cache[spec] = files
         out.append({**seen, **cache[spec]})
-    remember_turbines(rotors)  # a serial run builds its models from these, not the files
+    remember_inputs(rotors, problems)  # a serial run uses these instead of reading again
     return out
 
 
@@ -429,7 +431,10 @@ def _run_in_folder(study: Study, folder, out_dir: Path, inputs, t0: float, *, wo
                             rec = f.result()
                             records[rec["index"]] = rec
                             store.append(rec, after_interrupt=True)
+                with contextlib.suppress(Exception):
+                    store.sync()
                 raise
+        store.sync()
     except BrokenProcessPool as exc:
         done = sum(r is not None for r in records)
         raise RotoroptError(f"a worker process of the study died ({exc}); the {done} finished "

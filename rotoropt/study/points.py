@@ -42,7 +42,7 @@ from rotoropt.study.resolve import ResolvedProblem, extrapolated_state, numbers_
 from rotoropt.study.store import STORE_VERSION
 
 __all__ = ["OBJECTIVE_UNITS", "POINT_SOLVERS", "SCHEDULE_FRONTS", "WARM_DUAL", "clear_cache",
-           "PREDICT", "remember_turbines", "solve_study_point"]
+           "PREDICT", "remember_inputs", "solve_study_point"]
 
 #: The unit of each objective's value (the study table's objective column).
 OBJECTIVE_UNITS = {"max_cp": "CP", "max_power": "W", "max_energy": "Wh", "min_thrust": "N",
@@ -73,17 +73,21 @@ def _cached(key, make):
     return value
 
 
-#: The turbines the study driver loaded in this process to hash their files, by
-#: (turbine spec, stations): a serial study builds its model from them instead of reading
-#: the files again (replaced by every run, see :func:`remember_turbines`).
+#: What the study driver read in this process to hash the points' files: the turbines by
+#: (turbine spec, stations) and the points' problems by the id of their table: a serial
+#: study builds its models and problems from them instead of reading the files again
+#: (replaced by every run, see :func:`remember_inputs`).
 _LOADED: dict = {}
+_PARSED: dict = {}
 
 
-def remember_turbines(rotors: Mapping) -> None:
-    """The turbines this run loaded, ``{(turbine spec, n_stations): Rotor}`` (the last run's
-    are forgotten)."""
+def remember_inputs(rotors: Mapping, problems: Mapping) -> None:
+    """What this run read: ``{(turbine spec, n_stations): Rotor}`` and ``{id(doc): (doc,
+    Problem)}`` (the last run's are forgotten)."""
     _LOADED.clear()
     _LOADED.update(rotors)
+    _PARSED.clear()
+    _PARSED.update(problems)
 
 
 def clear_cache() -> None:
@@ -91,6 +95,7 @@ def clear_cache() -> None:
     with _CACHE_LOCK:
         _CACHE.clear()
     _LOADED.clear()
+    _PARSED.clear()
 
 
 def _initial_from_state(state: Mapping | None):
@@ -365,8 +370,12 @@ def solve_study_point(task: Mapping) -> dict:
     Returns the record stored in points.jsonl.
     """
     t0 = time.perf_counter()
-    problem = problem_from_dict(task["doc"], source=task["source"], folder=task["folder"],
-                                default_name=task["doc"].get("name", "problem"))
+    known = _PARSED.get(id(task["doc"]))
+    if known is not None and known[0] is task["doc"]:
+        problem = known[1]  # the driver read this very table (a serial run)
+    else:
+        problem = problem_from_dict(task["doc"], source=task["source"], folder=task["folder"],
+                                    default_name=task["doc"].get("name", "problem"))
     solver = POINT_SOLVERS[task.get("kind", "design")]
     predicted = None
     if PREDICT and task.get("warm") and task.get("before") and task.get("step") is not None:

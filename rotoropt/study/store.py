@@ -1,7 +1,9 @@
 """A study's store of solved points (``points.jsonl``): a cache that cannot go stale.
 
-One JSON record per line, appended, flushed and fsynced with signals held, so a
-killed run loses at most the point it was solving. Each record carries the key of
+One JSON record per line, appended and flushed with signals held, so a killed run
+loses at most the point it was solving (fsynced at most once a second and at the end of
+a run: an operating-system crash may lose the last second's points, which the next run
+solves again). Each record carries the key of
 its point: a hash of everything that determines it (:func:`point_key`): the
 resolved problem table (model options included), the *contents* of every turbine,
 polar and blade file the problem reads, the store version and rotoropt's version.
@@ -18,6 +20,7 @@ import hashlib
 import json
 import math
 import os
+import time
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -167,11 +170,22 @@ def read_store(path: str | os.PathLike) -> tuple[dict[str, dict], list[str]]:
     return records, notes
 
 
-class PointStore:
-    """points.jsonl: append one record per line, flushed and fsynced, signals held back."""
+#: Seconds between two fsyncs of the store: every record is written to the file (the OS)
+#: as it arrives, so a killed run loses nothing; an fsync a point (~2-10 ms on a busy disk)
+#: would cost more than a warm re-solve, and what an operating-system crash can lose of
+#: the last second is a resumable cache's points, solved again on the next run.
+SYNC_INTERVAL = 1.0
 
-    def __init__(self, path: str | os.PathLike) -> None:
+
+class PointStore:
+    """points.jsonl: append one record per line, flushed as it arrives, fsynced at most
+    every :data:`SYNC_INTERVAL` seconds and at :meth:`sync`; signals held back."""
+
+    def __init__(self, path: str | os.PathLike, sync_interval: float = SYNC_INTERVAL) -> None:
         self.path = Path(path)
+        self.sync_interval = sync_interval
+        self._synced = -math.inf
+        self._dirty = False
 
     def repair(self) -> None:
         """Cut off an unfinished last line so that the next record starts a line."""
@@ -204,13 +218,32 @@ class PointStore:
                 with open(self.path, "ab") as f:
                     f.write(line)
                     f.flush()
-                    os.fsync(f.fileno())
+                    now = time.monotonic()
+                    self._dirty = now - self._synced < self.sync_interval
+                    if not self._dirty:
+                        os.fsync(f.fileno())
+                        self._synced = now
             except OSError as exc:
                 from rotoropt.errors import EnvironmentFault
 
                 raise EnvironmentFault("append to the study store", self.path, exc) from None
             if new:
                 _fsync_dir(self.path.parent)
+
+
+    def sync(self) -> None:
+        """fsync what was appended since the last fsync (the end of a run)."""
+        if not self._dirty or not self.path.is_file():
+            return
+        try:
+            with open(self.path, "ab") as f:
+                os.fsync(f.fileno())
+        except OSError as exc:
+            from rotoropt.errors import EnvironmentFault
+
+            raise EnvironmentFault("fsync the study store", self.path, exc) from None
+        self._dirty = False
+        self._synced = time.monotonic()
 
 
 def _fsync_dir(folder: Path) -> None:
