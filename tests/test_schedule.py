@@ -175,6 +175,13 @@ def test_batched_reanalysis_flags_what_the_single_point_one_flags(model, spec, f
         [True, True, False, True, True]
     assert pts[2].status == singles[2].status == "failed"
     assert pts[2].active[-1] == singles[2].active[-1] == "re-analysis mismatch dCP=1.00e-05"
+    # the last iterate of a failed solve (NaN) fails alone, without stopping the batch
+    bad = [dataclasses.replace(p, active=list(p.active), verified=False)
+           for p in feather.points[4:6]]
+    bad[0].rpm = float("nan")
+    opt.verify_points(bad)
+    assert [p.verified for p in bad] == [False, True]
+    assert bad[0].active[-1] == "re-analysis: a station has no windmill root"
 
 
 # --------------------------------------------------------------------------- above rated

@@ -396,6 +396,12 @@ class ScheduleOptimizer:
         from the NLP's by more than ``tol`` (a spurious NLP root gives another C_P).
         """
         pts = [p for p in pts if p.phi is not None]
+        valid = [bool(np.isfinite([p.wind, p.rpm, p.pitch_deg]).all() and p.wind > 0
+                      and p.rpm >= 0 and abs(p.pitch_deg) <= 180) for p in pts]
+        for p, ok in zip(pts, valid):
+            if not ok:  # the last iterate of a failed solve: nothing to re-analyse
+                self._fail(p, "re-analysis: a station has no windmill root")
+        pts = [p for p, ok in zip(pts, valid) if ok]
         if not pts:
             return
         ref = self.model.solve_many(np.array([p.wind for p in pts]),
