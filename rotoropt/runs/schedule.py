@@ -80,6 +80,7 @@ from rotoropt.files.outfolder import open_folder, results_folder
 from rotoropt.nlp.records import DesignVariables, OperatingSpec, SolverSettings
 from rotoropt.problem.reader import load_problem
 from rotoropt.problem.records import Problem, turbine_metadata
+from rotoropt.rotor import Rotor
 from rotoropt.runs.designfiles import write_design
 from rotoropt.runs.model import build_model
 from rotoropt.runs.records import GOOD_STATUSES, DesignRecord
@@ -166,9 +167,10 @@ def _joint_solve(model, spec, winds, dist, variables, constraints, problem: Prob
 # --------------------------------------------------------------------------- the solves
 
 
-def _prepare(problem: Problem):
-    """Rotor, model, control, wind speeds, distribution: all input errors, before a solve."""
-    rotor, model = build_model(problem)
+def _prepare(problem: Problem, model: tuple | None = None):
+    """Rotor, model, control, wind speeds, distribution: all input errors, before a solve
+    (``model``: a (rotor, model) pair of :func:`~rotoropt.runs.model.build_model` to reuse)."""
+    rotor, model = model if model is not None else build_model(problem)
     info = turbine_metadata(rotor)
     ctl = problem.control
     _, origin = ctl.resolve(info, problem.source)
@@ -335,13 +337,15 @@ class ScheduleRun:
         self.labels: list[str] | None = None
         self.continuation_check: dict | None = None
 
-    def prepare(self) -> ScheduleRun:
+    def prepare(self, *, model: tuple[Rotor, BEMTModel] | None = None) -> ScheduleRun:
         """Rotor, model, control limits, wind speeds, distribution and AEP weights; every
-        input error of the problem, before a solve."""
+        input error of the problem, before a solve. ``model``: a (rotor, model) pair of
+        :func:`~rotoropt.runs.model.build_model` to reuse (a study's cache: its built
+        schedule problem is then re-solved, not built again)."""
         p = self.problem
         say(self.progress, f"{p.name}: loading {p.turbine}")
         (self.rotor, self.model, self.spec, self.origin, self.winds, self.dist,
-         self.messages) = _prepare(p)
+         self.messages) = _prepare(p, model)
         self.weights = aep_weights(self.winds, self.dist, p, self.spec)
         return self
 
@@ -501,7 +505,8 @@ def run_schedule_problem(path_or_problem: str | os.PathLike[str] | Problem,
                          out_dir: str | os.PathLike[str] | None = None, *,
                          progress: Callable[[str], None] | None = None,
                          published=None, force: bool = False,
-                         cli: bool = False) -> ScheduleOutcome:
+                         cli: bool = False,
+                         model: tuple[Rotor, BEMTModel] | None = None) -> ScheduleOutcome:
     """Run a schedule or design+schedule problem end to end and write its results.
 
     Parameters
@@ -516,6 +521,10 @@ def run_schedule_problem(path_or_problem: str | os.PathLike[str] | Problem,
     progress
         Optional callable receiving one line of text per step (and about ten lines per
         sweep of wind speeds or surface points).
+    model
+        A (rotor, model) pair of :func:`~rotoropt.runs.model.build_model` for this problem
+        to reuse (a study's per-process cache), so that its built schedule problem is
+        re-solved rather than built again.
 
     Returns
     -------
@@ -535,7 +544,8 @@ def run_schedule_problem(path_or_problem: str | os.PathLike[str] | Problem,
     if problem.kind not in ("schedule", "design+schedule"):
         raise InputError("not a schedule problem (kind = \"schedule\" or \"design+schedule\")",
                          source=problem.source, field="kind", value=problem.kind)
-    run = ScheduleRun(problem, progress=progress, published=published, t0=t0).prepare()
+    run = ScheduleRun(problem, progress=progress, published=published, t0=t0).prepare(
+        model=model)
     out = results_folder(out_dir, problem.name)
     with interrupts.handling(sigterm=False), \
             open_folder(out, force=force, field="--out" if cli else "out_dir"):

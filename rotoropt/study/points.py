@@ -270,8 +270,14 @@ def _schedule_point(problem, warm_state: Mapping | None, *, anchor_start: bool =
     p = dataclasses.replace(problem, figures=False, surface=None if surf is None else
                             dataclasses.replace(surf, enabled=False))
     t0 = time.perf_counter()
+    # one model per process and model inputs: the schedule's built problem and IPOPT solver
+    # are kept with it (rotoropt.nlp.sand.built_problem), so each point re-solves them
+    mkey = (problem.turbine_spec, problem.n_stations, problem.model, problem.polars,
+            problem.design)
+    rotor_model = _cached(("model", mkey), lambda: build_model(
+        problem, rotor=_LOADED.get((problem.turbine_spec, problem.n_stations))))
     with tempfile.TemporaryDirectory(prefix="rotoropt-study-") as tmp:
-        o = run_schedule_problem(p, tmp)
+        o = run_schedule_problem(p, tmp, model=rotor_model)
     s = o.summary
     pts = s.get("points", [])
     status = s["status"]
