@@ -16,7 +16,12 @@ The solve order is split into ``chunks`` contiguous pieces (default 1 for the
 serial executor, ``workers`` otherwise); within a chunk each point is warm-started
 from the last *good* (optimal or acceptable) point before it, the first point of a
 chunk starts cold (``continuation=False``, ``--cold``: every point starts cold, for
-comparison). An infeasible or failed point is recorded and the chunk goes on.
+comparison). Where the last two good points and the next lie on one line of swept
+values, a design point first starts from the linear extrapolation of the two (primal
+and dual, :func:`rotoropt.study.resolve.extrapolated_state`), and from the last one if
+that does not end optimal; a chunk's points re-solve one problem with new bounds
+(:class:`rotoropt.study.resolve.ResolvedProblem`). An infeasible or failed point is
+recorded and the chunk goes on.
 The parent process drives the chunks as chains of one-point tasks on a
 :mod:`concurrent.futures` executor (``serial``, ``process``: a spawn-context
 :class:`~concurrent.futures.ProcessPoolExecutor`, or ``dask``: a
@@ -37,7 +42,8 @@ the table say how each point was started.
 Results (``results/<name>/``)
 -----------------------------
 * ``points.jsonl`` — the store: one JSON object per finished point, appended and
-  fsynced as the point finishes (Ctrl-C is held back during the write); keyed by a
+  flushed as the point finishes and fsynced about once a second and at the end (Ctrl-C
+  is held back during the write); keyed by a
   hash of the point's complete problem table. A rerun reuses every stored point whose
   problem is unchanged (and its warm-start state), so a resumed study solves only the
   missing points and gives the same table as an uninterrupted one with the same chunks.
@@ -109,7 +115,12 @@ from rotoropt.runs.records import GOOD_STATUSES
 from rotoropt.runtime import interrupts
 from rotoropt.runtime.progress import StudyProgress
 from rotoropt.study.executors import open_executor, require_dask
-from rotoropt.study.points import OBJECTIVE_UNITS, SCHEDULE_FRONTS, solve_study_point
+from rotoropt.study.points import (
+    OBJECTIVE_UNITS,
+    SCHEDULE_FRONTS,
+    remember_inputs,
+    solve_study_point,
+)
 from rotoropt.study.report import (
     bound_unit,
     constraint_report,
@@ -118,6 +129,7 @@ from rotoropt.study.report import (
     study_summary,
     study_table,
 )
+from rotoropt.study.resolve import extrapolation_step
 from rotoropt.study.spec import EXECUTORS, Study, StudyPoint, load_study
 from rotoropt.study.store import PointStore, point_key, read_store
 
@@ -256,17 +268,20 @@ def _check_scheduler(address: str, cli: bool) -> None:
 def _input_hashes(study: Study) -> list[dict[str, str]]:
     """Per point: ``{file: sha256}`` of every turbine, polar and blade file it reads."""
     cache: dict[tuple, dict[str, str]] = {}
+    rotors, problems = {}, {}
     out = []
     for p in study.points:
         with tracking() as seen:
             prob = problem_from_dict(p.doc, source=study.base_source, folder=study.folder,
                                      default_name=p.doc.get("name", "problem"))
+        problems[id(p.doc)] = (p.doc, prob)
         spec = (prob.turbine_spec, prob.n_stations)
         if spec not in cache:
             with tracking() as files:
-                load_turbine(prob.turbine_spec, n_stations=prob.n_stations)
+                rotors[spec] = load_turbine(prob.turbine_spec, n_stations=prob.n_stations)
             cache[spec] = files
         out.append({**seen, **cache[spec]})
+    remember_inputs(rotors, problems)  # a serial run uses these instead of reading again
     return out
 
 
@@ -329,16 +344,28 @@ def _run_in_folder(study: Study, folder, out_dir: Path, inputs, t0: float, *, wo
     solved = 0
     n_stored = 0
 
-    def task_for(i: int, warm: tuple[int, dict] | None) -> dict:
+    def task_for(i: int, c: dict) -> dict:
         p = study.points[i]
+        warm, before = c["warm"], c["before"]
+        if warm is None or not continuation:
+            warm = before = None
+        step = None if before is None else extrapolation_step(
+            *(study.points[j].values for j in (before[0], warm[0], i)))
         return {"doc": p.doc, "source": study.base_source, "folder": study.folder,
                 "kind": study.kind, "index": p.index, "ij": p.ij,
                 "values": p.values, "key": key_of(p),
-                "warm": None if warm is None or not continuation else warm[1],
-                "warm_from": None if warm is None or not continuation else warm[0],
+                "warm": None if warm is None else warm[1],
+                "warm_from": None if warm is None else warm[0],
+                "before": None if step is None else before[1], "step": step,
                 "anchor_start": continuation}
 
-    chains = [{"order": ch, "pos": 0, "warm": None} for ch in layout]
+    def advance(c: dict, i: int, rec: dict) -> None:
+        # the last two good points of the chain: the warm start and the predictor's pair
+        if rec["status"] in GOOD_STATUSES and rec.get("state"):
+            c["before"], c["warm"] = c["warm"], (i, rec["state"])
+        c["pos"] += 1
+
+    chains = [{"order": ch, "pos": 0, "warm": None, "before": None} for ch in layout]
     # the task function is module-level in rotoropt.study.points: process pools and Dask
     # pickle a reference to it, not a module's globals
     task_fn = solve_study_point
@@ -348,10 +375,8 @@ def _run_in_folder(study: Study, folder, out_dir: Path, inputs, t0: float, *, wo
             i = c["order"][c["pos"]]
             r = records[i]
             if r is None:
-                return task_for(i, c["warm"])
-            if r["status"] in GOOD_STATUSES and r.get("state"):
-                c["warm"] = (i, r["state"])
-            c["pos"] += 1
+                return task_for(i, c)
+            advance(c, i, r)
         return None
 
     def finished(c: dict, rec: dict) -> None:
@@ -372,9 +397,7 @@ def _run_in_folder(study: Study, folder, out_dir: Path, inputs, t0: float, *, wo
             say(f"point {i} ({vals}): {rec['status']}"
                 + (f", objective {obj:.6g}" if obj is not None and rec["status"] in GOOD_STATUSES
                    else "") + f", {rec.get('iterations')} it, {rec.get('solve_time_s', 0):.2f} s")
-        if rec["status"] in GOOD_STATUSES and rec.get("state"):
-            c["warm"] = (i, rec["state"])
-        c["pos"] += 1
+        advance(c, i, rec)
         if on_point is not None:
             on_point(rec, n_stored)
 
@@ -408,7 +431,10 @@ def _run_in_folder(study: Study, folder, out_dir: Path, inputs, t0: float, *, wo
                             rec = f.result()
                             records[rec["index"]] = rec
                             store.append(rec, after_interrupt=True)
+                with contextlib.suppress(Exception):
+                    store.sync()
                 raise
+        store.sync()
     except BrokenProcessPool as exc:
         done = sum(r is not None for r in records)
         raise RotoroptError(f"a worker process of the study died ({exc}); the {done} finished "
