@@ -54,6 +54,28 @@ class PiecewiseCubic:
             lcd = lcd * d + c_lcd.take(row)
         return cl.reshape(alpha.shape), self.drag_factor * np.exp(lcd).reshape(alpha.shape)
 
+    def with_slopes(self, alpha: np.ndarray, sections: np.ndarray
+                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(C_L, C_D, dC_L/dα, dC_D/dα) at 1-D α (rad): the values exactly as
+        :meth:`__call__`, the slopes of the same pieces (right-continuous at knots)."""
+        x = wrap_angle(np.asarray(alpha, float))
+        i = np.searchsorted(self.left, x, side="right") - 1
+        np.minimum(np.maximum(i, 0, out=i), self.n_int - 1, out=i)
+        d = x - self.left.take(i)
+        row = np.asarray(sections) * self.n_int + i
+        cl = self.cl_pow[0].take(row)
+        lcd = self.lcd_pow[0].take(row)
+        dcl = np.zeros_like(cl)
+        dlcd = np.zeros_like(lcd)
+        for c_cl, c_lcd in zip(self.cl_pow[1:], self.lcd_pow[1:]):
+            # Horner for the value and, one step behind, for the derivative
+            dcl = dcl * d + cl
+            dlcd = dlcd * d + lcd
+            cl = cl * d + c_cl.take(row)
+            lcd = lcd * d + c_lcd.take(row)
+        cd = self.drag_factor * np.exp(lcd)
+        return cl, cd, dcl, cd * dlcd
+
 
 class NumpyPolar:
     """α → (C_L, C_D) for given sections of a SplineTable, numpy."""

@@ -7,6 +7,10 @@ line and in problem files alike.
 
 from __future__ import annotations
 
+import numpy as np
+
+from rotoropt.errors import InputError
+
 #: Hub-height wind speed (m/s): from a breath of air to well past any survival wind.
 MIN_WIND, MAX_WIND = 0.1, 100.0
 #: Rotor speed (rpm): model rotors in wind tunnels spin at a few thousand rpm at most.
@@ -19,3 +23,16 @@ MAX_STATIONS = 1000
 #: Smoothing-spline lambda of a polar fit, and the Viterna aspect ratio.
 MAX_SMOOTHING = 1e6
 MAX_ASPECT_RATIO = 1e4
+
+
+def check_operating_point(wind: float, rpm: float, pitch_deg: float) -> None:
+    """Refuse a non-finite, non-positive wind, a negative rotor speed, a pitch beyond ±180°."""
+    for name, v in (("wind", wind), ("rotor speed", rpm), ("pitch", pitch_deg)):
+        if not isinstance(v, (int, float, np.floating, np.integer)) or not np.isfinite(v):
+            raise InputError(f"{name} must be a finite number", field=name, value=v)
+    if wind <= 0:
+        raise InputError("wind speed must be > 0 m/s", field="wind", value=wind)
+    if rpm < 0:
+        raise InputError("rotor speed must be >= 0 rpm", field="rotor speed", value=rpm)
+    if abs(pitch_deg) > 180:
+        raise InputError("pitch must lie within ±180 deg", field="pitch", value=pitch_deg)

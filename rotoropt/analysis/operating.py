@@ -1,28 +1,25 @@
 """Operating-point analysis: the BEMT equations solved by CasADi, checked by the float solver.
 
-:class:`BEMTModel` is built once per rotor and set of options. It holds
+:class:`BEMTModel` is built once per rotor and set of options. It holds the station data
+(geometry, solidity, cone, fitted polars); the compiled per-station kernel
+(:mod:`rotoropt.analysis.kernel`: R(φ), dR/dφ and every station quantity, mapped over
+stations, sectors and points); a CasADi residual R(φ; V, Ω, θ, chord, twist) of every
+station and sector written with the same functions of :mod:`rotoropt.bemt`, its Newton
+``rootfinder``; and CasADi functions of the rotor totals whose derivatives come from the
+implicit-function theorem through the rootfinder.
 
-* the station data (geometry, solidity, cone, fitted polars),
-* a CasADi residual R(φ; V, Ω, θ, chord, twist) for every station and azimuth
-  sector, written with the same functions of :mod:`rotoropt.bemt` as the float
-  solver, and a Newton ``rootfinder`` on it (diagonal Jacobian: each station
-  is its own equation),
-* CasADi functions of the rotor totals whose derivatives with respect to the
-  operating point, chord and twist come from the implicit-function theorem
-  through the rootfinder.
+:meth:`BEMTModel.solve` runs a damped Newton on all stations and sectors at once (the
+kernel; the rootfinder where the kernel does not apply) from the previous solution or the
+a = 1/3 guess, then verifies every station against the float residual and proves the
+physical branch — no sign change of R between the root and π/2 on the bracketing solver's
+own scan grid (:func:`rotoropt.analysis.reference.largest_root_check`, independent of
+CasADi). A station on a wrong root, or not converged, is re-solved by bracketing, Newton
+polishing; a station with no windmill root is reported with its region. Nothing is
+silently zeroed and no NaN reaches the result.
 
-:meth:`BEMTModel.solve` warm-starts Newton from the previous solution (or from a
-coarse bracket scan), then verifies every station against the float residual
-and proves the physical branch — no sign change of R between the root and π/2 on
-the bracketing solver's own scan grid (:func:`rotoropt.analysis.reference.largest_root_check`).
-A station that Newton put on a wrong root, or that did not converge, is re-solved by bracketing, and
-Newton is run again from there; a station with no windmill root is reported
-with its region. Nothing is silently zeroed and no NaN reaches the result.
-
-:meth:`BEMTModel.solve_many` (and :func:`surface`) solve whole grids in numpy: one
-float Newton on every (point, sector, station) φ of a chunk at once
-(:func:`rotoropt.analysis.reference.newton_phi`), the same largest-root proof, and the points
-that fail it solved by :meth:`BEMTModel.solve` with bracketing.
+:meth:`BEMTModel.solve_many` (and :func:`surface`) solve whole grids: one Newton on every
+(point, sector, station) φ of a chunk at once, the same proof, and the points that fail it
+solved by :meth:`BEMTModel.solve` with bracketing.
 """
 
 from __future__ import annotations
@@ -36,8 +33,9 @@ import casadi as ca
 import numpy as np
 from numpy.typing import ArrayLike
 
-from rotoropt.analysis import reference
+from rotoropt.analysis import kernel, reference
 from rotoropt.analysis.floatpolar import NumpyPolar, PiecewiseCubic
+from rotoropt.analysis.limits import check_operating_point
 from rotoropt.analysis.results import OperatingPointResult, StationResults
 from rotoropt.bemt import (
     Closure,
@@ -127,18 +125,6 @@ class Stations:
         return replace(self, **sel)
 
 
-def _check_operating_point(wind, rpm, pitch_deg):
-    for name, v in (("wind", wind), ("rotor speed", rpm), ("pitch", pitch_deg)):
-        if not isinstance(v, (int, float, np.floating, np.integer)) or not np.isfinite(v):
-            raise InputError(f"{name} must be a finite number", field=name, value=v)
-    if wind <= 0:
-        raise InputError("wind speed must be > 0 m/s", field="wind", value=wind)
-    if rpm < 0:
-        raise InputError("rotor speed must be >= 0 rpm", field="rotor speed", value=rpm)
-    if abs(pitch_deg) > 180:
-        raise InputError("pitch must lie within ±180 deg", field="pitch", value=pitch_deg)
-
-
 class BEMTModel:
     """A rotor ready to be analysed: build once, solve many operating points."""
 
@@ -212,7 +198,6 @@ class BEMTModel:
         self._flap_row = np.tile(self._flap[0], self.n_sectors) / self.n_sectors
         self._pieces = PiecewiseCubic(self.polars)
         self._np_polar = NumpyPolar(self.polars, ps, self._pieces)
-        self._last_phi = None
 
     # ------------------------------------------------------------- kinematics
     @staticmethod
@@ -229,18 +214,18 @@ class BEMTModel:
                              source=rotor.source, field="relative_thickness")
         return np.zeros(rotor.blade.n_stations)
 
-    def _vxvy(self, V, omega, chord=None):
+    def _vxvy(self, V, omega):
         g = self._geo
-        vx, vy = [], []
-        for psi in self.azimuths:
-            x, y = wind_components(V, omega, psi, x_az=g["x_az"], y_az=g["y_az"], z_az=g["z_az"],
-                                   cone=g["cone"], tilt=self.tilt, yaw=self.yaw,
+        if not isinstance(V, (ca.MX, ca.SX)):
+            # every sector in one call: the same element-wise operations on repeated stations
+            psi = np.repeat(self.azimuths, self.n_interior)
+            t = {k: np.tile(v, self.n_sectors) for k, v in g.items()}
+            return wind_components(V, omega, psi, **t, tilt=self.tilt, yaw=self.yaw,
                                    hub_height=self.hub_height, shear=self.shear)
-            vx.append(x)
-            vy.append(y)
-        if isinstance(vx[0], (ca.MX, ca.SX)):
-            return ca.vertcat(*vx), ca.vertcat(*vy)
-        return np.concatenate(vx), np.concatenate(vy)
+        vx, vy = zip(*(wind_components(V, omega, psi, **g, tilt=self.tilt, yaw=self.yaw,
+                                       hub_height=self.hub_height, shear=self.shear)
+                       for psi in self.azimuths))
+        return ca.vertcat(*vx), ca.vertcat(*vy)
 
     def numeric_context(self, V: float, omega: float, pitch: float,
                         st: Stations | None = None) -> StationContext:
@@ -378,7 +363,7 @@ class BEMTModel:
         >>> round(float(np.degrees(r.stations.alpha[10])), 2)
         8.59
         """
-        _check_operating_point(wind, rotor_speed_rpm, pitch_deg)
+        check_operating_point(wind, rotor_speed_rpm, pitch_deg)
         t0 = time.perf_counter()
         V = float(wind)
         omega = float(rotor_speed_rpm) * RPM
@@ -398,11 +383,16 @@ class BEMTModel:
             # the cold guess of cold_guess, from the inflow already in ctx
             guess = (np.arctan2(ctx.vx * (2.0 / 3.0), ctx.vy) if warm_start is None
                      else np.asarray(warm_start, float))
-            phi = np.array(self.rootfinder(guess, p)).ravel()
-            region = np.full(phi.size, reference.WINDMILL, dtype=object)
-            # one CasADi call gives the acceptance check its residual and a, and the
-            # result every station quantity
-            outs = self._station_outputs(phi, p)
+            region = np.full(guess.size, reference.WINDMILL, dtype=object)
+            if self._evaluator is not None:
+                # the compiled kernel: damped Newton, and every station quantity at the root
+                phi, out = kernel.newton(self._evaluator, guess, pitch, ctx.vx, ctx.vy)
+                outs = dict(zip(kernel.OUTPUTS, out))
+            else:
+                phi = np.array(self.rootfinder(guess, p)).ravel()
+                # one CasADi call gives the acceptance check its residual and a, and the
+                # result every station quantity
+                outs = self._station_outputs(phi, p)
             if self._accept(phi, ctx, p, outs):
                 return self._result(V, omega, pitch, phi, region, ctx,
                                     time.perf_counter() - t0, False, p, outs)
@@ -432,23 +422,49 @@ class BEMTModel:
         flat = np.asarray(self._outputs_stacked(phi, p), float).reshape(len(self._OUTPUTS), -1)
         return dict(zip(self._OUTPUTS, flat))
 
-    def _accept(self, phi, ctx, p, outs=None) -> bool:
+    def _accept(self, phi, ctx, p, outs) -> bool:
         """Newton's roots are on the physical branch: finite, tiny residual, windmill, largest φ.
 
-        CasADi's residual and a (from ``outs``, the station outputs at φ, when given), then
+        CasADi's residual and a (from ``outs``, the station outputs at φ), then
         the float proof of :func:`rotoropt.analysis.reference.largest_root_check`
         (independent of CasADi).
         """
         if not np.all(np.isfinite(phi)) or np.any(phi <= 0) or np.any(phi > np.pi / 2):
             return False
-        if outs is None:
-            out = self.check_function.call({"phi": phi, "p": p})
-            res, a = (np.array(out[k]).ravel() for k in ("residual", "a"))
-        else:
-            res, a = outs["residual"], outs["a"]
+        res, a = outs["residual"], outs["a"]
         if not (np.all(np.abs(res) < self.options.residual_tol) and np.all(a < 1.0)):
             return False
-        return bool(np.all(reference.largest_root_check(ctx, phi, tol=self._float_tol)))
+        prefix = self._grid_prefix(ctx.pitch) if ctx.st is self.stations else None
+        return bool(np.all(reference.largest_root_check(ctx, phi, tol=self._float_tol,
+                                                        prefix=prefix)))
+
+    @cached_property
+    def _evaluator(self) -> kernel.StationEvaluator | None:
+        """The compiled station kernel on this blade (None where it does not apply)."""
+        if not kernel.supported(self.options.closure, self.polars):
+            return None
+        k = kernel.kernel_for(self.options.closure, B=self.rotor.n_blades,
+                              R=self.rotor.tip_radius, R_hub=self.rotor.hub_radius)
+        n = self.n_interior
+        return k.evaluator(self.stations.subset(slice(0, n)), self._np_polar.subset(slice(0, n)))
+
+    def _grid_prefix(self, pitch):
+        """The largest-root proof's inflow-free grid residual parts at this pitch
+        (:func:`rotoropt.analysis.reference.grid_prefix`), kept for the last 64 pitches;
+        None where R(φ) depends on the inflow otherwise."""
+        if not self.numeric_context(1.0, 1.0, 0.0).shares_prefix or np.ndim(pitch):
+            return None
+        cache = self.__dict__.setdefault("_prefixes", {})
+        key = float(pitch)
+        if key not in cache:
+            n = self.n_interior
+            ctx = self.numeric_context(1.0, 1.0, key).subset(np.arange(n))
+            if len(cache) >= 64:
+                cache.pop(next(iter(cache)))
+            cache[key] = reference.grid_prefix(ctx)
+        A, C = cache[key]
+        rows = np.tile(np.arange(self.n_interior), self.n_sectors)
+        return (A, C) if self.n_sectors == 1 else (A[rows], C[rows])
 
     @property
     def _float_tol(self) -> float:
@@ -487,7 +503,7 @@ class BEMTModel:
         if not (wind.size == rpm.size == pitch_deg.size):
             raise InputError("wind, rpm and pitch need one value per point", field="points")
         for v, r, p in zip(wind, rpm, pitch_deg):
-            _check_operating_point(float(v), float(r), float(p))
+            check_operating_point(float(v), float(r), float(p))
         n = wind.size
         T, Q, P, M = (np.zeros(n) for _ in range(4))
         conv = np.zeros(n, bool)
@@ -640,7 +656,7 @@ class BEMTModel:
         z = self._geo["z_az"]
         local_ct = B * Np_m * np.cos(self._geo["cone"]) / (q * 2 * np.pi * z)
         reg_m = (np.full(n, reference.WINDMILL, dtype=object)
-                 if np.all(region == reference.WINDMILL) else _worst_region(region.reshape(nsec, n)))
+                 if np.all(region == reference.WINDMILL) else reference.worst_region(region.reshape(nsec, n)))
         out = dict(
             wind=V, rotor_speed_rpm=omega / RPM, pitch_deg=float(np.degrees(pitch)),
             tsr=omega * self.rotor_radius / V, power=P, thrust=T, torque=Q,
@@ -670,7 +686,7 @@ class BEMTModel:
         # the polars are needed at the end nodes only (the interior takes the solve's)
         ends = self._end_nodes
         cl_end, cd_end = np.zeros(n_all), np.zeros(n_all)
-        cl_end[ends], cd_end[ends] = self.polars.evaluate(alpha_end[ends], ends)
+        cl_end[ends], cd_end[ends] = self._pieces(alpha_end[ends], ends)
         phi_all = np.where(interior, full(mean(phi)), phi_end)
         stations = dict(
             r=s_all, a=full(mean(st["a"])), ap=full(mean(st["ap"])), phi=phi_all,
@@ -689,19 +705,6 @@ class BEMTModel:
                 out["converged"] = False
         return OperatingPointResult(**out, stations=StationResults(**stations),
                                     phi_points=np.asarray(phi))
-
-
-def _worst_region(reg2d):
-    order = [reference.NO_ROOT, reference.REVERSED, reference.BRAKE, reference.PARKED,
-             reference.WINDMILL]
-    out = np.full(reg2d.shape[1], reference.WINDMILL, dtype=object)
-    for j in range(reg2d.shape[1]):
-        col = set(reg2d[:, j])
-        for r in order:
-            if r in col:
-                out[j] = r
-                break
-    return out
 
 
 @dataclass(frozen=True)

@@ -159,12 +159,23 @@ def is_windmill_root(ctx: StationContext, phi: np.ndarray, *, tol: float = 1e-9,
     return ok
 
 
+def worst_region(reg2d: np.ndarray) -> np.ndarray:
+    """Per column (station) of a (sector, station) array of region codes, the worst one."""
+    order = [NO_ROOT, REVERSED, BRAKE, PARKED, WINDMILL]
+    out = np.full(reg2d.shape[1], WINDMILL, dtype=object)
+    for j in range(reg2d.shape[1]):
+        col = set(reg2d[:, j])
+        out[j] = next((r for r in order if r in col), WINDMILL)
+    return out
+
+
 #: Offset (rad) above a root where the sign of R(φ) that the scan compares with is taken.
 ABOVE_ROOT = 1e-6
 
 
 def largest_root_check(ctx: StationContext, phi: np.ndarray, *, tol: float = 1e-9, n_scan: int = 48,
-                       groups: np.ndarray | None = None) -> np.ndarray:
+                       groups: np.ndarray | None = None,
+                       prefix: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
     """Per station: φ is a windmill root of the float residual, the one bracketing picks.
 
     The proof that a root found elsewhere (a CasADi Newton solve) is the largest-φ
@@ -184,6 +195,11 @@ def largest_root_check(ctx: StationContext, phi: np.ndarray, *, tol: float = 1e-
     of a C_P surface at one pitch. Without cascade correction and operating-point stall
     delay, everything in R(φ) but its last term is then the same within a group at a
     grid angle, so it is evaluated once per (group, angle) (:func:`_grid_residuals`).
+
+    ``prefix`` (optional, same condition) is :func:`grid_prefix` of these stations — the
+    inflow-free parts (A, C) of R = A − C/λ_r on the whole grid, one row per station, which
+    an analysis keeps per pitch: the grid residuals are then A − C/λ_r, the same floats
+    as a fresh evaluation, and only the root and the point above it are evaluated.
     """
     phi = np.asarray(phi, float)
     m = phi.size
@@ -191,6 +207,11 @@ def largest_root_check(ctx: StationContext, phi: np.ndarray, *, tol: float = 1e-
     x0 = np.minimum(np.where(np.isfinite(phi), phi, 0.0) + ABOVE_ROOT, np.pi / 2)
     jj, gg = np.nonzero(grid[None, :] > x0[:, None])
     shared = groups is not None and ctx.shares_prefix
+    if prefix is not None:
+        if not ctx.shares_prefix:
+            raise ValueError("a grid prefix needs R(φ) to depend on the inflow only through λ_r")
+        shared = False
+        jj = gg = np.zeros(0, int)
     # one float evaluation: the roots, the points just above them, the grid above them
     idx = np.concatenate([np.arange(m), np.arange(m)] + ([] if shared else [jj]))
     x = np.concatenate([phi, x0] + ([] if shared else [grid[gg]]))
@@ -200,14 +221,39 @@ def largest_root_check(ctx: StationContext, phi: np.ndarray, *, tol: float = 1e-
         ok = (np.isfinite(phi) & (phi > 0) & (phi <= np.pi / 2) & (np.abs(res[:m]) < tol)
               & (st.a[:m] < 1.0))
         r0 = res[m:2 * m]
-        vals = np.repeat(r0[:, None], n_scan, axis=1)
-        vals[jj, gg] = (_grid_residuals(ctx, grid, jj, gg, np.asarray(groups), n_scan)
-                        if shared else res[2 * m:])
+        if prefix is not None:
+            # R on the grid from the kept parts; the angles at or below x0 take r0, as below
+            lam = (ctx.vy / ctx.vx)[:, None]
+            vals = np.where(grid[None, :] > x0[:, None], prefix[0] - prefix[1] / lam,
+                            r0[:, None])
+        else:
+            vals = np.repeat(r0[:, None], n_scan, axis=1)
+            vals[jj, gg] = (_grid_residuals(ctx, grid, jj, gg, np.asarray(groups), n_scan)
+                            if shared else res[2 * m:])
     # as _scan: a change between neighbours that are both finite (poles of R are no roots)
     fin = np.isfinite(vals)
     change = (np.sign(vals[:, :-1]) * np.sign(vals[:, 1:]) <= 0) & fin[:, :-1] & fin[:, 1:]
     ok &= ~change.any(axis=1) & np.isfinite(r0) & (r0 != 0)
     return ok if m else np.zeros(0, bool)
+
+
+def grid_prefix(ctx: StationContext, n_scan: int = 48) -> tuple[np.ndarray, np.ndarray]:
+    """(A, C), each (stations, n_scan): R = A − C/λ_r at every angle of the bracketing grid,
+    A = sin φ/(1 − a) and C = cos φ (1 − a'/(1 + a')) as :func:`rotoropt.bemt.ning_residual`
+    forms them (so A − C/λ_r is its float exactly). Needs ``ctx.shares_prefix``: A and C
+    then depend on the station data and pitch only, not on the inflow."""
+    m = ctx.size
+    grid = np.linspace(EPS, np.pi / 2, n_scan)
+    x = np.tile(grid, m)
+    with np.errstate(all="ignore"):
+        su = ctx.subset(np.repeat(np.arange(m), n_scan)).state(x)
+        mom = ctx.closure.momentum
+        inv_1ma = mom.one_minus_a_inverse(su.k, su.F)
+        frac = (mom.swirl_fraction(su.kp, su.a, su.F) if ctx.closure.wake_rotation
+                else 0.0 * su.kp)
+        A = np.sin(x) * inv_1ma
+        C = np.cos(x) * (1.0 - frac)
+    return A.reshape(m, n_scan), C.reshape(m, n_scan)
 
 
 def _grid_residuals(ctx, grid, jj, gg, groups, n_scan):

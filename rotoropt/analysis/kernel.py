@@ -1,0 +1,265 @@
+"""The compiled per-station BEMT kernel: one station's φ and data → R, dR/dφ and its quantities.
+
+:class:`StationKernel` is the operating-point analysis's compiled core. Its CasADi function
+
+``bemt_station(phi, geo, flow, polar) -> out``
+
+evaluates one station at one inflow angle with the equations of
+:func:`rotoropt.bemt.station_state` (A.55, A.71–A.76 — the same code as every other solver):
+
+* ``phi`` (1): inflow angle φ (rad);
+* ``geo`` (:data:`GEOMETRY`, 8 rows): span position s, chord, twist, elastic twist,
+  solidity, cone, stall angle, t/c — fixed per blade;
+* ``flow`` (:data:`FLOW`, 4 rows): pitch (rad), Vx, Vy (m/s) and α₀, the angle of attack
+  at which ``polar`` was evaluated;
+* ``polar`` (:data:`POLAR`, 4 rows): C_L, C_D and their slopes dC/dα at α₀;
+* ``out`` (:data:`OUTPUTS`, 10 rows): R(φ), dR/dφ, a, a', F, k, α, C_L, C_D, W.
+
+The polar enters as C(α) = C(α₀) + C'(α₀)(α − α₀). :meth:`StationEvaluator.evaluate`
+computes α₀ from φ with the same float operations as the kernel (so α − α₀ = 0 and the
+values are the fitted spline's exactly) and the spline values and slopes in numpy
+(:meth:`rotoropt.analysis.floatpolar.PiecewiseCubic.with_slopes`): dR/dφ is then the
+exact derivative of R through the spline. The kernel holds no polar table, so its
+generated code depends only on the equations (the :class:`~rotoropt.bemt.Closure`) and
+the rotor's B, R and R_hub — not on the polars, the number of stations, sectors or
+points: one compilation (:func:`rotoropt.compiled.compile_function`: C code, disk cache,
+VM fallback) serves every operating point, surface and blade resolution of a rotor.
+
+Not covered (:func:`supported` is False; the analysis keeps its CasADi rootfinder there):
+the cascade correction (it evaluates the polar at a second, induction-dependent angle) and
+operating-point stall delay.
+
+:meth:`StationKernel.evaluator` maps the kernel over ``n_stations`` stations × any number
+of blocks (sectors × points) in one call; the geometry is given once per station and
+shared by every block.
+"""
+
+from __future__ import annotations
+
+from functools import cached_property
+from types import SimpleNamespace
+
+import casadi as ca
+import numpy as np
+
+from rotoropt import compiled
+from rotoropt.bemt import Closure, angle_of_attack, station_state
+
+__all__ = ["FLOW", "GEOMETRY", "OUTPUTS", "POLAR", "ROW", "StationEvaluator", "StationKernel",
+           "kernel_for", "supported"]
+
+#: Rows of the kernel's ``geo`` input (per station, fixed per blade).
+GEOMETRY = ("s", "chord", "twist", "elastic_twist", "sigma", "cone", "alpha_stall", "thickness")
+#: Rows of the kernel's ``flow`` input (per station and operating point).
+FLOW = ("pitch", "vx", "vy", "alpha0")
+#: Rows of the kernel's ``polar`` input: the spline values and slopes (per rad) at α₀.
+POLAR = ("cl", "cd", "dcl", "dcd")
+#: Rows of the kernel's output.
+OUTPUTS = ("residual", "slope", "a", "ap", "F", "k", "alpha", "cl", "cd", "W")
+ROW = {name: i for i, name in enumerate(OUTPUTS)}
+#: Stations per compiled call (the generated code loops over a block; padding is discarded).
+BLOCK = 64
+
+
+def supported(closure: Closure, polar) -> bool:
+    """Whether the kernel covers this model: no cascade correction, no operating-point stall
+    delay (both evaluate the polar where the kernel's inputs do not reach)."""
+    return not closure.cascade and getattr(polar, "stall_delay", None) is None
+
+
+class _LinearPolar:
+    """The polar callable station_state reads inside the kernel: C(α₀) + C'(α₀)(α − α₀)."""
+
+    stall_delay = None
+
+    def __init__(self, pol, alpha0):
+        self.pol = pol
+        self.alpha0 = alpha0
+
+    def __call__(self, alpha):
+        d = alpha - self.alpha0
+        return self.pol[0] + self.pol[2] * d, self.pol[1] + self.pol[3] * d
+
+
+class StationKernel:
+    """The per-station BEMT function of one closure and rotor (B, R, R_hub), compiled once.
+
+    ``compile`` as :func:`rotoropt.compiled.compile_function` (None: the process-wide switch).
+    Use :func:`kernel_for` to share one kernel between models of the same rotor.
+    """
+
+    def __init__(self, closure: Closure, *, B: int, R: float, R_hub: float,
+                 compile: bool | None = None) -> None:
+        if closure.cascade:
+            raise ValueError("the station kernel does not cover the cascade correction")
+        self.closure = closure
+        self.B, self.R, self.R_hub = int(B), float(R), float(R_hub)
+        self._compile = compile
+
+    @cached_property
+    def symbolic(self) -> ca.Function:
+        """The kernel as an SX function, before compiling (CasADi's virtual machine)."""
+        phi = ca.SX.sym("phi")
+        geo = ca.SX.sym("geo", len(GEOMETRY))
+        flow = ca.SX.sym("flow", len(FLOW))
+        pol = ca.SX.sym("polar", len(POLAR))
+        st = SimpleNamespace(B=self.B, R=self.R, R_hub=self.R_hub,
+                             **dict(zip(GEOMETRY, ca.vertsplit(geo))))
+        pitch, vx, vy, alpha0 = ca.vertsplit(flow)
+        s = station_state(phi, st=st, polar=_LinearPolar(ca.vertsplit(pol), alpha0),
+                          closure=self.closure, pitch=pitch, vx=vx, vy=vy)
+        slope = ca.jacobian(s.residual, phi)
+        out = ca.vertcat(s.residual, slope, s.a, s.ap, s.F, s.k, s.alpha, s.cl, s.cd, s.W)
+        return ca.Function("bemt_station", [phi, geo, flow, pol], [out],
+                           ["phi", "geo", "flow", "polar"], ["out"])
+
+    @cached_property
+    def function(self) -> ca.Function:
+        """The kernel over a block of :data:`BLOCK` stations, compiled to machine code (cached
+        on disk), or the SX function when compiling is off or fails (one warning).
+
+        A fixed block (a loop in C) instead of one station: calling a compiled function
+        costs about a microsecond, more than one station's equations."""
+        block = self.symbolic.map(f"bemt_station_x{BLOCK}", "serial", BLOCK, [], [])
+        return compiled.compile_function(block, enabled=self._compile)
+
+    @property
+    def is_compiled(self) -> bool:
+        return not self.function.is_a("SXFunction") and not self.function.is_a("Map")
+
+    def evaluator(self, st, polar) -> StationEvaluator:
+        """The kernel on the stations of a station record ``st`` (see
+        :class:`rotoropt.analysis.operating.Stations`) with their numpy polar ``polar``
+        (:class:`~rotoropt.analysis.floatpolar.NumpyPolar` with its cubic pieces), for any
+        number of blocks."""
+        return StationEvaluator(self, st, polar)
+
+
+_KERNELS: dict[tuple, StationKernel] = {}
+
+
+def kernel_for(closure: Closure, *, B: int, R: float, R_hub: float) -> StationKernel:
+    """The process's one kernel for (closure, B, R, R_hub): models of one rotor share it."""
+    key = (closure, int(B), float(R), float(R_hub), compiled.enabled())
+    k = _KERNELS.get(key)
+    if k is None:
+        k = _KERNELS[key] = StationKernel(closure, B=B, R=R, R_hub=R_hub)
+    return k
+
+
+class _Buffers:
+    """Numpy arrays bound to the kernel's inputs and output (no conversion per call)."""
+
+    def __init__(self, fn: ca.Function, n: int, geo: np.ndarray) -> None:
+        n_blocks = -(-n // BLOCK)
+        size = n_blocks * BLOCK
+        self.fn = fn if n_blocks == 1 else fn.map(n_blocks, "serial")
+        # one row per station: CasADi's column-major (rows, size) input is a C-order (size, rows)
+        self.phi = np.full((size, 1), 0.5)
+        self.geo = np.empty((size, len(GEOMETRY)))
+        self.geo[:] = geo[:, :1].T  # padding: copies of the first station
+        self.geo[:n] = np.tile(geo.T, (n // geo.shape[1], 1))
+        self.flow = np.zeros((size, len(FLOW)))
+        self.flow[:, 1:3] = 1.0
+        self.polar = np.zeros((size, len(POLAR)))
+        self.polar[:, 0:2] = (1.0, 0.01)
+        self.out = np.zeros((size, len(OUTPUTS)))
+        self.buf, self.call = self.fn.buffer()
+        for i, a in enumerate((self.phi, self.geo, self.flow, self.polar)):
+            self.buf.set_arg(i, memoryview(a.reshape(-1)))
+        self.buf.set_res(0, memoryview(self.out.reshape(-1)))
+
+
+class StationEvaluator:
+    """:class:`StationKernel` on fixed stations, for any number of blocks (sectors × points).
+
+    ``evaluate(phi, pitch, vx, vy)``: arrays of shape (n_blocks · n_stations,), block-major
+    (station fastest) → the (10, n_blocks · n_stations) outputs (rows :data:`OUTPUTS`).
+    """
+
+    def __init__(self, kernel: StationKernel, st, polar) -> None:
+        self.kernel = kernel
+        self.n_stations = int(np.size(st.s))
+        rows = [np.broadcast_to(np.asarray(getattr(st, k), float), (self.n_stations,))
+                for k in GEOMETRY]
+        self.geo = np.vstack(rows)
+        self.twist = np.asarray(st.twist, float)
+        self.elastic_twist = np.asarray(st.elastic_twist, float)
+        # the polar as cubic pieces (PiecewiseCubic) and each station's section
+        self.pieces = polar.pieces
+        self.sections = np.asarray(polar.index, int)
+        self._buffers: dict[int, _Buffers] = {}
+
+    def _bound(self, n: int) -> _Buffers:
+        b = self._buffers.get(n)
+        if b is None:
+            if len(self._buffers) > 8:
+                self._buffers.clear()
+            b = self._buffers[n] = _Buffers(self.kernel.function, n, self.geo)
+        return b
+
+    def evaluate(self, phi: np.ndarray, pitch, vx: np.ndarray, vy: np.ndarray) -> np.ndarray:
+        n = phi.size
+        reps = n // self.n_stations
+        tw = self.twist if reps == 1 else np.tile(self.twist, reps)
+        el = self.elastic_twist if reps == 1 else np.tile(self.elastic_twist, reps)
+        # the kernel's own α (same operations, same order): α − α₀ is exactly 0 there
+        alpha0 = angle_of_attack(phi, tw, pitch, el, 0.0)
+        sec = self.sections if reps == 1 else np.tile(self.sections, reps)
+        b = self._bound(n)
+        b.phi[:n, 0] = phi
+        b.flow[:n, 0] = pitch
+        b.flow[:n, 1] = vx
+        b.flow[:n, 2] = vy
+        b.flow[:n, 3] = alpha0
+        for j, v in enumerate(self.pieces.with_slopes(alpha0, sec)):
+            b.polar[:n, j] = v
+        b.call()
+        return b.out[:n].T.copy()
+
+
+#: Lower end of the windmill region for Newton (rad), as the float solvers.
+EPS = 1e-7
+#: Largest Newton step (rad): a step past a nearby pole of R(φ) is cut.
+MAX_STEP = 0.2
+
+
+def newton(ev: StationEvaluator, phi0: np.ndarray, pitch, vx: np.ndarray, vy: np.ndarray, *,
+           tol: float = 1e-13, max_iter: int = 30, halvings: int = 3
+           ) -> tuple[np.ndarray, np.ndarray]:
+    """Damped Newton on every station's windmill residual at once, one kernel call per step.
+
+    Each station's R(φ) depends on its own φ only (diagonal Jacobian; dR/dφ is the
+    kernel's exact slope). The step is limited to ``MAX_STEP``, kept inside (0, π/2] by
+    halving the distance to the nearer end, and halved up to ``halvings`` times where it
+    does not reduce |R| (a line search). A station stops once |R| < ``tol``, its step
+    vanishes or R is not finite. Nothing here proves the branch: the caller checks the
+    roots in floats and brackets whatever fails.
+
+    Returns (φ, the kernel's outputs at φ).
+    """
+    x = np.asarray(phi0, float).copy()
+    x = np.clip(np.where(np.isfinite(x), x, np.pi / 4), EPS, np.pi / 2)
+    out = ev.evaluate(x, pitch, vx, vy)
+    done = np.zeros(x.size, bool)
+    for _ in range(max_iter):
+        r = out[0]
+        done |= ~(np.abs(r) >= tol)  # converged, or not finite
+        if done.all():
+            break
+        with np.errstate(all="ignore"):
+            dx = np.clip(-r / out[1], -MAX_STEP, MAX_STEP)
+        dx = np.where(done | ~np.isfinite(dx), 0.0, dx)
+        xn = x + dx
+        xn = np.where(xn <= 0.0, 0.5 * x, xn)
+        xn = np.where(xn > np.pi / 2, 0.5 * (x + np.pi / 2), xn)
+        new = ev.evaluate(xn, pitch, vx, vy)
+        for _ in range(halvings):
+            worse = ~done & ~(np.abs(new[0]) <= np.abs(r))
+            if not worse.any():
+                break
+            xn = np.where(worse, x + 0.5 * (xn - x), xn)
+            new = ev.evaluate(xn, pitch, vx, vy)
+        done |= np.abs(xn - x) < 1e-15
+        x, out = xn, new
+    return x, out
