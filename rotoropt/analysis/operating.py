@@ -214,12 +214,14 @@ class BEMTModel:
                              source=rotor.source, field="relative_thickness")
         return np.zeros(rotor.blade.n_stations)
 
-    def _vxvy(self, V, omega):
+    def _vxvy(self, V, omega, points: int = 1):
+        """(Vx, Vy) of every (sector, station); of ``points`` points given V and Ω per
+        (point, sector, station) when ``points`` > 1."""
         g = self._geo
         if not isinstance(V, (ca.MX, ca.SX)):
-            # every sector in one call: the same element-wise operations on repeated stations
-            psi = np.repeat(self.azimuths, self.n_interior)
-            t = {k: np.tile(v, self.n_sectors) for k, v in g.items()}
+            # one call: the same element-wise operations on repeated stations
+            psi = np.tile(np.repeat(self.azimuths, self.n_interior), points)
+            t = {k: np.tile(v, self.n_sectors * points) for k, v in g.items()}
             return wind_components(V, omega, psi, **t, tilt=self.tilt, yaw=self.yaw,
                                    hub_height=self.hub_height, shear=self.shear)
         vx, vy = zip(*(wind_components(V, omega, psi, **g, tilt=self.tilt, yaw=self.yaw,
@@ -448,23 +450,25 @@ class BEMTModel:
         n = self.n_interior
         return k.evaluator(self.stations.subset(slice(0, n)), self._np_polar.subset(slice(0, n)))
 
-    def _grid_prefix(self, pitch):
-        """The largest-root proof's inflow-free grid residual parts at this pitch
-        (:func:`rotoropt.analysis.reference.grid_prefix`), kept for the last 64 pitches;
-        None where R(φ) depends on the inflow otherwise."""
-        if not self.numeric_context(1.0, 1.0, 0.0).shares_prefix or np.ndim(pitch):
+    def _grid_prefix(self, pitch, tiled: bool = True):
+        """The largest-root proof's inflow-free grid residuals at this pitch
+        (:class:`rotoropt.analysis.reference.PrefixCache`), one row per (sector, station),
+        or per interior station if not ``tiled``; None where they depend on the inflow."""
+        if not self._np_ctx.shares_prefix or np.ndim(pitch):
             return None
-        cache = self.__dict__.setdefault("_prefixes", {})
-        key = float(pitch)
-        if key not in cache:
+        if "_prefixes" not in self.__dict__:
             n = self.n_interior
-            ctx = self.numeric_context(1.0, 1.0, key).subset(np.arange(n))
-            if len(cache) >= 64:
-                cache.pop(next(iter(cache)))
-            cache[key] = reference.grid_prefix(ctx)
-        A, C = cache[key]
+            self._prefixes = reference.PrefixCache(
+                lambda th: self.numeric_context(1.0, 1.0, th).subset(np.arange(n)))
+        A, C = self._prefixes(float(pitch))
+        if self.n_sectors == 1 or not tiled:
+            return A, C
         rows = np.tile(np.arange(self.n_interior), self.n_sectors)
-        return (A, C) if self.n_sectors == 1 else (A[rows], C[rows])
+        return A[rows], C[rows]
+
+    @cached_property
+    def _np_ctx(self) -> StationContext:
+        return self.numeric_context(1.0, 1.0, 0.0)
 
     @property
     def _float_tol(self) -> float:
@@ -517,8 +521,7 @@ class BEMTModel:
         chunk = max(1, min(int(chunk), (4 if shared else 1) * _BATCH_UNKNOWNS // m))
         for start in range(0, n, chunk):
             idx = np.arange(start, min(n, start + chunk))
-            guess = np.stack([self.cold_guess(wind[i], rpm[i] * RPM) for i in idx], 1)
-            ok, phi, tot = self._batch_float(idx, guess, wind, rpm, pitch_deg)
+            ok, phi, tot = self._batch_float(idx, None, wind, rpm, pitch_deg)
             phis[:, idx] = phi
             T[idx], Q[idx], P[idx], M[idx] = tot
             conv[idx] = wm[idx] = ok
@@ -558,12 +561,12 @@ class BEMTModel:
         point by point."""
         k = np.size(wind)
         m = self.stations.s.size
-        vx, vy = zip(*(self._vxvy(wind[j], omega[j]) for j in range(k)))
+        vx, vy = self._vxvy(np.repeat(wind, m), np.repeat(omega, m), k)
         ps = np.tile(np.arange(m), k)
         return StationContext(st=self.stations.subset(ps),
                               polar=NumpyPolar(self.polars, self.point_station[ps], self._pieces),
                               closure=self.options.closure, pitch=np.repeat(pitch, m),
-                              vx=np.concatenate(vx), vy=np.concatenate(vy))
+                              vx=vx, vy=vy)
 
     def _batch_float(self, idx, guess, wind, rpm, pitch_deg):
         """Float Newton from ``guess`` for the points ``idx``: (accepted, φ, totals).
@@ -575,7 +578,10 @@ class BEMTModel:
         om = rpm[idx] * RPM
         th = np.radians(pitch_deg[idx])
         ctx = self._batch_context(wind[idx], om, th)
-        sol = reference.newton_phi(ctx, np.asarray(guess, float).T.ravel())
+        # no guess: cold_guess's a = 1/3 from the context's inflow
+        guess = (np.arctan2(ctx.vx * (2.0 / 3.0), ctx.vy) if guess is None
+                 else np.asarray(guess, float).T.ravel())
+        sol = reference.newton_phi(ctx, guess)
         flat = sol.phi
         with np.errstate(invalid="ignore"):
             small = (np.abs(sol.residual) < self.options.residual_tol).reshape(k, m).all(axis=1)
@@ -584,13 +590,22 @@ class BEMTModel:
             cols = np.flatnonzero(ok)
             sel = (cols[:, None] * m + np.arange(m)[None, :]).ravel()
             # stations of equal index and pitch differ only in their inflow: share the rest
-            _, pid = np.unique(th, return_inverse=True)
-            groups = (np.repeat(pid.ravel(), m) * m + np.tile(np.arange(m), k))[sel]
-            good = reference.largest_root_check(ctx.subset(sel), flat[sel],
-                                                tol=self._float_tol, groups=groups)
+            good = reference.largest_root_check(ctx.subset(sel), flat[sel], tol=self._float_tol,
+                                                prefix=self._batch_prefix(th, sel, m))
             ok[cols] = good.reshape(cols.size, m).all(axis=1)
         phi = flat.reshape(k, m).T
         return ok, phi, self._float_totals(flat, ctx, om, th)
+
+    def _batch_prefix(self, pitch, sel, m):
+        """:meth:`_grid_prefix` of the unknowns ``sel`` of points at ``pitch``: stations of
+        equal index and pitch differ only in their inflow, so they share it."""
+        if not self._np_ctx.shares_prefix:
+            return None
+        u, pid = np.unique(pitch, return_inverse=True)
+        A, C = (np.stack(x) for x in zip(*(self._grid_prefix(float(v), tiled=False) for v in u)))
+        point, station = np.divmod(sel, m)
+        rows = pid.ravel()[point], station % self.n_interior
+        return A[rows], C[rows]
 
     def _float_totals(self, flat, ctx, omega, pitch):
         """(T, Q, P, M_flap) per point from the flattened roots, in numpy (as _totals_expr)."""
@@ -641,70 +656,59 @@ class BEMTModel:
         T, Q, P, _ = (float(x) for x in rotor_totals(
             Np, Tp, n_blades=B, w_thrust=self._wT, w_torque=self._wQ, w_flap=self._flap_row,
             xi=xi_full[0], omega=omega))
-        nsec = self.n_sectors
-        n = self.n_interior
-        # sector means of the station quantities
-        def mean(x):
-            x = np.asarray(x, float)
-            # one sector: the mean is the values themselves
-            return x if nsec == 1 else x.reshape(nsec, n).mean(axis=0)
-        Np_m, Tp_m = mean(Np), mean(Tp)
-        flap = (self._flap @ Np_m) * np.cos(xi_full) + (self._flap @ Tp_m) * np.sin(xi_full)
+        nsec, n = self.n_sectors, self.n_interior
+        # every station quantity in one array, its sector means in one reduction
+        rows = ("a", "ap", "phi", "alpha", "cl", "cd", "F", "W", "Np", "Tp", "vx", "vy")
+        X = np.array([st["a"], st["ap"], phi, st["alpha"], st["cl"], st["cd"], st["F"], st["W"],
+                      Np, Tp, ctx.vx, ctx.vy], dtype=float)
+        if nsec > 1:
+            X = X.reshape(len(rows), nsec, n).mean(axis=1)
+        mean = dict(zip(rows, X))
+        flap = ((self._flap @ mean["Np"]) * np.cos(xi_full)
+                + (self._flap @ mean["Tp"]) * np.sin(xi_full))
         q = 0.5 * self.rho * V**2
         cp, ct, cq = self.coefficients(P, T, Q, V)
-        converged = not no_root.any()
-        z = self._geo["z_az"]
-        local_ct = B * Np_m * np.cos(self._geo["cone"]) / (q * 2 * np.pi * z)
-        reg_m = (np.full(n, reference.WINDMILL, dtype=object)
-                 if np.all(region == reference.WINDMILL) else reference.worst_region(region.reshape(nsec, n)))
+        local_ct = B * mean["Np"] * np.cos(self._geo["cone"]) / (q * 2 * np.pi * self._geo["z_az"])
+        windmill = bool(np.all(region == reference.WINDMILL))
         out = dict(
             wind=V, rotor_speed_rpm=omega / RPM, pitch_deg=float(np.degrees(pitch)),
-            tsr=omega * self.rotor_radius / V, power=P, thrust=T, torque=Q,
-            cp=cp, ct=ct, cq=cq,
-            root_flap_moment=float(flap[0]), converged=converged,
-            windmill=bool(np.all(region == reference.WINDMILL)),
-            parked=bool(np.all(parked)),
-            solve_time=elapsed, fallback=fell_back,
+            tsr=omega * self.rotor_radius / V, power=P, thrust=T, torque=Q, cp=cp, ct=ct, cq=cq,
+            root_flap_moment=float(flap[0]), converged=not no_root.any(), windmill=windmill,
+            parked=bool(np.all(parked)), solve_time=elapsed, fallback=fell_back,
         )
-        n_all = self.rotor.blade.n_stations
-        interior = self.interior
-
-        def full(x, fill=0.0):
-            arr = np.full(n_all, fill, dtype=float)
-            arr[interior] = x
-            return arr
-
-        # end nodes: zero load, no induction, geometric inflow
+        interior, ends = self.interior, self._end_nodes
         s_all = self.rotor.blade.span
-        regions_all = np.full(n_all, reference.END, dtype=object)
-        regions_all[interior] = reg_m
-        vx_m, vy_m = mean(ctx.vx), mean(ctx.vy)
-        phi_end = np.arctan2(np.interp(s_all, s_all[interior], vx_m),
-                             np.interp(s_all, s_all[interior], vy_m))
-        twist_all = np.radians(self.rotor.blade.twist_deg + self.rotor.blade.elastic_twist_deg)
-        alpha_end = phi_end - twist_all - pitch
-        # the polars are needed at the end nodes only (the interior takes the solve's)
-        ends = self._end_nodes
-        cl_end, cd_end = np.zeros(n_all), np.zeros(n_all)
-        cl_end[ends], cd_end[ends] = self._pieces(alpha_end[ends], ends)
-        phi_all = np.where(interior, full(mean(phi)), phi_end)
-        stations = dict(
-            r=s_all, a=full(mean(st["a"])), ap=full(mean(st["ap"])), phi=phi_all,
-            alpha=np.where(interior, full(mean(st["alpha"])), alpha_end),
-            cl=np.where(interior, full(mean(st["cl"])), cl_end),
-            cd=np.where(interior, full(mean(st["cd"])), cd_end),
-            F=full(mean(st["F"])), W=full(mean(st["W"])), Np=full(Np_m), Tp=full(Tp_m),
-            local_ct=full(local_ct), region=regions_all,
-            flap_moment=np.interp(s_all, self.full_span, flap),
-        )
-        for k, v in list(stations.items()):
-            if k != "region" and not np.all(np.isfinite(v)):
-                bad = ~np.isfinite(v)
-                stations[k] = np.where(bad, 0.0, v)
-                regions_all[bad] = reference.NO_ROOT
-                out["converged"] = False
-        return OperatingPointResult(**out, stations=StationResults(**stations),
-                                    phi_points=np.asarray(phi))
+        regions_all = np.full(s_all.size, reference.END, dtype=object)
+        regions_all[interior] = (reference.WINDMILL if windmill
+                                 else reference.worst_region(region.reshape(nsec, n)))
+        # full span: interior from the solve; end nodes: zero load, no induction, geometric
+        # inflow, and the polars there
+        full = np.zeros((11, s_all.size))
+        full[:10, interior] = X[:10]
+        full[10, interior] = local_ct
+        phi_end = np.arctan2(np.interp(s_all, s_all[interior], mean["vx"]),
+                             np.interp(s_all, s_all[interior], mean["vy"]))
+        alpha_end = phi_end - self._twist_all - pitch
+        full[2, ends], full[3, ends] = phi_end[ends], alpha_end[ends]
+        full[4, ends], full[5, ends] = self._pieces(alpha_end[ends], ends)
+        bad = ~np.isfinite(full)
+        if bad.any():
+            full[bad] = 0.0
+            regions_all[bad.any(axis=0)] = reference.NO_ROOT
+            out["converged"] = False
+        names = rows[:10] + ("local_ct",)
+        flap_all = np.interp(s_all, self.full_span, flap)
+        if not np.all(np.isfinite(flap_all)):
+            regions_all[~np.isfinite(flap_all)] = reference.NO_ROOT
+            flap_all = np.where(np.isfinite(flap_all), flap_all, 0.0)
+            out["converged"] = False
+        stations = StationResults(r=s_all, region=regions_all, flap_moment=flap_all,
+                                  **dict(zip(names, full)))
+        return OperatingPointResult(**out, stations=stations, phi_points=np.asarray(phi))
+
+    @cached_property
+    def _twist_all(self) -> np.ndarray:
+        return np.radians(self.rotor.blade.twist_deg + self.rotor.blade.elastic_twist_deg)
 
 
 @dataclass(frozen=True)

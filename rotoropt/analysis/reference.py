@@ -18,6 +18,7 @@ region ``"no-root"``; nothing is silently zeroed.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -254,6 +255,24 @@ def grid_prefix(ctx: StationContext, n_scan: int = 48) -> tuple[np.ndarray, np.n
         A = np.sin(x) * inv_1ma
         C = np.cos(x) * (1.0 - frac)
     return A.reshape(m, n_scan), C.reshape(m, n_scan)
+
+
+class PrefixCache:
+    """:func:`grid_prefix` of one set of stations per pitch, the last ``size`` pitches kept:
+    ``context_at(pitch)`` gives the stations' context at a pitch (any inflow)."""
+
+    def __init__(self, context_at: Callable[[float], StationContext], size: int = 256) -> None:
+        self.context_at = context_at
+        self.size = size
+        self._kept: dict[float, tuple[np.ndarray, np.ndarray]] = {}
+
+    def __call__(self, pitch: float) -> tuple[np.ndarray, np.ndarray]:
+        out = self._kept.get(pitch)
+        if out is None:
+            if len(self._kept) >= self.size:
+                self._kept.pop(next(iter(self._kept)))
+            out = self._kept[pitch] = grid_prefix(self.context_at(pitch))
+        return out
 
 
 def _grid_residuals(ctx, grid, jj, gg, groups, n_scan):
