@@ -120,12 +120,16 @@ class StationKernel:
 
         A fixed block (a loop in C) instead of one station: calling a compiled function
         costs about a microsecond, more than one station's equations."""
-        block = self.symbolic.map(f"bemt_station_x{BLOCK}", "serial", BLOCK, [], [])
-        return compiled.compile_function(block, enabled=self._compile)
+        return compiled.compile_function(self.block, enabled=self._compile)
+
+    @cached_property
+    def block(self) -> ca.Function:
+        """:attr:`symbolic` over a block of :data:`BLOCK` stations, before compiling."""
+        return self.symbolic.map(f"bemt_station_x{BLOCK}", "serial", BLOCK, [], [])
 
     @property
     def is_compiled(self) -> bool:
-        return not self.function.is_a("SXFunction") and not self.function.is_a("Map")
+        return self.function is not self.block
 
     def evaluator(self, st, polar) -> StationEvaluator:
         """The kernel on the stations of a station record ``st`` (see
