@@ -59,6 +59,8 @@ OUTPUTS = ("residual", "slope", "a", "ap", "F", "k", "alpha", "cl", "cd", "W")
 ROW = {name: i for i, name in enumerate(OUTPUTS)}
 #: Stations per compiled call (the generated code loops over a block; padding is discarded).
 BLOCK = 64
+#: Blocks per call of the mapped block function.
+MAP_BLOCKS = 16
 
 
 def supported(closure: Closure, polar) -> bool:
@@ -152,33 +154,51 @@ def kernel_for(closure: Closure, *, B: int, R: float, R_hub: float) -> StationKe
 
 
 class _Buffers:
-    """Numpy arrays bound to the kernel's inputs and output (no conversion per call)."""
+    """Numpy arrays bound to the kernel's inputs and output (no conversion per call).
 
-    def __init__(self, fn: ca.Function, n: int, geo: np.ndarray) -> None:
-        n_blocks = -(-n // BLOCK)
+    Room for ``n_blocks`` blocks of :data:`BLOCK` stations: one call of the block function
+    mapped over them up to :data:`MAP_BLOCKS` blocks, beyond that one such call per
+    :data:`MAP_BLOCKS` blocks (creating a CasADi map costs time in proportion to its size)."""
+
+    def __init__(self, fn: ca.Function, n_blocks: int) -> None:
         size = n_blocks * BLOCK
-        self.fn = fn if n_blocks == 1 else fn.map(n_blocks, "serial")
+        self.fn = fn if n_blocks == 1 else fn.map(min(n_blocks, MAP_BLOCKS), "serial")
+        self.chunk = min(n_blocks, MAP_BLOCKS) * BLOCK
         # one row per station: CasADi's column-major (rows, size) input is a C-order (size, rows)
         self.phi = np.full((size, 1), 0.5)
-        self.geo = np.empty((size, len(GEOMETRY)))
-        self.geo[:] = geo[:, :1].T  # padding: copies of the first station
-        self.geo[:n] = np.tile(geo.T, (n // geo.shape[1], 1))
+        self.geo = np.zeros((size, len(GEOMETRY)))
+        self.geo[:, GEOMETRY.index("s")] = 1.0  # padding: a harmless station
         self.flow = np.zeros((size, len(FLOW)))
         self.flow[:, 1:3] = 1.0
         self.polar = np.zeros((size, len(POLAR)))
         self.polar[:, 0:2] = (1.0, 0.01)
         self.out = np.zeros((size, len(OUTPUTS)))
-        self.buf, self.call = self.fn.buffer()
+        self.stations: np.ndarray | None = None  # the station index the geometry rows hold
+        self.buf, self._call = self.fn.buffer()
+        self._bind(0)
+
+    def _bind(self, start: int) -> None:
+        sl = slice(start, start + self.chunk)
         for i, a in enumerate((self.phi, self.geo, self.flow, self.polar)):
-            self.buf.set_arg(i, memoryview(a.reshape(-1)))
-        self.buf.set_res(0, memoryview(self.out.reshape(-1)))
+            self.buf.set_arg(i, memoryview(a[sl].reshape(-1)))
+        self.buf.set_res(0, memoryview(self.out[sl].reshape(-1)))
+
+    def call(self, n: int) -> None:
+        if n <= self.chunk:
+            self._call()
+            return
+        for start in range(0, n, self.chunk):
+            self._bind(start)
+            self._call()
+        self._bind(0)
 
 
 class StationEvaluator:
-    """:class:`StationKernel` on fixed stations, for any number of blocks (sectors × points).
+    """:class:`StationKernel` on fixed stations, for any number of them (sectors × points).
 
-    ``evaluate(phi, pitch, vx, vy)``: arrays of shape (n_blocks · n_stations,), block-major
-    (station fastest) → the (10, n_blocks · n_stations) outputs (rows :data:`OUTPUTS`).
+    ``evaluate(phi, pitch, vx, vy, index)``: φ, pitch, Vx, Vy of each unknown and the
+    station it belongs to (``index``; default: all stations, repeated block after block
+    to the length of φ) → the (10, len(φ)) outputs (rows :data:`OUTPUTS`).
     """
 
     def __init__(self, kernel: StationKernel, st, polar) -> None:
@@ -186,7 +206,7 @@ class StationEvaluator:
         self.n_stations = int(np.size(st.s))
         rows = [np.broadcast_to(np.asarray(getattr(st, k), float), (self.n_stations,))
                 for k in GEOMETRY]
-        self.geo = np.vstack(rows)
+        self.geo = np.ascontiguousarray(np.vstack(rows).T)  # (station, row)
         self.twist = np.asarray(st.twist, float)
         self.elastic_twist = np.asarray(st.elastic_twist, float)
         # the polar as cubic pieces (PiecewiseCubic) and each station's section
@@ -195,30 +215,36 @@ class StationEvaluator:
         self._buffers: dict[int, _Buffers] = {}
 
     def _bound(self, n: int) -> _Buffers:
-        b = self._buffers.get(n)
+        n_blocks = -(-n // BLOCK)
+        # few distinct sizes: powers of two up to a map, then whole maps
+        n_blocks = (1 << (n_blocks - 1).bit_length() if n_blocks <= MAP_BLOCKS
+                    else -(-n_blocks // MAP_BLOCKS) * MAP_BLOCKS)
+        b = self._buffers.get(n_blocks)
         if b is None:
-            if len(self._buffers) > 8:
+            if len(self._buffers) > 16:
                 self._buffers.clear()
-            b = self._buffers[n] = _Buffers(self.kernel.function, n, self.geo)
+            b = self._buffers[n_blocks] = _Buffers(self.kernel.function, n_blocks)
         return b
 
-    def evaluate(self, phi: np.ndarray, pitch, vx: np.ndarray, vy: np.ndarray) -> np.ndarray:
+    def evaluate(self, phi: np.ndarray, pitch, vx: np.ndarray, vy: np.ndarray,
+                 index: np.ndarray | None = None) -> np.ndarray:
         n = phi.size
-        reps = n // self.n_stations
-        tw = self.twist if reps == 1 else np.tile(self.twist, reps)
-        el = self.elastic_twist if reps == 1 else np.tile(self.elastic_twist, reps)
-        # the kernel's own α (same operations, same order): α − α₀ is exactly 0 there
-        alpha0 = angle_of_attack(phi, tw, pitch, el, 0.0)
-        sec = self.sections if reps == 1 else np.tile(self.sections, reps)
+        if index is None:
+            index = np.tile(np.arange(self.n_stations), n // self.n_stations)
         b = self._bound(n)
+        if b.stations is None or b.stations.size != n or not np.array_equal(b.stations, index):
+            b.geo[:n] = self.geo[index]
+            b.stations = index.copy()
+        # the kernel's own α (same operations, same order): α − α₀ is exactly 0 there
+        alpha0 = angle_of_attack(phi, self.twist[index], pitch, self.elastic_twist[index], 0.0)
         b.phi[:n, 0] = phi
         b.flow[:n, 0] = pitch
         b.flow[:n, 1] = vx
         b.flow[:n, 2] = vy
         b.flow[:n, 3] = alpha0
-        for j, v in enumerate(self.pieces.with_slopes(alpha0, sec)):
+        for j, v in enumerate(self.pieces.with_slopes(alpha0, self.sections[index])):
             b.polar[:n, j] = v
-        b.call()
+        b.call(n)
         return b.out[:n].T.copy()
 
 
@@ -237,33 +263,43 @@ def newton(ev: StationEvaluator, phi0: np.ndarray, pitch, vx: np.ndarray, vy: np
     kernel's exact slope). The step is limited to ``MAX_STEP``, kept inside (0, π/2] by
     halving the distance to the nearer end, and halved up to ``halvings`` times where it
     does not reduce |R| (a line search). A station stops once |R| < ``tol``, its step
-    vanishes or R is not finite. Nothing here proves the branch: the caller checks the
-    roots in floats and brackets whatever fails.
+    vanishes or R is not finite; only the others are evaluated again. Nothing here proves
+    the branch: the caller checks the roots in floats and brackets whatever fails.
+    ``pitch`` is one value or one per unknown; the unknowns are ``ev``'s stations repeated.
 
     Returns (φ, the kernel's outputs at φ).
     """
     x = np.asarray(phi0, float).copy()
     x = np.clip(np.where(np.isfinite(x), x, np.pi / 4), EPS, np.pi / 2)
-    out = ev.evaluate(x, pitch, vx, vy)
-    done = np.zeros(x.size, bool)
+    pitch = np.broadcast_to(np.asarray(pitch, float), x.shape)
+    index = np.tile(np.arange(ev.n_stations), x.size // ev.n_stations)
+    out = ev.evaluate(x, pitch, vx, vy, index)
+    act = np.arange(x.size)
     for _ in range(max_iter):
-        r = out[0]
-        done |= ~(np.abs(r) >= tol)  # converged, or not finite
-        if done.all():
+        r = out[0, act]
+        keep = np.abs(r) >= tol  # not converged, and finite
+        if not keep.any():
             break
+        act, r = act[keep], r[keep]
+        xa = x[act]
         with np.errstate(all="ignore"):
-            dx = np.clip(-r / out[1], -MAX_STEP, MAX_STEP)
-        dx = np.where(done | ~np.isfinite(dx), 0.0, dx)
-        xn = x + dx
-        xn = np.where(xn <= 0.0, 0.5 * x, xn)
-        xn = np.where(xn > np.pi / 2, 0.5 * (x + np.pi / 2), xn)
-        new = ev.evaluate(xn, pitch, vx, vy)
+            dx = np.clip(-r / out[1, act], -MAX_STEP, MAX_STEP)
+        dx = np.where(np.isfinite(dx), dx, 0.0)
+        xn = xa + dx
+        xn = np.where(xn <= 0.0, 0.5 * xa, xn)
+        xn = np.where(xn > np.pi / 2, 0.5 * (xa + np.pi / 2), xn)
+        args = (pitch[act], vx[act], vy[act], index[act])
+        new = ev.evaluate(xn, *args)
         for _ in range(halvings):
-            worse = ~done & ~(np.abs(new[0]) <= np.abs(r))
+            worse = ~(np.abs(new[0]) <= np.abs(r))
             if not worse.any():
                 break
-            xn = np.where(worse, x + 0.5 * (xn - x), xn)
-            new = ev.evaluate(xn, pitch, vx, vy)
-        done |= np.abs(xn - x) < 1e-15
-        x, out = xn, new
+            xn = np.where(worse, xa + 0.5 * (xn - xa), xn)
+            new = ev.evaluate(xn, *args)
+        x[act] = xn
+        out[:, act] = new
+        moved = np.abs(xn - xa) >= 1e-15
+        act = act[moved]
+        if not act.size:
+            break
     return x, out

@@ -206,13 +206,14 @@ def largest_root_check(ctx: StationContext, phi: np.ndarray, *, tol: float = 1e-
     m = phi.size
     grid = np.linspace(EPS, np.pi / 2, n_scan)
     x0 = np.minimum(np.where(np.isfinite(phi), phi, 0.0) + ABOVE_ROOT, np.pi / 2)
-    jj, gg = np.nonzero(grid[None, :] > x0[:, None])
     shared = groups is not None and ctx.shares_prefix
     if prefix is not None:
         if not ctx.shares_prefix:
             raise ValueError("a grid prefix needs R(φ) to depend on the inflow only through λ_r")
         shared = False
         jj = gg = np.zeros(0, int)
+    else:
+        jj, gg = np.nonzero(grid[None, :] > x0[:, None])
     # one float evaluation: the roots, the points just above them, the grid above them
     idx = np.concatenate([np.arange(m), np.arange(m)] + ([] if shared else [jj]))
     x = np.concatenate([phi, x0] + ([] if shared else [grid[gg]]))
