@@ -146,6 +146,73 @@ def recheck(model, records, k: int, seed: int = 1):
     return dict(k=len(pick), max_dphi=worst, region_mismatch=region_mismatch)
 
 
+# ------------------------------------------------------------------- IEA-15 (bundled)
+
+
+def iea15_models(*, compile: bool | None = None):
+    """The bundled IEA-15-240-RWT (51 interior stations): flat (no tilt, precone or shear,
+    1 sector) and as given (tilt 6°, precone 4°, shear, 4 sectors); ``compile=False``
+    builds them with the station kernel left to CasADi's virtual machine."""
+    import dataclasses
+
+    import rotoropt as ro
+    from rotoropt import compiled
+    from rotoropt.analysis.operating import AnalysisOptions, BEMTModel
+
+    t = ro.load_turbine("IEA-15-240-RWT")
+    compiled.set_enabled(compile)
+    try:
+        flat = BEMTModel(dataclasses.replace(t, precone_deg=0.0, tilt_deg=0.0),
+                         AnalysisOptions(shear=False))
+        tilted = BEMTModel(t, AnalysisOptions(n_sectors=4))
+        for m in (flat, tilted):  # build the kernel now, under this switch
+            m.solve(POINT["U"], point_rpm(m.rotor_radius), 0.0)
+    finally:
+        compiled.set_enabled(None)
+    return {"flat": flat, "tilted 6°/4°, 4 sectors": tilted}
+
+
+def iea15_section(repeats: int, surfaces: bool = True) -> None:
+    """One point (cold, warm; compiled kernel and VM kernel interleaved) and the 26 × 36
+    surface on the bundled IEA-15, with the kernel's build/compile time apart."""
+    from rotoropt import compiled
+    from rotoropt.analysis.operating import surface
+
+    before = compiled.stats()
+    t0 = time.perf_counter()
+    models = iea15_models()
+    after = compiled.stats()
+    print(f"\nIEA-15-240-RWT (bundled, 51 interior stations); load average "
+          f"{common.load_average()}")
+    print(f"  models + first solves {time.perf_counter() - t0:.2f} s, of which kernel "
+          f"codegen {after.codegen_time - before.codegen_time:.2f} s, compile "
+          f"{after.compile_time - before.compile_time:.2f} s ({after.compiled - before.compiled}"
+          f" built), load {after.load_time - before.load_time:.3f} s "
+          f"({after.loaded - before.loaded} from the disk cache)")
+    vm = iea15_models(compile=False)
+    for name, m in models.items():
+        rpm = point_rpm(m.rotor_radius)
+        nb = m.solve(POINT["U"], rpm, 1.0).phi_points
+        v = vm[name]
+        t = common.interleaved_medians(dict(
+            cold=lambda m=m, rpm=rpm: m.solve(POINT["U"], rpm, 0.0),
+            warm=lambda m=m, rpm=rpm, nb=nb: m.solve(POINT["U"], rpm, 0.0, warm_start=nb),
+            vm=lambda v=v, rpm=rpm: v.solve(POINT["U"], rpm, 0.0)), repeats)
+        line = (f"  {name:24s} point cold {1e3 * t['cold']:.2f} ms, warm {1e3 * t['warm']:.2f} ms,"
+                f" VM kernel {1e3 * t['vm']:.2f} ms")
+        if surfaces:
+            t1 = time.perf_counter()
+            s = surface(m, ROSCO_TSR, ROSCO_PITCH, SURFACE_WIND)
+            first = time.perf_counter() - t1
+            t1 = time.perf_counter()
+            surface(m, ROSCO_TSR, ROSCO_PITCH, SURFACE_WIND)
+            again = time.perf_counter() - t1
+            line += (f"; surface {first:.2f} s first, {again:.2f} s again "
+                     f"({int(s.converged.sum())}/{s.converged.size} converged)")
+        print(line, flush=True)
+    print(f"  load average {common.load_average()}")
+
+
 # ---------------------------------------------------------------------- profiling
 
 
@@ -232,7 +299,12 @@ def main(argv=None) -> int:
     ap.add_argument("--recheck", type=int, default=40,
                     help="surface points re-solved by float bracketing (default 40)")
     ap.add_argument("--profile", action="store_true", help="cProfile one point and a small surface")
+    ap.add_argument("--iea15", action="store_true",
+                    help="only the bundled IEA-15 (point and surface, compiled kernel vs VM)")
     args = ap.parse_args(argv)
+    if args.iea15:
+        iea15_section(args.repeats, surfaces=not args.no_surface)
+        return 0
     common.shared("nrel5mw", "blade.csv")
     example = not args.flat
     print(f"rotoropt alone, NREL 5-MW, {'CCBlade example settings (4 sectors)' if example else 'flat'}; "
