@@ -8,8 +8,8 @@ evaluates one station at one inflow angle with the equations of
 :func:`rotoropt.bemt.station_state` (A.55, A.71–A.76 — the same code as every other solver):
 
 * ``phi`` (1): inflow angle φ (rad);
-* ``geo`` (:data:`GEOMETRY`, 8 rows): span position s, chord, twist, elastic twist,
-  solidity, cone, stall angle, t/c — fixed per blade;
+* ``geo`` (:data:`GEOMETRY`, 11 rows): span position s, chord, twist, elastic twist,
+  solidity, cone, stall angle, t/c, and the rotor's B, R, R_hub — fixed per blade;
 * ``flow`` (:data:`FLOW`, 4 rows): pitch (rad), Vx, Vy (m/s) and α₀, the angle of attack
   at which ``polar`` was evaluated;
 * ``polar`` (:data:`POLAR`, 4 rows): C_L, C_D and their slopes dC/dα at α₀;
@@ -20,10 +20,10 @@ computes α₀ from φ with the same float operations as the kernel (so α − �
 values are the fitted spline's exactly) and the spline values and slopes in numpy
 (:meth:`rotoropt.analysis.floatpolar.PiecewiseCubic.with_slopes`): dR/dφ is then the
 exact derivative of R through the spline. The kernel holds no polar table, so its
-generated code depends only on the equations (the :class:`~rotoropt.bemt.Closure`) and
-the rotor's B, R and R_hub — not on the polars, the number of stations, sectors or
-points: one compilation (:func:`rotoropt.compiled.compile_function`: C code, disk cache,
-VM fallback) serves every operating point, surface and blade resolution of a rotor.
+generated code depends only on the equations (the :class:`~rotoropt.bemt.Closure`, and
+whether the rotor has a hub radius) — not on the rotor, its polars, the number of
+stations, sectors or points: one compilation (:func:`rotoropt.compiled.compile_function`:
+C code, disk cache, VM fallback) serves every rotor, operating point and surface.
 
 Not covered (:func:`supported` is False; the analysis keeps its CasADi rootfinder there):
 the cascade correction (it evaluates the polar at a second, induction-dependent angle) and
@@ -49,7 +49,8 @@ __all__ = ["FLOW", "GEOMETRY", "OUTPUTS", "POLAR", "ROW", "StationEvaluator", "S
            "kernel_for", "supported"]
 
 #: Rows of the kernel's ``geo`` input (per station, fixed per blade).
-GEOMETRY = ("s", "chord", "twist", "elastic_twist", "sigma", "cone", "alpha_stall", "thickness")
+GEOMETRY = ("s", "chord", "twist", "elastic_twist", "sigma", "cone", "alpha_stall", "thickness",
+            "B", "R", "R_hub")
 #: Rows of the kernel's ``flow`` input (per station and operating point).
 FLOW = ("pitch", "vx", "vy", "alpha0")
 #: Rows of the kernel's ``polar`` input: the spline values and slopes (per rad) at α₀.
@@ -83,19 +84,34 @@ class _LinearPolar:
         return self.pol[0] + self.pol[2] * d, self.pol[1] + self.pol[3] * d
 
 
-class StationKernel:
-    """The per-station BEMT function of one closure and rotor (B, R, R_hub), compiled once.
+class _HubRadius(ca.SX):
+    """The hub radius as a kernel input that still answers ``R_hub > 0`` (the loss models'
+    switch for a hub loss) with the Python bool the kernel was built for."""
 
-    ``compile`` as :func:`rotoropt.compiled.compile_function` (None: the process-wide switch).
-    Use :func:`kernel_for` to share one kernel between models of the same rotor.
+    def __init__(self, x: ca.SX, positive: bool) -> None:
+        super().__init__(x)
+        self.positive = positive
+
+    def __gt__(self, other):
+        if isinstance(other, (int, float)) and other == 0:
+            return self.positive
+        return ca.SX.__gt__(self, other)
+
+
+class StationKernel:
+    """The per-station BEMT function of one closure, compiled once.
+
+    The rotor's B, R and R_hub are inputs (rows of ``geo``); only whether R_hub > 0 is
+    built in (it switches the hub loss). ``compile`` as
+    :func:`rotoropt.compiled.compile_function` (None: the process-wide switch). Use
+    :func:`kernel_for` to share one kernel between models.
     """
 
-    def __init__(self, closure: Closure, *, B: int, R: float, R_hub: float,
-                 compile: bool | None = None) -> None:
+    def __init__(self, closure: Closure, *, hub: bool, compile: bool | None = None) -> None:
         if closure.cascade:
             raise ValueError("the station kernel does not cover the cascade correction")
         self.closure = closure
-        self.B, self.R, self.R_hub = int(B), float(R), float(R_hub)
+        self.hub = bool(hub)
         self._compile = compile
 
     @cached_property
@@ -105,8 +121,9 @@ class StationKernel:
         geo = ca.SX.sym("geo", len(GEOMETRY))
         flow = ca.SX.sym("flow", len(FLOW))
         pol = ca.SX.sym("polar", len(POLAR))
-        st = SimpleNamespace(B=self.B, R=self.R, R_hub=self.R_hub,
-                             **dict(zip(GEOMETRY, ca.vertsplit(geo))))
+        g = dict(zip(GEOMETRY, ca.vertsplit(geo)))
+        g["R_hub"] = _HubRadius(g["R_hub"], self.hub)
+        st = SimpleNamespace(**g)
         pitch, vx, vy, alpha0 = ca.vertsplit(flow)
         s = station_state(phi, st=st, polar=_LinearPolar(ca.vertsplit(pol), alpha0),
                           closure=self.closure, pitch=pitch, vx=vx, vy=vy)
@@ -144,12 +161,12 @@ class StationKernel:
 _KERNELS: dict[tuple, StationKernel] = {}
 
 
-def kernel_for(closure: Closure, *, B: int, R: float, R_hub: float) -> StationKernel:
-    """The process's one kernel for (closure, B, R, R_hub): models of one rotor share it."""
-    key = (closure, int(B), float(R), float(R_hub), compiled.enabled())
+def kernel_for(closure: Closure, *, R_hub: float) -> StationKernel:
+    """The process's one kernel for this closure (and hub loss or not): models share it."""
+    key = (closure, float(R_hub) > 0, compiled.enabled())
     k = _KERNELS.get(key)
     if k is None:
-        k = _KERNELS[key] = StationKernel(closure, B=B, R=R, R_hub=R_hub)
+        k = _KERNELS[key] = StationKernel(closure, hub=float(R_hub) > 0)
     return k
 
 
@@ -167,7 +184,9 @@ class _Buffers:
         # one row per station: CasADi's column-major (rows, size) input is a C-order (size, rows)
         self.phi = np.full((size, 1), 0.5)
         self.geo = np.zeros((size, len(GEOMETRY)))
-        self.geo[:, GEOMETRY.index("s")] = 1.0  # padding: a harmless station
+        for k, v in (("s", 1.0), ("chord", 0.1), ("sigma", 0.01), ("B", 3.0), ("R", 2.0),
+                     ("R_hub", 0.5)):
+            self.geo[:, GEOMETRY.index(k)] = v  # padding: a harmless station
         self.flow = np.zeros((size, len(FLOW)))
         self.flow[:, 1:3] = 1.0
         self.polar = np.zeros((size, len(POLAR)))
@@ -213,6 +232,7 @@ class StationEvaluator:
         self.pieces = polar.pieces
         self.sections = np.asarray(polar.index, int)
         self._buffers: dict[int, _Buffers] = {}
+        self._tiles: dict[int, tuple] = {}
 
     def _bound(self, n: int) -> _Buffers:
         n_blocks = -(-n // BLOCK)
@@ -223,26 +243,44 @@ class StationEvaluator:
         if b is None:
             if len(self._buffers) > 16:
                 self._buffers.clear()
+                self._tiles.clear()
             b = self._buffers[n_blocks] = _Buffers(self.kernel.function, n_blocks)
         return b
+
+    def subset_index(self, n: int, act: np.ndarray) -> np.ndarray:
+        """The station of each of the unknowns ``act`` of ``n`` (all stations repeated)."""
+        return act % self.n_stations
+
+    def _tiled(self, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(index, twist, elastic twist, section) of all stations repeated to ``n`` unknowns."""
+        t = self._tiles.get(n)
+        if t is None:
+            index = np.tile(np.arange(self.n_stations), n // self.n_stations)
+            t = self._tiles[n] = (index, self.twist[index], self.elastic_twist[index],
+                                  self.sections[index])
+        return t
 
     def evaluate(self, phi: np.ndarray, pitch, vx: np.ndarray, vy: np.ndarray,
                  index: np.ndarray | None = None) -> np.ndarray:
         n = phi.size
-        if index is None:
-            index = np.tile(np.arange(self.n_stations), n // self.n_stations)
         b = self._bound(n)
-        if b.stations is None or b.stations.size != n or not np.array_equal(b.stations, index):
+        if index is None:
+            index, tw, el, sec = self._tiled(n)
+            if b.stations is not index:
+                b.geo[:n] = self.geo[index]
+                b.stations = index
+        else:
+            tw, el, sec = self.twist[index], self.elastic_twist[index], self.sections[index]
             b.geo[:n] = self.geo[index]
-            b.stations = index.copy()
+            b.stations = None
         # the kernel's own α (same operations, same order): α − α₀ is exactly 0 there
-        alpha0 = angle_of_attack(phi, self.twist[index], pitch, self.elastic_twist[index], 0.0)
+        alpha0 = angle_of_attack(phi, tw, pitch, el, 0.0)
         b.phi[:n, 0] = phi
         b.flow[:n, 0] = pitch
         b.flow[:n, 1] = vx
         b.flow[:n, 2] = vy
         b.flow[:n, 3] = alpha0
-        for j, v in enumerate(self.pieces.with_slopes(alpha0, self.sections[index])):
+        for j, v in enumerate(self.pieces.with_slopes(alpha0, sec)):
             b.polar[:n, j] = v
         b.call(n)
         return b.out[:n].T.copy()
@@ -271,24 +309,28 @@ def newton(ev: StationEvaluator, phi0: np.ndarray, pitch, vx: np.ndarray, vy: np
     """
     x = np.asarray(phi0, float).copy()
     x = np.clip(np.where(np.isfinite(x), x, np.pi / 4), EPS, np.pi / 2)
-    pitch = np.broadcast_to(np.asarray(pitch, float), x.shape)
-    index = np.tile(np.arange(ev.n_stations), x.size // ev.n_stations)
-    out = ev.evaluate(x, pitch, vx, vy, index)
-    act = np.arange(x.size)
+    out = ev.evaluate(x, pitch, vx, vy)
+    act = None  # every unknown active: no gathers
     for _ in range(max_iter):
-        r = out[0, act]
+        r = out[0] if act is None else out[0, act]
         keep = np.abs(r) >= tol  # not converged, and finite
-        if not keep.any():
-            break
-        act, r = act[keep], r[keep]
-        xa = x[act]
+        if not keep.all():
+            if not keep.any():
+                break
+            act = np.flatnonzero(keep) if act is None else act[keep]
+            r = r[keep]
+        xa = x if act is None else x[act]
         with np.errstate(all="ignore"):
-            dx = np.clip(-r / out[1, act], -MAX_STEP, MAX_STEP)
-        dx = np.where(np.isfinite(dx), dx, 0.0)
+            dx = np.clip(-r / (out[1] if act is None else out[1, act]), -MAX_STEP, MAX_STEP)
+        dx[~np.isfinite(dx)] = 0.0
         xn = xa + dx
         xn = np.where(xn <= 0.0, 0.5 * xa, xn)
         xn = np.where(xn > np.pi / 2, 0.5 * (xa + np.pi / 2), xn)
-        args = (pitch[act], vx[act], vy[act], index[act])
+        if act is None:
+            args = (pitch, vx, vy)
+        else:
+            index = ev.subset_index(x.size, act)
+            args = (pitch if np.ndim(pitch) == 0 else pitch[act], vx[act], vy[act], index)
         new = ev.evaluate(xn, *args)
         for _ in range(halvings):
             worse = ~(np.abs(new[0]) <= np.abs(r))
@@ -296,10 +338,15 @@ def newton(ev: StationEvaluator, phi0: np.ndarray, pitch, vx: np.ndarray, vy: np
                 break
             xn = np.where(worse, xa + 0.5 * (xn - xa), xn)
             new = ev.evaluate(xn, *args)
-        x[act] = xn
-        out[:, act] = new
         moved = np.abs(xn - xa) >= 1e-15
-        act = act[moved]
-        if not act.size:
+        if act is None:
+            x, out = xn, new
+            if not moved.all():
+                act = np.flatnonzero(moved)
+        else:
+            x[act] = xn
+            out[:, act] = new
+            act = act[moved]
+        if act is not None and not act.size:
             break
     return x, out

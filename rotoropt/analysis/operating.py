@@ -445,8 +445,7 @@ class BEMTModel:
         """The compiled station kernel on this blade (None where it does not apply)."""
         if not kernel.supported(self.options.closure, self.polars):
             return None
-        k = kernel.kernel_for(self.options.closure, B=self.rotor.n_blades,
-                              R=self.rotor.tip_radius, R_hub=self.rotor.hub_radius)
+        k = kernel.kernel_for(self.options.closure, R_hub=self.rotor.hub_radius)
         n = self.n_interior
         return k.evaluator(self.stations.subset(slice(0, n)), self._np_polar.subset(slice(0, n)))
 
