@@ -44,6 +44,7 @@ import numpy as np
 
 from rotoropt import compiled
 from rotoropt.bemt import Closure, angle_of_attack, station_state
+from rotoropt.polars.fit import DEGREE, wrap_angle
 
 __all__ = ["FLOW", "GEOMETRY", "OUTPUTS", "POLAR", "ROW", "StationEvaluator", "StationKernel",
            "kernel_for", "supported"]
@@ -62,6 +63,9 @@ ROW = {name: i for i, name in enumerate(OUTPUTS)}
 BLOCK = 64
 #: Blocks per call of the mapped block function.
 MAP_BLOCKS = 16
+#: Capacity of the compiled polar's piece table and of its knot list (doubles): a rotor
+#: whose pieces do not fit keeps the numpy polar.
+TABLE, LEFT = 1 << 20, 1024
 
 
 def supported(closure: Closure, polar) -> bool:
@@ -133,13 +137,44 @@ class StationKernel:
                            ["phi", "geo", "flow", "polar"], ["out"])
 
     @cached_property
-    def function(self) -> ca.Function:
-        """The kernel over a block of :data:`BLOCK` stations, compiled to machine code (cached
-        on disk), or the SX function when compiling is off or fails (one warning).
+    def fused(self) -> ca.Function:
+        """The block with the polar inside, compiled (or None when compiling is off or fails).
 
-        A fixed block (a loop in C) instead of one station: calling a compiled function
-        costs about a microsecond, more than one station's equations."""
-        return compiled.compile_function(self.block, enabled=self._compile)
+        ``bemt_eval_x64(phi, geo, flow[3], section, n_int, drag, table, left)``: the spline
+        values and slopes at α₀ = φ − twist − elastic twist − pitch from the cubic pieces
+        (``table``, indexed as :func:`polar_table` lays them out, ``left`` the pieces' left
+        ends), evaluated as :meth:`PiecewiseCubic.with_slopes` does (the same operations),
+        then the block. The table is an input of fixed size (``TABLE``), so the code is
+        the same for every rotor; in CasADi's virtual machine its lookup would copy the
+        table on every call, so without a compiler the evaluator keeps the numpy polar."""
+        if not compiled.enabled(self._compile):
+            return None
+        phi = ca.MX.sym("phi", 1, BLOCK)
+        geo = ca.MX.sym("geo", len(GEOMETRY), BLOCK)
+        flow = ca.MX.sym("flow", 3, BLOCK)
+        sec = ca.MX.sym("section", 1, BLOCK)
+        n_int, drag = ca.MX.sym("n_int"), ca.MX.sym("drag")
+        table, left = ca.MX.sym("table", TABLE), ca.MX.sym("left", LEFT)
+        g = dict(zip(GEOMETRY, ca.vertsplit(geo)))
+        alpha0 = phi - g["twist"] - g["elastic_twist"] - flow[0, :]
+        x = wrap_angle(alpha0).T
+        i = ca.fmin(ca.fmax(ca.low(left, x, {"lookup_mode": "binary"}), 0), n_int - 1)
+        d = x - left[i]
+        vals = []
+        for k in range(2):  # C_L, log C_D: Horner for the value and, a step behind, the slope
+            base = (sec.T * 2 + k) * (DEGREE + 1) * n_int + i
+            y, dy = table[base], 0.0 * d
+            for pw in range(1, DEGREE + 1):
+                dy = dy * d + y
+                y = y * d + table[base + pw * n_int]
+            vals.append((y, dy))
+        cd = drag * ca.exp(vals[1][0])
+        pol = ca.horzcat(vals[0][0], cd, vals[0][1], cd * vals[1][1]).T
+        out = self.block(phi, geo, ca.vertcat(flow, alpha0), pol)
+        fn = ca.Function(f"bemt_eval_x{BLOCK}", [phi, geo, flow, sec, n_int, drag, table, left],
+                         [out])
+        out_fn = compiled.compile_function(fn, enabled=self._compile)
+        return None if out_fn is fn else out_fn
 
     @cached_property
     def block(self) -> ca.Function:
@@ -148,7 +183,7 @@ class StationKernel:
 
     @property
     def is_compiled(self) -> bool:
-        return self.function is not self.block
+        return self.fused is not None
 
     def evaluator(self, st, polar) -> StationEvaluator:
         """The kernel on the stations of a station record ``st`` (see
@@ -171,29 +206,40 @@ def kernel_for(closure: Closure, *, R_hub: float) -> StationKernel:
 
 
 class _Buffers:
-    """Numpy arrays bound to the kernel's inputs and output (no conversion per call).
+    """Numpy arrays bound to the block function's inputs and output (no conversion per call).
 
     Room for ``n_blocks`` blocks of :data:`BLOCK` stations: one call of the block function
     mapped over them up to :data:`MAP_BLOCKS` blocks, beyond that one such call per
-    :data:`MAP_BLOCKS` blocks (creating a CasADi map costs time in proportion to its size)."""
+    :data:`MAP_BLOCKS` blocks (creating a CasADi map costs time in proportion to its size).
+    ``shared``: inputs after the per-station ones, the same for every block (the polar)."""
 
-    def __init__(self, fn: ca.Function, n_blocks: int) -> None:
+    def __init__(self, fn: ca.Function, n_blocks: int, shared: tuple[np.ndarray, ...]) -> None:
         size = n_blocks * BLOCK
-        self.fn = fn if n_blocks == 1 else fn.map(min(n_blocks, MAP_BLOCKS), "serial")
-        self.chunk = min(n_blocks, MAP_BLOCKS) * BLOCK
+        fused = bool(shared)
+        # a CasADi map copies inputs shared by its calls: the fused function's table is
+        # passed by pointer, block after block, instead
+        n_map = 1 if fused else min(n_blocks, MAP_BLOCKS)
+        self.fn = fn if n_map == 1 else fn.map(f"{fn.name()}_map", "serial", n_map,
+                                               list(range(4, 4 + len(shared))), [])
+        self.chunk = n_map * BLOCK
         # one row per station: CasADi's column-major (rows, size) input is a C-order (size, rows)
         self.phi = np.full((size, 1), 0.5)
         self.geo = np.zeros((size, len(GEOMETRY)))
         for k, v in (("s", 1.0), ("chord", 0.1), ("sigma", 0.01), ("B", 3.0), ("R", 2.0),
                      ("R_hub", 0.5)):
             self.geo[:, GEOMETRY.index(k)] = v  # padding: a harmless station
-        self.flow = np.zeros((size, len(FLOW)))
+        self.flow = np.zeros((size, len(FLOW) - fused))
         self.flow[:, 1:3] = 1.0
-        self.polar = np.zeros((size, len(POLAR)))
-        self.polar[:, 0:2] = (1.0, 0.01)
+        # the fused function's section per station, else the numpy polar's values
+        self.polar = np.zeros((size, 1 if fused else len(POLAR)))
+        if not fused:
+            self.polar[:, 0:2] = (1.0, 0.01)
         self.out = np.zeros((size, len(OUTPUTS)))
         self.stations: np.ndarray | None = None  # the station index the geometry rows hold
         self.buf, self._call = self.fn.buffer()
+        self._shared = shared
+        for i, a in enumerate(shared):
+            self.buf.set_arg(4 + i, memoryview(a.reshape(-1)))
         self._bind(0)
 
     def _bind(self, start: int) -> None:
@@ -210,6 +256,25 @@ class _Buffers:
             self._bind(start)
             self._call()
         self._bind(0)
+
+
+def polar_table(pieces) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None:
+    """The compiled polar's inputs (n_int, drag, table, left) from a
+    :class:`~rotoropt.analysis.floatpolar.PiecewiseCubic`, or None if they do not fit:
+    ``table[((section · 2 + output) · 4 + power) · n_int + interval]`` (C_L, then log C_D;
+    highest power first), ``left`` padded with a value above every angle."""
+    n_int = pieces.n_int
+    n_pow = len(pieces.cl_pow)
+    n_sec = pieces.cl_pow[0].size // n_int
+    if n_sec * 2 * n_pow * n_int > TABLE or n_int > LEFT or n_pow != DEGREE + 1:
+        return None
+    both = np.stack([np.stack(pieces.cl_pow), np.stack(pieces.lcd_pow)])  # (out, pow, sec·int)
+    flat = both.reshape(2, n_pow, n_sec, n_int).transpose(2, 0, 1, 3).ravel()
+    table = np.zeros(TABLE)
+    table[:flat.size] = flat
+    left = np.full(LEFT, 1e30)
+    left[:n_int] = pieces.left
+    return (np.array([float(n_int)]), np.array([float(pieces.drag_factor)]), table, left)
 
 
 class StationEvaluator:
@@ -233,6 +298,14 @@ class StationEvaluator:
         self.sections = np.asarray(polar.index, int)
         self._buffers: dict[int, _Buffers] = {}
         self._tiles: dict[int, tuple] = {}
+        # compiled: the polar inside the kernel call; else the numpy polar and the SX block
+        self._shared = polar_table(self.pieces) if kernel.is_compiled else None
+        self._fn = kernel.block if self._shared is None else kernel.fused
+
+    @property
+    def is_compiled(self) -> bool:
+        """Whether evaluations run compiled code (polar included)."""
+        return self._shared is not None
 
     def _bound(self, n: int) -> _Buffers:
         n_blocks = -(-n // BLOCK)
@@ -244,7 +317,7 @@ class StationEvaluator:
             if len(self._buffers) > 16:
                 self._buffers.clear()
                 self._tiles.clear()
-            b = self._buffers[n_blocks] = _Buffers(self.kernel.function, n_blocks)
+            b = self._buffers[n_blocks] = _Buffers(self._fn, n_blocks, self._shared or ())
         return b
 
     def subset_index(self, n: int, act: np.ndarray) -> np.ndarray:
@@ -273,15 +346,18 @@ class StationEvaluator:
             tw, el, sec = self.twist[index], self.elastic_twist[index], self.sections[index]
             b.geo[:n] = self.geo[index]
             b.stations = None
-        # the kernel's own α (same operations, same order): α − α₀ is exactly 0 there
-        alpha0 = angle_of_attack(phi, tw, pitch, el, 0.0)
         b.phi[:n, 0] = phi
         b.flow[:n, 0] = pitch
         b.flow[:n, 1] = vx
         b.flow[:n, 2] = vy
-        b.flow[:n, 3] = alpha0
-        for j, v in enumerate(self.pieces.with_slopes(alpha0, sec)):
-            b.polar[:n, j] = v
+        if self._shared is not None:
+            b.polar[:n, 0] = sec
+        else:
+            # the kernel's own α (same operations, same order): α − α₀ is exactly 0 there
+            alpha0 = angle_of_attack(phi, tw, pitch, el, 0.0)
+            b.flow[:n, 3] = alpha0
+            for j, v in enumerate(self.pieces.with_slopes(alpha0, sec)):
+                b.polar[:n, j] = v
         b.call(n)
         return b.out[:n].T.copy()
 
