@@ -66,6 +66,10 @@ MAP_BLOCKS = 16
 #: Capacity of the compiled polar's piece table and of its knot list (doubles): a rotor
 #: whose pieces do not fit keeps the numpy polar.
 TABLE, LEFT = 1 << 20, 1024
+#: Newton steps inside one compiled call (from the a = 1/3 guess most stations need 4–6).
+NEWTON_STEPS = 8
+#: |R| below which a station takes no further step.
+NEWTON_TOL = 1e-13
 
 
 def supported(closure: Closure, polar) -> bool:
@@ -140,7 +144,9 @@ class StationKernel:
     def fused(self) -> ca.Function:
         """The block with the polar inside, compiled (or None when compiling is off or fails).
 
-        ``bemt_eval_x64(phi, geo, flow[3], section, n_int, drag, table, left)``: the spline
+        ``bemt_eval_x64(phi, geo, flow[3], section, n_int, drag, table, left, stepping)`` → φ
+        after :data:`NEWTON_STEPS` Newton steps from ``phi`` (none if ``stepping`` is 0) and
+        the 10 outputs there: the spline
         values and slopes at α₀ = φ − twist − elastic twist − pitch from the cubic pieces
         (``table``, indexed as :func:`polar_table` lays them out, ``left`` the pieces' left
         ends), evaluated as :meth:`PiecewiseCubic.with_slopes` does (the same operations),
@@ -153,7 +159,7 @@ class StationKernel:
         geo = ca.MX.sym("geo", len(GEOMETRY), BLOCK)
         flow = ca.MX.sym("flow", 3, BLOCK)
         sec = ca.MX.sym("section", 1, BLOCK)
-        n_int, drag = ca.MX.sym("n_int"), ca.MX.sym("drag")
+        n_int, drag, stepping = ca.MX.sym("n_int"), ca.MX.sym("drag"), ca.MX.sym("stepping")
         table, left = ca.MX.sym("table", TABLE), ca.MX.sym("left", LEFT)
         g = dict(zip(GEOMETRY, ca.vertsplit(geo)))
         alpha0 = phi - g["twist"] - g["elastic_twist"] - flow[0, :]
@@ -171,8 +177,22 @@ class StationKernel:
         cd = drag * ca.exp(vals[1][0])
         pol = ca.horzcat(vals[0][0], cd, vals[0][1], cd * vals[1][1]).T
         out = self.block(phi, geo, ca.vertcat(flow, alpha0), pol)
-        fn = ca.Function(f"bemt_eval_x{BLOCK}", [phi, geo, flow, sec, n_int, drag, table, left],
-                         [out])
+        args = [phi, geo, flow, sec, n_int, drag, table, left]
+        body = ca.Function("bemt_eval_body", args, [out])
+        # NEWTON_STEPS undamped steps first (limited to MAX_STEP, kept in (0, π/2]), then the
+        # kernel's outputs at the last iterate: the caller goes on with damped steps where
+        # a station has not converged
+        x = phi
+        for _ in range(NEWTON_STEPS):
+            o = body(x, *args[1:])
+            r, d = o[0, :], o[1, :]
+            dx = -r / d
+            dx = ca.if_else((dx == dx) * (ca.fabs(r) >= NEWTON_TOL) * stepping, dx, 0.0)
+            xn = x + ca.fmin(ca.fmax(dx, -MAX_STEP), MAX_STEP)
+            xn = ca.if_else(xn <= 0.0, 0.5 * x, xn)
+            x = ca.if_else(xn > np.pi / 2, 0.5 * (x + np.pi / 2), xn)
+        fn = ca.Function(f"bemt_eval_x{BLOCK}", args + [stepping],
+                         [ca.vertcat(x, body(x, *args[1:]))])
         out_fn = compiled.compile_function(fn, enabled=self._compile)
         return None if out_fn is fn else out_fn
 
@@ -234,7 +254,7 @@ class _Buffers:
         self.polar = np.zeros((size, 1 if fused else len(POLAR)))
         if not fused:
             self.polar[:, 0:2] = (1.0, 0.01)
-        self.out = np.zeros((size, len(OUTPUTS)))
+        self.out = np.zeros((size, len(OUTPUTS) + fused))  # fused: φ after its steps first
         self.stations: np.ndarray | None = None  # the station index the geometry rows hold
         self.buf, self._call = self.fn.buffer()
         self._shared = shared
@@ -258,8 +278,8 @@ class _Buffers:
         self._bind(0)
 
 
-def polar_table(pieces) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None:
-    """The compiled polar's inputs (n_int, drag, table, left) from a
+def polar_table(pieces) -> tuple[np.ndarray, ...] | None:
+    """The compiled polar's inputs (n_int, drag, table, left, stepping = 0) from a
     :class:`~rotoropt.analysis.floatpolar.PiecewiseCubic`, or None if they do not fit:
     ``table[((section · 2 + output) · 4 + power) · n_int + interval]`` (C_L, then log C_D;
     highest power first), ``left`` padded with a value above every angle."""
@@ -274,7 +294,8 @@ def polar_table(pieces) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
     table[:flat.size] = flat
     left = np.full(LEFT, 1e30)
     left[:n_int] = pieces.left
-    return (np.array([float(n_int)]), np.array([float(pieces.drag_factor)]), table, left)
+    return (np.array([float(n_int)]), np.array([float(pieces.drag_factor)]), table, left,
+            np.zeros(1))
 
 
 class StationEvaluator:
@@ -359,7 +380,23 @@ class StationEvaluator:
             for j, v in enumerate(self.pieces.with_slopes(alpha0, sec)):
                 b.polar[:n, j] = v
         b.call(n)
+        if self._shared is not None:
+            return b.out[:n, 1:].T.copy()
         return b.out[:n].T.copy()
+
+    def steps(self, phi: np.ndarray, pitch, vx: np.ndarray, vy: np.ndarray
+              ) -> tuple[np.ndarray, np.ndarray] | None:
+        """Compiled: :data:`NEWTON_STEPS` Newton steps of every station in one call, and the
+        outputs there (the stations repeated to the length of φ); None if not compiled."""
+        if self._shared is None:
+            return None
+        self._shared[-1][0] = 1.0
+        try:
+            self.evaluate(phi, pitch, vx, vy)
+        finally:
+            self._shared[-1][0] = 0.0
+        b = self._bound(phi.size)
+        return b.out[:phi.size, 0].copy(), b.out[:phi.size, 1:].T.copy()
 
 
 #: Lower end of the windmill region for Newton (rad), as the float solvers.
@@ -371,7 +408,11 @@ MAX_STEP = 0.2
 def newton(ev: StationEvaluator, phi0: np.ndarray, pitch, vx: np.ndarray, vy: np.ndarray, *,
            tol: float = 1e-13, max_iter: int = 30, halvings: int = 3
            ) -> tuple[np.ndarray, np.ndarray]:
-    """Damped Newton on every station's windmill residual at once, one kernel call per step.
+    """Damped Newton on every station's windmill residual at once.
+
+    Compiled, the first :data:`NEWTON_STEPS` steps of every station run in one call
+    (:meth:`StationEvaluator.steps`); the iteration below then only finishes the stations
+    that have not converged, one kernel call per step.
 
     Each station's R(φ) depends on its own φ only (diagonal Jacobian; dR/dφ is the
     kernel's exact slope). The step is limited to ``MAX_STEP``, kept inside (0, π/2] by
@@ -385,7 +426,8 @@ def newton(ev: StationEvaluator, phi0: np.ndarray, pitch, vx: np.ndarray, vy: np
     """
     x = np.asarray(phi0, float).copy()
     x = np.clip(np.where(np.isfinite(x), x, np.pi / 4), EPS, np.pi / 2)
-    out = ev.evaluate(x, pitch, vx, vy)
+    first = ev.steps(x, pitch, vx, vy)  # compiled: the first steps in one call
+    x, out = first if first is not None else (x, ev.evaluate(x, pitch, vx, vy))
     act = None  # every unknown active: no gathers
     for _ in range(max_iter):
         r = out[0] if act is None else out[0, act]
