@@ -640,7 +640,8 @@ def _state(m, phi, st, polar, closure, pitch, vx, vy, delta_alpha):
     cn, ct = force_coefficients(cl, cd, phi, closure.drag_in_induction)
     F = closure.loss.factor(st.B, st.s, st.R, st.R_hub, phi, alpha, st.alpha_stall)
     if closure.precone_closure == "seed":
-        kt, kq = np.cos(st.cone), 1.0 / np.cos(st.cone)
+        mc = ops(st.cone)  # numbers, or symbols (the compiled kernel's input)
+        kt, kq = mc.cos(st.cone), 1.0 / mc.cos(st.cone)
     else:
         kt, kq = 1.0, 1.0
     k = st.sigma * cn * kt / (4.0 * F * sp * sp)
