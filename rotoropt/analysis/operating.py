@@ -1,28 +1,25 @@
 """Operating-point analysis: the BEMT equations solved by CasADi, checked by the float solver.
 
-:class:`BEMTModel` is built once per rotor and set of options. It holds
+:class:`BEMTModel` is built once per rotor and set of options. It holds the station data
+(geometry, solidity, cone, fitted polars); the compiled per-station kernel
+(:mod:`rotoropt.analysis.kernel`: R(φ), dR/dφ and every station quantity, mapped over
+stations, sectors and points); a CasADi residual R(φ; V, Ω, θ, chord, twist) of every
+station and sector written with the same functions of :mod:`rotoropt.bemt`, its Newton
+``rootfinder``; and CasADi functions of the rotor totals whose derivatives come from the
+implicit-function theorem through the rootfinder.
 
-* the station data (geometry, solidity, cone, fitted polars),
-* a CasADi residual R(φ; V, Ω, θ, chord, twist) for every station and azimuth
-  sector, written with the same functions of :mod:`rotoropt.bemt` as the float
-  solver, and a Newton ``rootfinder`` on it (diagonal Jacobian: each station
-  is its own equation),
-* CasADi functions of the rotor totals whose derivatives with respect to the
-  operating point, chord and twist come from the implicit-function theorem
-  through the rootfinder.
+:meth:`BEMTModel.solve` runs a damped Newton on all stations and sectors at once (the
+kernel; the rootfinder where the kernel does not apply) from the previous solution or the
+a = 1/3 guess, then verifies every station against the float residual and proves the
+physical branch — no sign change of R between the root and π/2 on the bracketing solver's
+own scan grid (:func:`rotoropt.analysis.reference.largest_root_check`, independent of
+CasADi). A station on a wrong root, or not converged, is re-solved by bracketing, Newton
+polishing; a station with no windmill root is reported with its region. Nothing is
+silently zeroed and no NaN reaches the result.
 
-:meth:`BEMTModel.solve` warm-starts Newton from the previous solution (or from a
-coarse bracket scan), then verifies every station against the float residual
-and proves the physical branch — no sign change of R between the root and π/2 on
-the bracketing solver's own scan grid (:func:`rotoropt.analysis.reference.largest_root_check`).
-A station that Newton put on a wrong root, or that did not converge, is re-solved by bracketing, and
-Newton is run again from there; a station with no windmill root is reported
-with its region. Nothing is silently zeroed and no NaN reaches the result.
-
-:meth:`BEMTModel.solve_many` (and :func:`surface`) solve whole grids in numpy: one
-float Newton on every (point, sector, station) φ of a chunk at once
-(:func:`rotoropt.analysis.reference.newton_phi`), the same largest-root proof, and the points
-that fail it solved by :meth:`BEMTModel.solve` with bracketing.
+:meth:`BEMTModel.solve_many` (and :func:`surface`) solve whole grids: one Newton on every
+(point, sector, station) φ of a chunk at once, the same proof, and the points that fail it
+solved by :meth:`BEMTModel.solve` with bracketing.
 """
 
 from __future__ import annotations
@@ -36,8 +33,9 @@ import casadi as ca
 import numpy as np
 from numpy.typing import ArrayLike
 
-from rotoropt.analysis import reference
+from rotoropt.analysis import kernel, reference
 from rotoropt.analysis.floatpolar import NumpyPolar, PiecewiseCubic
+from rotoropt.analysis.limits import check_operating_point
 from rotoropt.analysis.results import OperatingPointResult, StationResults
 from rotoropt.bemt import (
     Closure,
@@ -127,18 +125,6 @@ class Stations:
         return replace(self, **sel)
 
 
-def _check_operating_point(wind, rpm, pitch_deg):
-    for name, v in (("wind", wind), ("rotor speed", rpm), ("pitch", pitch_deg)):
-        if not isinstance(v, (int, float, np.floating, np.integer)) or not np.isfinite(v):
-            raise InputError(f"{name} must be a finite number", field=name, value=v)
-    if wind <= 0:
-        raise InputError("wind speed must be > 0 m/s", field="wind", value=wind)
-    if rpm < 0:
-        raise InputError("rotor speed must be >= 0 rpm", field="rotor speed", value=rpm)
-    if abs(pitch_deg) > 180:
-        raise InputError("pitch must lie within ±180 deg", field="pitch", value=pitch_deg)
-
-
 class BEMTModel:
     """A rotor ready to be analysed: build once, solve many operating points."""
 
@@ -212,7 +198,6 @@ class BEMTModel:
         self._flap_row = np.tile(self._flap[0], self.n_sectors) / self.n_sectors
         self._pieces = PiecewiseCubic(self.polars)
         self._np_polar = NumpyPolar(self.polars, ps, self._pieces)
-        self._last_phi = None
 
     # ------------------------------------------------------------- kinematics
     @staticmethod
@@ -229,18 +214,20 @@ class BEMTModel:
                              source=rotor.source, field="relative_thickness")
         return np.zeros(rotor.blade.n_stations)
 
-    def _vxvy(self, V, omega, chord=None):
+    def _vxvy(self, V, omega, points: int = 1):
+        """(Vx, Vy) of every (sector, station); of ``points`` points given V and Ω per
+        (point, sector, station) when ``points`` > 1."""
         g = self._geo
-        vx, vy = [], []
-        for psi in self.azimuths:
-            x, y = wind_components(V, omega, psi, x_az=g["x_az"], y_az=g["y_az"], z_az=g["z_az"],
-                                   cone=g["cone"], tilt=self.tilt, yaw=self.yaw,
+        if not isinstance(V, (ca.MX, ca.SX)):
+            # one call: the same element-wise operations on repeated stations
+            psi = np.tile(np.repeat(self.azimuths, self.n_interior), points)
+            t = {k: np.tile(v, self.n_sectors * points) for k, v in g.items()}
+            return wind_components(V, omega, psi, **t, tilt=self.tilt, yaw=self.yaw,
                                    hub_height=self.hub_height, shear=self.shear)
-            vx.append(x)
-            vy.append(y)
-        if isinstance(vx[0], (ca.MX, ca.SX)):
-            return ca.vertcat(*vx), ca.vertcat(*vy)
-        return np.concatenate(vx), np.concatenate(vy)
+        vx, vy = zip(*(wind_components(V, omega, psi, **g, tilt=self.tilt, yaw=self.yaw,
+                                       hub_height=self.hub_height, shear=self.shear)
+                       for psi in self.azimuths))
+        return ca.vertcat(*vx), ca.vertcat(*vy)
 
     def numeric_context(self, V: float, omega: float, pitch: float,
                         st: Stations | None = None) -> StationContext:
@@ -378,7 +365,7 @@ class BEMTModel:
         >>> round(float(np.degrees(r.stations.alpha[10])), 2)
         8.59
         """
-        _check_operating_point(wind, rotor_speed_rpm, pitch_deg)
+        check_operating_point(wind, rotor_speed_rpm, pitch_deg)
         t0 = time.perf_counter()
         V = float(wind)
         omega = float(rotor_speed_rpm) * RPM
@@ -398,11 +385,16 @@ class BEMTModel:
             # the cold guess of cold_guess, from the inflow already in ctx
             guess = (np.arctan2(ctx.vx * (2.0 / 3.0), ctx.vy) if warm_start is None
                      else np.asarray(warm_start, float))
-            phi = np.array(self.rootfinder(guess, p)).ravel()
-            region = np.full(phi.size, reference.WINDMILL, dtype=object)
-            # one CasADi call gives the acceptance check its residual and a, and the
-            # result every station quantity
-            outs = self._station_outputs(phi, p)
+            region = np.full(guess.size, reference.WINDMILL, dtype=object)
+            if self._evaluator is not None:
+                # the compiled kernel: damped Newton, and every station quantity at the root
+                phi, out = kernel.newton(self._evaluator, guess, pitch, ctx.vx, ctx.vy)
+                outs = dict(zip(kernel.OUTPUTS, out))
+            else:
+                phi = np.array(self.rootfinder(guess, p)).ravel()
+                # one CasADi call gives the acceptance check its residual and a, and the
+                # result every station quantity
+                outs = self._station_outputs(phi, p)
             if self._accept(phi, ctx, p, outs):
                 return self._result(V, omega, pitch, phi, region, ctx,
                                     time.perf_counter() - t0, False, p, outs)
@@ -432,23 +424,50 @@ class BEMTModel:
         flat = np.asarray(self._outputs_stacked(phi, p), float).reshape(len(self._OUTPUTS), -1)
         return dict(zip(self._OUTPUTS, flat))
 
-    def _accept(self, phi, ctx, p, outs=None) -> bool:
+    def _accept(self, phi, ctx, p, outs) -> bool:
         """Newton's roots are on the physical branch: finite, tiny residual, windmill, largest φ.
 
-        CasADi's residual and a (from ``outs``, the station outputs at φ, when given), then
+        CasADi's residual and a (from ``outs``, the station outputs at φ), then
         the float proof of :func:`rotoropt.analysis.reference.largest_root_check`
         (independent of CasADi).
         """
         if not np.all(np.isfinite(phi)) or np.any(phi <= 0) or np.any(phi > np.pi / 2):
             return False
-        if outs is None:
-            out = self.check_function.call({"phi": phi, "p": p})
-            res, a = (np.array(out[k]).ravel() for k in ("residual", "a"))
-        else:
-            res, a = outs["residual"], outs["a"]
+        res, a = outs["residual"], outs["a"]
         if not (np.all(np.abs(res) < self.options.residual_tol) and np.all(a < 1.0)):
             return False
-        return bool(np.all(reference.largest_root_check(ctx, phi, tol=self._float_tol)))
+        prefix = self._grid_prefix(ctx.pitch) if ctx.st is self.stations else None
+        return bool(np.all(reference.largest_root_check(ctx, phi, tol=self._float_tol,
+                                                        prefix=prefix)))
+
+    @cached_property
+    def _evaluator(self) -> kernel.StationEvaluator | None:
+        """The compiled station kernel on this blade (None where it does not apply)."""
+        if not kernel.supported(self.options.closure, self.polars):
+            return None
+        k = kernel.kernel_for(self.options.closure, R_hub=self.rotor.hub_radius)
+        n = self.n_interior
+        return k.evaluator(self.stations.subset(slice(0, n)), self._np_polar.subset(slice(0, n)))
+
+    def _grid_prefix(self, pitch, tiled: bool = True):
+        """The largest-root proof's inflow-free grid residuals at this pitch
+        (:class:`rotoropt.analysis.reference.PrefixCache`), one row per (sector, station),
+        or per interior station if not ``tiled``; None where they depend on the inflow."""
+        if not self._np_ctx.shares_prefix or np.ndim(pitch):
+            return None
+        if "_prefixes" not in self.__dict__:
+            n = self.n_interior
+            self._prefixes = reference.PrefixCache(
+                lambda th: self.numeric_context(1.0, 1.0, th).subset(np.arange(n)))
+        A, C = self._prefixes(float(pitch))
+        if self.n_sectors == 1 or not tiled:
+            return A, C
+        rows = np.tile(np.arange(self.n_interior), self.n_sectors)
+        return A[rows], C[rows]
+
+    @cached_property
+    def _np_ctx(self) -> StationContext:
+        return self.numeric_context(1.0, 1.0, 0.0)
 
     @property
     def _float_tol(self) -> float:
@@ -487,7 +506,7 @@ class BEMTModel:
         if not (wind.size == rpm.size == pitch_deg.size):
             raise InputError("wind, rpm and pitch need one value per point", field="points")
         for v, r, p in zip(wind, rpm, pitch_deg):
-            _check_operating_point(float(v), float(r), float(p))
+            check_operating_point(float(v), float(r), float(p))
         n = wind.size
         T, Q, P, M = (np.zeros(n) for _ in range(4))
         conv = np.zeros(n, bool)
@@ -501,8 +520,7 @@ class BEMTModel:
         chunk = max(1, min(int(chunk), (4 if shared else 1) * _BATCH_UNKNOWNS // m))
         for start in range(0, n, chunk):
             idx = np.arange(start, min(n, start + chunk))
-            guess = np.stack([self.cold_guess(wind[i], rpm[i] * RPM) for i in idx], 1)
-            ok, phi, tot = self._batch_float(idx, guess, wind, rpm, pitch_deg)
+            ok, phi, tot = self._batch_float(idx, None, wind, rpm, pitch_deg)
             phis[:, idx] = phi
             T[idx], Q[idx], P[idx], M[idx] = tot
             conv[idx] = wm[idx] = ok
@@ -542,12 +560,12 @@ class BEMTModel:
         point by point."""
         k = np.size(wind)
         m = self.stations.s.size
-        vx, vy = zip(*(self._vxvy(wind[j], omega[j]) for j in range(k)))
+        vx, vy = self._vxvy(np.repeat(wind, m), np.repeat(omega, m), k)
         ps = np.tile(np.arange(m), k)
         return StationContext(st=self.stations.subset(ps),
                               polar=NumpyPolar(self.polars, self.point_station[ps], self._pieces),
                               closure=self.options.closure, pitch=np.repeat(pitch, m),
-                              vx=np.concatenate(vx), vy=np.concatenate(vy))
+                              vx=vx, vy=vy)
 
     def _batch_float(self, idx, guess, wind, rpm, pitch_deg):
         """Float Newton from ``guess`` for the points ``idx``: (accepted, φ, totals).
@@ -559,7 +577,10 @@ class BEMTModel:
         om = rpm[idx] * RPM
         th = np.radians(pitch_deg[idx])
         ctx = self._batch_context(wind[idx], om, th)
-        sol = reference.newton_phi(ctx, np.asarray(guess, float).T.ravel())
+        # no guess: cold_guess's a = 1/3 from the context's inflow
+        guess = (np.arctan2(ctx.vx * (2.0 / 3.0), ctx.vy) if guess is None
+                 else np.asarray(guess, float).T.ravel())
+        sol = reference.newton_phi(ctx, guess)
         flat = sol.phi
         with np.errstate(invalid="ignore"):
             small = (np.abs(sol.residual) < self.options.residual_tol).reshape(k, m).all(axis=1)
@@ -568,13 +589,22 @@ class BEMTModel:
             cols = np.flatnonzero(ok)
             sel = (cols[:, None] * m + np.arange(m)[None, :]).ravel()
             # stations of equal index and pitch differ only in their inflow: share the rest
-            _, pid = np.unique(th, return_inverse=True)
-            groups = (np.repeat(pid.ravel(), m) * m + np.tile(np.arange(m), k))[sel]
-            good = reference.largest_root_check(ctx.subset(sel), flat[sel],
-                                                tol=self._float_tol, groups=groups)
+            good = reference.largest_root_check(ctx.subset(sel), flat[sel], tol=self._float_tol,
+                                                prefix=self._batch_prefix(th, sel, m))
             ok[cols] = good.reshape(cols.size, m).all(axis=1)
         phi = flat.reshape(k, m).T
         return ok, phi, self._float_totals(flat, ctx, om, th)
+
+    def _batch_prefix(self, pitch, sel, m):
+        """:meth:`_grid_prefix` of the unknowns ``sel`` of points at ``pitch``: stations of
+        equal index and pitch differ only in their inflow, so they share it."""
+        if not self._np_ctx.shares_prefix:
+            return None
+        u, pid = np.unique(pitch, return_inverse=True)
+        A, C = (np.stack(x) for x in zip(*(self._grid_prefix(float(v), tiled=False) for v in u)))
+        point, station = np.divmod(sel, m)
+        rows = pid.ravel()[point], station % self.n_interior
+        return A[rows], C[rows]
 
     def _float_totals(self, flat, ctx, omega, pitch):
         """(T, Q, P, M_flap) per point from the flattened roots, in numpy (as _totals_expr)."""
@@ -625,83 +655,59 @@ class BEMTModel:
         T, Q, P, _ = (float(x) for x in rotor_totals(
             Np, Tp, n_blades=B, w_thrust=self._wT, w_torque=self._wQ, w_flap=self._flap_row,
             xi=xi_full[0], omega=omega))
-        nsec = self.n_sectors
-        n = self.n_interior
-        # sector means of the station quantities
-        def mean(x):
-            x = np.asarray(x, float)
-            # one sector: the mean is the values themselves
-            return x if nsec == 1 else x.reshape(nsec, n).mean(axis=0)
-        Np_m, Tp_m = mean(Np), mean(Tp)
-        flap = (self._flap @ Np_m) * np.cos(xi_full) + (self._flap @ Tp_m) * np.sin(xi_full)
+        nsec, n = self.n_sectors, self.n_interior
+        # every station quantity in one array, its sector means in one reduction
+        rows = ("a", "ap", "phi", "alpha", "cl", "cd", "F", "W", "Np", "Tp", "vx", "vy")
+        X = np.array([st["a"], st["ap"], phi, st["alpha"], st["cl"], st["cd"], st["F"], st["W"],
+                      Np, Tp, ctx.vx, ctx.vy], dtype=float)
+        if nsec > 1:
+            X = X.reshape(len(rows), nsec, n).mean(axis=1)
+        mean = dict(zip(rows, X))
+        flap = ((self._flap @ mean["Np"]) * np.cos(xi_full)
+                + (self._flap @ mean["Tp"]) * np.sin(xi_full))
         q = 0.5 * self.rho * V**2
         cp, ct, cq = self.coefficients(P, T, Q, V)
-        converged = not no_root.any()
-        z = self._geo["z_az"]
-        local_ct = B * Np_m * np.cos(self._geo["cone"]) / (q * 2 * np.pi * z)
-        reg_m = (np.full(n, reference.WINDMILL, dtype=object)
-                 if np.all(region == reference.WINDMILL) else _worst_region(region.reshape(nsec, n)))
+        local_ct = B * mean["Np"] * np.cos(self._geo["cone"]) / (q * 2 * np.pi * self._geo["z_az"])
+        windmill = bool(np.all(region == reference.WINDMILL))
         out = dict(
             wind=V, rotor_speed_rpm=omega / RPM, pitch_deg=float(np.degrees(pitch)),
-            tsr=omega * self.rotor_radius / V, power=P, thrust=T, torque=Q,
-            cp=cp, ct=ct, cq=cq,
-            root_flap_moment=float(flap[0]), converged=converged,
-            windmill=bool(np.all(region == reference.WINDMILL)),
-            parked=bool(np.all(parked)),
-            solve_time=elapsed, fallback=fell_back,
+            tsr=omega * self.rotor_radius / V, power=P, thrust=T, torque=Q, cp=cp, ct=ct, cq=cq,
+            root_flap_moment=float(flap[0]), converged=not no_root.any(), windmill=windmill,
+            parked=bool(np.all(parked)), solve_time=elapsed, fallback=fell_back,
         )
-        n_all = self.rotor.blade.n_stations
-        interior = self.interior
-
-        def full(x, fill=0.0):
-            arr = np.full(n_all, fill, dtype=float)
-            arr[interior] = x
-            return arr
-
-        # end nodes: zero load, no induction, geometric inflow
+        interior, ends = self.interior, self._end_nodes
         s_all = self.rotor.blade.span
-        regions_all = np.full(n_all, reference.END, dtype=object)
-        regions_all[interior] = reg_m
-        vx_m, vy_m = mean(ctx.vx), mean(ctx.vy)
-        phi_end = np.arctan2(np.interp(s_all, s_all[interior], vx_m),
-                             np.interp(s_all, s_all[interior], vy_m))
-        twist_all = np.radians(self.rotor.blade.twist_deg + self.rotor.blade.elastic_twist_deg)
-        alpha_end = phi_end - twist_all - pitch
-        # the polars are needed at the end nodes only (the interior takes the solve's)
-        ends = self._end_nodes
-        cl_end, cd_end = np.zeros(n_all), np.zeros(n_all)
-        cl_end[ends], cd_end[ends] = self.polars.evaluate(alpha_end[ends], ends)
-        phi_all = np.where(interior, full(mean(phi)), phi_end)
-        stations = dict(
-            r=s_all, a=full(mean(st["a"])), ap=full(mean(st["ap"])), phi=phi_all,
-            alpha=np.where(interior, full(mean(st["alpha"])), alpha_end),
-            cl=np.where(interior, full(mean(st["cl"])), cl_end),
-            cd=np.where(interior, full(mean(st["cd"])), cd_end),
-            F=full(mean(st["F"])), W=full(mean(st["W"])), Np=full(Np_m), Tp=full(Tp_m),
-            local_ct=full(local_ct), region=regions_all,
-            flap_moment=np.interp(s_all, self.full_span, flap),
-        )
-        for k, v in list(stations.items()):
-            if k != "region" and not np.all(np.isfinite(v)):
-                bad = ~np.isfinite(v)
-                stations[k] = np.where(bad, 0.0, v)
-                regions_all[bad] = reference.NO_ROOT
-                out["converged"] = False
-        return OperatingPointResult(**out, stations=StationResults(**stations),
-                                    phi_points=np.asarray(phi))
+        regions_all = np.full(s_all.size, reference.END, dtype=object)
+        regions_all[interior] = (reference.WINDMILL if windmill
+                                 else reference.worst_region(region.reshape(nsec, n)))
+        # full span: interior from the solve; end nodes: zero load, no induction, geometric
+        # inflow, and the polars there
+        full = np.zeros((11, s_all.size))
+        full[:10, interior] = X[:10]
+        full[10, interior] = local_ct
+        phi_end = np.arctan2(np.interp(s_all, s_all[interior], mean["vx"]),
+                             np.interp(s_all, s_all[interior], mean["vy"]))
+        alpha_end = phi_end - self._twist_all - pitch
+        full[2, ends], full[3, ends] = phi_end[ends], alpha_end[ends]
+        full[4, ends], full[5, ends] = self._pieces(alpha_end[ends], ends)
+        bad = ~np.isfinite(full)
+        if bad.any():
+            full[bad] = 0.0
+            regions_all[bad.any(axis=0)] = reference.NO_ROOT
+            out["converged"] = False
+        names = rows[:10] + ("local_ct",)
+        flap_all = np.interp(s_all, self.full_span, flap)
+        if not np.all(np.isfinite(flap_all)):
+            regions_all[~np.isfinite(flap_all)] = reference.NO_ROOT
+            flap_all = np.where(np.isfinite(flap_all), flap_all, 0.0)
+            out["converged"] = False
+        stations = StationResults(r=s_all, region=regions_all, flap_moment=flap_all,
+                                  **dict(zip(names, full)))
+        return OperatingPointResult(**out, stations=stations, phi_points=np.asarray(phi))
 
-
-def _worst_region(reg2d):
-    order = [reference.NO_ROOT, reference.REVERSED, reference.BRAKE, reference.PARKED,
-             reference.WINDMILL]
-    out = np.full(reg2d.shape[1], reference.WINDMILL, dtype=object)
-    for j in range(reg2d.shape[1]):
-        col = set(reg2d[:, j])
-        for r in order:
-            if r in col:
-                out[j] = r
-                break
-    return out
+    @cached_property
+    def _twist_all(self) -> np.ndarray:
+        return np.radians(self.rotor.blade.twist_deg + self.rotor.blade.elastic_twist_deg)
 
 
 @dataclass(frozen=True)
