@@ -36,6 +36,7 @@ shared by every block.
 
 from __future__ import annotations
 
+import threading
 from functools import cached_property
 from types import SimpleNamespace
 
@@ -319,6 +320,9 @@ class StationEvaluator:
         self.sections = np.asarray(polar.index, int)
         self._buffers: dict[int, _Buffers] = {}
         self._tiles: dict[int, tuple] = {}
+        # the bound buffers and the table's stepping flag are shared state: one call at a
+        # time (threads of a Dask worker may solve on one model)
+        self._lock = threading.RLock()
         # compiled: the polar inside the kernel call; else the numpy polar and the SX block
         self._shared = polar_table(self.pieces) if kernel.is_compiled else None
         self._fn = kernel.block if self._shared is None else kernel.fused
@@ -356,6 +360,10 @@ class StationEvaluator:
 
     def evaluate(self, phi: np.ndarray, pitch, vx: np.ndarray, vy: np.ndarray,
                  index: np.ndarray | None = None) -> np.ndarray:
+        with self._lock:
+            return self._evaluate(phi, pitch, vx, vy, index)
+
+    def _evaluate(self, phi, pitch, vx, vy, index):
         n = phi.size
         b = self._bound(n)
         if index is None:
@@ -390,13 +398,14 @@ class StationEvaluator:
         outputs there (the stations repeated to the length of φ); None if not compiled."""
         if self._shared is None:
             return None
-        self._shared[-1][0] = 1.0
-        try:
-            self.evaluate(phi, pitch, vx, vy)
-        finally:
-            self._shared[-1][0] = 0.0
-        b = self._bound(phi.size)
-        return b.out[:phi.size, 0].copy(), b.out[:phi.size, 1:].T.copy()
+        with self._lock:
+            self._shared[-1][0] = 1.0
+            try:
+                self._evaluate(phi, pitch, vx, vy, None)
+            finally:
+                self._shared[-1][0] = 0.0
+            b = self._bound(phi.size)
+            return b.out[:phi.size, 0].copy(), b.out[:phi.size, 1:].T.copy()
 
 
 #: Lower end of the windmill region for Newton (rad), as the float solvers.
