@@ -220,6 +220,12 @@ class BuiltProblem:
             psyms.append(s)
             return s
 
+        # station values of a free distribution are symbols of their own ("lifted"): the
+        # physics sees one chord and twist per station, and the NLP's derivatives are
+        # taken with respect to them and chained through the (constant) basis; see
+        # _derivative_functions
+        lifted, lifted_of_x = [], []
+
         def values(dist, name):
             if dist.frozen:
                 return par(name, dist.ref.size)
@@ -228,8 +234,11 @@ class BuiltProblem:
                 self.freeze_rows[name] = nrows()
                 rows.append(c[0])
                 ids.append(("freeze", None, 0))
+            z = ca.MX.sym(f"{name}_stations", dist.basis.shape[0])
+            lifted.append(z)
             # a dense DM would make every station depend on every control point structurally
-            return ca.mtimes(ca.sparsify(ca.DM(dist.basis)), c * dist.scale)
+            lifted_of_x.append(ca.mtimes(ca.sparsify(ca.DM(dist.basis)), c * dist.scale))
+            return z
 
         cv = values(chord, "chord")
         tv = values(twist, "twist")
@@ -272,6 +281,9 @@ class BuiltProblem:
         tie = tie_break * sum(p.tie for p in pts)
         self.x = ca.vertcat(*xsyms)
         self.p = ca.vertcat(*psyms)
+        z = ca.vertcat(*lifted)
+        z_of_x = ca.vertcat(*lifted_of_x)
+        w = ca.vertcat(self.x, z)  # every symbol the rows are written in
         # constraint blocks; index -1 is the induction safeguard
         self.handles: list[RowBlock] = []
         blocks = [(-1, Constraint("max_induction", 0.0))] if prob.settings.a_max is not None else []
@@ -281,9 +293,9 @@ class BuiltProblem:
             for h in _constraint_rows(m, c, pts, cv, tv, x_st, chord):
                 scale_sym = scales[h.scale] if isinstance(h.scale, str) else h.scale
                 g = h.expr / scale_sym
-                if c.kind == "pitch_monotonic" and not ca.depends_on(g, self.x):
+                if c.kind == "pitch_monotonic" and not ca.depends_on(g, w):
                     continue  # two fixed pitches: nothing to keep on a branch
-                if not ca.depends_on(g, self.x):
+                if not ca.depends_on(g, w):
                     # a constraint on a quantity the problem does not vary: checked per solve
                     h = replace(h, index=ci, fixed=ca.Function("fixed", [self.p], [h.expr]))
                 else:
@@ -292,11 +304,15 @@ class BuiltProblem:
                     rows.append(g)
                     ids.extend((c.kind, h.point, i) for i in range(g.shape[0]))
                 self.handles.append(h)
-        self.g = ca.vertcat(*rows)
+        g_w = ca.vertcat(*rows)
+        f_w = -J - tie
         #: one structured id (kind, point, row) per constraint row
         self.row_ids = ids
-        self.f = -J - tie
+        self.f, self.g, cv, tv, J = ca.substitute([f_w, g_w, cv, tv, J], [z], [z_of_x])
+        totals = ca.substitute(ca.vertcat(*[ca.vertcat(p.T, p.Q, p.P, p.Mf) for p in pts]),
+                               z, z_of_x)
         self.nlp = {"x": self.x, "p": self.p, "f": self.f, "g": self.g}
+        self._derivatives = _derivative_functions(self.x, self.p, w, z, z_of_x, f_w, g_w)
         s = prob.settings
         self._ipopt = {"max_iter": s.max_iter, "tol": s.tol, "print_level": s.print_level,
                        **_IPOPT_BASE}
@@ -304,8 +320,7 @@ class BuiltProblem:
         self.values = ca.Function(
             "sand_values", [self.x, self.p],
             [cv, tv, J, self.g, ca.vertcat(*[p.omega for p in pts]),
-             ca.vertcat(*[p.pitch for p in pts]),
-             ca.vertcat(*[ca.vertcat(p.T, p.Q, p.P, p.Mf) for p in pts])],
+             ca.vertcat(*[p.pitch for p in pts]), totals],
             ["x", "p"], ["chord", "twist", "J", "g", "omega", "pitch", "totals"])
 
     def solver(self, warm: bool = False) -> ca.Function:
@@ -314,13 +329,42 @@ class BuiltProblem:
             ipopt = dict(self._ipopt, **(WARM_START if warm else {}))
             self._solvers[warm] = ca.nlpsol("sand", "ipopt", self.nlp,
                                             {"print_time": False, "error_on_fail": False,
-                                             "ipopt": ipopt})
+                                             "ipopt": ipopt, **self._derivatives})
         return self._solvers[warm]
 
     def rows(self, kind: str, point: int | None = None) -> np.ndarray:
         """Indices of the constraint rows of one kind (and point), from their ids."""
         return np.array([i for i, (k, pt, _r) in enumerate(self.row_ids)
                          if k == kind and (point is None or pt == point)], int)
+
+
+def _derivative_functions(x, p, w, z, z_of_x, f_w, g_w) -> dict[str, ca.Function]:
+    """IPOPT's gradient, constraint Jacobian and Lagrangian Hessian, through the lifted stations.
+
+    The rows are written in w = (x, z), z the station chord and twist, z = A x linear
+    (the B-spline basis). Each station's equations involve only its own chord and twist,
+    so the derivatives with respect to w are sparse and cheap; those with respect to x
+    follow by the chain rule, ∇f = Mᵀ ∇_w f, J = J_w M, H = Mᵀ H_w M with M = dw/dx
+    (constant: A is linear, so there is no second-order term). Taking the derivatives
+    with respect to x directly would colour a Hessian in which every control point meets
+    every station (several times the work at 8 + 8 control points).
+    """
+    wx = ca.vertcat(x, z_of_x)
+    M = ca.sparsify(ca.DM(ca.evalf(ca.jacobian(wx, x))))
+    lam_f = ca.MX.sym("lam_f")
+    lam_g = ca.MX.sym("lam_g", g_w.shape[0])
+    grad_w = ca.gradient(f_w, w)
+    jac_w = ca.jacobian(g_w, w)
+    lag = lam_f * f_w + ca.dot(lam_g, g_w)
+    hess_w = ca.hessian(lag, w)[0]
+    grad = ca.mtimes(M.T, grad_w)
+    jac = ca.mtimes(jac_w, M)
+    hess = ca.triu(ca.mtimes(ca.mtimes(M.T, hess_w), M))
+    f, g, grad, jac, hess = ca.substitute([f_w, g_w, grad, jac, hess], [z], [z_of_x])
+    return {"grad_f": ca.Function("nlp_grad_f", [x, p], [f, grad], ["x", "p"], ["f", "grad"]),
+            "jac_g": ca.Function("nlp_jac_g", [x, p], [g, jac], ["x", "p"], ["g", "jac"]),
+            "hess_lag": ca.Function("nlp_hess_l", [x, p, lam_f, lam_g], [hess],
+                                    ["x", "p", "lam_f", "lam_g"], ["hess"])}
 
 
 def _constraint_rows(m, c, pts, cv, tv, x, chord) -> list[RowBlock]:
