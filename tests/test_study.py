@@ -370,13 +370,16 @@ def test_sweep_into_infeasibility_marks_points_and_keeps_the_rest(folder):
     o = run_study(folder / "infeasible.toml", folder / "infeasible", figures=True)
     rows = _rows(o)
     assert [r["status"] for r in rows] == ["optimal"] * 3 + ["infeasible"] * 2
+    named_any = set()
     for r in rows[3:]:
         named = set(r["violated"].split(";")) | set(r["active"].split(";"))
-        # the first infeasible point names both sides of the conflict; past it IPOPT may
-        # stop on its iteration limit at an iterate that violates only the power floor
-        must = {"thrust cap", "power floor"} if r is rows[3] else {"power floor"}
-        assert must <= named, r
+        assert "power floor" in named, r
+        named_any |= named
         assert r["objective_CP"] == ""  # no value for a point without a design
+    # one infeasible point names both sides of the conflict; the other may stop on its
+    # iteration limit at an iterate that violates only the power floor (which one does
+    # depends on IPOPT's path, down to the last bits of the derivatives)
+    assert {"thrust cap", "power floor"} <= named_any
     for r in rows[:3]:
         assert float(r["CP"]) >= 0.39 - 1e-9 and r["power floor.active"] in ("True", "False")
     assert o.status == "partial" and o.exit_code == 1

@@ -168,6 +168,9 @@ def activity(g: np.ndarray, gb: float, upper: bool, lam: np.ndarray,
 ACTIVE_TOL = 1e-6
 
 _IPOPT_BASE = {"sb": "yes", "mu_strategy": "adaptive"}
+#: IPOPT's derivatives through the lifted station chord and twist (see
+#: :meth:`BuiltProblem.solver`); False: CasADi's automatic derivatives on (x, p).
+LIFTED_DERIVATIVES = True
 #: Options of a primal-dual warm start (continuation along a schedule or a study).
 WARM_START = {"warm_start_init_point": "yes", "warm_start_bound_push": 1e-9,
               "warm_start_mult_bound_push": 1e-9}
@@ -312,25 +315,41 @@ class BuiltProblem:
         totals = ca.substitute(ca.vertcat(*[ca.vertcat(p.T, p.Q, p.P, p.Mf) for p in pts]),
                                z, z_of_x)
         self.nlp = {"x": self.x, "p": self.p, "f": self.f, "g": self.g}
-        self._derivatives = _derivative_functions(self.x, self.p, w, z, z_of_x, f_w, g_w)
+        self._lifted = (w, z, z_of_x, f_w, g_w)
+        self._derivatives: dict[str, ca.Function] | None = None
         s = prob.settings
         self._ipopt = {"max_iter": s.max_iter, "tol": s.tol, "print_level": s.print_level,
                        **_IPOPT_BASE}
-        self._solvers: dict[bool, ca.Function] = {}
+        self._solvers: dict[tuple[bool, bool], ca.Function] = {}
         self.values = ca.Function(
             "sand_values", [self.x, self.p],
             [cv, tv, J, self.g, ca.vertcat(*[p.omega for p in pts]),
              ca.vertcat(*[p.pitch for p in pts]), totals],
             ["x", "p"], ["chord", "twist", "J", "g", "omega", "pitch", "totals"])
 
-    def solver(self, warm: bool = False) -> ca.Function:
-        """IPOPT on this problem (built on first use; ``warm``: primal-dual warm start)."""
-        if warm not in self._solvers:
+    def solver(self, warm: bool = False, lifted: bool | None = None) -> ca.Function:
+        """IPOPT on this problem (built on first use; ``warm``: primal-dual warm start).
+
+        ``lifted`` (default :data:`LIFTED_DERIVATIVES`): IPOPT's derivative functions are
+        :meth:`derivative_functions`; False leaves them to CasADi's automatic ones on
+        (x, p) (the same numbers, several times the Hessian's cost; for comparisons).
+        """
+        lifted = LIFTED_DERIVATIVES if lifted is None else bool(lifted)
+        key = (warm, lifted)
+        if key not in self._solvers:
             ipopt = dict(self._ipopt, **(WARM_START if warm else {}))
-            self._solvers[warm] = ca.nlpsol("sand", "ipopt", self.nlp,
-                                            {"print_time": False, "error_on_fail": False,
-                                             "ipopt": ipopt, **self._derivatives})
-        return self._solvers[warm]
+            opts = {"print_time": False, "error_on_fail": False, "ipopt": ipopt}
+            if lifted:
+                opts.update(self.derivative_functions())
+            self._solvers[key] = ca.nlpsol("sand", "ipopt", self.nlp, opts)
+        return self._solvers[key]
+
+    def derivative_functions(self) -> dict[str, ca.Function]:
+        """IPOPT's ``grad_f``, ``jac_g`` and ``hess_lag`` through the lifted stations
+        (built on first use; see :func:`_derivative_functions`)."""
+        if self._derivatives is None:
+            self._derivatives = _derivative_functions(self.x, self.p, *self._lifted)
+        return self._derivatives
 
     def rows(self, kind: str, point: int | None = None) -> np.ndarray:
         """Indices of the constraint rows of one kind (and point), from their ids."""
