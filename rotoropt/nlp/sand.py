@@ -5,6 +5,13 @@ problem structure, with a structured id ``(kind, point, row)`` for every row, an
 IPOPT solvers on it; :func:`built_problem` keeps one per model and structure so that a
 new :class:`~rotoropt.nlp.spec.SANDProblem` with new numbers re-solves it. :func:`activity`
 is the one rule for active constraints and the multipliers that are shadow prices.
+
+IPOPT's derivatives (:meth:`BuiltProblem.derivative_functions`) are taken with respect
+to the variables *and* the station chord and twist, which the rows are written in, and
+chained through the constant B-spline basis: each station's equations then involve
+only its own chord and twist, so the Lagrangian Hessian is coloured station by station
+instead of every control point against every station (at 8 + 8 control points and 48
+stations it evaluates about 2.5× faster, and a design solves about 1.5-2× faster).
 """
 
 from __future__ import annotations
