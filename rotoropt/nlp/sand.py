@@ -16,6 +16,7 @@ stations it evaluates about 2.5× faster, and a design solves about 1.5-2× fast
 
 from __future__ import annotations
 
+import functools
 import threading
 import weakref
 from dataclasses import dataclass, replace
@@ -102,6 +103,14 @@ class RowBlock:
 def bspline_basis(x: np.ndarray, n_points: int, degree: int = 3) -> np.ndarray:
     """Matrix A with A @ c = the clamped cubic B-spline with n control points at x."""
     x = np.asarray(x, float)
+    return _basis(x.tobytes(), x.size, int(n_points), int(degree)).copy()
+
+
+@functools.lru_cache(maxsize=64)
+def _basis(xb: bytes, size: int, n_points: int, degree: int) -> np.ndarray:
+    """:func:`bspline_basis`, remembered: every problem on the same stations (a study's
+    points, a schedule's re-solves) shares it."""
+    x = np.frombuffer(xb, float, size)
     lo, hi = x[0], x[-1]
     n_inner = n_points - degree - 1
     inner = np.linspace(lo, hi, n_inner + 2)[1:-1] if n_inner > 0 else np.array([])

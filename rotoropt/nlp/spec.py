@@ -24,7 +24,9 @@ dJ*/db = λ J_ref / G_ref.
 
 from __future__ import annotations
 
+import threading
 import time
+import weakref
 from dataclasses import dataclass
 
 import casadi as ca
@@ -88,6 +90,13 @@ class Arguments:
         """The keywords of IPOPT's call."""
         return dict(x0=self.x0, p=self.p, lbx=self.lbx, ubx=self.ubx, lbg=self.lbg,
                     ubg=self.ubg)
+
+#: Reference analyses and φ starts per model (:meth:`SANDProblem._start`), the newest
+#: few hundred points of each.
+_STARTS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+_STARTS_LOCK = threading.Lock()
+_STARTS_PER_MODEL = 512
+
 
 class SANDProblem:
     """A design NLP on a :class:`~rotoropt.analysis.operating.BEMTModel`.
@@ -194,10 +203,10 @@ class SANDProblem:
                 p[b.ps[f"pitch{k}"]] = th0
             # start from the analysis of the reference blade at this point
             omega0 = lam0 * V / R
-            ref = m.solve(V, omega0 / RPM, sp.pitch_deg)
+            ref, phi0 = self._start(V, omega0, sp.pitch_deg, c0, t0)
             refs.append(ref)
             sl = b.xs[f"phi{k}"]
-            x0[sl] = self._consistent_start(ref, V, omega0, th0, c0, t0)
+            x0[sl] = phi0
             lbx[sl], ubx[sl] = 1e-4, np.pi / 2
             # Ning's residual grows like 1/λ_r near the hub; rows scaled by λ_r/(1 + λ_r)
             # (at the start) weigh every station alike in IPOPT's feasibility measure
@@ -264,6 +273,25 @@ class SANDProblem:
             lbx, ubx = np.full(nx, -np.inf), np.full(nx, np.inf)
         return Arguments(x0=x0, p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg, handles=handles,
                          J_ref=J_ref, J_unit=J_unit, q=qs)
+
+    def _start(self, V: float, omega: float, pitch_deg: float, c0: np.ndarray,
+               t0: np.ndarray) -> tuple:
+        """(reference analysis, consistent φ start) of one point, remembered per model:
+        both are functions of the model and these numbers only, and a re-solve of the
+        built problem (a study, a repeated design) need not analyse the same point again."""
+        key = (float(V), float(omega), float(pitch_deg), c0.tobytes(), t0.tobytes())
+        with _STARTS_LOCK:
+            per_model = _STARTS.setdefault(self.model, {})
+            hit = per_model.get(key)
+        if hit is None:
+            ref = self.model.solve(V, omega / RPM, pitch_deg)
+            hit = (ref, self._consistent_start(ref, V, omega, np.radians(pitch_deg), c0, t0))
+            with _STARTS_LOCK:
+                if len(per_model) >= _STARTS_PER_MODEL:
+                    per_model.pop(next(iter(per_model)))  # the oldest
+                per_model[key] = hit
+        ref, phi = hit
+        return ref, phi.copy()
 
     def _consistent_start(self, ref, V, omega, pitch, c0, t0) -> np.ndarray:
         """φ that solves the BEMT equations for the *spline-fitted* start blade.
