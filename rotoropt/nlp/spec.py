@@ -95,7 +95,7 @@ class Arguments:
 #: few hundred points of each.
 _STARTS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 _STARTS_LOCK = threading.Lock()
-_STARTS_PER_MODEL = 512
+_STARTS_PER_MODEL = 256
 
 
 class SANDProblem:
