@@ -1,8 +1,8 @@
 """IPOPT's derivatives of the SAND problem, taken through the lifted station chord and twist.
 
-:meth:`rotoropt.nlp.sand.BuiltProblem.derivative_functions` writes the gradient, the
-constraint Jacobian and the Lagrangian Hessian with respect to w = (x, station chord,
-station twist) and chains them through the constant B-spline basis. They must equal
+:meth:`rotoropt.nlp.sand.BuiltProblem.derivative_functions` writes the constraint
+Jacobian and the Lagrangian Hessian with respect to w = (x, station chord, station
+twist) and chains them through the constant B-spline basis. They must equal
 CasADi's automatic derivatives with respect to x (to rounding: the same terms summed in
 another order), and a solve with them must reach the optimum the automatic ones reach.
 
