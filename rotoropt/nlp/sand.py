@@ -5,10 +5,18 @@ problem structure, with a structured id ``(kind, point, row)`` for every row, an
 IPOPT solvers on it; :func:`built_problem` keeps one per model and structure so that a
 new :class:`~rotoropt.nlp.spec.SANDProblem` with new numbers re-solves it. :func:`activity`
 is the one rule for active constraints and the multipliers that are shadow prices.
+
+IPOPT's derivatives (:meth:`BuiltProblem.derivative_functions`) are taken with respect
+to the variables *and* the station chord and twist, which the rows are written in, and
+chained through the constant B-spline basis: each station's equations then involve
+only its own chord and twist, so the Lagrangian Hessian is coloured station by station
+instead of every control point against every station (at 8 + 8 control points and 48
+stations it evaluates about 3× faster, and a design solves about 1.5-2× faster).
 """
 
 from __future__ import annotations
 
+import functools
 import threading
 import weakref
 from dataclasses import dataclass, replace
@@ -95,6 +103,14 @@ class RowBlock:
 def bspline_basis(x: np.ndarray, n_points: int, degree: int = 3) -> np.ndarray:
     """Matrix A with A @ c = the clamped cubic B-spline with n control points at x."""
     x = np.asarray(x, float)
+    return _basis(x.tobytes(), x.size, int(n_points), int(degree)).copy()
+
+
+@functools.lru_cache(maxsize=64)
+def _basis(xb: bytes, size: int, n_points: int, degree: int) -> np.ndarray:
+    """:func:`bspline_basis`, remembered: every problem on the same stations (a study's
+    points, a schedule's re-solves) shares it."""
+    x = np.frombuffer(xb, float, size)
     lo, hi = x[0], x[-1]
     n_inner = n_points - degree - 1
     inner = np.linspace(lo, hi, n_inner + 2)[1:-1] if n_inner > 0 else np.array([])
@@ -168,6 +184,9 @@ def activity(g: np.ndarray, gb: float, upper: bool, lam: np.ndarray,
 ACTIVE_TOL = 1e-6
 
 _IPOPT_BASE = {"sb": "yes", "mu_strategy": "adaptive"}
+#: IPOPT's derivatives through the lifted station chord and twist (see
+#: :meth:`BuiltProblem.solver`); False: CasADi's automatic derivatives on (x, p).
+LIFTED_DERIVATIVES = True
 #: Options of a primal-dual warm start (continuation along a schedule or a study).
 WARM_START = {"warm_start_init_point": "yes", "warm_start_bound_push": 1e-9,
               "warm_start_mult_bound_push": 1e-9}
@@ -220,6 +239,12 @@ class BuiltProblem:
             psyms.append(s)
             return s
 
+        # station values of a free distribution are symbols of their own ("lifted"): the
+        # physics sees one chord and twist per station, and the NLP's derivatives are
+        # taken with respect to them and chained through the (constant) basis; see
+        # _derivative_functions
+        lifted, lifted_of_x = [], []
+
         def values(dist, name):
             if dist.frozen:
                 return par(name, dist.ref.size)
@@ -228,8 +253,11 @@ class BuiltProblem:
                 self.freeze_rows[name] = nrows()
                 rows.append(c[0])
                 ids.append(("freeze", None, 0))
+            z = ca.MX.sym(f"{name}_stations", dist.basis.shape[0])
+            lifted.append(z)
             # a dense DM would make every station depend on every control point structurally
-            return ca.mtimes(ca.sparsify(ca.DM(dist.basis)), c * dist.scale)
+            lifted_of_x.append(ca.mtimes(ca.sparsify(ca.DM(dist.basis)), c * dist.scale))
+            return z
 
         cv = values(chord, "chord")
         tv = values(twist, "twist")
@@ -272,6 +300,9 @@ class BuiltProblem:
         tie = tie_break * sum(p.tie for p in pts)
         self.x = ca.vertcat(*xsyms)
         self.p = ca.vertcat(*psyms)
+        z = ca.vertcat(*lifted)
+        z_of_x = ca.vertcat(*lifted_of_x)
+        w = ca.vertcat(self.x, z)  # every symbol the rows are written in
         # constraint blocks; index -1 is the induction safeguard
         self.handles: list[RowBlock] = []
         blocks = [(-1, Constraint("max_induction", 0.0))] if prob.settings.a_max is not None else []
@@ -281,9 +312,9 @@ class BuiltProblem:
             for h in _constraint_rows(m, c, pts, cv, tv, x_st, chord):
                 scale_sym = scales[h.scale] if isinstance(h.scale, str) else h.scale
                 g = h.expr / scale_sym
-                if c.kind == "pitch_monotonic" and not ca.depends_on(g, self.x):
+                if c.kind == "pitch_monotonic" and not ca.depends_on(g, w):
                     continue  # two fixed pitches: nothing to keep on a branch
-                if not ca.depends_on(g, self.x):
+                if not ca.depends_on(g, w):
                     # a constraint on a quantity the problem does not vary: checked per solve
                     h = replace(h, index=ci, fixed=ca.Function("fixed", [self.p], [h.expr]))
                 else:
@@ -292,35 +323,82 @@ class BuiltProblem:
                     rows.append(g)
                     ids.extend((c.kind, h.point, i) for i in range(g.shape[0]))
                 self.handles.append(h)
-        self.g = ca.vertcat(*rows)
+        g_w = ca.vertcat(*rows)
+        f_w = -J - tie
         #: one structured id (kind, point, row) per constraint row
         self.row_ids = ids
-        self.f = -J - tie
+        self.f, self.g, cv, tv, J = ca.substitute([f_w, g_w, cv, tv, J], [z], [z_of_x])
+        totals = ca.substitute(ca.vertcat(*[ca.vertcat(p.T, p.Q, p.P, p.Mf) for p in pts]),
+                               z, z_of_x)
         self.nlp = {"x": self.x, "p": self.p, "f": self.f, "g": self.g}
+        self._lifted = (w, z, z_of_x, f_w, g_w)
+        self._derivatives: dict[str, ca.Function] | None = None
         s = prob.settings
         self._ipopt = {"max_iter": s.max_iter, "tol": s.tol, "print_level": s.print_level,
                        **_IPOPT_BASE}
-        self._solvers: dict[bool, ca.Function] = {}
+        self._solvers: dict[tuple[bool, bool], ca.Function] = {}
         self.values = ca.Function(
             "sand_values", [self.x, self.p],
             [cv, tv, J, self.g, ca.vertcat(*[p.omega for p in pts]),
-             ca.vertcat(*[p.pitch for p in pts]),
-             ca.vertcat(*[ca.vertcat(p.T, p.Q, p.P, p.Mf) for p in pts])],
+             ca.vertcat(*[p.pitch for p in pts]), totals],
             ["x", "p"], ["chord", "twist", "J", "g", "omega", "pitch", "totals"])
 
-    def solver(self, warm: bool = False) -> ca.Function:
-        """IPOPT on this problem (built on first use; ``warm``: primal-dual warm start)."""
-        if warm not in self._solvers:
+    def solver(self, warm: bool = False, lifted: bool | None = None) -> ca.Function:
+        """IPOPT on this problem (built on first use; ``warm``: primal-dual warm start).
+
+        ``lifted`` (default :data:`LIFTED_DERIVATIVES`): IPOPT's derivative functions are
+        :meth:`derivative_functions`; False leaves them to CasADi's automatic ones on
+        (x, p) (the same numbers, several times the Hessian's cost; for comparisons).
+        """
+        lifted = LIFTED_DERIVATIVES if lifted is None else bool(lifted)
+        key = (warm, lifted)
+        if key not in self._solvers:
             ipopt = dict(self._ipopt, **(WARM_START if warm else {}))
-            self._solvers[warm] = ca.nlpsol("sand", "ipopt", self.nlp,
-                                            {"print_time": False, "error_on_fail": False,
-                                             "ipopt": ipopt})
-        return self._solvers[warm]
+            opts = {"print_time": False, "error_on_fail": False, "ipopt": ipopt}
+            if lifted:
+                opts.update(self.derivative_functions())
+            self._solvers[key] = ca.nlpsol("sand", "ipopt", self.nlp, opts)
+        return self._solvers[key]
+
+    def derivative_functions(self) -> dict[str, ca.Function]:
+        """IPOPT's ``jac_g`` and ``hess_lag`` through the lifted stations
+        (built on first use; see :func:`_derivative_functions`)."""
+        if self._derivatives is None:
+            self._derivatives = _derivative_functions(self.x, self.p, *self._lifted)
+        return self._derivatives
 
     def rows(self, kind: str, point: int | None = None) -> np.ndarray:
         """Indices of the constraint rows of one kind (and point), from their ids."""
         return np.array([i for i, (k, pt, _r) in enumerate(self.row_ids)
                          if k == kind and (point is None or pt == point)], int)
+
+
+def _derivative_functions(x, p, w, z, z_of_x, f_w, g_w) -> dict[str, ca.Function]:
+    """IPOPT's constraint Jacobian and Lagrangian Hessian, through the lifted stations.
+
+    The rows are written in w = (x, z), z the station chord and twist, z = A x linear
+    (the B-spline basis). Each station's equations involve only its own chord and twist,
+    so the derivatives with respect to w are sparse and cheap; those with respect to x
+    follow by the chain rule, J = J_w M, H = Mᵀ H_w M with M = dw/dx
+    (constant: A is linear, so there is no second-order term). Taking the derivatives
+    with respect to x directly would colour a Hessian in which every control point meets
+    every station (several times the work at 8 + 8 control points).
+    """
+    wx = ca.vertcat(x, z_of_x)
+    M = ca.sparsify(ca.DM(ca.evalf(ca.jacobian(wx, x))))
+    lam_f = ca.MX.sym("lam_f")
+    lam_g = ca.MX.sym("lam_g", g_w.shape[0])
+    jac_w = ca.jacobian(g_w, w)
+    lag = lam_f * f_w + ca.dot(lam_g, g_w)
+    hess_w = ca.hessian(lag, w)[0]
+    jac = ca.mtimes(jac_w, M)
+    hess = ca.triu(ca.mtimes(ca.mtimes(M.T, hess_w), M))
+    g, jac, hess = ca.substitute([g_w, jac, hess], [z], [z_of_x])
+    # the objective's gradient is one reverse sweep either way: CasADi's own (on x) is
+    # the faster of the two (measured 0.28 against 0.61 ms at 48 stations)
+    return {"jac_g": ca.Function("nlp_jac_g", [x, p], [g, jac], ["x", "p"], ["g", "jac"]),
+            "hess_lag": ca.Function("nlp_hess_l", [x, p, lam_f, lam_g], [hess],
+                                    ["x", "p", "lam_f", "lam_g"], ["hess"])}
 
 
 def _constraint_rows(m, c, pts, cv, tv, x, chord) -> list[RowBlock]:
