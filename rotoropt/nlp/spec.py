@@ -27,6 +27,7 @@ from __future__ import annotations
 import threading
 import time
 import weakref
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import casadi as ca
@@ -239,32 +240,15 @@ class SANDProblem:
                              "min_thrust": (-scale["T"], "N"),
                              "min_root_flap_moment": (-scale["M"], "N m")}[kind]
         lbg, ubg = np.zeros(ng), np.zeros(ng)
-        handles = []
-        for h in b.handles:
-            c = self.constraints[h.index] if h.index >= 0 else Constraint(
-                "max_induction", self.settings.a_max, name="induction safeguard a <= a_max")
-            bound = {"bound": c.bound, "neg": -c.bound, "zero": 0.0}[h.bound]
-            sc = scale[h.scale] if isinstance(h.scale, str) else float(h.scale)
-            label = c.name + (h.suffix or "")
-            fixed_value = None
-            if h.rows is None:
-                val = np.atleast_1d(np.array(h.fixed(p), float)).ravel() / sc
-                gb = bound / sc
-                ok = np.all(val <= gb + 1e-12) if h.upper else np.all(val >= gb - 1e-12)
-                if not ok:
-                    raise InputError(f"constraint '{label}' acts on a fixed quantity "
-                                     "and is violated; free the variable or change the bound",
-                                     field=f"constraints.{c.kind}", value=c.bound)
-                fixed_value = val * sc
-            else:
-                if h.upper:
-                    lbg[h.rows], ubg[h.rows] = -np.inf, bound / sc
-                else:
-                    lbg[h.rows], ubg[h.rows] = bound / sc, np.inf
-            handles.append(ConstraintHandle(block=h, constraint=c, bound=bound, scale=sc,
-                                            label=label, fixed_value=fixed_value))
+
+        def fixed_value(h):
+            return np.atleast_1d(np.array(h.fixed(p), float)).ravel()
+
+        handles = self.constraint_bounds(
+            b, lambda h: scale[h.scale] if isinstance(h.scale, str) else float(h.scale),
+            fixed_value, lbg, ubg)
         if initial is not None:
-            self._warm_start(b, x0, initial)
+            self.warm_start_point(b, x0, initial)
         if b.bound_rows:
             gi, xi = np.array(b.bound_map, int).T
             lbg[gi], ubg[gi] = lbx[xi], ubx[xi]
@@ -308,8 +292,39 @@ class SANDProblem:
               and np.all((phi > 0) & (phi <= np.pi / 2)))
         return phi if ok else ref.phi_points
 
-    def _warm_start(self, b: BuiltProblem, x0: np.ndarray, initial: DesignResult) -> None:
-        """Start from a neighbouring solution (continuation along a sweep)."""
+    def constraint_bounds(self, b: BuiltProblem, scale_of: Callable[[RowBlock], float],
+                          fixed_value: Callable[[RowBlock], np.ndarray], lbg: np.ndarray,
+                          ubg: np.ndarray) -> list[ConstraintHandle]:
+        """Bounds of this problem's constraint rows written into ``lbg``/``ubg``, and their
+        handles. ``scale_of(block)`` is a block's reference scale, ``fixed_value(block)``
+        the value of a block on a quantity the problem does not vary (checked here: a
+        violated one is an error, it cannot be a row)."""
+        handles = []
+        for h in b.handles:
+            c = self.constraints[h.index] if h.index >= 0 else Constraint(
+                "max_induction", self.settings.a_max, name="induction safeguard a <= a_max")
+            bound = {"bound": c.bound, "neg": -c.bound, "zero": 0.0}[h.bound]
+            sc = scale_of(h)
+            label = c.name + (h.suffix or "")
+            fixed = None
+            if h.rows is None:
+                fixed = fixed_value(h)
+                val, gb = fixed / sc, bound / sc
+                ok = np.all(val <= gb + 1e-12) if h.upper else np.all(val >= gb - 1e-12)
+                if not ok:
+                    raise InputError(f"constraint '{label}' acts on a fixed quantity "
+                                     "and is violated; free the variable or change the bound",
+                                     field=f"constraints.{c.kind}", value=c.bound)
+            elif h.upper:
+                lbg[h.rows], ubg[h.rows] = -np.inf, bound / sc
+            else:
+                lbg[h.rows], ubg[h.rows] = bound / sc, np.inf
+            handles.append(ConstraintHandle(block=h, constraint=c, bound=bound, scale=sc,
+                                            label=label, fixed_value=fixed))
+        return handles
+
+    def warm_start_point(self, b: BuiltProblem, x0: np.ndarray, initial: DesignResult) -> None:
+        """Start ``x0`` from a neighbouring solution (continuation along a sweep)."""
         for name, dist, ctrl in (("chord", self.chord, initial.chord_ctrl),
                                  ("twist", self.twist, initial.twist_ctrl)):
             if not dist.frozen and ctrl is not None and ctrl.size == dist.size:

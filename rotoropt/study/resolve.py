@@ -22,7 +22,6 @@ from dataclasses import replace
 
 import numpy as np
 
-from rotoropt.errors import InputError
 from rotoropt.nlp.records import Constraint, DesignResult
 from rotoropt.nlp.sand import BuiltProblem
 from rotoropt.nlp.spec import Arguments, SANDProblem
@@ -63,43 +62,15 @@ class ResolvedProblem(SANDProblem):
     def arguments(self, b: BuiltProblem, initial: DesignResult | None = None) -> Arguments:
         a0: Arguments = self.kept["args"]
         lbg, ubg = a0.lbg.copy(), a0.ubg.copy()
-        handles = []
-        for h in a0.handles:
-            blk = h.block
-            c = self.constraints[blk.index] if blk.index >= 0 else h.constraint
-            bound = {"bound": c.bound, "neg": -c.bound, "zero": 0.0}[blk.bound]
-            label = c.name + (blk.suffix or "")
-            if blk.rows is None:
-                val, gb = np.asarray(h.fixed_value, float) / h.scale, bound / h.scale
-                ok = np.all(val <= gb + 1e-12) if blk.upper else np.all(val >= gb - 1e-12)
-                if not ok:
-                    raise InputError(f"constraint '{label}' acts on a fixed quantity "
-                                     "and is violated; free the variable or change the bound",
-                                     field=f"constraints.{c.kind}", value=c.bound)
-            elif blk.upper:
-                lbg[blk.rows], ubg[blk.rows] = -np.inf, bound / h.scale
-            else:
-                lbg[blk.rows], ubg[blk.rows] = bound / h.scale, np.inf
-            handles.append(replace(h, constraint=c, bound=bound, label=label))
+        # the kept handles (in the built problem's block order) give each block its scale
+        # and the value of a fixed quantity
+        kept = {id(blk): h for blk, h in zip(b.handles, a0.handles, strict=True)}
+        handles = self.constraint_bounds(b, lambda blk: kept[id(blk)].scale,
+                                         lambda blk: kept[id(blk)].fixed_value, lbg, ubg)
         x0 = a0.x0.copy()
         if initial is not None:
             self.warm_start_point(b, x0, initial)
         return replace(a0, x0=x0, lbg=lbg, ubg=ubg, handles=handles)
-
-    def warm_start_point(self, b: BuiltProblem, x0: np.ndarray, initial: DesignResult) -> None:
-        """x0 from a neighbouring solution (as SANDProblem's own warm start)."""
-        for name, dist, ctrl in (("chord", self.chord, initial.chord_ctrl),
-                                 ("twist", self.twist, initial.twist_ctrl)):
-            if not dist.frozen and ctrl is not None and ctrl.size == dist.size:
-                x0[b.xs[name]] = ctrl
-        if len(initial.phi) == len(self.points):
-            for k, sp in enumerate(self.points):
-                if initial.phi[k].size == b.n_phi:
-                    x0[b.xs[f"phi{k}"]] = initial.phi[k]
-                if sp.pitch_bounds is not None:
-                    x0[b.xs[f"pitch{k}"]] = np.radians(initial.pitch_deg[k])
-                if sp.tsr_bounds is not None and initial.tsr is not None:
-                    x0[b.xs[f"tsr{k}"]] = initial.tsr[k]
 
 
 #: The state entries extrapolated as numbers (the rest is taken from the last state).
