@@ -388,7 +388,7 @@ def _derivative_functions(x, p, w, z, z_of_x, f_w, g_w) -> dict[str, ca.Function
     M = ca.sparsify(ca.DM(ca.evalf(ca.jacobian(wx, x))))
     lam_f = ca.MX.sym("lam_f")
     lam_g = ca.MX.sym("lam_g", g_w.shape[0])
-    jac_w = ca.jacobian(g_w, w)
+    jac_w = _split_jacobian(g_w, w)
     lag = lam_f * f_w + ca.dot(lam_g, g_w)
     hess_w = ca.hessian(lag, w)[0]
     jac = ca.mtimes(jac_w, M)
@@ -399,6 +399,50 @@ def _derivative_functions(x, p, w, z, z_of_x, f_w, g_w) -> dict[str, ca.Function
     return {"jac_g": ca.Function("nlp_jac_g", [x, p], [g, jac], ["x", "p"], ["g", "jac"]),
             "hess_lag": ca.Function("nlp_hess_l", [x, p, lam_f, lam_g], [hess],
                                     ["x", "p", "lam_f", "lam_g"], ["hess"])}
+
+
+#: A constraint row is "dense" (a rotor total: thrust, power, C_T, flap moment) when it
+#: involves more than this many symbols and a quarter of them; see :func:`_split_jacobian`.
+DENSE_ROW_MIN = 8
+
+
+#: Split only where it at least halves the sweeps (:func:`_sweeps`).
+SPLIT_GAIN = 0.5
+
+
+def _sweeps(pattern: ca.Sparsity) -> int:
+    """Directional sweeps of a Jacobian with this pattern: the fewer of the forward
+    (column colouring) and reverse (row colouring) ones."""
+    return min(pattern.uni_coloring().size2(), pattern.T.uni_coloring().size2())
+
+
+def _split_jacobian(g: ca.MX, w: ca.MX) -> ca.MX:
+    """dg/dw, the station-local rows and the dense rows differentiated separately.
+
+    One colouring of the whole Jacobian must choose one mode: the totals rows (every φ)
+    forbid colouring the φ columns together in forward mode, the λ and θ columns (every
+    residual row) forbid colouring the residual rows together in reverse mode, so
+    CasADi's one-mode colouring sweeps about once per station. Apart, the local rows
+    take a few forward sweeps (their own φ, chord, twist, plus λ and θ) and the few
+    dense rows one reverse sweep each: at N = 30 the schedule's Jacobian evaluates about
+    2x faster, with the same sparsity and values to round-off (~1e-15). A design's rows
+    (no free λ, θ) already colour in reverse mode; it is left whole.
+    """
+    pattern = ca.jacobian_sparsity(g, w)
+    per_row = np.bincount(np.asarray(pattern.get_triplet()[0], int), minlength=g.shape[0])
+    dense = (per_row > DENSE_ROW_MIN) & (per_row > 0.25 * w.shape[0])
+    if not dense.any() or dense.all():
+        return ca.jacobian(g, w)
+    local_rows, dense_rows = np.flatnonzero(~dense), np.flatnonzero(dense)
+    whole = _sweeps(pattern)
+    g_local, g_dense = g[local_rows.tolist()], g[dense_rows.tolist()]
+    apart = (_sweeps(ca.jacobian_sparsity(g_local, w))
+             + _sweeps(ca.jacobian_sparsity(g_dense, w)))
+    if apart > SPLIT_GAIN * whole:
+        return ca.jacobian(g, w)  # one sweep direction already colours it (a design's rows)
+    stacked = ca.vertcat(ca.jacobian(g_local, w), ca.jacobian(g_dense, w))
+    order = np.argsort(np.concatenate([local_rows, dense_rows]), kind="stable")
+    return stacked[order.tolist(), :]
 
 
 def _constraint_rows(m, c, pts, cv, tv, x, chord) -> list[RowBlock]:
