@@ -12,6 +12,14 @@ chained through the constant B-spline basis: each station's equations then invol
 only its own chord and twist, so the Lagrangian Hessian is coloured station by station
 instead of every control point against every station (at 8 + 8 control points and 48
 stations it evaluates about 3× faster, and a design solves about 1.5-2× faster).
+
+The NLP functions stay in CasADi's virtual machine; they are not compiled
+(:mod:`rotoropt.compiled`). Measured on the IEA-15 schedule problem (N = 30, one point,
+blade frozen): the generated C is 0.4-1.9 MB per function (the polar splines and their
+derivatives), the constraint Jacobian alone compiles in 8 s at -O0, 58 s at -O1 and
+310 s at -O2, -O0 code is slower than the VM, and -O1 code is only 1.1-1.5× faster per
+call: the time is in the spline arithmetic, which the VM already runs as compiled
+code, not in the interpretation.
 """
 
 from __future__ import annotations
