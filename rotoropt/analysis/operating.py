@@ -601,10 +601,10 @@ class BEMTModel:
         if not self._np_ctx.shares_prefix:
             return None
         u, pid = np.unique(pitch, return_inverse=True)
-        A, C = (np.stack(x) for x in zip(*(self._grid_prefix(float(v), tiled=False) for v in u)))
+        A, C = (np.concatenate(x) for x in
+                zip(*(self._grid_prefix(float(v), tiled=False) for v in u)))
         point, station = np.divmod(sel, m)
-        rows = pid.ravel()[point], station % self.n_interior
-        return A[rows], C[rows]
+        return A, C, pid.ravel()[point] * self.n_interior + station % self.n_interior
 
     def _float_totals(self, flat, ctx, omega, pitch):
         """(T, Q, P, M_flap) per point from the flattened roots, in numpy (as _totals_expr)."""

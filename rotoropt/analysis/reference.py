@@ -200,7 +200,9 @@ def largest_root_check(ctx: StationContext, phi: np.ndarray, *, tol: float = 1e-
     ``prefix`` (optional, same condition) is :func:`grid_prefix` of these stations — the
     inflow-free parts (A, C) of R = A − C/λ_r on the whole grid, one row per station, which
     an analysis keeps per pitch: the grid residuals are then A − C/λ_r, the same floats
-    as a fresh evaluation, and only the root and the point above it are evaluated.
+    as a fresh evaluation, and only the root and the point above it are evaluated. A third
+    entry (optional) gives each station's row of A and C (stations sharing data and pitch
+    share a row); without it, row i is station i.
     """
     phi = np.asarray(phi, float)
     m = phi.size
@@ -224,19 +226,49 @@ def largest_root_check(ctx: StationContext, phi: np.ndarray, *, tol: float = 1e-
               & (st.a[:m] < 1.0))
         r0 = res[m:2 * m]
         if prefix is not None:
-            # R on the grid from the kept parts; the angles at or below x0 take r0, as below
-            lam = (ctx.vy / ctx.vx)[:, None]
-            vals = np.where(grid[None, :] > x0[:, None], prefix[0] - prefix[1] / lam,
-                            r0[:, None])
+            rows = prefix[2] if len(prefix) > 2 else np.arange(m)
+            changed = _prefix_changes(prefix[0], prefix[1], rows, ctx.vy / ctx.vx, x0, r0, grid)
         else:
             vals = np.repeat(r0[:, None], n_scan, axis=1)
             vals[jj, gg] = (_grid_residuals(ctx, grid, jj, gg, np.asarray(groups), n_scan)
                             if shared else res[2 * m:])
-    # as _scan: a change between neighbours that are both finite (poles of R are no roots)
-    fin = np.isfinite(vals)
-    change = (np.sign(vals[:, :-1]) * np.sign(vals[:, 1:]) <= 0) & fin[:, :-1] & fin[:, 1:]
-    ok &= ~change.any(axis=1) & np.isfinite(r0) & (r0 != 0)
+            # as _scan: a change between neighbours that are both finite (poles of R are no
+            # roots)
+            fin = np.isfinite(vals)
+            change = ((np.sign(vals[:, :-1]) * np.sign(vals[:, 1:]) <= 0) & fin[:, :-1]
+                      & fin[:, 1:])
+            changed = change.any(axis=1)
+    ok &= ~changed & np.isfinite(r0) & (r0 != 0)
     return ok if m else np.zeros(0, bool)
+
+
+#: Stations per block of :func:`_prefix_changes` (its (block, n_scan) arrays stay in cache).
+_PREFIX_BLOCK = 2048
+
+
+def _prefix_changes(A, C, rows, lam, x0, r0, grid):
+    """Per station: a sign change between neighbours of the scan's values — R = A − C/λ_r at
+    the grid angles above x0 (rows ``rows`` of the kept parts A, C), R(x0) = ``r0`` at the
+    others — where both are finite, as :func:`_scan` compares them.
+
+    For finite values sign(u)·sign(v) ≤ 0 is "not both > 0 and not both < 0", so the
+    comparison runs on booleans; the values A − C/λ_r are the same floats as a fresh
+    evaluation. Block by block, so the (block, n_scan) arrays stay in cache.
+    """
+    m = lam.size
+    out = np.zeros(m, bool)
+    for s in range(0, m, _PREFIX_BLOCK):
+        e = min(m, s + _PREFIX_BLOCK)
+        r = rows[s:e]
+        v = A.take(r, axis=0) - C.take(r, axis=0) / lam[s:e, None]
+        above = grid[None, :] > x0[s:e, None]
+        r0b = r0[s:e, None]
+        pos = np.where(above, v > 0, r0b > 0)
+        neg = np.where(above, v < 0, r0b < 0)
+        fin = np.where(above, np.isfinite(v), np.isfinite(r0b))
+        same = (pos[:, :-1] & pos[:, 1:]) | (neg[:, :-1] & neg[:, 1:])
+        out[s:e] = (fin[:, :-1] & fin[:, 1:] & ~same).any(axis=1)
+    return out
 
 
 def grid_prefix(ctx: StationContext, n_scan: int = 48) -> tuple[np.ndarray, np.ndarray]:
