@@ -159,6 +159,30 @@ def test_largest_root_proof_from_kept_grid_residuals_decides_as_the_fresh_scan(m
     assert rejected > decided // 4  # the corpus holds plenty of roots the proof refuses
 
 
+def test_grid_scan_shared_rows_decide_as_the_fresh_scan(model):
+    """The kept grid prefix with one row per (pitch, station) shared by many stations, and the
+    scan done once ahead of the proof (grid_changes, as solve_many does), decides every case
+    of the corpus as the fresh scan; its last bracket is the one bracketing picks."""
+    n = model.n_interior
+    for ctx, th, phi in _corpus(model):
+        fresh = reference.largest_root_check(ctx, phi, tol=np.inf)
+        A, C = model._grid_prefix(th, tiled=False)
+        rows = np.arange(ctx.size) % n
+        scan = reference.grid_changes(A, C, rows, ctx.vy / ctx.vx)
+        kept = reference.largest_root_check(ctx, phi, tol=np.inf, prefix=(A, C, rows),
+                                            last=scan.last)
+        assert np.array_equal(fresh, kept)
+        ref = reference.solve_phi(ctx)
+        found = ref.region == reference.WINDMILL
+        assert np.array_equal(scan.last >= 0, found)
+        grid = np.linspace(reference.EPS, np.pi / 2, 48)
+        lo, hi = grid[scan.last[found]], grid[scan.last[found] + 1]
+        assert np.all((ref.phi[found] >= lo) & (ref.phi[found] <= hi))
+        g = scan.guess[found]
+        ok = np.isfinite(g)
+        assert np.all((g[ok] >= lo[ok]) & (g[ok] <= hi[ok]))
+
+
 def test_prefix_needs_an_inflow_free_residual():
     m = BEMTModel(synthetic_rotor(n_stations=8),
                   AnalysisOptions(closure=Closure(cascade=True)))

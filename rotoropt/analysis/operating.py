@@ -577,9 +577,22 @@ class BEMTModel:
         om = rpm[idx] * RPM
         th = np.radians(pitch_deg[idx])
         ctx = self._batch_context(wind[idx], om, th)
-        # no guess: cold_guess's a = 1/3 from the context's inflow
-        guess = (np.arctan2(ctx.vx * (2.0 / 3.0), ctx.vy) if guess is None
-                 else np.asarray(guess, float).T.ravel())
+        # stations of equal index and pitch differ only in their inflow: their grid residuals
+        # share all but λ_r (None where they do not)
+        prefix = self._batch_prefix(th, np.arange(k * m), m)
+        scan = None
+        if guess is not None:
+            guess = np.asarray(guess, float).T.ravel()
+        elif prefix is not None:
+            # the proof's scan of the bracketing grid, done first: it also gives Newton a start
+            # in the largest-φ bracket (regula falsi), a = 1/3 where there is none
+            with np.errstate(all="ignore"):
+                scan = reference.grid_changes(*prefix, ctx.vy / ctx.vx)
+            guess = np.where(np.isfinite(scan.guess), scan.guess,
+                             np.arctan2(ctx.vx * (2.0 / 3.0), ctx.vy))
+        else:
+            # cold_guess's a = 1/3 from the context's inflow
+            guess = np.arctan2(ctx.vx * (2.0 / 3.0), ctx.vy)
         sol = reference.newton_phi(ctx, guess)
         flat = sol.phi
         with np.errstate(invalid="ignore"):
@@ -588,9 +601,10 @@ class BEMTModel:
         if ok.any():
             cols = np.flatnonzero(ok)
             sel = (cols[:, None] * m + np.arange(m)[None, :]).ravel()
-            # stations of equal index and pitch differ only in their inflow: share the rest
+            sub = None if prefix is None else (prefix[0], prefix[1], prefix[2][sel])
             good = reference.largest_root_check(ctx.subset(sel), flat[sel], tol=self._float_tol,
-                                                prefix=self._batch_prefix(th, sel, m))
+                                                prefix=sub,
+                                                last=None if scan is None else scan.last[sel])
             ok[cols] = good.reshape(cols.size, m).all(axis=1)
         phi = flat.reshape(k, m).T
         return ok, phi, self._float_totals(flat, ctx, om, th)

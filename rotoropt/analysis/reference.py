@@ -176,7 +176,8 @@ ABOVE_ROOT = 1e-6
 
 def largest_root_check(ctx: StationContext, phi: np.ndarray, *, tol: float = 1e-9, n_scan: int = 48,
                        groups: np.ndarray | None = None,
-                       prefix: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
+                       prefix: tuple[np.ndarray, ...] | None = None,
+                       last: np.ndarray | None = None) -> np.ndarray:
     """Per station: φ is a windmill root of the float residual, the one bracketing picks.
 
     The proof that a root found elsewhere (a CasADi Newton solve) is the largest-φ
@@ -202,7 +203,8 @@ def largest_root_check(ctx: StationContext, phi: np.ndarray, *, tol: float = 1e-
     an analysis keeps per pitch: the grid residuals are then A − C/λ_r, the same floats
     as a fresh evaluation, and only the root and the point above it are evaluated. A third
     entry (optional) gives each station's row of A and C (stations sharing data and pitch
-    share a row); without it, row i is station i.
+    share a row); without it, row i is station i. ``last`` (optional, with ``prefix``) is
+    :attr:`GridScan.last` of :func:`grid_changes` on the same prefix, if already computed.
     """
     phi = np.asarray(phi, float)
     m = phi.size
@@ -227,7 +229,10 @@ def largest_root_check(ctx: StationContext, phi: np.ndarray, *, tol: float = 1e-
         r0 = res[m:2 * m]
         if prefix is not None:
             rows = prefix[2] if len(prefix) > 2 else np.arange(m)
-            changed = _prefix_changes(prefix[0], prefix[1], rows, ctx.vy / ctx.vx, x0, r0, grid)
+            lam = ctx.vy / ctx.vx
+            if last is None:
+                last = grid_changes(prefix[0], prefix[1], rows, lam, n_scan).last
+            changed = _prefix_changes(prefix[0], prefix[1], rows, lam, x0, r0, grid, last)
         else:
             vals = np.repeat(r0[:, None], n_scan, axis=1)
             vals[jj, gg] = (_grid_residuals(ctx, grid, jj, gg, np.asarray(groups), n_scan)
@@ -242,33 +247,75 @@ def largest_root_check(ctx: StationContext, phi: np.ndarray, *, tol: float = 1e-
     return ok if m else np.zeros(0, bool)
 
 
-#: Stations per block of :func:`_prefix_changes` (its (block, n_scan) arrays stay in cache).
+#: Stations per block of :func:`grid_changes` (its (block, n_scan) arrays stay in cache).
 _PREFIX_BLOCK = 2048
 
 
-def _prefix_changes(A, C, rows, lam, x0, r0, grid):
-    """Per station: a sign change between neighbours of the scan's values — R = A − C/λ_r at
-    the grid angles above x0 (rows ``rows`` of the kept parts A, C), R(x0) = ``r0`` at the
-    others — where both are finite, as :func:`_scan` compares them.
+@dataclass(frozen=True)
+class GridScan:
+    """The bracketing scan of stations from a kept grid prefix (:func:`grid_changes`).
 
-    For finite values sign(u)·sign(v) ≤ 0 is "not both > 0 and not both < 0", so the
-    comparison runs on booleans; the values A − C/λ_r are the same floats as a fresh
-    evaluation. Block by block, so the (block, n_scan) arrays stay in cache.
+    ``last``: per station, the index j of the last pair of neighbouring grid angles
+    (j, j + 1) between which R changes sign (both values finite, as :func:`_scan`
+    compares them), −1 if none; ``guess``: the regula-falsi point of that pair (the
+    largest-φ bracket), NaN where there is none.
     """
+
+    last: np.ndarray
+    guess: np.ndarray
+
+
+def grid_changes(A: np.ndarray, C: np.ndarray, rows: np.ndarray, lam: np.ndarray,
+                 n_scan: int = 48) -> GridScan:
+    """The scan of :func:`solve_phi`'s windmill grid for stations whose R = A − C/λ_r on it
+    is kept (:func:`grid_prefix`; ``rows``: each station's row of A and C, ``lam``: its λ_r).
+
+    The values A − C/λ_r are the same floats as a fresh evaluation of R. For finite values
+    sign(u)·sign(v) ≤ 0 is "not both > 0 and not both < 0", so the comparison runs on
+    booleans; block by block, so the (block, n_scan) arrays stay in cache.
+    """
+    grid = np.linspace(EPS, np.pi / 2, n_scan)
     m = lam.size
-    out = np.zeros(m, bool)
-    for s in range(0, m, _PREFIX_BLOCK):
-        e = min(m, s + _PREFIX_BLOCK)
-        r = rows[s:e]
-        v = A.take(r, axis=0) - C.take(r, axis=0) / lam[s:e, None]
-        above = grid[None, :] > x0[s:e, None]
-        r0b = r0[s:e, None]
-        pos = np.where(above, v > 0, r0b > 0)
-        neg = np.where(above, v < 0, r0b < 0)
-        fin = np.where(above, np.isfinite(v), np.isfinite(r0b))
-        same = (pos[:, :-1] & pos[:, 1:]) | (neg[:, :-1] & neg[:, 1:])
-        out[s:e] = (fin[:, :-1] & fin[:, 1:] & ~same).any(axis=1)
-    return out
+    last = np.full(m, -1, int)
+    guess = np.full(m, np.nan)
+    with np.errstate(all="ignore"):
+        for s in range(0, m, _PREFIX_BLOCK):
+            e = min(m, s + _PREFIX_BLOCK)
+            r = rows[s:e]
+            v = A.take(r, axis=0) - C.take(r, axis=0) / lam[s:e, None]
+            pos, neg = v > 0, v < 0
+            fin = np.isfinite(v)
+            change = (fin[:, :-1] & fin[:, 1:]
+                      & ~((pos[:, :-1] & pos[:, 1:]) | (neg[:, :-1] & neg[:, 1:])))
+            has = change.any(axis=1)
+            j = n_scan - 2 - np.argmax(change[:, ::-1], axis=1)
+            last[s:e] = np.where(has, j, -1)
+            i = np.arange(e - s)
+            fa, fb = v[i, j], v[i, j + 1]
+            a, b = grid[j], grid[j + 1]
+            guess[s:e] = np.where(has & (fa != fb), a - fa * (b - a) / (fb - fa), np.nan)
+    return GridScan(last=last, guess=guess)
+
+
+def _prefix_changes(A, C, rows, lam, x0, r0, grid, last):
+    """Per station: a sign change of the scan's values above the root — R(x0) = ``r0``
+    at the grid angles at or below x0, R = A − C/λ_r above — between finite neighbours.
+
+    The pairs of grid angles both above x0 change sign iff ``last`` (:func:`grid_changes`)
+    lies among them; the one pair that straddles x0 compares r0 with R at the first angle
+    above x0.
+    """
+    n = grid.size
+    J = np.searchsorted(grid, x0, side="right")  # the first grid angle above x0
+    changed = last >= J
+    mid = np.flatnonzero((J >= 1) & (J < n))
+    if mid.size:
+        jm = J[mid]
+        v = A[rows[mid], jm] - C[rows[mid], jm] / lam[mid]
+        u = r0[mid]
+        same = ((u > 0) & (v > 0)) | ((u < 0) & (v < 0))
+        changed[mid] |= np.isfinite(u) & np.isfinite(v) & ~same
+    return changed
 
 
 def grid_prefix(ctx: StationContext, n_scan: int = 48) -> tuple[np.ndarray, np.ndarray]:
