@@ -18,6 +18,7 @@ from rotoropt.analysis import reference
 from rotoropt.analysis.floatpolar import PiecewiseCubic
 from rotoropt.analysis.operating import RPM, AnalysisOptions, BEMTModel, surface
 from rotoropt.bemt import Closure
+from rotoropt.errors import InputError
 from rotoropt.formats.turbine import load_turbine
 
 IEA15_TOML = REPO / "problems" / "turbines" / "IEA-15-240-RWT.toml"
@@ -165,3 +166,20 @@ def test_piecewise_cubic_polar_equals_the_spline_table(iea15):
     a2 = rng.uniform(-0.5, 0.5, (5, table.n_sections))
     np.testing.assert_allclose(pieces(a2, np.arange(table.n_sections))[0],
                                table.evaluate(a2)[0], rtol=0, atol=1e-12)
+
+
+def test_initial_phi_starts_newton_but_proves_nothing(model):
+    """solve_many(initial=...) from the points' own roots gives the same totals; from a
+    spurious start (φ near 0, the a → 1 branch) the proof rejects that root and the point
+    still ends on the largest-φ windmill root; a wrong shape is a clear error."""
+    wind, rpm, pitch_deg = _grid(model, np.array([4.0, 8.0, 12.0]), np.array([-2.0, 5.0, 20.0]))
+    ref = model.solve_many(wind, rpm, pitch_deg)
+    exact = np.stack([model.solve(w, r, p).phi_points for w, r, p in zip(wind, rpm, pitch_deg)])
+    warm = model.solve_many(wind, rpm, pitch_deg, initial=exact)
+    assert warm.converged.all() and warm.windmill.all()
+    np.testing.assert_allclose(warm.cp, ref.cp, rtol=0, atol=1e-12)
+    spurious = model.solve_many(wind, rpm, pitch_deg, initial=np.full(exact.shape, 1e-4))
+    assert spurious.converged.all() and spurious.windmill.all()
+    np.testing.assert_allclose(spurious.cp, ref.cp, rtol=0, atol=1e-12)
+    with pytest.raises(InputError):
+        model.solve_many(wind, rpm, pitch_deg, initial=exact[:, :-1])

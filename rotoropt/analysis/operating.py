@@ -487,18 +487,20 @@ class BEMTModel:
 
     # ---------------------------------------------------------------- batches
     def solve_many(self, wind: np.ndarray, rpm: np.ndarray, pitch_deg: np.ndarray, *,
-                   chunk: int = 1024, progress: Callable[[int, int], None] | None = None
-                   ) -> BatchResult:
+                   chunk: int = 1024, progress: Callable[[int, int], None] | None = None,
+                   initial: ArrayLike | None = None) -> BatchResult:
         """Many operating points: a vectorised float Newton per chunk, every point verified.
 
         All unknowns of a chunk — every (point, sector, station) φ — are solved at
-        once by :func:`rotoropt.analysis.reference.newton_phi` from the a = 1/3 guess, then
+        once by :func:`rotoropt.analysis.reference.newton_phi` (:func:`~rotoropt.analysis.
+        reference.batch_roots`: from the proof's own grid scan, else the a = 1/3 guess), then
         the rejected points again from their nearest accepted neighbour. A point is
         accepted when every root has a float residual below ``residual_tol`` and
         passes :func:`rotoropt.analysis.reference.largest_root_check` (the largest-φ windmill
         root on the bracketing solver's grid); every other point is re-solved by
         :meth:`solve`, which brackets. The result has no per-station detail: use
-        :meth:`solve` for that.
+        :meth:`solve` for that. ``initial`` (optional, points × unknowns: a result's
+        ``phi_points`` or an NLP's φ) starts Newton instead; it proves nothing by itself.
         """
         wind = np.asarray(wind, float).ravel()
         rpm = np.asarray(rpm, float).ravel()
@@ -514,13 +516,16 @@ class BEMTModel:
         rechecked = 0
         m = self.stations.s.size
         phis = np.zeros((m, n))
+        if initial is not None and np.shape(initial) != (n, m):
+            raise InputError(f"initial phi needs shape ({n}, {m})", field="initial")
         # the largest-root proof evaluates up to 48 angles per unknown: bound the unknowns
         # (four times more where points of one pitch share that work, see _batch_float)
         shared = self.numeric_context(1.0, 1.0, 0.0).shares_prefix
         chunk = max(1, min(int(chunk), (4 if shared else 1) * _BATCH_UNKNOWNS // m))
         for start in range(0, n, chunk):
             idx = np.arange(start, min(n, start + chunk))
-            ok, phi, tot = self._batch_float(idx, None, wind, rpm, pitch_deg)
+            first = None if initial is None else np.asarray(initial, float)[idx].T
+            ok, phi, tot = self._batch_float(idx, first, wind, rpm, pitch_deg)
             phis[:, idx] = phi
             T[idx], Q[idx], P[idx], M[idx] = tot
             conv[idx] = wm[idx] = ok
@@ -579,33 +584,11 @@ class BEMTModel:
         ctx = self._batch_context(wind[idx], om, th)
         # stations of equal index and pitch differ only in their inflow: their grid residuals
         # share all but λ_r (None where they do not)
-        prefix = self._batch_prefix(th, np.arange(k * m), m)
-        scan = None
-        if guess is not None:
-            guess = np.asarray(guess, float).T.ravel()
-        elif prefix is not None:
-            # the proof's scan of the bracketing grid, done first: it also gives Newton a start
-            # in the largest-φ bracket (regula falsi), a = 1/3 where there is none
-            with np.errstate(all="ignore"):
-                scan = reference.grid_changes(*prefix, ctx.vy / ctx.vx)
-            guess = np.where(np.isfinite(scan.guess), scan.guess,
-                             np.arctan2(ctx.vx * (2.0 / 3.0), ctx.vy))
-        else:
-            # cold_guess's a = 1/3 from the context's inflow
-            guess = np.arctan2(ctx.vx * (2.0 / 3.0), ctx.vy)
-        sol = reference.newton_phi(ctx, guess)
-        flat = sol.phi
-        with np.errstate(invalid="ignore"):
-            small = (np.abs(sol.residual) < self.options.residual_tol).reshape(k, m).all(axis=1)
-        ok = small & (om > 0)
-        if ok.any():
-            cols = np.flatnonzero(ok)
-            sel = (cols[:, None] * m + np.arange(m)[None, :]).ravel()
-            sub = None if prefix is None else (prefix[0], prefix[1], prefix[2][sel])
-            good = reference.largest_root_check(ctx.subset(sel), flat[sel], tol=self._float_tol,
-                                                prefix=sub,
-                                                last=None if scan is None else scan.last[sel])
-            ok[cols] = good.reshape(cols.size, m).all(axis=1)
+        flat, ok = reference.batch_roots(
+            ctx, None if guess is None else np.asarray(guess, float).T.ravel(), m,
+            prefix=self._batch_prefix(th, np.arange(k * m), m),
+            residual_tol=self.options.residual_tol, tol=self._float_tol)
+        ok &= om > 0
         phi = flat.reshape(k, m).T
         return ok, phi, self._float_totals(flat, ctx, om, th)
 

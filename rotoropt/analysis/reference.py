@@ -424,3 +424,38 @@ def newton_phi(ctx: StationContext, phi0: np.ndarray, *, tol: float = 1e-13,
             active, r = active[keep], r[keep]
             sub = sub.subset(keep)
     return NewtonSolution(phi=x, residual=res)
+
+
+def batch_roots(ctx: StationContext, guess: np.ndarray | None, per_point: int, *,
+                prefix: tuple[np.ndarray, ...] | None, residual_tol: float, tol: float
+                ) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`newton_phi` on the unknowns of many points (``per_point`` consecutive
+    unknowns each), then the proof of :func:`largest_root_check`: (φ, per point: every
+    residual below ``residual_tol`` and every root the largest-φ windmill root).
+
+    ``guess``: the start of each unknown; None: with ``prefix`` (rows of :func:`grid_prefix`,
+    as in :func:`largest_root_check`) the regula-falsi point of the largest-φ bracket of the
+    proof's own grid scan (:func:`grid_changes`, done once for both), else and where there
+    is no bracket the a = 1/3 inflow. Invalid entries of ``guess`` take the a = 1/3 inflow.
+    """
+    m = per_point
+    k = ctx.size // m
+    with np.errstate(all="ignore"):
+        cold = np.arctan2(ctx.vx * (2.0 / 3.0), ctx.vy)
+        scan = None
+        if guess is None and prefix is not None:
+            scan = grid_changes(*prefix[:3], ctx.vy / ctx.vx)
+            guess = scan.guess
+        guess = cold if guess is None else np.where(
+            np.isfinite(guess) & (guess > 0) & (guess <= np.pi / 2), guess, cold)
+    sol = newton_phi(ctx, guess)
+    with np.errstate(invalid="ignore"):
+        ok = (np.abs(sol.residual) < residual_tol).reshape(k, m).all(axis=1)
+    if ok.any():
+        cols = np.flatnonzero(ok)
+        sel = (cols[:, None] * m + np.arange(m)[None, :]).ravel()
+        sub = None if prefix is None else (prefix[0], prefix[1], prefix[2][sel])
+        good = largest_root_check(ctx.subset(sel), sol.phi[sel], tol=tol, prefix=sub,
+                                  last=None if scan is None else scan.last[sel])
+        ok[cols] = good.reshape(cols.size, m).all(axis=1)
+    return sol.phi, ok

@@ -390,7 +390,7 @@ class ScheduleOptimizer:
 
         :meth:`BEMTModel.solve_many <rotoropt.analysis.operating.BEMTModel.solve_many>` solves
         every point's (V, Ω, θ) afresh, independently of the NLP: vectorised float Newton from
-        the a = 1/3 guess, each root proven the largest-φ windmill root on the bracketing
+        the NLP's φ (a start only), each root proven the largest-φ windmill root on the bracketing
         grid (:func:`rotoropt.analysis.reference.largest_root_check`), points that fail it
         bracketed. A point fails when a station has no windmill root or its C_P differs
         from the NLP's by more than ``tol`` (a spurious NLP root gives another C_P).
@@ -404,9 +404,13 @@ class ScheduleOptimizer:
         pts = [p for p, ok in zip(pts, valid) if ok]
         if not pts:
             return
+        # Newton starts from the NLP's φ; the proof and the fallbacks do not depend on it
+        m = self.model.stations.s.size
+        phi0 = (np.stack([p.phi for p in pts]) if all(np.size(p.phi) == m for p in pts)
+                else None)
         ref = self.model.solve_many(np.array([p.wind for p in pts]),
                                     np.array([p.rpm for p in pts]),
-                                    np.array([p.pitch_deg for p in pts]))
+                                    np.array([p.pitch_deg for p in pts]), initial=phi0)
         for k, pt in enumerate(pts):
             if not (ref.converged[k] and ref.windmill[k]):
                 self._fail(pt, "re-analysis: a station has no windmill root")
