@@ -222,11 +222,15 @@ def largest_root_check(ctx: StationContext, phi: np.ndarray, *, tol: float = 1e-
     idx = np.concatenate([np.arange(m), np.arange(m)] + ([] if shared else [jj]))
     x = np.concatenate([phi, x0] + ([] if shared else [grid[gg]]))
     with np.errstate(all="ignore"):
-        st = ctx.subset(idx).state(x)
-        res = st.residual
+        if prefix is not None:
+            # only the roots and the points above them: two evaluations, no gathered copy
+            st = ctx.state(phi)
+            res, a, r0 = st.residual, st.a, ctx.state(x0).residual
+        else:
+            st = ctx.subset(idx).state(x)
+            res, a, r0 = st.residual, st.a, st.residual[m:2 * m]
         ok = (np.isfinite(phi) & (phi > 0) & (phi <= np.pi / 2) & (np.abs(res[:m]) < tol)
-              & (st.a[:m] < 1.0))
-        r0 = res[m:2 * m]
+              & (a[:m] < 1.0))
         if prefix is not None:
             rows = prefix[2] if len(prefix) > 2 else np.arange(m)
             lam = ctx.vy / ctx.vx
@@ -454,8 +458,10 @@ def batch_roots(ctx: StationContext, guess: np.ndarray | None, per_point: int, *
     if ok.any():
         cols = np.flatnonzero(ok)
         sel = (cols[:, None] * m + np.arange(m)[None, :]).ravel()
+        if ok.all():  # every point: no gathered copy
+            sel = slice(None)
         sub = None if prefix is None else (prefix[0], prefix[1], prefix[2][sel])
-        good = largest_root_check(ctx.subset(sel), sol.phi[sel], tol=tol, prefix=sub,
-                                  last=None if scan is None else scan.last[sel])
+        good = largest_root_check(ctx if ok.all() else ctx.subset(sel), sol.phi[sel], tol=tol,
+                                  prefix=sub, last=None if scan is None else scan.last[sel])
         ok[cols] = good.reshape(cols.size, m).all(axis=1)
     return sol.phi, ok
