@@ -487,18 +487,20 @@ class BEMTModel:
 
     # ---------------------------------------------------------------- batches
     def solve_many(self, wind: np.ndarray, rpm: np.ndarray, pitch_deg: np.ndarray, *,
-                   chunk: int = 1024, progress: Callable[[int, int], None] | None = None
-                   ) -> BatchResult:
+                   chunk: int = 1024, progress: Callable[[int, int], None] | None = None,
+                   initial: ArrayLike | None = None) -> BatchResult:
         """Many operating points: a vectorised float Newton per chunk, every point verified.
 
         All unknowns of a chunk — every (point, sector, station) φ — are solved at
-        once by :func:`rotoropt.analysis.reference.newton_phi` from the a = 1/3 guess, then
+        once by :func:`rotoropt.analysis.reference.newton_phi` (:func:`~rotoropt.analysis.
+        reference.batch_roots`: from the proof's own grid scan, else the a = 1/3 guess), then
         the rejected points again from their nearest accepted neighbour. A point is
         accepted when every root has a float residual below ``residual_tol`` and
         passes :func:`rotoropt.analysis.reference.largest_root_check` (the largest-φ windmill
         root on the bracketing solver's grid); every other point is re-solved by
         :meth:`solve`, which brackets. The result has no per-station detail: use
-        :meth:`solve` for that.
+        :meth:`solve` for that. ``initial`` (optional, points × unknowns: a result's
+        ``phi_points`` or an NLP's φ) starts Newton instead; it proves nothing by itself.
         """
         wind = np.asarray(wind, float).ravel()
         rpm = np.asarray(rpm, float).ravel()
@@ -514,13 +516,16 @@ class BEMTModel:
         rechecked = 0
         m = self.stations.s.size
         phis = np.zeros((m, n))
+        if initial is not None and np.shape(initial) != (n, m):
+            raise InputError(f"initial phi needs shape ({n}, {m})", field="initial")
         # the largest-root proof evaluates up to 48 angles per unknown: bound the unknowns
         # (four times more where points of one pitch share that work, see _batch_float)
         shared = self.numeric_context(1.0, 1.0, 0.0).shares_prefix
         chunk = max(1, min(int(chunk), (4 if shared else 1) * _BATCH_UNKNOWNS // m))
         for start in range(0, n, chunk):
             idx = np.arange(start, min(n, start + chunk))
-            ok, phi, tot = self._batch_float(idx, None, wind, rpm, pitch_deg)
+            first = None if initial is None else np.asarray(initial, float)[idx].T
+            ok, phi, tot = self._batch_float(idx, first, wind, rpm, pitch_deg)
             phis[:, idx] = phi
             T[idx], Q[idx], P[idx], M[idx] = tot
             conv[idx] = wm[idx] = ok
@@ -577,21 +582,13 @@ class BEMTModel:
         om = rpm[idx] * RPM
         th = np.radians(pitch_deg[idx])
         ctx = self._batch_context(wind[idx], om, th)
-        # no guess: cold_guess's a = 1/3 from the context's inflow
-        guess = (np.arctan2(ctx.vx * (2.0 / 3.0), ctx.vy) if guess is None
-                 else np.asarray(guess, float).T.ravel())
-        sol = reference.newton_phi(ctx, guess)
-        flat = sol.phi
-        with np.errstate(invalid="ignore"):
-            small = (np.abs(sol.residual) < self.options.residual_tol).reshape(k, m).all(axis=1)
-        ok = small & (om > 0)
-        if ok.any():
-            cols = np.flatnonzero(ok)
-            sel = (cols[:, None] * m + np.arange(m)[None, :]).ravel()
-            # stations of equal index and pitch differ only in their inflow: share the rest
-            good = reference.largest_root_check(ctx.subset(sel), flat[sel], tol=self._float_tol,
-                                                prefix=self._batch_prefix(th, sel, m))
-            ok[cols] = good.reshape(cols.size, m).all(axis=1)
+        # stations of equal index and pitch differ only in their inflow: their grid residuals
+        # share all but λ_r (None where they do not)
+        flat, ok = reference.batch_roots(
+            ctx, None if guess is None else np.asarray(guess, float).T.ravel(), m,
+            prefix=self._batch_prefix(th, np.arange(k * m), m),
+            residual_tol=self.options.residual_tol, tol=self._float_tol)
+        ok &= om > 0
         phi = flat.reshape(k, m).T
         return ok, phi, self._float_totals(flat, ctx, om, th)
 
@@ -601,10 +598,10 @@ class BEMTModel:
         if not self._np_ctx.shares_prefix:
             return None
         u, pid = np.unique(pitch, return_inverse=True)
-        A, C = (np.stack(x) for x in zip(*(self._grid_prefix(float(v), tiled=False) for v in u)))
+        A, C = (np.concatenate(x) for x in
+                zip(*(self._grid_prefix(float(v), tiled=False) for v in u)))
         point, station = np.divmod(sel, m)
-        rows = pid.ravel()[point], station % self.n_interior
-        return A[rows], C[rows]
+        return A, C, pid.ravel()[point] * self.n_interior + station % self.n_interior
 
     def _float_totals(self, flat, ctx, omega, pitch):
         """(T, Q, P, M_flap) per point from the flattened roots, in numpy (as _totals_expr)."""

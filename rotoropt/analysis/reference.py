@@ -176,7 +176,8 @@ ABOVE_ROOT = 1e-6
 
 def largest_root_check(ctx: StationContext, phi: np.ndarray, *, tol: float = 1e-9, n_scan: int = 48,
                        groups: np.ndarray | None = None,
-                       prefix: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
+                       prefix: tuple[np.ndarray, ...] | None = None,
+                       last: np.ndarray | None = None) -> np.ndarray:
     """Per station: φ is a windmill root of the float residual, the one bracketing picks.
 
     The proof that a root found elsewhere (a CasADi Newton solve) is the largest-φ
@@ -200,7 +201,10 @@ def largest_root_check(ctx: StationContext, phi: np.ndarray, *, tol: float = 1e-
     ``prefix`` (optional, same condition) is :func:`grid_prefix` of these stations — the
     inflow-free parts (A, C) of R = A − C/λ_r on the whole grid, one row per station, which
     an analysis keeps per pitch: the grid residuals are then A − C/λ_r, the same floats
-    as a fresh evaluation, and only the root and the point above it are evaluated.
+    as a fresh evaluation, and only the root and the point above it are evaluated. A third
+    entry (optional) gives each station's row of A and C (stations sharing data and pitch
+    share a row); without it, row i is station i. ``last`` (optional, with ``prefix``) is
+    :attr:`GridScan.last` of :func:`grid_changes` on the same prefix, if already computed.
     """
     phi = np.asarray(phi, float)
     m = phi.size
@@ -218,25 +222,104 @@ def largest_root_check(ctx: StationContext, phi: np.ndarray, *, tol: float = 1e-
     idx = np.concatenate([np.arange(m), np.arange(m)] + ([] if shared else [jj]))
     x = np.concatenate([phi, x0] + ([] if shared else [grid[gg]]))
     with np.errstate(all="ignore"):
-        st = ctx.subset(idx).state(x)
-        res = st.residual
-        ok = (np.isfinite(phi) & (phi > 0) & (phi <= np.pi / 2) & (np.abs(res[:m]) < tol)
-              & (st.a[:m] < 1.0))
-        r0 = res[m:2 * m]
         if prefix is not None:
-            # R on the grid from the kept parts; the angles at or below x0 take r0, as below
-            lam = (ctx.vy / ctx.vx)[:, None]
-            vals = np.where(grid[None, :] > x0[:, None], prefix[0] - prefix[1] / lam,
-                            r0[:, None])
+            # only the roots and the points above them: two evaluations, no gathered copy
+            st = ctx.state(phi)
+            res, a, r0 = st.residual, st.a, ctx.state(x0).residual
+        else:
+            st = ctx.subset(idx).state(x)
+            res, a, r0 = st.residual, st.a, st.residual[m:2 * m]
+        ok = (np.isfinite(phi) & (phi > 0) & (phi <= np.pi / 2) & (np.abs(res[:m]) < tol)
+              & (a[:m] < 1.0))
+        if prefix is not None:
+            rows = prefix[2] if len(prefix) > 2 else np.arange(m)
+            lam = ctx.vy / ctx.vx
+            if last is None:
+                last = grid_changes(prefix[0], prefix[1], rows, lam, n_scan).last
+            changed = _prefix_changes(prefix[0], prefix[1], rows, lam, x0, r0, grid, last)
         else:
             vals = np.repeat(r0[:, None], n_scan, axis=1)
             vals[jj, gg] = (_grid_residuals(ctx, grid, jj, gg, np.asarray(groups), n_scan)
                             if shared else res[2 * m:])
-    # as _scan: a change between neighbours that are both finite (poles of R are no roots)
-    fin = np.isfinite(vals)
-    change = (np.sign(vals[:, :-1]) * np.sign(vals[:, 1:]) <= 0) & fin[:, :-1] & fin[:, 1:]
-    ok &= ~change.any(axis=1) & np.isfinite(r0) & (r0 != 0)
+            # as _scan: a change between neighbours that are both finite (poles of R are no
+            # roots)
+            fin = np.isfinite(vals)
+            change = ((np.sign(vals[:, :-1]) * np.sign(vals[:, 1:]) <= 0) & fin[:, :-1]
+                      & fin[:, 1:])
+            changed = change.any(axis=1)
+    ok &= ~changed & np.isfinite(r0) & (r0 != 0)
     return ok if m else np.zeros(0, bool)
+
+
+#: Stations per block of :func:`grid_changes` (its (block, n_scan) arrays stay in cache).
+_PREFIX_BLOCK = 2048
+
+
+@dataclass(frozen=True)
+class GridScan:
+    """The bracketing scan of stations from a kept grid prefix (:func:`grid_changes`).
+
+    ``last``: per station, the index j of the last pair of neighbouring grid angles
+    (j, j + 1) between which R changes sign (both values finite, as :func:`_scan`
+    compares them), −1 if none; ``guess``: the regula-falsi point of that pair (the
+    largest-φ bracket), NaN where there is none.
+    """
+
+    last: np.ndarray
+    guess: np.ndarray
+
+
+def grid_changes(A: np.ndarray, C: np.ndarray, rows: np.ndarray, lam: np.ndarray,
+                 n_scan: int = 48) -> GridScan:
+    """The scan of :func:`solve_phi`'s windmill grid for stations whose R = A − C/λ_r on it
+    is kept (:func:`grid_prefix`; ``rows``: each station's row of A and C, ``lam``: its λ_r).
+
+    The values A − C/λ_r are the same floats as a fresh evaluation of R. For finite values
+    sign(u)·sign(v) ≤ 0 is "not both > 0 and not both < 0", so the comparison runs on
+    booleans; block by block, so the (block, n_scan) arrays stay in cache.
+    """
+    grid = np.linspace(EPS, np.pi / 2, n_scan)
+    m = lam.size
+    last = np.full(m, -1, int)
+    guess = np.full(m, np.nan)
+    with np.errstate(all="ignore"):
+        for s in range(0, m, _PREFIX_BLOCK):
+            e = min(m, s + _PREFIX_BLOCK)
+            r = rows[s:e]
+            v = A.take(r, axis=0) - C.take(r, axis=0) / lam[s:e, None]
+            pos, neg = v > 0, v < 0
+            fin = np.isfinite(v)
+            change = (fin[:, :-1] & fin[:, 1:]
+                      & ~((pos[:, :-1] & pos[:, 1:]) | (neg[:, :-1] & neg[:, 1:])))
+            has = change.any(axis=1)
+            j = n_scan - 2 - np.argmax(change[:, ::-1], axis=1)
+            last[s:e] = np.where(has, j, -1)
+            i = np.arange(e - s)
+            fa, fb = v[i, j], v[i, j + 1]
+            a, b = grid[j], grid[j + 1]
+            guess[s:e] = np.where(has & (fa != fb), a - fa * (b - a) / (fb - fa), np.nan)
+    return GridScan(last=last, guess=guess)
+
+
+def _prefix_changes(A, C, rows, lam, x0, r0, grid, last):
+    """Per station: a sign change of the scan's values above the root — R(x0) = ``r0``
+    at the grid angles at or below x0, R = A − C/λ_r above — between finite neighbours.
+
+    The pairs of grid angles both above x0 change sign iff ``last`` (:func:`grid_changes`)
+    lies among them; the one pair that straddles x0 compares r0 with R at the first angle
+    above x0.
+    """
+    n = grid.size
+    J = np.searchsorted(grid, x0, side="right")  # the first grid angle above x0
+    changed = last >= J
+    mid = np.flatnonzero((J >= 1) & (J < n))
+    if mid.size:
+        jm = J[mid]
+        v = A[rows[mid], jm] - C[rows[mid], jm] / lam[mid]
+        u = r0[mid]
+        same = ((u > 0) & (v > 0)) | ((u < 0) & (v < 0))
+        changed[mid] |= np.isfinite(u) & np.isfinite(v) & ~same
+    return changed
 
 
 def grid_prefix(ctx: StationContext, n_scan: int = 48) -> tuple[np.ndarray, np.ndarray]:
@@ -345,3 +428,40 @@ def newton_phi(ctx: StationContext, phi0: np.ndarray, *, tol: float = 1e-13,
             active, r = active[keep], r[keep]
             sub = sub.subset(keep)
     return NewtonSolution(phi=x, residual=res)
+
+
+def batch_roots(ctx: StationContext, guess: np.ndarray | None, per_point: int, *,
+                prefix: tuple[np.ndarray, ...] | None, residual_tol: float, tol: float
+                ) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`newton_phi` on the unknowns of many points (``per_point`` consecutive
+    unknowns each), then the proof of :func:`largest_root_check`: (φ, per point: every
+    residual below ``residual_tol`` and every root the largest-φ windmill root).
+
+    ``guess``: the start of each unknown; None: with ``prefix`` (rows of :func:`grid_prefix`,
+    as in :func:`largest_root_check`) the regula-falsi point of the largest-φ bracket of the
+    proof's own grid scan (:func:`grid_changes`, done once for both), else and where there
+    is no bracket the a = 1/3 inflow. Invalid entries of ``guess`` take the a = 1/3 inflow.
+    """
+    m = per_point
+    k = ctx.size // m
+    with np.errstate(all="ignore"):
+        cold = np.arctan2(ctx.vx * (2.0 / 3.0), ctx.vy)
+        scan = None
+        if guess is None and prefix is not None:
+            scan = grid_changes(*prefix[:3], ctx.vy / ctx.vx)
+            guess = scan.guess
+        guess = cold if guess is None else np.where(
+            np.isfinite(guess) & (guess > 0) & (guess <= np.pi / 2), guess, cold)
+    sol = newton_phi(ctx, guess)
+    with np.errstate(invalid="ignore"):
+        ok = (np.abs(sol.residual) < residual_tol).reshape(k, m).all(axis=1)
+    if ok.any():
+        cols = np.flatnonzero(ok)
+        sel = (cols[:, None] * m + np.arange(m)[None, :]).ravel()
+        if ok.all():  # every point: no gathered copy
+            sel = slice(None)
+        sub = None if prefix is None else (prefix[0], prefix[1], prefix[2][sel])
+        good = largest_root_check(ctx if ok.all() else ctx.subset(sel), sol.phi[sel], tol=tol,
+                                  prefix=sub, last=None if scan is None else scan.last[sel])
+        ok[cols] = good.reshape(cols.size, m).all(axis=1)
+    return sol.phi, ok
