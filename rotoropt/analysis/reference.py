@@ -170,6 +170,10 @@ def worst_region(reg2d: np.ndarray) -> np.ndarray:
     return out
 
 
+#: Up to this many stations the proof evaluates the roots and the points above them in
+#: one call (the same floats: every operation is per station).
+_ONE_CALL_MAX = 1024
+
 #: Offset (rad) above a root where the sign of R(φ) that the scan compares with is taken.
 ABOVE_ROOT = 1e-6
 
@@ -222,10 +226,14 @@ def largest_root_check(ctx: StationContext, phi: np.ndarray, *, tol: float = 1e-
     idx = np.concatenate([np.arange(m), np.arange(m)] + ([] if shared else [jj]))
     x = np.concatenate([phi, x0] + ([] if shared else [grid[gg]]))
     with np.errstate(all="ignore"):
-        if prefix is not None:
+        if prefix is not None and m > _ONE_CALL_MAX:
             # only the roots and the points above them: two evaluations, no gathered copy
             st = ctx.state(phi)
             res, a, r0 = st.residual, st.a, ctx.state(x0).residual
+        elif prefix is not None:
+            # few stations: numpy's cost per call dominates, one call on both is cheaper
+            st = ctx.subset(idx).state(x)
+            res, a, r0 = st.residual, st.a, st.residual[m:2 * m]
         else:
             st = ctx.subset(idx).state(x)
             res, a, r0 = st.residual, st.a, st.residual[m:2 * m]
