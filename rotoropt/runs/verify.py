@@ -61,18 +61,13 @@ def float_reanalysis(model: BEMTModel, points: list[tuple[float, float, float]],
                   vx=np.concatenate([c.vx for c in ctxs]), vy=np.concatenate([c.vy for c in ctxs]),
                   pitch=np.repeat(np.array([float(c.pitch) for c in ctxs]), m))
     tol = model.options.residual_tol
-    with np.errstate(all="ignore"):
-        phi0 = np.arctan2(ctx.vx * (2.0 / 3.0), ctx.vy)
-        if guess is not None:
-            g = np.concatenate([np.asarray(x, float).ravel() for x in guess])
-            if g.size == phi0.size:
-                phi0 = np.where(np.isfinite(g) & (g > 0) & (g <= np.pi / 2), g, phi0)
-        sol = reference.newton_phi(ctx, phi0)
-        phi = sol.phi.copy()
-        ok = np.isfinite(sol.residual) & (np.abs(sol.residual) < tol)
-    if ok.any():
-        sel = np.flatnonzero(ok)
-        ok[sel] = reference.largest_root_check(ctx.subset(sel), phi[sel], tol=10 * tol)
+    g = None
+    if guess is not None:
+        g = np.concatenate([np.asarray(x, float).ravel() for x in guess])
+        g = g if g.size == ctx.size else None
+    # per station (one unknown per "point"): Newton, then the largest-root proof
+    phi, ok = reference.batch_roots(ctx, g, 1, prefix=None, residual_tol=tol, tol=10 * tol)
+    phi = phi.copy()
     windmill = ok.copy()
     if not ok.all():
         bad = np.flatnonzero(~ok)
