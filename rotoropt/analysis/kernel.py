@@ -46,6 +46,7 @@ import numpy as np
 from rotoropt import compiled
 from rotoropt.bemt import Closure, angle_of_attack, station_state
 from rotoropt.polars.fit import DEGREE, wrap_angle
+from rotoropt.symbolic import Expr, ops
 
 __all__ = ["FLOW", "GEOMETRY", "OUTPUTS", "POLAR", "ROW", "StationEvaluator", "StationKernel",
            "kernel_for", "supported"]
@@ -187,11 +188,7 @@ class StationKernel:
         for _ in range(NEWTON_STEPS):
             o = body(x, *args[1:])
             r, d = o[0, :], o[1, :]
-            dx = -r / d
-            dx = ca.if_else((dx == dx) * (ca.fabs(r) >= NEWTON_TOL) * stepping, dx, 0.0)
-            xn = x + ca.fmin(ca.fmax(dx, -MAX_STEP), MAX_STEP)
-            xn = ca.if_else(xn <= 0.0, 0.5 * x, xn)
-            x = ca.if_else(xn > np.pi / 2, 0.5 * (x + np.pi / 2), xn)
+            x = ca.if_else((ca.fabs(r) >= NEWTON_TOL) * stepping, newton_step(x, r, d), x)
         fn = ca.Function(f"bemt_eval_x{BLOCK}", args + [stepping],
                          [ca.vertcat(x, body(x, *args[1:]))])
         out_fn = compiled.compile_function(fn, enabled=self._compile)
@@ -414,6 +411,20 @@ EPS = 1e-7
 MAX_STEP = 0.2
 
 
+def newton_step(x: Expr, r: Expr, slope: Expr) -> Expr:
+    """The safeguarded Newton step of every station, on numbers and symbols alike (the
+    compiled steps of :meth:`StationKernel.fused` and the damped iteration of
+    :func:`newton` take the same): x − r/slope with the step limited to ±``MAX_STEP``
+    (0 where it is NaN), then kept inside (0, π/2] by halving the distance to the nearer
+    end."""
+    m = ops(x, r, slope)
+    dx = -r / slope
+    dx = m.where(dx == dx, dx, 0.0)
+    xn = x + m.fmin(m.fmax(dx, -MAX_STEP), MAX_STEP)
+    xn = m.where(xn <= 0.0, 0.5 * x, xn)
+    return m.where(xn > np.pi / 2, 0.5 * (x + np.pi / 2), xn)
+
+
 def newton(ev: StationEvaluator, phi0: np.ndarray, pitch, vx: np.ndarray, vy: np.ndarray, *,
            tol: float = 1e-13, max_iter: int = 30, halvings: int = 3
            ) -> tuple[np.ndarray, np.ndarray]:
@@ -448,11 +459,7 @@ def newton(ev: StationEvaluator, phi0: np.ndarray, pitch, vx: np.ndarray, vy: np
             r = r[keep]
         xa = x if act is None else x[act]
         with np.errstate(all="ignore"):
-            dx = np.clip(-r / (out[1] if act is None else out[1, act]), -MAX_STEP, MAX_STEP)
-        dx[~np.isfinite(dx)] = 0.0
-        xn = xa + dx
-        xn = np.where(xn <= 0.0, 0.5 * xa, xn)
-        xn = np.where(xn > np.pi / 2, 0.5 * (xa + np.pi / 2), xn)
+            xn = newton_step(xa, r, out[1] if act is None else out[1, act])
         if act is None:
             args = (pitch, vx, vy)
         else:
