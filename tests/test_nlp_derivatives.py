@@ -62,7 +62,7 @@ def test_lifted_derivatives_equal_casadis_automatic_ones(synthetic_model):
     x = a.x0 * (1.0 + 1e-2 * rng.standard_normal(a.x0.size))
     lam = rng.standard_normal(b.g.shape[0])
     for name in ("nlp_grad_f", "nlp_jac_g", "nlp_hess_l"):
-        args = [x, a.p] + ([0.7, lam] if name == "nlp_hess_l" else [])
+        args = [x, b.parameters(a.p)] + ([0.7, lam] if name == "nlp_hess_l" else [])
         mine = lifted.get_function(name)(*args)
         ref = auto.get_function(name)(*args)
         mine, ref = (mine if isinstance(mine, (list, tuple)) else [mine],

@@ -1,13 +1,22 @@
-"""The fitted station polars in numpy, fast: what the float solvers evaluate.
+"""The fitted station polars as cubic pieces: what the float solvers and the NLP evaluate.
 
 :class:`PiecewiseCubic` re-expresses the C_L and log C_D splines of a
 :class:`~rotoropt.polars.fit.SplineTable` as cubic pieces (one interval search and
 Horner's rule); :class:`NumpyPolar` is the α → (C_L, C_D) callable of
-:class:`~rotoropt.bemt.StationContext` for chosen sections.
+:class:`~rotoropt.bemt.StationContext` for chosen sections, and :class:`TablePolar` the
+same pieces on CasADi symbols, read from a table that is an *input* of the function.
+
+Why a table input and not the spline nodes: a CasADi ``bspline`` node costs far more in
+its forward-over-adjoint (Hessian) derivatives than the rest of the BEMT equations, and
+the generated C of a function holding the coefficients as constants is megabytes long
+and copies them on every call. Read from an input, the same numbers cost one interval
+search and a gather; the generated code does not depend on the polars, and a compiled
+function reads the table where it lies.
 """
 
 from __future__ import annotations
 
+import casadi as ca
 import numpy as np
 from numpy.typing import ArrayLike
 from scipy.interpolate import BSpline, PPoly
@@ -75,6 +84,59 @@ class PiecewiseCubic:
             lcd = lcd * d + c_lcd.take(row)
         cd = self.drag_factor * np.exp(lcd)
         return cl, cd, dcl, cd * dlcd
+
+    @property
+    def n_sections(self) -> int:
+        return self.cl_pow[0].size // self.n_int
+
+    def table(self) -> np.ndarray:
+        """The pieces as one flat array, the input :class:`TablePolar` reads: the
+        intervals' left ends, then C_L's coefficients power by power (highest first), then
+        log C_D's, each indexed by section × interval."""
+        return np.concatenate([self.left, *self.cl_pow, *self.lcd_pow])
+
+
+class TablePolar:
+    """α → (C_L, C_D) of chosen sections on CasADi symbols, from :meth:`PiecewiseCubic.table`.
+
+    ``table`` is a CasADi symbol (an input of the function being built) of the size of
+    ``pieces.table()``. The operations are those of :meth:`PiecewiseCubic.__call__`: the
+    same interval (right-continuous at knots), Horner's rule, so the values agree with
+    the numpy polar to rounding. Derivatives follow the piece (the interval index has
+    none), which is the spline's derivative inside an interval; C_L, log C_D and their
+    first two derivatives are continuous at the knots of a cubic spline, so are these.
+    The operating-point stall-delay increments, when the table has a law, are the
+    spline nodes of :meth:`~rotoropt.polars.fit.SplineTable.increments_function`.
+    """
+
+    def __init__(self, pieces: PiecewiseCubic, sections: np.ndarray, table: ca.MX,
+                 splines: SplineTable) -> None:
+        self.pieces = pieces
+        self.sections = np.asarray(sections, int)
+        self.table = table
+        self.splines = splines.subset(self.sections)
+        self.stall_delay = splines.stall_delay
+
+    def __call__(self, alpha: ca.MX) -> tuple[ca.MX, ca.MX]:
+        pc = self.pieces
+        n_int = pc.n_int
+        block = pc.n_sections * n_int
+        left = self.table[:n_int]
+        x = wrap_angle(alpha)
+        i = ca.fmin(ca.fmax(ca.low(left, x, {"lookup_mode": "binary"}), 0), n_int - 1)
+        d = x - left[i]
+        row = ca.DM(self.sections * n_int + n_int) + i
+        n_pow = len(pc.cl_pow)
+        cl = self.table[row]
+        lcd = self.table[row + n_pow * block]
+        for k in range(1, n_pow):
+            cl = cl * d + self.table[row + k * block]
+            lcd = lcd * d + self.table[row + (n_pow + k) * block]
+        return cl, pc.drag_factor * ca.exp(lcd)
+
+    def increments(self, alpha: ca.MX) -> tuple[ca.MX, ca.MX]:
+        out = self.splines.increments_function.call({"alpha": alpha})
+        return out["dcl"], out["dcd"]
 
 
 class NumpyPolar:

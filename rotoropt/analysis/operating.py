@@ -34,13 +34,13 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from rotoropt.analysis import kernel, reference
-from rotoropt.analysis.floatpolar import NumpyPolar, PiecewiseCubic
+from rotoropt.analysis.floatpolar import NumpyPolar, PiecewiseCubic, TablePolar
 from rotoropt.analysis.limits import check_operating_point
 from rotoropt.analysis.results import OperatingPointResult, StationResults
+from rotoropt.analysis.symbols import ModelSymbols, SymbolicStations
 from rotoropt.bemt import (
     Closure,
     StationContext,
-    StationState,
     curvature,
     distributed_loads,
     flap_moment_matrix,
@@ -239,7 +239,12 @@ class BEMTModel:
 
     # ----------------------------------------------------------------- CasADi
     @cached_property
-    def _symbols(self) -> _Symbols:
+    def _symbols(self) -> ModelSymbols:
+        return self._build_symbols(None)
+
+    def _build_symbols(self, table: ca.MX | None) -> ModelSymbols:
+        """The symbols and station state; the polar the splines' nodes, or (``table``)
+        the :class:`TablePolar` reading :attr:`polar_table` from that input."""
         n = self.n_interior
         m = n * self.n_sectors
         phi = ca.MX.sym("phi", m)
@@ -253,12 +258,13 @@ class BEMTModel:
         chord_pts = ca.vertcat(*rep)
         twist_pts = ca.vertcat(*([twist] * self.n_sectors))
         st = self.stations
-        st_sym = _SymStations(st, chord_pts, twist_pts)
+        st_sym = SymbolicStations(st, chord_pts, twist_pts)
         vx, vy = self._vxvy(V, omega)
-        polar = self.polars.subset(self.point_station).casadi_polar()
+        polar = (self.polars.subset(self.point_station).casadi_polar() if table is None
+                 else TablePolar(self._pieces, self.point_station, table, self.polars))
         state = station_state(phi, st=st_sym, polar=polar, closure=self.options.closure,
                               pitch=pitch, vx=vx, vy=vy)
-        return _Symbols(phi=phi, p=p, state=state, chord_pts=chord_pts, twist=twist,
+        return ModelSymbols(phi=phi, p=p, state=state, chord_pts=chord_pts, twist=twist,
                         pitch=pitch, omega=omega)
 
     @cached_property
@@ -284,11 +290,10 @@ class BEMTModel:
                 "print_iteration": False, "show_eval_warnings": False}
         return ca.rootfinder("bemt_newton", "newton", self.residual_function, opts)
 
-    def _totals_expr(self, phi, p_syms):
+    def _totals_expr(self, s: ModelSymbols):
         """Thrust, torque, power and root flap moment as CasADi expressions of φ and p."""
-        s = self._symbols
         st = s.state
-        Np, Tp = distributed_loads(self.rho, st.W, s.chord_pts, st.cl, st.cd, phi)
+        Np, Tp = distributed_loads(self.rho, st.W, s.chord_pts, st.cl, st.cd, s.phi)
         b = self.rotor.blade
         # ξ = φ − α = β₀ + β_e + θ at the root node (A.81); the hub node takes the first
         # station's twist, a design variable when that station is interior
@@ -301,23 +306,30 @@ class BEMTModel:
     def totals_function(self) -> ca.Function:
         """(φ, p) → (thrust, torque, power, root flap moment)."""
         s = self._symbols
-        T, Q, P, Mf = self._totals_expr(s.phi, s.p)
+        T, Q, P, Mf = self._totals_expr(s)
         return ca.Function("bemt_totals", [s.phi, s.p], [T, Q, P, Mf],
                            ["phi", "p"], list(TOTALS))
 
     @cached_property
     def point_function(self) -> ca.Function:
-        """(φ, p) → residual, totals and the station quantities design constraints need.
+        """(φ, p, polar) → residual, totals and the station quantities design constraints need.
 
         The building block of the SAND problem (:mod:`rotoropt.nlp.spec`): the same
-        equations as the analysis, with φ a variable of the optimiser.
+        equations as the analysis, with φ a variable of the optimiser, and the polars
+        read from the input ``polar`` = :attr:`polar_table` (:class:`TablePolar`).
         """
-        s = self._symbols
+        table = ca.MX.sym("polar", self.polar_table.size)
+        s = self._build_symbols(table)
         st = s.state
-        T, Q, P, Mf = self._totals_expr(s.phi, s.p)
+        T, Q, P, Mf = self._totals_expr(s)
         names = ["residual", "thrust", "torque", "power", "root_flap_moment", "alpha", "a", "cl"]
         outs = [st.residual, T, Q, P, Mf, st.alpha, st.a, st.cl]
-        return ca.Function("bemt_point", [s.phi, s.p], outs, ["phi", "p"], names)
+        return ca.Function("bemt_point", [s.phi, s.p, table], outs, ["phi", "p", "polar"], names)
+
+    @cached_property
+    def polar_table(self) -> np.ndarray:
+        """The station polars' cubic pieces, flat: the ``polar`` input of :attr:`point_function`."""
+        return self._pieces.table()
 
     @cached_property
     def sensitivity_function(self) -> ca.Function:
@@ -705,35 +717,6 @@ class BEMTModel:
     @cached_property
     def _twist_all(self) -> np.ndarray:
         return np.radians(self.rotor.blade.twist_deg + self.rotor.blade.elastic_twist_deg)
-
-
-@dataclass(frozen=True)
-class _Symbols:
-    """The CasADi symbols of a model's functions: φ (every point), p = (V, Ω, θ, chord,
-    twist), the station state at them, and the pieces the totals read."""
-
-    phi: ca.MX
-    p: ca.MX
-    state: StationState
-    chord_pts: ca.MX
-    twist: ca.MX
-    pitch: ca.MX
-    omega: ca.MX
-
-
-class _SymStations:
-    """Stations with chord and twist replaced by CasADi symbols."""
-
-    def __init__(self, st: Stations, chord, twist):
-        self.B, self.R, self.R_hub = st.B, st.R, st.R_hub
-        self.s = st.s
-        self.chord = chord
-        self.twist = twist
-        self.elastic_twist = st.elastic_twist
-        self.sigma = solidity(st.B, chord, st.s)
-        self.cone = st.cone
-        self.alpha_stall = st.alpha_stall
-        self.thickness = st.thickness
 
 
 @dataclass(frozen=True)

@@ -32,6 +32,7 @@ from typing import Protocol
 
 import casadi as ca
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy.interpolate import BSpline
 
 from rotoropt.analysis.operating import BEMTModel
@@ -200,6 +201,36 @@ WARM_START = {"warm_start_init_point": "yes", "warm_start_bound_push": 1e-9,
               "warm_start_mult_bound_push": 1e-9}
 
 
+class ParametricFunction:
+    """A CasADi function (an IPOPT solver, or the problem's values) whose ``p`` input ends
+    with the polar table: called with the problem's parameters alone, it appends the
+    table (kept as a DM). Everything else passes through.
+    """
+
+    def __init__(self, fn: ca.Function, table: ca.DM) -> None:
+        self.fn = fn
+        self.table = table
+
+    @staticmethod
+    def append(p: ArrayLike, table: ca.DM) -> ca.DM:
+        if not isinstance(p, (ca.DM, ca.MX, ca.SX)):
+            p = ca.DM(np.asarray(p, float).reshape(-1, 1))
+        return ca.vertcat(p, table)
+
+    def __call__(self, *args, **kw):
+        if args:  # positional: (x, p, ...) as a CasADi function takes them
+            args = (args[0], self.append(args[1], self.table), *args[2:])
+        if "p" in kw:
+            kw["p"] = self.append(kw["p"], self.table)
+        return self.fn(*args, **kw)
+
+    def call(self, args: dict) -> dict:
+        return self.fn.call(dict(args, p=self.append(args["p"], self.table)))
+
+    def __getattr__(self, name: str):
+        return getattr(self.fn, name)
+
+
 class BuiltProblem:
     """The symbolic SAND problem of one structure, built once per model and re-solved.
 
@@ -269,6 +300,9 @@ class BuiltProblem:
 
         cv = values(chord, "chord")
         tv = values(twist, "twist")
+        # the station polars' cubic pieces: the last input block of IPOPT's p, appended
+        # by ParametricFunction, so that no function holds them as a constant
+        polar = ca.MX.sym("polar", m.polar_table.size)
         n = m.stations.s.size
         self.n_phi = n
         pts = []
@@ -285,7 +319,8 @@ class BuiltProblem:
             phi = var(f"phi{k}", n)
             rs = par(f"rowscale{k}", n)
             w = par(f"w{k}")
-            out = m.point_function.call({"phi": phi, "p": ca.vertcat(V, omega, pitch, cv, tv)})
+            out = m.point_function.call({"phi": phi, "p": ca.vertcat(V, omega, pitch, cv, tv),
+                                         "polar": polar})
             rows.append(out["residual"] * rs)
             ids.extend(("bemt", k, i) for i in range(n))
             pts.append(PointSymbols(V=V, omega=omega, pitch=pitch, T=out["thrust"],
@@ -307,7 +342,12 @@ class BuiltProblem:
             J = -sum(p.w * p.Mf for p in pts) / scales["M"]
         tie = tie_break * sum(p.tie for p in pts)
         self.x = ca.vertcat(*xsyms)
+        #: the problem's parameters (what callers pass as ``p``); IPOPT's are (p, polar)
         self.p = ca.vertcat(*psyms)
+        self.polar = polar
+        #: the polar table, once as a DM: from numpy it would cost more than a solve
+        self.polar_values = table = ca.DM(m.polar_table)
+        p_all = ca.vertcat(self.p, polar)
         z = ca.vertcat(*lifted)
         z_of_x = ca.vertcat(*lifted_of_x)
         w = ca.vertcat(self.x, z)  # every symbol the rows are written in
@@ -324,7 +364,8 @@ class BuiltProblem:
                     continue  # two fixed pitches: nothing to keep on a branch
                 if not ca.depends_on(g, w):
                     # a constraint on a quantity the problem does not vary: checked per solve
-                    h = replace(h, index=ci, fixed=ca.Function("fixed", [self.p], [h.expr]))
+                    h = replace(h, index=ci, fixed=ca.Function(
+                        "fixed", [self.p], [ca.substitute(h.expr, polar, table)]))
                 else:
                     off = nrows()
                     h = replace(h, index=ci, rows=slice(off, off + g.shape[0]))
@@ -338,18 +379,18 @@ class BuiltProblem:
         self.f, self.g, cv, tv, J = ca.substitute([f_w, g_w, cv, tv, J], [z], [z_of_x])
         totals = ca.substitute(ca.vertcat(*[ca.vertcat(p.T, p.Q, p.P, p.Mf) for p in pts]),
                                z, z_of_x)
-        self.nlp = {"x": self.x, "p": self.p, "f": self.f, "g": self.g}
+        self.nlp = {"x": self.x, "p": p_all, "f": self.f, "g": self.g}
         self._lifted = (w, z, z_of_x, f_w, g_w)
         self._derivatives: dict[str, ca.Function] | None = None
         s = prob.settings
         self._ipopt = {"max_iter": s.max_iter, "tol": s.tol, "print_level": s.print_level,
                        **_IPOPT_BASE}
         self._solvers: dict[tuple[bool, bool], ca.Function] = {}
-        self.values = ca.Function(
-            "sand_values", [self.x, self.p],
+        self.values = ParametricFunction(ca.Function(
+            "sand_values", [self.x, p_all],
             [cv, tv, J, self.g, ca.vertcat(*[p.omega for p in pts]),
              ca.vertcat(*[p.pitch for p in pts]), totals],
-            ["x", "p"], ["chord", "twist", "J", "g", "omega", "pitch", "totals"])
+            ["x", "p"], ["chord", "twist", "J", "g", "omega", "pitch", "totals"]), table)
 
     def solver(self, warm: bool = False, lifted: bool | None = None) -> ca.Function:
         """IPOPT on this problem (built on first use; ``warm``: primal-dual warm start).
@@ -365,14 +406,19 @@ class BuiltProblem:
             opts = {"print_time": False, "error_on_fail": False, "ipopt": ipopt}
             if lifted:
                 opts.update(self.derivative_functions())
-            self._solvers[key] = ca.nlpsol("sand", "ipopt", self.nlp, opts)
+            self._solvers[key] = ParametricFunction(
+                ca.nlpsol("sand", "ipopt", self.nlp, opts), self.polar_values)
         return self._solvers[key]
+
+    def parameters(self, p: ArrayLike) -> ca.DM:
+        """IPOPT's parameter vector: the problem's ``p`` and the polar table."""
+        return ParametricFunction.append(p, self.polar_values)
 
     def derivative_functions(self) -> dict[str, ca.Function]:
         """IPOPT's ``jac_g`` and ``hess_lag`` through the lifted stations
         (built on first use; see :func:`_derivative_functions`)."""
         if self._derivatives is None:
-            self._derivatives = _derivative_functions(self.x, self.p, *self._lifted)
+            self._derivatives = _derivative_functions(self.x, self.nlp["p"], *self._lifted)
         return self._derivatives
 
     def rows(self, kind: str, point: int | None = None) -> np.ndarray:

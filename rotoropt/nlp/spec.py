@@ -343,7 +343,7 @@ class SANDProblem:
         parameters substituted, and its start (tests of structure and derivatives)."""
         b = self.built()
         a = self.arguments(b)
-        f, g = ca.substitute([b.f, b.g], [b.p], [ca.DM(a.p)])
+        f, g = ca.substitute([b.f, b.g], [b.p, b.polar], [ca.DM(a.p), b.polar_values])
         return b.x, f, g, a.x0
 
     # ----------------------------------------------------------------- solve
