@@ -51,7 +51,8 @@ from pathlib import Path
 
 import casadi as ca
 
-__all__ = ["CompileStats", "cache_dir", "compile_function", "enabled", "set_enabled", "stats",
+__all__ = ["CompileStats", "Pending", "cache_dir", "compile_function", "compile_in_background",
+           "enabled", "set_enabled", "stats",
            "reset_stats", "DEFAULT_FLAGS"]
 
 #: -O2: within a few per cent of -O3 on the BEMT kernels and faster to compile.
@@ -124,9 +125,9 @@ def _compiler() -> list[str]:
     return shlex.split(os.environ.get("CC") or "cc")
 
 
-def _flags() -> tuple[str, ...]:
+def _flags(optimise: str | None = None) -> tuple[str, ...]:
     env = os.environ.get("ROTOROPT_CFLAGS")
-    extra = tuple(shlex.split(env)) if env else ("-O2",)
+    extra = tuple(shlex.split(env)) if env else (optimise or "-O2",)
     return tuple(f for f in DEFAULT_FLAGS if not f.startswith("-O")) + extra
 
 
@@ -208,16 +209,21 @@ def _build(code: str, cc: list[str], flags: tuple[str, ...], lib: Path, record: 
         os.replace(tmp_rec, record)
 
 
-def compile_function(fn: ca.Function, *, enabled: bool | None = None) -> ca.Function:
-    """``fn`` compiled to machine code (cached), or ``fn`` itself when compiling is off or fails.
+@dataclass
+class _Job:
+    """One function to compile: its code, compiler, flags, cache key and paths."""
 
-    The returned function has the same name, inputs and outputs and gives the same
-    numbers; it can be called, mapped and embedded in other CasADi functions.
-    Functions with free symbols or that CasADi cannot generate code for are returned
-    unchanged (with one warning).
-    """
-    if not globals()["enabled"](enabled):
-        return fn
+    fn: ca.Function
+    code: str
+    cc: list[str]
+    flags: tuple[str, ...]
+    key: str
+    lib: Path
+    record: Path
+
+
+def _prepare(fn: ca.Function, optimise: str | None) -> _Job | ca.Function:
+    """The job for ``fn``, or the function to use now (already loaded, or the VM)."""
     t0 = time.perf_counter()
     try:
         code = _generate(fn)
@@ -226,7 +232,7 @@ def compile_function(fn: ca.Function, *, enabled: bool | None = None) -> ca.Func
         _warn_once(f"cannot generate C for {fn.name()} ({str(exc).splitlines()[-1]})")
         return fn
     cc = _compiler()
-    flags = _flags()
+    flags = _flags(optimise)
     ident = _compiler_identity(cc)
     _STATS.codegen_time += time.perf_counter() - t0
     if ident is None:
@@ -238,35 +244,123 @@ def compile_function(fn: ca.Function, *, enabled: bool | None = None) -> ca.Func
     with _LOCK:
         if key in _LOADED:
             return _LOADED[key]
-    folder = cache_dir()
-    lib = folder / f"{fn.name()}-{key[:24]}{_suffix()}"
-    record = lib.with_suffix(".json")
+    lib = cache_dir() / f"{fn.name()}-{key[:24]}{_suffix()}"
+    return _Job(fn, code, cc, flags, key, lib, lib.with_suffix(".json"))
+
+
+def _cached(job: _Job) -> ca.Function | None:
+    """The job's library from the disk cache, if it is there and intact."""
     t1 = time.perf_counter()
-    out = _load(fn, lib, record, key) if lib.exists() else None
+    out = _load(job.fn, job.lib, job.record, job.key) if job.lib.exists() else None
     _STATS.load_time += time.perf_counter() - t1
     if out is not None:
         _STATS.loaded += 1
-    else:
-        rebuilt = lib.exists() or record.exists()
-        t2 = time.perf_counter()
-        try:
-            _build(code, cc, flags, lib, record, key)
-        except (OSError, RuntimeError, subprocess.SubprocessError) as exc:
-            _STATS.compile_time += time.perf_counter() - t2
-            _warn_once(f"compiling {fn.name()} failed ({exc})")
-            return fn
-        _STATS.compile_time += time.perf_counter() - t2
-        t3 = time.perf_counter()
-        out = _load(fn, lib, record, key)
-        _STATS.load_time += time.perf_counter() - t3
-        if out is None:
-            _warn_once(f"the library compiled for {fn.name()} does not load ({lib})")
-            return fn
-        _STATS.compiled += 1
-        _STATS.rebuilt += rebuilt
-    with _LOCK:
-        _LOADED[key] = out
+        with _LOCK:
+            _LOADED[job.key] = out
     return out
+
+
+def _compile(job: _Job) -> BaseException | None:
+    """Build the job's library (any thread); the error, or None."""
+    t2 = time.perf_counter()
+    try:
+        _build(job.code, job.cc, job.flags, job.lib, job.record, job.key)
+    except (OSError, RuntimeError, subprocess.SubprocessError) as exc:
+        return exc
+    finally:
+        _STATS.compile_time += time.perf_counter() - t2
+    return None
+
+
+def _finish(job: _Job, error: BaseException | None, rebuilt: bool) -> ca.Function:
+    """The built library loaded, or (with one warning) the VM function."""
+    if error is not None:
+        _warn_once(f"compiling {job.fn.name()} failed ({error})")
+        return job.fn
+    t3 = time.perf_counter()
+    out = _load(job.fn, job.lib, job.record, job.key)
+    _STATS.load_time += time.perf_counter() - t3
+    if out is None:
+        _warn_once(f"the library compiled for {job.fn.name()} does not load ({job.lib})")
+        return job.fn
+    _STATS.compiled += 1
+    _STATS.rebuilt += rebuilt
+    with _LOCK:
+        _LOADED[job.key] = out
+    return out
+
+
+def compile_function(fn: ca.Function, *, enabled: bool | None = None,
+                     optimise: str | None = None) -> ca.Function:
+    """``fn`` compiled to machine code (cached), or ``fn`` itself when compiling is off or fails.
+
+    The returned function has the same name, inputs and outputs and gives the same
+    numbers; it can be called, mapped and embedded in other CasADi functions.
+    Functions with free symbols or that CasADi cannot generate code for are returned
+    unchanged (with one warning). ``optimise``: the optimisation flag (default -O2;
+    ``ROTOROPT_CFLAGS`` overrides either).
+    """
+    if not globals()["enabled"](enabled):
+        return fn
+    job = _prepare(fn, optimise)
+    if not isinstance(job, _Job):
+        return job
+    out = _cached(job)
+    if out is not None:
+        return out
+    rebuilt = job.lib.exists() or job.record.exists()
+    return _finish(job, _compile(job), rebuilt)
+
+
+class Pending:
+    """A compilation running in a background thread (:func:`compile_in_background`).
+
+    :meth:`poll` returns the compiled function once it is built and loaded (loading
+    happens in the calling thread), the VM function if compiling failed (with one
+    warning), and None while the compiler runs.
+    """
+
+    def __init__(self, job: _Job | None, ready: ca.Function | None) -> None:
+        self._job = job
+        self._ready = ready
+        self._error: BaseException | None = None
+        self._thread: threading.Thread | None = None
+        if job is not None and ready is None:
+            self._rebuilt = job.lib.exists() or job.record.exists()
+            self._thread = threading.Thread(target=self._run, name=f"compile {job.fn.name()}",
+                                            daemon=True)
+            self._thread.start()
+
+    def _run(self) -> None:
+        self._error = _compile(self._job)
+
+    def poll(self) -> ca.Function | None:
+        if self._ready is None and self._thread is not None and not self._thread.is_alive():
+            self._ready = _finish(self._job, self._error, self._rebuilt)
+        return self._ready
+
+    def wait(self) -> ca.Function:
+        """Block until :meth:`poll` has an answer and return it."""
+        if self._thread is not None:
+            self._thread.join()
+        out = self.poll()
+        return self._job.fn if out is None else out
+
+
+def compile_in_background(fn: ca.Function, *, enabled: bool | None = None,
+                          optimise: str | None = None) -> Pending:
+    """:func:`compile_function` without waiting for the compiler.
+
+    Code generation and the cache lookup happen now (a cached library is ready at
+    once); the compiler runs in a daemon thread, so the caller goes on with ``fn`` in
+    the VM meanwhile. A process that exits first leaves no library behind (the build
+    writes a temporary file and renames it into place when complete)."""
+    if not globals()["enabled"](enabled):
+        return Pending(None, fn)
+    job = _prepare(fn, optimise)
+    if not isinstance(job, _Job):
+        return Pending(None, job)
+    return Pending(job, _cached(job))
 
 
 def _suffix() -> str:

@@ -29,4 +29,7 @@ def _compiled_cache(tmp_path_factory):
 
     if "ROTOROPT_CACHE_DIR" not in os.environ:
         os.environ["ROTOROPT_CACHE_DIR"] = str(tmp_path_factory.mktemp("compiled"))
+    # the NLP functions compile per problem structure (~30 s each, and the suite poses
+    # hundreds): only tests/test_nlp_compiled.py compiles them, on purpose
+    os.environ.setdefault("ROTOROPT_COMPILE_NLP", "0")
     yield

@@ -324,7 +324,10 @@ class BEMTModel:
         T, Q, P, Mf = self._totals_expr(s)
         names = ["residual", "thrust", "torque", "power", "root_flap_moment", "alpha", "a", "cl"]
         outs = [st.residual, T, Q, P, Mf, st.alpha, st.a, st.cl]
-        return ca.Function("bemt_point", [s.phi, s.p, table], outs, ["phi", "p", "polar"], names)
+        # the table is data: no derivative with respect to it is ever needed, and without
+        # this every derivative function would carry a table-sized adjoint
+        return ca.Function("bemt_point", [s.phi, s.p, table], outs, ["phi", "p", "polar"], names,
+                           {"is_diff_in": [True, True, False]})
 
     @cached_property
     def polar_table(self) -> np.ndarray:

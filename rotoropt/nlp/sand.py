@@ -25,6 +25,7 @@ code, not in the interpretation.
 from __future__ import annotations
 
 import functools
+import os
 import threading
 import weakref
 from dataclasses import dataclass, replace
@@ -35,6 +36,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 from scipy.interpolate import BSpline
 
+from rotoropt import compiled
 from rotoropt.analysis.operating import BEMTModel
 from rotoropt.bemt import solidity
 from rotoropt.nlp.records import Constraint, OperatingSpec, SolverSettings
@@ -196,6 +198,22 @@ _IPOPT_BASE = {"sb": "yes", "mu_strategy": "adaptive"}
 #: IPOPT's derivatives through the lifted station chord and twist (see
 #: :meth:`BuiltProblem.solver`); False: CasADi's automatic derivatives on (x, p).
 LIFTED_DERIVATIVES = True
+#: Whether IPOPT's derivative functions are compiled (:meth:`BuiltProblem.solver`).
+#: True: before the first solve, waiting for the compiler (about half a minute per problem
+#: structure at -O1; then cached on disk); False: CasADi's VM; None (the default): from
+#: the :data:`HOT_SOLVES`-th solve of one built problem in a process (a schedule, a
+#: study; never a single design) compiled ones, taken from the disk cache at once or,
+#: the first time, built in a background thread while the solves go on in the VM and
+#: used from the first solve after they are ready. The compiled functions give the
+#: VM's numbers. The process-wide switch (``--no-compile``, ``[solver] compile =
+#: false``, ``ROTOROPT_COMPILE=0``) turns all of it off; ``ROTOROPT_COMPILE_NLP``
+#: (``0``/``1``) overrides this default.
+COMPILE_NLP: bool | None = None
+#: The solve of one built problem from which COMPILE_NLP = None compiles.
+HOT_SOLVES = 3
+#: Optimisation of the NLP functions: -O2 takes twice as long to compile (about 60 s
+#: for the schedule's three) for no measurable gain per call.
+NLP_OPTIMISE = "-O1"
 #: Options of a primal-dual warm start (continuation along a schedule or a study).
 WARM_START = {"warm_start_init_point": "yes", "warm_start_bound_push": 1e-9,
               "warm_start_mult_bound_push": 1e-9}
@@ -204,31 +222,54 @@ WARM_START = {"warm_start_init_point": "yes", "warm_start_bound_push": 1e-9,
 class ParametricFunction:
     """A CasADi function (an IPOPT solver, or the problem's values) whose ``p`` input ends
     with the polar table: called with the problem's parameters alone, it appends the
-    table (kept as a DM). Everything else passes through.
+    table. Everything else passes through.
+
+    The full vector is a copy of one DM template with the leading entries set: CasADi's
+    ``vertcat`` of a table-sized DM, or a conversion from numpy, would each cost more
+    than a re-solve.
     """
 
-    def __init__(self, fn: ca.Function, table: ca.DM) -> None:
+    def __init__(self, fn: ca.Function, n_p: int, table: ca.DM) -> None:
         self.fn = fn
+        self.n_p = int(n_p)
         self.table = table
+        self._template = ca.vertcat(ca.DM.zeros(self.n_p), table)
 
-    @staticmethod
-    def append(p: ArrayLike, table: ca.DM) -> ca.DM:
-        if not isinstance(p, (ca.DM, ca.MX, ca.SX)):
-            p = ca.DM(np.asarray(p, float).reshape(-1, 1))
-        return ca.vertcat(p, table)
+    def append(self, p: ArrayLike) -> ca.DM | ca.MX:
+        """(p, table) for the problem's parameters ``p``."""
+        if isinstance(p, (ca.MX, ca.SX)):
+            return ca.vertcat(p, self.table)
+        p = np.asarray(p, float).reshape(-1)
+        if p.size != self.n_p:
+            raise ValueError(f"{p.size} parameters given, the problem has {self.n_p}")
+        out = ca.DM(self._template)
+        out.nz[0:self.n_p] = p
+        return out
 
     def __call__(self, *args, **kw):
         if args:  # positional: (x, p, ...) as a CasADi function takes them
-            args = (args[0], self.append(args[1], self.table), *args[2:])
+            args = (args[0], self.append(args[1]), *args[2:])
         if "p" in kw:
-            kw["p"] = self.append(kw["p"], self.table)
+            kw["p"] = self.append(kw["p"])
         return self.fn(*args, **kw)
 
     def call(self, args: dict) -> dict:
-        return self.fn.call(dict(args, p=self.append(args["p"], self.table)))
+        return self.fn.call(dict(args, p=self.append(args["p"])))
 
     def __getattr__(self, name: str):
         return getattr(self.fn, name)
+
+
+def _compile_mode(compile: bool | None) -> bool | None:
+    """True / False / None (auto) for compiling the NLP functions, switches applied."""
+    if not compiled.enabled():
+        return False
+    if compile is not None:
+        return bool(compile)
+    env = os.environ.get("ROTOROPT_COMPILE_NLP", "").strip().lower()
+    if env:
+        return env not in {"0", "false", "no", "off"}
+    return COMPILE_NLP
 
 
 class BuiltProblem:
@@ -385,34 +426,87 @@ class BuiltProblem:
         s = prob.settings
         self._ipopt = {"max_iter": s.max_iter, "tol": s.tol, "print_level": s.print_level,
                        **_IPOPT_BASE}
-        self._solvers: dict[tuple[bool, bool], ca.Function] = {}
-        self.values = ParametricFunction(ca.Function(
+        self._solvers: dict[tuple[bool, bool, bool], ParametricFunction] = {}
+        self._requests = 0
+        self._vm_functions: dict[str, ca.Function] | None = None
+        self._compiled: dict[str, ca.Function] | None = None
+        self._pending: dict[str, compiled.Pending] | None = None
+        self.values = self._parametric(ca.Function(
             "sand_values", [self.x, p_all],
             [cv, tv, J, self.g, ca.vertcat(*[p.omega for p in pts]),
              ca.vertcat(*[p.pitch for p in pts]), totals],
-            ["x", "p"], ["chord", "twist", "J", "g", "omega", "pitch", "totals"]), table)
+            ["x", "p"], ["chord", "twist", "J", "g", "omega", "pitch", "totals"]))
 
-    def solver(self, warm: bool = False, lifted: bool | None = None) -> ca.Function:
+    def solver(self, warm: bool = False, lifted: bool | None = None,
+               compile: bool | None = None) -> ParametricFunction:
         """IPOPT on this problem (built on first use; ``warm``: primal-dual warm start).
 
         ``lifted`` (default :data:`LIFTED_DERIVATIVES`): IPOPT's derivative functions are
         :meth:`derivative_functions`; False leaves them to CasADi's automatic ones on
         (x, p) (the same numbers, several times the Hessian's cost; for comparisons).
+        ``compile`` (default :data:`COMPILE_NLP`): whether IPOPT's derivative functions
+        are compiled C (:meth:`nlp_functions`) or run in CasADi's VM; the same numbers.
+        Each call counts as one solve of this problem (see :data:`COMPILE_NLP`).
         """
         lifted = LIFTED_DERIVATIVES if lifted is None else bool(lifted)
-        key = (warm, lifted)
+        self._requests += 1
+        fns = self._compiled_functions(compile) if lifted else None
+        key = (warm, lifted, fns is not None)
         if key not in self._solvers:
             ipopt = dict(self._ipopt, **(WARM_START if warm else {}))
-            opts = {"print_time": False, "error_on_fail": False, "ipopt": ipopt}
+            opts = {"print_time": False, "error_on_fail": False, "calc_lam_p": False,
+                    "ipopt": ipopt}
             if lifted:
-                opts.update(self.derivative_functions())
-            self._solvers[key] = ParametricFunction(
-                ca.nlpsol("sand", "ipopt", self.nlp, opts), self.polar_values)
+                opts.update(fns or self.nlp_functions())
+            self._solvers[key] = self._parametric(ca.nlpsol("sand", "ipopt", self.nlp, opts))
         return self._solvers[key]
+
+    def nlp_functions(self) -> dict[str, ca.Function]:
+        """IPOPT's derivative functions on (x, (p, polar)): ``grad_f`` and
+        :meth:`derivative_functions` (``jac_g``, ``hess_lag``), in CasADi's VM.
+
+        None of their code depends on the polars (a table input), so one compilation
+        serves every rotor of the same structure (stations, points, rows). The
+        objective and rows themselves stay in the VM: nlpsol takes no other function
+        for them, and differentiates them itself where it needs to."""
+        if self._vm_functions is None:
+            x, p = self.x, self.nlp["p"]
+            grad = ca.Function("nlp_grad_f", [x, p], [self.f, ca.gradient(self.f, x)],
+                               ["x", "p"], ["f", "grad"])
+            self._vm_functions = {"grad_f": grad, **self.derivative_functions()}
+        return dict(self._vm_functions)
+
+    def _compiled_functions(self, compile: bool | None) -> dict[str, ca.Function] | None:
+        """The compiled :meth:`nlp_functions` when they are to be used now, else None."""
+        if self._compiled is not None:
+            return self._compiled or None
+        mode = _compile_mode(compile)
+        if mode is False:
+            return None
+        if mode is True:
+            self._compiled = {k: compiled.compile_function(f, optimise=NLP_OPTIMISE)
+                              for k, f in self.nlp_functions().items()}
+        else:
+            if self._pending is None:
+                if self._requests < HOT_SOLVES:
+                    return None
+                self._pending = {k: compiled.compile_in_background(f, optimise=NLP_OPTIMISE)
+                                 for k, f in self.nlp_functions().items()}
+            ready = {k: job.poll() for k, job in self._pending.items()}
+            if any(f is None for f in ready.values()):
+                return None
+            self._compiled = ready
+        vm = self.nlp_functions()
+        if all(self._compiled[k] is vm[k] for k in self._compiled):
+            self._compiled = {}  # every one fell back to the VM (warned): the VM solver
+        return self._compiled or None
 
     def parameters(self, p: ArrayLike) -> ca.DM:
         """IPOPT's parameter vector: the problem's ``p`` and the polar table."""
-        return ParametricFunction.append(p, self.polar_values)
+        return self._parametric(None).append(p)
+
+    def _parametric(self, fn: ca.Function | None) -> ParametricFunction:
+        return ParametricFunction(fn, self.p.shape[0], self.polar_values)
 
     def derivative_functions(self) -> dict[str, ca.Function]:
         """IPOPT's ``jac_g`` and ``hess_lag`` through the lifted stations
