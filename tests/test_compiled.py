@@ -150,3 +150,28 @@ def test_problem_file_and_cli_switches(tmp_path, monkeypatch):
         assert not compiled.enabled(True)
     finally:
         compiled.set_enabled(None)
+
+
+def test_a_background_compilation_is_the_same_function_once_ready(fresh):
+    fn = _function("rotoropt_background_fn")
+    job = compiled.compile_in_background(fn)
+    out = job.wait()
+    assert out is not fn and job.poll() is out
+    x = np.array([0.3, 1.1, -2.0])
+    np.testing.assert_allclose(np.array(out(x, 0.7)), np.array(fn(x, 0.7)), rtol=0, atol=1e-15)
+    assert len(_entries(fresh)) == 1
+    # a later process finds it in the cache: ready at once, no thread
+    compiled._LOADED.clear()
+    again = compiled.compile_in_background(fn)
+    assert again.poll() is not None and again.poll() is not fn
+
+
+def test_a_background_compilation_that_fails_gives_the_vm_function(fresh, monkeypatch):
+    monkeypatch.setenv("ROTOROPT_CFLAGS", "-O1 -fno-such-flag-anywhere")
+    fn = _function("rotoropt_background_fail")
+    job = compiled.compile_in_background(fn)
+    with pytest.warns(RuntimeWarning, match="failed"):
+        out = job.wait()
+    assert out is fn and job.poll() is fn
+    assert not _entries(fresh)
+    assert compiled.compile_in_background(fn, enabled=False).poll() is fn

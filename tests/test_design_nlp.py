@@ -341,7 +341,8 @@ def test_constraint_on_a_fixed_quantity_is_reported_and_changes_nothing(syntheti
     the twist slope of a frozen twist) is accepted, not refused: the design is optimal,
     the report gives the fixed value in closed form (Ω R = λ V = 56 m/s; the reference
     blade's twist slope), the cap is inactive with a zero shadow price, and the optimum is
-    the one without the cap (C_P within 1e-8, IPOPT tol 1e-9)."""
+    the one without the cap (C_P within 1e-8, IPOPT tol 1e-9), which the capped solve
+    started from keeps."""
     if which.startswith("tip"):
         # the fixed-speed point first: in the other order IPOPT wanders, with CCBlade's
         # closure, onto the heavy-loading branch of the fixed point and stops locally
@@ -353,8 +354,11 @@ def test_constraint_on_a_fixed_quantity_is_reported_and_changes_nothing(syntheti
         points = [OperatingSpec(wind=WIND, tsr=7.0)]
         cons = [Constraint("twist_slope", 100.0)]
         dv = DesignVariables(chord_points=8, twist_points=0)
-    res = SANDProblem(synthetic.model, points, dv, constraints=cons).solve()
+    # the capped problem starts from the free optimum: the problem has neighbouring local
+    # optima (IPOPT's path from the reference blade, which rounding can change, decides
+    # which one a cold start reaches), and the claim is that the cap leaves this one optimal
     free = SANDProblem(synthetic.model, points, dv).solve()
+    res = SANDProblem(synthetic.model, points, dv, constraints=cons).solve(initial=free)
     assert res.status == "optimal" and free.status == "optimal", (res.message, free.message)
     reports = {r.name: r for r in res.constraints if not r.name.startswith("induction")}
     if which.startswith("tip"):

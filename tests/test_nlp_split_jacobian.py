@@ -31,7 +31,7 @@ def test_split_jacobian_is_the_whole_jacobian_with_fewer_sweeps():
     # block and the totals take far fewer sweeps than the whole
     pattern = ca.jacobian_sparsity(g_w, w)
     assert sand._sweeps(pattern) >= b.n_phi
-    fn = ca.Function("j", [b.x, b.p], ca.substitute([whole, split], [z], [z_of_x]))
+    fn = ca.Function("j", [b.x, b.nlp["p"]], ca.substitute([whole, split], [z], [z_of_x]))
     x = np.zeros(b.x.shape[0])
     x[b.xs["phi0"]] = np.linspace(0.8, 0.1, b.n_phi)
     x[b.xs["tsr0"]] = 8.5
@@ -39,7 +39,7 @@ def test_split_jacobian_is_the_whole_jacobian_with_fewer_sweeps():
     p = p0.copy()
     p[b.ps["V0"]] = 9.0
     p[b.ps["inv_tsr_hi0"]] = 0.1
-    a, c = (np.array(ca.densify(v)) for v in fn(x, p))
+    a, c = (np.array(ca.densify(v)) for v in fn(x, b.parameters(p)))
     assert np.all(np.isfinite(a)) and np.abs(a).max() > 0
     np.testing.assert_allclose(c, a, rtol=0, atol=1e-13 * np.abs(a).max())
 
