@@ -108,7 +108,8 @@ def test_compiled_schedule_equals_the_vm_schedule(iea15, monkeypatch):
 
 def test_auto_takes_the_cached_library_from_the_third_solve(iea15, monkeypatch):
     """COMPILE_NLP = None: the first two solves of a built problem in the VM, then (the
-    library is in this session's cache after the test above) the compiled functions."""
+    library is in the cache) the compiled functions."""
+    _schedule(iea15, "1", monkeypatch)  # compiled (or found in the cache) beforehand
     seen = []
     real = sand.BuiltProblem.solver
 

@@ -360,8 +360,10 @@ class BuiltProblem:
             phi = var(f"phi{k}", n)
             rs = par(f"rowscale{k}", n)
             w = par(f"w{k}")
+            # inlined: a call node would copy the table-sized input once more per evaluation
+            # in CasADi's VM (every function copies its inputs into its work vector)
             out = m.point_function.call({"phi": phi, "p": ca.vertcat(V, omega, pitch, cv, tv),
-                                         "polar": polar})
+                                         "polar": polar}, True)
             rows.append(out["residual"] * rs)
             ids.extend(("bemt", k, i) for i in range(n))
             pts.append(PointSymbols(V=V, omega=omega, pitch=pitch, T=out["thrust"],
