@@ -13,13 +13,17 @@ only its own chord and twist, so the Lagrangian Hessian is coloured station by s
 instead of every control point against every station (at 8 + 8 control points and 48
 stations it evaluates about 3× faster, and a design solves about 1.5-2× faster).
 
-The NLP functions stay in CasADi's virtual machine; they are not compiled
-(:mod:`rotoropt.compiled`). Measured on the IEA-15 schedule problem (N = 30, one point,
-blade frozen): the generated C is 0.4-1.9 MB per function (the polar splines and their
-derivatives), the constraint Jacobian alone compiles in 8 s at -O0, 58 s at -O1 and
-310 s at -O2, -O0 code is slower than the VM, and -O1 code is only 1.1-1.5× faster per
-call: the time is in the spline arithmetic, which the VM already runs as compiled
-code, not in the interpretation.
+The station polars enter as a table (:class:`~rotoropt.analysis.floatpolar.TablePolar`,
+the float solver's cubic pieces): the last block of IPOPT's parameter vector, appended
+by :class:`ParametricFunction`, so callers pass the problem's own ``p``. With the
+spline nodes of :class:`~rotoropt.polars.fit.SplineTable` instead, the generated C was
+0.4-1.9 MB per function (the coefficients of every spline and of its derivatives), the
+constraint Jacobian compiled in 58 s at -O1, and ran only 1.1-1.5x faster than the VM:
+the time was the splines' derivative evaluations. From the table, each derivative
+function takes 2-3x less time in the VM (the point function is inlined: a call node
+would copy the table input once more per evaluation) and compiles, all three together,
+in about 30 s at -O1 (:data:`COMPILE_NLP`; the code is the same for every rotor of the
+structure). Compiled and VM functions give the same numbers (tests/test_nlp_compiled.py).
 """
 
 from __future__ import annotations
