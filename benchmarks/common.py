@@ -37,6 +37,12 @@ import numpy as np
 REPO = Path(__file__).resolve().parents[1]
 SHARED_DATA = REPO.parent / "shared" / "data"
 
+# The benchmarks time the compiled core: IPOPT's NLP functions compiled before the first
+# solve (the untimed first run compiles them or loads them from the cache), not from a
+# problem's third solve on (rotoropt.nlp.sand.COMPILE_NLP). ROTOROPT_COMPILE_NLP=0
+# times CasADi's VM instead.
+os.environ.setdefault("ROTOROPT_COMPILE_NLP", "1")
+
 #: NREL 5-MW settings of CCBlade's ``docs/examples/example.py``.
 NREL5MW = dict(B=3, Rhub=1.5, Rtip=63.0, precone=2.5, tilt=5.0, hub_height=90.0, rho=1.225,
                mu=1.81206e-5, shear=0.2)

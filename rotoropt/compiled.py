@@ -35,6 +35,7 @@ separately from any solve time.
 
 from __future__ import annotations
 
+import atexit
 import hashlib
 import json
 import os
@@ -61,6 +62,9 @@ _FALSE = {"0", "false", "no", "off"}
 _LOCK = threading.Lock()
 _OVERRIDE: bool | None = None
 _LOADED: dict[str, ca.Function] = {}
+#: Compiler processes running now (background builds are stopped when the process exits).
+_RUNNING: set[subprocess.Popen] = set()
+_THREADS: set[threading.Thread] = set()
 _COMPILER_ID: dict[tuple, str | None] = {}
 _WARNED = False
 
@@ -196,10 +200,23 @@ def _build(code: str, cc: list[str], flags: tuple[str, ...], lib: Path, record: 
         src = Path(tmp) / "f.c"
         src.write_text(code)
         tmp_lib = Path(tmp) / lib.name
-        proc = subprocess.run([*cc, *flags, str(src), "-o", str(tmp_lib), "-lm"],
-                              capture_output=True, text=True, timeout=600)
+        # its own process group, so that stopping it stops what it started (cc1, as)
+        proc = subprocess.Popen([*cc, *flags, str(src), "-o", str(tmp_lib), "-lm"],
+                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                                start_new_session=os.name == "posix")
+        with _LOCK:
+            _RUNNING.add(proc)
+        try:
+            out, err = proc.communicate(timeout=600)
+        except subprocess.TimeoutExpired:
+            _kill(proc)
+            proc.communicate()
+            raise
+        finally:
+            with _LOCK:
+                _RUNNING.discard(proc)
         if proc.returncode != 0:
-            msg = (proc.stderr or proc.stdout).strip().splitlines()
+            msg = (err or out).strip().splitlines()
             raise RuntimeError(msg[-1] if msg else f"exit status {proc.returncode}")
         digest = _sha256(tmp_lib)
         tmp_rec = Path(tmp) / record.name
@@ -329,10 +346,16 @@ class Pending:
             self._rebuilt = job.lib.exists() or job.record.exists()
             self._thread = threading.Thread(target=self._run, name=f"compile {job.fn.name()}",
                                             daemon=True)
+            with _LOCK:
+                _THREADS.add(self._thread)
             self._thread.start()
 
     def _run(self) -> None:
-        self._error = _compile(self._job)
+        try:
+            self._error = _compile(self._job)
+        finally:
+            with _LOCK:
+                _THREADS.discard(self._thread)
 
     def poll(self) -> ca.Function | None:
         if self._ready is None and self._thread is not None and not self._thread.is_alive():
@@ -345,6 +368,28 @@ class Pending:
             self._thread.join()
         out = self.poll()
         return self._job.fn if out is None else out
+
+
+def _kill(proc: subprocess.Popen) -> None:
+    try:
+        if os.name == "posix":
+            os.killpg(proc.pid, 9)
+        else:
+            proc.kill()
+    except (OSError, ProcessLookupError):
+        pass
+
+
+@atexit.register
+def _stop_background_builds() -> None:
+    """At exit, stop the compilers of unfinished background builds and let their
+    threads remove their temporary files (nothing half-built enters the cache)."""
+    with _LOCK:
+        procs, threads = list(_RUNNING), list(_THREADS)
+    for proc in procs:
+        _kill(proc)
+    for thread in threads:
+        thread.join(timeout=2.0)
 
 
 def compile_in_background(fn: ca.Function, *, enabled: bool | None = None,

@@ -175,3 +175,26 @@ def test_a_background_compilation_that_fails_gives_the_vm_function(fresh, monkey
     assert out is fn and job.poll() is fn
     assert not _entries(fresh)
     assert compiled.compile_in_background(fn, enabled=False).poll() is fn
+
+
+def test_a_process_exiting_during_a_background_build_leaves_nothing(tmp_path):
+    """The compiler (here one that first sleeps 30 s) is stopped at exit: no library,
+    no record, no temporary build folder in the cache, and the exit does not wait."""
+    import subprocess
+    import sys
+    import time
+
+    slow = tmp_path / "slowcc"
+    slow.write_text('#!/bin/sh\ncase "$1" in --version) exec cc --version;; esac\n'
+                    'sleep 30\nexec cc "$@"\n')
+    slow.chmod(0o755)
+    cache = tmp_path / "cache"
+    code = ("import time, casadi as ca; from rotoropt import compiled\n"
+            "x = ca.MX.sym('x'); f = ca.Function('rotoropt_exit_fn', [x], [ca.sin(x)])\n"
+            "job = compiled.compile_in_background(f); time.sleep(0.5)\n"
+            "assert job.poll() is None\n")
+    env = dict(os.environ, CC=str(slow), ROTOROPT_CACHE_DIR=str(cache), ROTOROPT_COMPILE="1")
+    t0 = time.perf_counter()
+    subprocess.run([sys.executable, "-c", code], env=env, check=True, timeout=60)
+    assert time.perf_counter() - t0 < 15
+    assert not cache.exists() or not any(cache.iterdir()), list(cache.iterdir())
