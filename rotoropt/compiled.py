@@ -8,7 +8,9 @@ compiler's identity, the flags, the CasADi version and the platform, so a model
 structure compiles once per machine and later runs load it in milliseconds.
 
 Compile small pieces: a per-station kernel mapped over stations and points
-compiles in about a second, a whole NLP in minutes.
+compiles in about a second, a whole NLP in minutes. :func:`compile_in_background`
+runs the compiler in a thread while the caller goes on with the VM function; a
+process that exits first stops its compilers and leaves nothing in the cache.
 
 Safety:
 
