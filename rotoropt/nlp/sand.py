@@ -432,7 +432,7 @@ class BuiltProblem:
         s = prob.settings
         self._ipopt = {"max_iter": s.max_iter, "tol": s.tol, "print_level": s.print_level,
                        **_IPOPT_BASE}
-        self._solvers: dict[tuple[bool, bool, bool], ParametricFunction] = {}
+        self._solvers: dict[tuple, ParametricFunction] = {}
         self._requests = 0
         self._vm_functions: dict[str, ca.Function] | None = None
         self._compiled: dict[str, ca.Function] | None = None
@@ -444,7 +444,8 @@ class BuiltProblem:
             ["x", "p"], ["chord", "twist", "J", "g", "omega", "pitch", "totals"]))
 
     def solver(self, warm: bool = False, lifted: bool | None = None,
-               compile: bool | None = None) -> ParametricFunction:
+               compile: bool | None = None, options: dict | None = None
+               ) -> ParametricFunction:
         """IPOPT on this problem (built on first use; ``warm``: primal-dual warm start).
 
         ``lifted`` (default :data:`LIFTED_DERIVATIVES`): IPOPT's derivative functions are
@@ -453,13 +454,16 @@ class BuiltProblem:
         ``compile`` (default :data:`COMPILE_NLP`): whether IPOPT's derivative functions
         are compiled C (:meth:`nlp_functions`) or run in CasADi's VM; the same numbers.
         Each call counts as one solve of this problem (see :data:`COMPILE_NLP`).
+        ``options``: IPOPT options over the problem's and the warm start's (a schedule's
+        rated points and a study's continuation each have their own; one solver per set).
         """
         lifted = LIFTED_DERIVATIVES if lifted is None else bool(lifted)
         self._requests += 1
         fns = self._compiled_functions(compile) if lifted else None
-        key = (warm, lifted, fns is not None)
+        extra = tuple(sorted((options or {}).items()))
+        key = (warm, lifted, fns is not None, extra)
         if key not in self._solvers:
-            ipopt = dict(self._ipopt, **(WARM_START if warm else {}))
+            ipopt = dict(self._ipopt, **(WARM_START if warm else {}), **dict(extra))
             opts = {"print_time": False, "error_on_fail": False, "calc_lam_p": False,
                     "ipopt": ipopt}
             if lifted:
