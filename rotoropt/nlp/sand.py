@@ -463,7 +463,7 @@ class BuiltProblem:
         extra = tuple(sorted((options or {}).items()))
         key = (warm, lifted, fns is not None, extra)
         if key not in self._solvers:
-            ipopt = dict(self._ipopt, **(WARM_START if warm else {}), **dict(extra))
+            ipopt = {**self._ipopt, **(WARM_START if warm else {}), **dict(extra)}
             opts = {"print_time": False, "error_on_fail": False, "calc_lam_p": False,
                     "ipopt": ipopt}
             if lifted:
