@@ -249,6 +249,9 @@ class ScheduleOptimizer:
         self.P_scale = spec.rated_power
         #: start each solve from the extrapolation of the last two (False: the last one)
         self.extrapolate = True
+        #: the most solutions the predictor's polynomial passes through (3: quadratic)
+        self.order = 2
+        self.cross = True
         self.T_scale = 0.5 * model.rho * model.area * 11.0**2  # thrust at ~rated wind, CT = 1
 
     @cached_property
@@ -294,39 +297,54 @@ class ScheduleOptimizer:
         """Re-solve the built problem at wind speed V from x0 = (φ, Ω, θ) (and multipliers)."""
         b, p0, rows = self._problem
         n = b.n_phi
-        s = self.spec
         R = self.model.rotor_radius
-        th_lo, th_hi = pitch_bounds or (np.radians(s.pitch_min_deg), np.radians(s.pitch_max_deg))
+        lbx0, ubx0, p_cap = self._bounds_template
+        th_lo, th_hi = pitch_bounds or (lbx0[-1], ubx0[-1])
         p = p0.copy()
         p[b.ps["V0"]] = V
         p[b.ps["inv_tsr_hi0"]] = V / (self.omega_bounds[1] * R)
-        lbx, ubx = np.empty(n + 2), np.empty(n + 2)
-        lbx[b.xs["phi0"]], ubx[b.xs["phi0"]] = 1e-4, np.pi / 2
-        lbx[b.xs["tsr0"]] = self.omega_bounds[0] * R / V
-        ubx[b.xs["tsr0"]] = self.omega_bounds[1] * R / V
+        lbx, ubx = self._x(V, lbx0), self._x(V, ubx0)
         lbx[b.xs["pitch0"]], ubx[b.xs["pitch0"]] = th_lo, th_hi
-        p_cap = s.rated_power / s.efficiency / self.P_scale
         t_cap = np.inf if thrust_cap is None else thrust_cap / self.T_scale
-        ng = b.g.shape[0]
-        lbg, ubg = np.zeros(ng), np.zeros(ng)
-        a_max = np.inf if s.a_max is None else s.a_max
-        for k, cap in (("power_max", p_cap), ("thrust", t_cap), ("max_induction", a_max)):
-            lbg[rows[k]], ubg[rows[k]] = -np.inf, cap
+        lbg, ubg = self._row_bounds(t_cap)
         args = dict(x0=self._x(V, x0), p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
         if lam0 is not None:
             args.update(lam_x0=lam0[0], lam_g0=lam0[1])
         solver = b.solver(warm=True)
         sol = solver(**args)
         st = solver.stats()
-        xn = np.array(sol["x"]).ravel()
+        xn = flat(sol["x"])
         x = np.concatenate([xn[b.xs["phi0"]], xn[b.xs["tsr0"]] * V / R, xn[b.xs["pitch0"]]])
-        lam = (np.array(sol["lam_x"]).ravel(), np.array(sol["lam_g"]).ravel())
-        bounds = (np.concatenate([np.full(n, 1e-4), [self.omega_bounds[0], th_lo]]),
-                  np.concatenate([np.full(n, np.pi / 2), [self.omega_bounds[1], th_hi]]),
-                  p_cap, t_cap)
-        totals = b.values.call({"x": xn, "p": p})["totals"]
-        return PointSolve(x=x, lam=lam, stats=st, totals=np.array(totals).ravel(), n=n,
-                          bounds=bounds)
+        lam = (flat(sol["lam_x"]), flat(sol["lam_g"]))
+        lo, hi = lbx0.copy(), ubx0.copy()
+        lo[-1], hi[-1] = th_lo, th_hi
+        totals = flat(b.values.call({"x": xn, "p": p})["totals"])
+        return PointSolve(x=x, lam=lam, stats=st, totals=totals, n=n,
+                          bounds=(lo, hi, p_cap, t_cap))
+
+    @cached_property
+    def _bounds_template(self) -> tuple[np.ndarray, np.ndarray, float]:
+        """Bounds on (φ, Ω, θ) (the pitch's before the branch rule) and the scaled power cap."""
+        s = self.spec
+        n = self._problem[0].n_phi
+        lo = np.concatenate([np.full(n, 1e-4), [self.omega_bounds[0], np.radians(s.pitch_min_deg)]])
+        hi = np.concatenate([np.full(n, np.pi / 2),
+                             [self.omega_bounds[1], np.radians(s.pitch_max_deg)]])
+        return lo, hi, s.rated_power / s.efficiency / self.P_scale
+
+    def _row_bounds(self, t_cap: float) -> tuple[np.ndarray, np.ndarray]:
+        """(lbg, ubg) of the rows at a scaled thrust cap (kept per cap: the same every solve)."""
+        cache = self.__dict__.setdefault("_row_bounds_cache", {})
+        if t_cap not in cache:
+            b, _p, rows = self._problem
+            ng = b.g.shape[0]
+            lbg, ubg = np.zeros(ng), np.zeros(ng)
+            a_max = np.inf if self.spec.a_max is None else self.spec.a_max
+            for k, cap in (("power_max", self._bounds_template[2]), ("thrust", t_cap),
+                           ("max_induction", a_max)):
+                lbg[rows[k]], ubg[rows[k]] = -np.inf, cap
+            cache[t_cap] = (lbg, ubg)
+        return cache[t_cap]
 
     def _point(self, V: float, sol: PointSolve) -> SchedulePoint:
         m = self.model
@@ -510,7 +528,7 @@ class ScheduleOptimizer:
                 if progress is not None:
                     progress(done, winds.size)
                 if pt.status == "optimal":
-                    hist = [*hist[-1:], (V, sol)]
+                    hist = [*hist[-2:], (V, sol)]
                     if k == k0:
                         first = sol
                     if "rated power" not in pt.active:
@@ -522,37 +540,88 @@ class ScheduleOptimizer:
         return Schedule(points=ordered, spec=self.spec, thrust_cap=thrust_cap,
                         solve_time=time.perf_counter() - t0)
 
+    def regime(self, sol: PointSolve) -> tuple:
+        """The active set of a solution, coarsely: (rated power active, Ω at its lower (-1) /
+        upper (+1) bound or free (0), θ at a bound, thrust cap active). Solutions of one
+        regime lie on one smooth branch of the optimum, which a polynomial through them
+        extrapolates; across a change of regime it does not."""
+        n = sol.n
+        lbx, ubx, p_cap, t_cap = sol.bounds
+        om, th = sol.x[n], sol.x[n + 1]
+        T, _Q, P, _M = sol.totals
+        om_tol = 1e-4 * ubx[n]
+        om_at = -1 if om <= lbx[n] + om_tol else (1 if om >= ubx[n] - om_tol else 0)
+        th_at = bool(th <= lbx[n + 1] + 1e-7 or th >= ubx[n + 1] - 1e-7)
+        return (bool(P / self.P_scale >= p_cap - 1e-7), om_at, th_at,
+                bool(np.isfinite(t_cap) and T / self.T_scale >= t_cap - 1e-7))
+
     def predict(self, hist: list[tuple[float, PointSolve]], V: float,
                 pitch_bounds: tuple[float, float] | None = None) -> tuple[np.ndarray, tuple]:
         """The start (φ, Ω, θ) and multipliers at V from the last optimal solutions ``hist``
-        ((V, PointSolve), oldest first): the linear extrapolation of the last two, kept
-        inside the bounds (:func:`extrapolate`), or the last one."""
+        ((V, PointSolve), oldest first).
+
+        The polynomial (:func:`lagrange_weights`) through the newest solutions of the last
+        one's :meth:`regime` (up to three: quadratic), in the NLP's own variables: the
+        tip-speed ratio λ = ΩR/V where Ω is free (on region 2 the optimum (φ, λ, θ) does not
+        depend on V), Ω where it sits at a bound; the multipliers as they are at rated power
+        (there the objective is the capped power itself), divided by V³ below it (the
+        objective P/P_rated grows as V³ at fixed (φ, λ, θ), so do its multipliers). The
+        start is kept inside the bounds and a multiplier that would change sign is zero
+        (:func:`extrapolate_multipliers`). Where the step takes over the rated-power limit the
+        multipliers are those of rated power (:meth:`_rated_multipliers`). With
+        ``extrapolate`` False: the last solution as it is.
+        """
         V2, s2 = hist[-1]
-        if len(hist) < 2 or not self.extrapolate:
+        if not self.extrapolate:
             return s2.x, s2.lam
-        V1, s1 = hist[-2]
-        t = (V - V2) / (V2 - V1)
+        reg = self.regime(s2)
+        same = [hist[-1]]
+        for h in reversed(hist[:-1]):
+            if len(same) == self.order or self.regime(h[1]) != reg:
+                break
+            same.insert(0, h)
+        if len(same) == 1 and len(hist) > 1 and self.cross:
+            same = hist[-2:]  # the first of a regime: the line through the last two
+        Vs = np.array([v for v, _ in same])
+        w = lagrange_weights(Vs, V)
+        n = s2.n
+        R = self.model.rotor_radius
         lo, hi = s2.bounds[0].copy(), s2.bounds[1].copy()
         if pitch_bounds is not None:
             lo[-1], hi[-1] = pitch_bounds
-        x = extrapolate(s1.x, s2.x, t, lo, hi)
-        lam_x, lam_g = (extrapolate_multipliers(a, b, t).copy() for a, b in zip(s1.lam, s2.lam))
+        xs = np.stack([s.x for _, s in same])
+        x = w @ xs
+        if reg[1] == 0:  # Ω free: extrapolate λ
+            x[n] = float(w @ (xs[:, n] * R / Vs)) * V / R
+        x = np.clip(x, lo, hi)
+        scale = np.ones(len(same)) if reg[0] else (V / Vs) ** 3
+        lam_x, lam_g = (extrapolate_multipliers(np.stack([s.lam[i] for _, s in same]) * scale[:, None], w)
+                        for i in (0, 1))
         b, _p, rows = self._problem
-        n = s2.n
-        row = rows["power_max"]
-        om = s2.x[n] + t * (s2.x[n] - s1.x[n])
-        # where the step takes over a new limit, the pitch leaves its bound and regulates
-        # (its bound's multiplier, positive before, ends at zero); starting the released
-        # multiplier at its old value costs IPOPT 5-10 iterations of tiny steps
-        release = not lo[n] <= om <= hi[n]  # Ω reaches its limit: regions 1.5 and 2.5
-        if np.all(lam_g[row] < 0.5) and self._power(V, x) > s2.bounds[2] * self.P_scale:
-            # rated power: there the objective is the power itself, so the multiplier of
-            # P <= P_rated is 1 (less the 1e-6 tie-break's share), not 0
-            lam_g[row] = 1.0
-            release = True
-        if release:
+        if not reg[0] and self._power(V, x) > s2.bounds[2] * self.P_scale:
+            # rated power taken over: there the objective is the power itself, so the
+            # multiplier of P <= P_rated is 1 (less the 1e-6 tie-break's share), not 0
+            lam_g[rows["power_max"]] = 1.0
+            lam_x[b.xs["pitch0"]] = 0.0
+        elif reg[1] == 0 and not lo[n] <= x[n] <= hi[n]:
+            # Ω takes over a limit (regions 1.5 and 2.5): the pitch leaves its bound and
+            # regulates (its multiplier ends at zero); starting the released multiplier at
+            # its old value costs IPOPT 5-10 iterations of tiny steps
             lam_x[b.xs["pitch0"]] = 0.0
         return x, (lam_x, lam_g)
+
+    def _rated_multipliers(self, V: float, at_max: bool, lam_x: np.ndarray,
+                           lam_g: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The multipliers at rated power: 1 on P <= P_rated, 0 on the BEMT rows, the
+        induction bound and the pitch bound (the capped power has no gradient left to
+        balance them); on Ω_max, if Ω sits there, the tie-break's own gradient."""
+        b, _p, rows = self._problem
+        lam_x, lam_g = np.zeros_like(lam_x), np.zeros_like(lam_g)
+        lam_g[rows["power_max"]] = 1.0
+        if at_max:
+            # f = -P/P_s - TIE_BREAK λ V/(Ω_max R): the upper bound on λ carries its slope
+            lam_x[b.xs["tsr0"]] = TIE_BREAK * V / (self.omega_bounds[1] * self.model.rotor_radius)
+        return lam_x, lam_g
 
     def _power(self, V: float, x: np.ndarray) -> float:
         """The NLP's rotor power (W) at wind speed V and x = (φ, Ω, θ)."""
@@ -563,6 +632,23 @@ class ScheduleOptimizer:
         return float(b.values.call({"x": self._x(V, x), "p": p})["totals"][2])
 
 
+def flat(v) -> np.ndarray:
+    """A solver output as a flat float array: a dense DM through its nonzeros (several times
+    cheaper than numpy's conversion, which goes through the DM's shape and a full copy)."""
+    if hasattr(v, "nonzeros") and v.nnz() == v.numel():
+        return np.fromiter(v.nonzeros(), float, v.nnz())
+    return np.asarray(v, float).ravel()
+
+
+def lagrange_weights(Vs: np.ndarray, V: float) -> np.ndarray:
+    """Weights w with Σ w_i y_i the polynomial through (Vs_i, y_i) at V (Lagrange's basis)."""
+    w = np.ones(len(Vs))
+    for i in range(len(Vs)):
+        for j in range(len(Vs)):
+            if j != i:
+                w[i] *= (V - Vs[j]) / (Vs[i] - Vs[j])
+    return w
+
 
 def extrapolate(x1: np.ndarray, x2: np.ndarray, t: float, lo: np.ndarray,
                 hi: np.ndarray) -> np.ndarray:
@@ -571,8 +657,10 @@ def extrapolate(x1: np.ndarray, x2: np.ndarray, t: float, lo: np.ndarray,
     return np.clip(x2 + t * (x2 - x1), lo, hi)
 
 
-def extrapolate_multipliers(l1: np.ndarray, l2: np.ndarray, t: float) -> np.ndarray:
-    """l2 + t (l2 − l1), with every multiplier that would change sign set to zero (a
-    constraint leaving its bound: its multiplier ends at zero, not beyond)."""
-    lam = l2 + t * (l2 - l1)
-    return np.where(lam * l2 < 0, 0.0, lam)
+def extrapolate_multipliers(ls: np.ndarray, w: np.ndarray) -> np.ndarray:
+    """Σ w_i ls_i (rows of ``ls`` oldest first, :func:`lagrange_weights`), with every
+    multiplier that would change sign against the newest set to zero (a constraint leaving
+    its bound: its multiplier ends at zero, not beyond)."""
+    last = ls[-1]
+    lam = w @ ls
+    return np.where(lam * last < 0, 0.0, lam)
