@@ -52,6 +52,8 @@ from rotoropt.nlp.records import (
 from rotoropt.nlp.spec import SANDProblem
 
 TIE_BREAK = 1e-6
+#: The largest pitch step (rad) of the Newton that starts a point on the rated-power contour.
+RATED_STEP = float(np.radians(2.0))
 BRANCHES = ("feather", "stall")
 
 
@@ -249,9 +251,13 @@ class ScheduleOptimizer:
         self.P_scale = spec.rated_power
         #: start each solve from the extrapolation of the last two (False: the last one)
         self.extrapolate = True
-        #: the most solutions the predictor's polynomial passes through (3: quadratic)
-        self.order = 2
-        self.cross = True
+        #: start the first ``rated_points`` rated wind speeds on the rated-power contour
+        #: (:meth:`_rated_start`: Newton on the pitch, ``rated_evals`` steps at most, to
+        #: ``rated_rel`` of the cap); False: from the extrapolation alone
+        self.rated_start = True
+        self.rated_points = 3
+        self.rated_rel = 1e-3
+        self.rated_evals = 6
         self.T_scale = 0.5 * model.rho * model.area * 11.0**2  # thrust at ~rated wind, CT = 1
 
     @cached_property
@@ -577,10 +583,10 @@ class ScheduleOptimizer:
         reg = self.regime(s2)
         same = [hist[-1]]
         for h in reversed(hist[:-1]):
-            if len(same) == self.order or self.regime(h[1]) != reg:
+            if len(same) == 2 or self.regime(h[1]) != reg:
                 break
             same.insert(0, h)
-        if len(same) == 1 and len(hist) > 1 and self.cross:
+        if len(same) == 1 and len(hist) > 1:
             same = hist[-2:]  # the first of a regime: the line through the last two
         Vs = np.array([v for v, _ in same])
         w = lagrange_weights(Vs, V)
@@ -593,22 +599,102 @@ class ScheduleOptimizer:
         x = w @ xs
         if reg[1] == 0:  # Ω free: extrapolate λ
             x[n] = float(w @ (xs[:, n] * R / Vs)) * V / R
+        om = x[n]
         x = np.clip(x, lo, hi)
         scale = np.ones(len(same)) if reg[0] else (V / Vs) ** 3
         lam_x, lam_g = (extrapolate_multipliers(np.stack([s.lam[i] for _, s in same]) * scale[:, None], w)
                         for i in (0, 1))
         b, _p, rows = self._problem
-        if not reg[0] and self._power(V, x) > s2.bounds[2] * self.P_scale:
-            # rated power taken over: there the objective is the power itself, so the
-            # multiplier of P <= P_rated is 1 (less the 1e-6 tie-break's share), not 0
-            lam_g[rows["power_max"]] = 1.0
-            lam_x[b.xs["pitch0"]] = 0.0
-        elif reg[1] == 0 and not lo[n] <= x[n] <= hi[n]:
+        P_cap = s2.bounds[2] * self.P_scale
+        # rated power taken over (at fixed (φ, λ, θ) the power grows as V³: below that
+        # nothing can reach the cap), or just taken over: there the pitch rises as a
+        # square root of V − V_rated, which no line through the last two predicts
+        first = (not reg[0] and s2.totals[2] * (V / V2) ** 3 > P_cap
+                 and self._bemt_power(V, x) > P_cap)
+        if first or (reg[0] and self._rated_count(hist) < self.rated_points):
+            x_rated = self._rated_start(V, x, lo, hi) if self.rated_start else None
+            if x_rated is not None:
+                x = x_rated
+                lam_x, lam_g = self._rated_multipliers(V, x[n] >= hi[n] * (1 - 1e-4), lam_x,
+                                                       lam_g)
+            elif first:
+                # the objective is now the capped power itself: the multiplier of
+                # P <= P_rated is 1 (less the tie-break's share), not 0, and the pitch
+                # leaves its bound
+                lam_g[rows["power_max"]] = 1.0
+                lam_x[b.xs["pitch0"]] = 0.0
+        elif reg[1] == 0 and not lo[n] <= om <= hi[n]:
             # Ω takes over a limit (regions 1.5 and 2.5): the pitch leaves its bound and
             # regulates (its multiplier ends at zero); starting the released multiplier at
             # its old value costs IPOPT 5-10 iterations of tiny steps
             lam_x[b.xs["pitch0"]] = 0.0
         return x, (lam_x, lam_g)
+
+    def _on_bemt(self, V: float, x: np.ndarray, lo: np.ndarray,
+                 hi: np.ndarray) -> np.ndarray | None:
+        """x = (φ, Ω, θ) with φ re-solved at its (V, Ω, θ) by the model's float-free Newton
+        ``rootfinder`` from x's φ (a start only); None if that fails or moves far."""
+        m = self.model
+        n = x.size - 2
+        phi = flat(m.rootfinder(x[:n], m.parameters(V, x[n], x[n + 1])))
+        if not (np.all(np.isfinite(phi)) and np.max(np.abs(phi - x[:n])) < 0.2):
+            return None
+        return np.concatenate([np.clip(phi, lo[:n], hi[:n]), x[n:]])
+
+    def _rated_count(self, hist) -> int:
+        return sum(1 for _, s in hist if self.regime(s)[0])
+
+    def _rated_start(self, V: float, x: np.ndarray, lo: np.ndarray,
+                     hi: np.ndarray) -> np.ndarray | None:
+        """A start on the rated-power contour: Ω at its limit (the tie-break's choice), the
+        pitch at which the BEMT power there is the cap, and the φ of that point.
+
+        Newton on the pitch, each step one call of the model's ``sensitivity_function`` (the
+        float-free Newton solve of φ and d(P)/dθ through it, from the predicted φ), then
+        the φ at the last pitch from the model's ``rootfinder``. Only a start: IPOPT solves
+        the point and the re-analysis proves its roots. The prediction ``x`` is kept
+        where a step fails (non-finite, no slope, φ far from the prediction) or where the
+        power cannot be held at Ω's limit within the pitch bounds.
+        """
+        m = self.model
+        n = x.size - 2
+        P_cap = self._bounds_template[2] * self.P_scale
+        om, th = hi[n], float(x[n + 1])
+        phi0 = x[:n]
+        side = 1.0 if self.spec.branch == "feather" else -1.0  # where the pitch regulates
+        ok = False
+        for _ in range(self.rated_evals):
+            tot, jac = m.sensitivity_function(phi0, m.parameters(V, om, th))
+            P, dP = float(tot[2]), float(jac[2, 2])
+            if not (np.isfinite(P) and np.isfinite(dP) and dP != 0.0):
+                return None
+            if dP * side >= 0.0:
+                # on the far side of the power's maximum over the pitch: step onto the
+                # branch's side if the power is above the cap, else it cannot be held
+                if P <= P_cap:
+                    return None
+                step = side * RATED_STEP
+            else:
+                # near that maximum (where rated power is first reached) the slope is
+                # small: a step of at most 2° keeps Newton on the branch's side
+                step = float(np.clip(-(P - P_cap) / dP, -RATED_STEP, RATED_STEP))
+            th_new = float(np.clip(th + step, lo[n + 1], hi[n + 1]))
+            ok = abs(P - P_cap) <= self.rated_rel * P_cap
+            if ok or th_new == th:
+                break
+            th = th_new
+        if not ok:
+            return None
+        return self._on_bemt(V, np.concatenate([phi0, [om, th]]), lo, hi)
+
+    def _bemt_power(self, V: float, x: np.ndarray) -> float:
+        """The BEMT power (W) at x's (V, Ω, θ), φ solved from x's φ (the model's
+        float-free Newton ``rootfinder``; NaN where it fails)."""
+        m = self.model
+        n = x.size - 2
+        p = m.parameters(V, x[n], x[n + 1])
+        P = float(m.totals_function(m.rootfinder(x[:n], p), p)[2])
+        return P if np.isfinite(P) else np.nan
 
     def _rated_multipliers(self, V: float, at_max: bool, lam_x: np.ndarray,
                            lam_g: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -622,14 +708,6 @@ class ScheduleOptimizer:
             # f = -P/P_s - TIE_BREAK λ V/(Ω_max R): the upper bound on λ carries its slope
             lam_x[b.xs["tsr0"]] = TIE_BREAK * V / (self.omega_bounds[1] * self.model.rotor_radius)
         return lam_x, lam_g
-
-    def _power(self, V: float, x: np.ndarray) -> float:
-        """The NLP's rotor power (W) at wind speed V and x = (φ, Ω, θ)."""
-        b, p0, _ = self._problem
-        p = p0.copy()
-        p[b.ps["V0"]] = V
-        p[b.ps["inv_tsr_hi0"]] = V / (self.omega_bounds[1] * self.model.rotor_radius)
-        return float(b.values.call({"x": self._x(V, x), "p": p})["totals"][2])
 
 
 def flat(v) -> np.ndarray:
