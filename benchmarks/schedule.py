@@ -69,16 +69,26 @@ class TimedOptimizer(ScheduleOptimizer):
         self.reset()
 
     def reset(self) -> None:
-        self.ipopt = {}  # V -> [wall time, iterations, calls]
+        self.ipopt = {}  # V -> [wall time, iterations, calls, time in IPOPT's NLP functions]
         self.verify_time = {}
+        self.predict_time = 0.0
 
     def solve_point(self, V, *args, **kw):
         t0 = time.perf_counter()
         out = super().solve_point(V, *args, **kw)
-        rec = self.ipopt.setdefault(float(V), [0.0, 0, 0])
+        rec = self.ipopt.setdefault(float(V), [0.0, 0, 0, 0.0])
         rec[0] += time.perf_counter() - t0
         rec[1] += int(out.stats.get("iter_count", 0))
         rec[2] += 1
+        # IPOPT's own account of its calls of f, g, their derivatives and the Hessian
+        rec[3] += sum(v for k, v in out.stats.items() if k.startswith("t_wall_nlp_"))
+        return out
+
+    def predict(self, *args, **kw):
+        # the predictor (extrapolation, and the float Newton of the rated-contour start)
+        t0 = time.perf_counter()
+        out = super().predict(*args, **kw)
+        self.predict_time += time.perf_counter() - t0
         return out
 
     def verify_points(self, pts, *args, **kw):
@@ -116,30 +126,37 @@ def run_rotoropt(model, spec, winds, repeats: int, top: int):
         opt.reset()
         t0 = time.perf_counter()
         sched = opt.run(winds)
-        runs.append((time.perf_counter() - t0, sched, opt.ipopt, opt.verify_time))
+        runs.append((time.perf_counter() - t0, sched, opt.ipopt, opt.verify_time, opt.predict_time))
     # the breakdown below is that of the median run (one run: its parts add up)
     runs.sort(key=lambda r: r[0])
-    t_warm, sched, opt.ipopt, opt.verify_time = runs[len(runs) // 2]
+    t_warm, sched, opt.ipopt, opt.verify_time, opt.predict_time = runs[len(runs) // 2]
     iters = sum(r[1] for r in opt.ipopt.values())
     calls = sum(r[2] for r in opt.ipopt.values())
     t_ipopt = sum(r[0] for r in opt.ipopt.values())
     t_ver = sum(opt.verify_time.values())
+    t_fun = sum(r[3] for r in opt.ipopt.values())
     n_ok = sum(p.status == "optimal" for p in sched.points)
     n_ver = sum(p.verified for p in sched.points)
     print(f"cold run (problem built, first solve): {t_cold:.3f} s")
     print(f"warm run, median of {len(runs)} (range {runs[0][0]:.3f}-{runs[-1][0]:.3f} s): "
           f"{t_warm:.3f} s  "
-          f"({1e3 * t_warm / winds.size:.1f} ms per wind speed)")
+          f"({1e3 * t_warm / winds.size:.1f} ms per wind speed; load average "
+          f"{common.load_average() or float('nan'):.1f})")
     print(f"  IPOPT: {t_ipopt:.3f} s in {calls} solves, {iters} iterations "
           f"({iters / winds.size:.1f} per wind speed, {1e3 * t_ipopt / max(iters, 1):.2f} ms per "
           f"iteration)")
+    print(f"    in IPOPT's NLP functions (sum of t_wall_nlp_*): {t_fun:.3f} s; the rest "
+          f"(IPOPT + MUMPS, the interface, the per-solve Python): {t_ipopt - t_fun:.3f} s "
+          f"({1e3 * (t_ipopt - t_fun) / max(iters, 1):.2f} ms per iteration)")
+    print(f"  predictor (extrapolation, rated-contour Newton): {opt.predict_time:.3f} s")
     print(f"  re-analysis (one batched float solve of every point): {t_ver:.3f} s")
-    print(f"  start (coarse 11 x 3 C_P surface) and bookkeeping: {t_warm - t_ipopt - t_ver:.3f} s")
+    print(f"  start (coarse 11 x 3 C_P surface) and bookkeeping: "
+          f"{t_warm - t_ipopt - t_ver - opt.predict_time:.3f} s")
     print(f"  {n_ok}/{winds.size} optimal, {n_ver}/{winds.size} verified; rated at "
           f"{sched.rated_wind} m/s")
     print("\n   V m/s  region  Ω rpm   θ deg    P MW     T MN   iter  IPOPT ms  verify ms")
     for p in sched.points:
-        t_i, it, _ = opt.ipopt[float(p.wind)]
+        t_i, it, _, _ = opt.ipopt[float(p.wind)]
         print(f"  {p.wind:6.2f}  {p.region:6s} {p.rpm:6.3f} {p.pitch_deg:7.3f} {p.power / 1e6:8.4f} "
               f"{p.thrust / 1e6:7.4f} {it:5d} {1e3 * t_i:9.1f} {1e3 * opt.verify_time[p.wind]:9.1f}")
 
