@@ -606,18 +606,19 @@ class ScheduleOptimizer:
                         for i in (0, 1))
         b, _p, rows = self._problem
         P_cap = s2.bounds[2] * self.P_scale
-        # rated power taken over (at fixed (φ, λ, θ) the power grows as V³: below that
-        # nothing can reach the cap), or just taken over: there the pitch rises as a
-        # square root of V − V_rated, which no line through the last two predicts
-        first = (not reg[0] and s2.totals[2] * (V / V2) ** 3 > P_cap
-                 and self._bemt_power(V, x) > P_cap)
-        if first or (reg[0] and self._rated_count(hist) < self.rated_points):
-            x_rated = self._rated_start(V, x, lo, hi) if self.rated_start else None
+        # rated power may take over (at fixed (φ, λ, θ) the power grows as V³: short of
+        # the cap then, nothing reaches it), or has just taken over: there the pitch rises
+        # as a square root of V − V_rated, which no line through the last two predicts
+        near = not reg[0] and s2.totals[2] * (V / V2) ** 3 > P_cap
+        if near or (reg[0] and self._rated_count(hist) < self.rated_points):
+            # the Newton succeeds only where the cap can be held: then the point is rated
+            x_rated = (self._rated_start(V, x, lo, hi, s2.bounds[3] * self.T_scale)
+                       if self.rated_start else None)
             if x_rated is not None:
                 x = x_rated
                 lam_x, lam_g = self._rated_multipliers(V, x[n] >= hi[n] * (1 - 1e-4), lam_x,
                                                        lam_g)
-            elif first:
+            elif near and self._power(V, x) > P_cap:
                 # the objective is now the capped power itself: the multiplier of
                 # P <= P_rated is 1 (less the tie-break's share), not 0, and the pitch
                 # leaves its bound
@@ -644,8 +645,8 @@ class ScheduleOptimizer:
     def _rated_count(self, hist) -> int:
         return sum(1 for _, s in hist if self.regime(s)[0])
 
-    def _rated_start(self, V: float, x: np.ndarray, lo: np.ndarray,
-                     hi: np.ndarray) -> np.ndarray | None:
+    def _rated_start(self, V: float, x: np.ndarray, lo: np.ndarray, hi: np.ndarray,
+                     thrust_cap: float = np.inf) -> np.ndarray | None:
         """A start on the rated-power contour: Ω at its limit (the tie-break's choice), the
         pitch at which the BEMT power there is the cap, and the φ of that point.
 
@@ -665,7 +666,7 @@ class ScheduleOptimizer:
         ok = False
         for _ in range(self.rated_evals):
             tot, jac = m.sensitivity_function(phi0, m.parameters(V, om, th))
-            P, dP = float(tot[2]), float(jac[2, 2])
+            T, P, dP = float(tot[0]), float(tot[2]), float(jac[2, 2])
             if not (np.isfinite(P) and np.isfinite(dP) and dP != 0.0):
                 return None
             if dP * side >= 0.0:
@@ -683,18 +684,17 @@ class ScheduleOptimizer:
             if ok or th_new == th:
                 break
             th = th_new
-        if not ok:
+        if not ok or T > thrust_cap:
             return None
         return self._on_bemt(V, np.concatenate([phi0, [om, th]]), lo, hi)
 
-    def _bemt_power(self, V: float, x: np.ndarray) -> float:
-        """The BEMT power (W) at x's (V, Ω, θ), φ solved from x's φ (the model's
-        float-free Newton ``rootfinder``; NaN where it fails)."""
-        m = self.model
-        n = x.size - 2
-        p = m.parameters(V, x[n], x[n + 1])
-        P = float(m.totals_function(m.rootfinder(x[:n], p), p)[2])
-        return P if np.isfinite(P) else np.nan
+    def _power(self, V: float, x: np.ndarray) -> float:
+        """The NLP's rotor power (W) at wind speed V and x = (φ, Ω, θ)."""
+        b, p0, _ = self._problem
+        p = p0.copy()
+        p[b.ps["V0"]] = V
+        p[b.ps["inv_tsr_hi0"]] = V / (self.omega_bounds[1] * self.model.rotor_radius)
+        return float(flat(b.values.call({"x": self._x(V, x), "p": p})["totals"])[2])
 
     def _rated_multipliers(self, V: float, at_max: bool, lam_x: np.ndarray,
                            lam_g: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
