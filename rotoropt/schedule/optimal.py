@@ -37,6 +37,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from functools import cached_property
 
+import casadi as ca
 import numpy as np
 from numpy.typing import ArrayLike
 
@@ -631,44 +632,38 @@ class ScheduleOptimizer:
             lam_x[b.xs["pitch0"]] = 0.0
         return x, (lam_x, lam_g)
 
-    def _on_bemt(self, V: float, x: np.ndarray, lo: np.ndarray,
-                 hi: np.ndarray) -> np.ndarray | None:
-        """x = (φ, Ω, θ) with φ re-solved at its (V, Ω, θ) by the model's float-free Newton
-        ``rootfinder`` from x's φ (a start only); None if that fails or moves far."""
-        m = self.model
-        n = x.size - 2
-        phi = flat(m.rootfinder(x[:n], m.parameters(V, x[n], x[n + 1])))
-        if not (np.all(np.isfinite(phi)) and np.max(np.abs(phi - x[:n])) < 0.2):
-            return None
-        return np.concatenate([np.clip(phi, lo[:n], hi[:n]), x[n:]])
-
     def _rated_count(self, hist) -> int:
         return sum(1 for _, s in hist if self.regime(s)[0])
 
     def _rated_start(self, V: float, x: np.ndarray, lo: np.ndarray, hi: np.ndarray,
                      thrust_cap: float = np.inf) -> np.ndarray | None:
-        """A start on the rated-power contour: Ω at its limit (the tie-break's choice), the
-        pitch at which the BEMT power there is the cap, and the φ of that point.
+        """A start (φ, Ω, θ) on the rated-power contour: Ω at its limit (the tie-break's
+        choice), the pitch at which the BEMT power there is the cap (to ``rated_rel``), and
+        the φ of that point.
 
-        Newton on the pitch, each step one call of the model's ``sensitivity_function`` (the
-        float-free Newton solve of φ and d(P)/dθ through it, from the predicted φ), then
-        the φ at the last pitch from the model's ``rootfinder``. Only a start: IPOPT solves
-        the point and the re-analysis proves its roots. The prediction ``x`` is kept
-        where a step fails (non-finite, no slope, φ far from the prediction) or where the
-        power cannot be held at Ω's limit within the pitch bounds.
+        Newton on the pitch from the predicted one, each step one call of
+        :attr:`_pitch_power` (the float-free Newton solve of φ from the predicted φ, the
+        power and dP/dθ through it). Only a start: IPOPT solves the point and the
+        re-analysis proves its roots. None where a step fails (non-finite, no slope, φ far
+        from the prediction), where the cap cannot be held at Ω's limit on the branch's
+        side of the power maximum within the pitch bounds, or only above the thrust cap.
         """
         m = self.model
         n = x.size - 2
         P_cap = self._bounds_template[2] * self.P_scale
         om, th = hi[n], float(x[n + 1])
-        phi0 = x[:n]
         side = 1.0 if self.spec.branch == "feather" else -1.0  # where the pitch regulates
-        ok = False
         for _ in range(self.rated_evals):
-            tot, jac = m.sensitivity_function(phi0, m.parameters(V, om, th))
-            T, P, dP = float(tot[0]), float(tot[2]), float(jac[2, 2])
+            phi, T, P, dP = self._pitch_power(x[:n], m.parameters(V, om, th))
+            T, P, dP = float(T), float(P), float(dP)
             if not (np.isfinite(P) and np.isfinite(dP) and dP != 0.0):
                 return None
+            if abs(P - P_cap) <= self.rated_rel * P_cap:
+                phi = flat(phi)
+                if (T > thrust_cap or not np.all(np.isfinite(phi))
+                        or np.max(np.abs(phi - x[:n])) > 0.2):
+                    return None
+                return np.concatenate([np.clip(phi, lo[:n], hi[:n]), [om, th]])
             if dP * side >= 0.0:
                 # on the far side of the power's maximum over the pitch: step onto the
                 # branch's side if the power is above the cap, else it cannot be held
@@ -680,13 +675,27 @@ class ScheduleOptimizer:
                 # small: a step of at most 2° keeps Newton on the branch's side
                 step = float(np.clip(-(P - P_cap) / dP, -RATED_STEP, RATED_STEP))
             th_new = float(np.clip(th + step, lo[n + 1], hi[n + 1]))
-            ok = abs(P - P_cap) <= self.rated_rel * P_cap
-            if ok or th_new == th:
-                break
+            if th_new == th:
+                return None
             th = th_new
-        if not ok or T > thrust_cap:
-            return None
-        return self._on_bemt(V, np.concatenate([phi0, [om, th]]), lo, hi)
+        return None
+
+    @cached_property
+    def _pitch_power(self) -> ca.Function:
+        """(φ guess, p) → φ(p), thrust, power and dP/dθ at the BEMT root φ(p): the model's
+        ``rootfinder`` and ``totals_function``, one forward derivative through them (the
+        implicit-function theorem), rather than its ``sensitivity_function``'s whole
+        Jacobian in p."""
+        m = self.model
+        phi0 = ca.MX.sym("phi0", self._problem[0].n_phi)
+        p = ca.MX.sym("p", m.parameters(1.0, 1.0, 0.0).size)
+        phi = m.rootfinder(phi0, p)
+        tot = m.totals_function.call({"phi": phi, "p": p})
+        seed = np.zeros(p.shape[0])
+        seed[2] = 1.0  # p = (V, Ω, θ, chord, twist)
+        return ca.Function("pitch_power", [phi0, p],
+                           [phi, tot["thrust"], tot["power"],
+                            ca.jtimes(tot["power"], p, ca.DM(seed))])
 
     def _power(self, V: float, x: np.ndarray) -> float:
         """The NLP's rotor power (W) at wind speed V and x = (φ, Ω, θ)."""
