@@ -253,7 +253,7 @@ class ScheduleOptimizer:
         #: start each solve from the extrapolation of the last two (False: the last one)
         self.extrapolate = True
         #: start the first ``rated_points`` rated wind speeds on the rated-power contour
-        #: (:meth:`_rated_start`: Newton on the pitch, ``rated_evals`` steps at most, to
+        #: (:meth:`contour_start`: Newton on the pitch, ``rated_evals`` steps at most, to
         #: ``rated_rel`` of the cap); False: from the extrapolation alone
         self.rated_start = True
         self.rated_points = 3
@@ -613,7 +613,7 @@ class ScheduleOptimizer:
         near = not reg[0] and s2.totals[2] * (V / V2) ** 3 > P_cap
         if near or (reg[0] and self._rated_count(hist) < self.rated_points):
             # the Newton succeeds only where the cap can be held: then the point is rated
-            x_rated = (self._rated_start(V, x, lo, hi, s2.bounds[3] * self.T_scale)
+            x_rated = (self.contour_start(V, x, lo, hi, s2.bounds[3] * self.T_scale)
                        if self.rated_start else None)
             if x_rated is not None:
                 x = x_rated
@@ -635,7 +635,7 @@ class ScheduleOptimizer:
     def _rated_count(self, hist) -> int:
         return sum(1 for _, s in hist if self.regime(s)[0])
 
-    def _rated_start(self, V: float, x: np.ndarray, lo: np.ndarray, hi: np.ndarray,
+    def contour_start(self, V: float, x: np.ndarray, lo: np.ndarray, hi: np.ndarray,
                      thrust_cap: float = np.inf) -> np.ndarray | None:
         """A start (φ, Ω, θ) on the rated-power contour: Ω at its limit (the tie-break's
         choice), the pitch at which the BEMT power there is the cap (to ``rated_rel``), and
