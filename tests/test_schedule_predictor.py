@@ -181,3 +181,15 @@ def test_contour_start_saves_iterations_at_rated(model, spec, predicted, plain):
     first = [k for k, p in enumerate(sched.points) if p.region == "3"][:2]
     assert sum(sched.points[k].iterations for k in first) < sum(other.points[k].iterations
                                                                 for k in first)
+
+
+def test_stall_branch_without_room_below_the_fine_pitch_reports_not_optimal(model):
+    # the windIO fine pitch (0°) leaves the stall branch no room once the optimum sits on
+    # it: the branch bound (the last pitch, within IPOPT's relaxation of 0°) must stay a
+    # valid bound, and the rated points are reported infeasible, not raised from IPOPT
+    spec = control_spec_from_turbine(turbine_metadata(model.rotor), cut_in=3.0, cut_out=25.0,
+                                     efficiency=1.0, max_tip_speed=None, branch="stall")
+    sched = ScheduleOptimizer(model, spec).run(np.arange(9.0, 13.0 + 1e-9, 1.0))
+    status = {p.wind: p.status for p in sched.points}
+    assert status[9.0] == status[10.0] == "optimal"
+    assert all(status[V] != "optimal" for V in (11.0, 12.0, 13.0))

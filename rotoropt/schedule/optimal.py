@@ -9,10 +9,14 @@ At every wind speed the problem is
 with the inflow angles φ of every station as variables: the design NLP of
 :mod:`rotoropt.nlp.spec` with the blade frozen (chord and twist are parameters), built
 once per model and re-solved for each wind speed with new parameters and bounds,
-warm-started in primal and dual from the linear extrapolation of its two neighbours on
-the side it is reached from (continuation; the first steps from the one neighbour). Every
-point is re-analysed afterwards by the float solver, all points in one batch
-(:meth:`ScheduleOptimizer.verify_points`).
+warm-started in primal and dual from a prediction out of its neighbours on the side it is
+reached from (continuation, :meth:`ScheduleOptimizer.predict`): the line through the last
+two solutions of one control regime in the NLP's own variables (the tip-speed ratio where
+Ω is free: region 2 is then exact), and at the first rated wind speeds a start on the
+rated-power contour found by a float-free Newton on the pitch
+(:meth:`ScheduleOptimizer.contour_start`). The prediction changes where IPOPT starts,
+never what it solves. Every point is re-analysed afterwards by the float solver, all
+points in one batch (:meth:`ScheduleOptimizer.verify_points`).
 
 Above rated the maximum is degenerate (every (Ω, θ) on the rated-power contour
 is optimal). The tie-break that makes it unique is documented and explicit:
@@ -480,18 +484,20 @@ class ScheduleOptimizer:
         lo, hi = np.radians(self.spec.pitch_min_deg), np.radians(self.spec.pitch_max_deg)
         if theta_ref is None:
             return None
+        # the reference may sit up to IPOPT's bound relaxation outside [lo, hi]: the
+        # branch bound stays inside them (lo == hi then fixes the pitch at its limit)
         if self.spec.branch == "feather":
-            return (max(lo, theta_ref - 1e-9), hi)
-        return (lo, min(hi, theta_ref + 1e-9))
+            return (min(hi, max(lo, theta_ref - 1e-9)), hi)
+        return (lo, max(lo, min(hi, theta_ref + 1e-9)))
 
     def run(self, winds: ArrayLike, *, progress: Callable[[int, int], None] | None = None,
             thrust_cap: float | None = None) -> Schedule:
         """Solve every wind speed by continuation outward from a region-2 start.
 
-        Each solve starts from the linear extrapolation, along the wind speed, of the last
-        two optimal solutions of its pass (primal and dual; :func:`extrapolate`), or from
-        the last one; every point is re-analysed at the end in one batch
-        (:meth:`verify_points`).
+        Each solve starts from the prediction (primal and dual, :meth:`predict`) out of the
+        last optimal solutions of its pass; a warm solve that does not end optimal is
+        retried from the last solution without multipliers. Every point is re-analysed at
+        the end in one batch (:meth:`verify_points`).
         """
         t0 = time.perf_counter()
         winds = np.asarray(winds, float)
@@ -567,16 +573,25 @@ class ScheduleOptimizer:
         """The start (φ, Ω, θ) and multipliers at V from the last optimal solutions ``hist``
         ((V, PointSolve), oldest first).
 
-        The polynomial (:func:`lagrange_weights`) through the newest solutions of the last
-        one's :meth:`regime` (up to three: quadratic), in the NLP's own variables: the
-        tip-speed ratio λ = ΩR/V where Ω is free (on region 2 the optimum (φ, λ, θ) does not
-        depend on V), Ω where it sits at a bound; the multipliers as they are at rated power
-        (there the objective is the capped power itself), divided by V³ below it (the
-        objective P/P_rated grows as V³ at fixed (φ, λ, θ), so do its multipliers). The
-        start is kept inside the bounds and a multiplier that would change sign is zero
-        (:func:`extrapolate_multipliers`). Where the step takes over the rated-power limit the
-        multipliers are those of rated power (:meth:`_rated_multipliers`). With
-        ``extrapolate`` False: the last solution as it is.
+        The line (:func:`lagrange_weights`) through the last two solutions if both are of
+        the last one's :meth:`regime` or the last is the only one of its regime (the
+        first after a change), in the NLP's own variables: the tip-speed ratio λ = ΩR/V
+        where Ω is free (on region 2 the optimum (φ, λ, θ) does not depend on V: the
+        prediction is exact), Ω where it sits at a bound; the multipliers as they are at
+        rated power (there the objective is the capped power itself), divided by V³ below
+        it (at fixed (φ, λ, θ) the objective P/P_rated grows as V³, so do its
+        multipliers). A quadratic through three was measured no better. The start is
+        kept inside the bounds and a multiplier that would change sign starts at zero
+        (:func:`extrapolate_multipliers`).
+
+        Where rated power may take over (the last power times (V/V_last)³ exceeds the
+        cap) and at the first ``rated_points`` rated wind speeds (where the pitch rises as
+        a square root of V − V_rated and no line predicts it) the start is
+        :meth:`contour_start`'s, with the rated multipliers (:meth:`_rated_multipliers`);
+        where that start is refused but the NLP's power at the prediction exceeds the cap,
+        the multiplier of the cap starts at 1 and the pitch's at 0. Where Ω takes over a
+        limit, the pitch's bound multiplier starts at 0. With ``extrapolate`` False: the
+        last solution as it is.
         """
         V2, s2 = hist[-1]
         if not self.extrapolate:
@@ -735,13 +750,6 @@ def lagrange_weights(Vs: np.ndarray, V: float) -> np.ndarray:
             if j != i:
                 w[i] *= (V - Vs[j]) / (Vs[i] - Vs[j])
     return w
-
-
-def extrapolate(x1: np.ndarray, x2: np.ndarray, t: float, lo: np.ndarray,
-                hi: np.ndarray) -> np.ndarray:
-    """x2 + t (x2 − x1), clipped into [lo, hi]: the predictor of a continuation step of
-    t times the last one."""
-    return np.clip(x2 + t * (x2 - x1), lo, hi)
 
 
 def extrapolate_multipliers(ls: np.ndarray, w: np.ndarray) -> np.ndarray:
