@@ -189,7 +189,8 @@ def test_stall_branch_without_room_below_the_fine_pitch_reports_not_optimal(mode
     # valid bound, and the rated points are reported infeasible, not raised from IPOPT
     spec = control_spec_from_turbine(turbine_metadata(model.rotor), cut_in=3.0, cut_out=25.0,
                                      efficiency=1.0, max_tip_speed=None, branch="stall")
-    sched = ScheduleOptimizer(model, spec).run(np.arange(9.0, 13.0 + 1e-9, 1.0))
+    sched = ScheduleOptimizer(model, spec).run(np.arange(7.0, 12.0 + 1e-9, 1.0))
     status = {p.wind: p.status for p in sched.points}
-    assert status[9.0] == status[10.0] == "optimal"
-    assert all(status[V] != "optimal" for V in (11.0, 12.0, 13.0))
+    assert all(status[V] == "optimal" for V in (7.0, 8.0, 9.0, 10.0))
+    assert status[11.0] == status[12.0] == "infeasible"
+    assert not sched.ok
