@@ -9,10 +9,14 @@ At every wind speed the problem is
 with the inflow angles φ of every station as variables: the design NLP of
 :mod:`rotoropt.nlp.spec` with the blade frozen (chord and twist are parameters), built
 once per model and re-solved for each wind speed with new parameters and bounds,
-warm-started in primal and dual from the linear extrapolation of its two neighbours on
-the side it is reached from (continuation; the first steps from the one neighbour). Every
-point is re-analysed afterwards by the float solver, all points in one batch
-(:meth:`ScheduleOptimizer.verify_points`).
+warm-started in primal and dual from a prediction out of its neighbours on the side it is
+reached from (continuation, :meth:`ScheduleOptimizer.predict`): the line through the last
+two solutions of one control regime in the NLP's own variables (the tip-speed ratio where
+Ω is free: region 2 is then exact), and at the first rated wind speeds a start on the
+rated-power contour found by a float-free Newton on the pitch
+(:meth:`ScheduleOptimizer.contour_start`). The prediction changes where IPOPT starts,
+never what it solves. Every point is re-analysed afterwards by the float solver, all
+points in one batch (:meth:`ScheduleOptimizer.verify_points`).
 
 Above rated the maximum is degenerate (every (Ω, θ) on the rated-power contour
 is optimal). The tie-break that makes it unique is documented and explicit:
@@ -37,6 +41,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from functools import cached_property
 
+import casadi as ca
 import numpy as np
 from numpy.typing import ArrayLike
 
@@ -52,6 +57,8 @@ from rotoropt.nlp.records import (
 from rotoropt.nlp.spec import SANDProblem
 
 TIE_BREAK = 1e-6
+#: The largest pitch step (rad) of the Newton that starts a point on the rated-power contour.
+RATED_STEP = float(np.radians(2.0))
 BRANCHES = ("feather", "stall")
 
 
@@ -249,6 +256,13 @@ class ScheduleOptimizer:
         self.P_scale = spec.rated_power
         #: start each solve from the extrapolation of the last two (False: the last one)
         self.extrapolate = True
+        #: start the first ``rated_points`` rated wind speeds on the rated-power contour
+        #: (:meth:`contour_start`: Newton on the pitch, ``rated_evals`` steps at most, to
+        #: ``rated_rel`` of the cap); False: from the extrapolation alone
+        self.rated_start = True
+        self.rated_points = 3
+        self.rated_rel = 1e-3
+        self.rated_evals = 6
         self.T_scale = 0.5 * model.rho * model.area * 11.0**2  # thrust at ~rated wind, CT = 1
 
     @cached_property
@@ -294,39 +308,54 @@ class ScheduleOptimizer:
         """Re-solve the built problem at wind speed V from x0 = (φ, Ω, θ) (and multipliers)."""
         b, p0, rows = self._problem
         n = b.n_phi
-        s = self.spec
         R = self.model.rotor_radius
-        th_lo, th_hi = pitch_bounds or (np.radians(s.pitch_min_deg), np.radians(s.pitch_max_deg))
+        lbx0, ubx0, p_cap = self._bounds_template
+        th_lo, th_hi = pitch_bounds or (lbx0[-1], ubx0[-1])
         p = p0.copy()
         p[b.ps["V0"]] = V
         p[b.ps["inv_tsr_hi0"]] = V / (self.omega_bounds[1] * R)
-        lbx, ubx = np.empty(n + 2), np.empty(n + 2)
-        lbx[b.xs["phi0"]], ubx[b.xs["phi0"]] = 1e-4, np.pi / 2
-        lbx[b.xs["tsr0"]] = self.omega_bounds[0] * R / V
-        ubx[b.xs["tsr0"]] = self.omega_bounds[1] * R / V
+        lbx, ubx = self._x(V, lbx0), self._x(V, ubx0)
         lbx[b.xs["pitch0"]], ubx[b.xs["pitch0"]] = th_lo, th_hi
-        p_cap = s.rated_power / s.efficiency / self.P_scale
         t_cap = np.inf if thrust_cap is None else thrust_cap / self.T_scale
-        ng = b.g.shape[0]
-        lbg, ubg = np.zeros(ng), np.zeros(ng)
-        a_max = np.inf if s.a_max is None else s.a_max
-        for k, cap in (("power_max", p_cap), ("thrust", t_cap), ("max_induction", a_max)):
-            lbg[rows[k]], ubg[rows[k]] = -np.inf, cap
+        lbg, ubg = self._row_bounds(t_cap)
         args = dict(x0=self._x(V, x0), p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
         if lam0 is not None:
             args.update(lam_x0=lam0[0], lam_g0=lam0[1])
         solver = b.solver(warm=True)
         sol = solver(**args)
         st = solver.stats()
-        xn = np.array(sol["x"]).ravel()
+        xn = flat(sol["x"])
         x = np.concatenate([xn[b.xs["phi0"]], xn[b.xs["tsr0"]] * V / R, xn[b.xs["pitch0"]]])
-        lam = (np.array(sol["lam_x"]).ravel(), np.array(sol["lam_g"]).ravel())
-        bounds = (np.concatenate([np.full(n, 1e-4), [self.omega_bounds[0], th_lo]]),
-                  np.concatenate([np.full(n, np.pi / 2), [self.omega_bounds[1], th_hi]]),
-                  p_cap, t_cap)
-        totals = b.values.call({"x": xn, "p": p})["totals"]
-        return PointSolve(x=x, lam=lam, stats=st, totals=np.array(totals).ravel(), n=n,
-                          bounds=bounds)
+        lam = (flat(sol["lam_x"]), flat(sol["lam_g"]))
+        lo, hi = lbx0.copy(), ubx0.copy()
+        lo[-1], hi[-1] = th_lo, th_hi
+        totals = flat(b.values.call({"x": xn, "p": p})["totals"])
+        return PointSolve(x=x, lam=lam, stats=st, totals=totals, n=n,
+                          bounds=(lo, hi, p_cap, t_cap))
+
+    @cached_property
+    def _bounds_template(self) -> tuple[np.ndarray, np.ndarray, float]:
+        """Bounds on (φ, Ω, θ) (the pitch's before the branch rule) and the scaled power cap."""
+        s = self.spec
+        n = self._problem[0].n_phi
+        lo = np.concatenate([np.full(n, 1e-4), [self.omega_bounds[0], np.radians(s.pitch_min_deg)]])
+        hi = np.concatenate([np.full(n, np.pi / 2),
+                             [self.omega_bounds[1], np.radians(s.pitch_max_deg)]])
+        return lo, hi, s.rated_power / s.efficiency / self.P_scale
+
+    def _row_bounds(self, t_cap: float) -> tuple[np.ndarray, np.ndarray]:
+        """(lbg, ubg) of the rows at a scaled thrust cap (kept per cap: the same every solve)."""
+        cache = self.__dict__.setdefault("_row_bounds_cache", {})
+        if t_cap not in cache:
+            b, _p, rows = self._problem
+            ng = b.g.shape[0]
+            lbg, ubg = np.zeros(ng), np.zeros(ng)
+            a_max = np.inf if self.spec.a_max is None else self.spec.a_max
+            for k, cap in (("power_max", self._bounds_template[2]), ("thrust", t_cap),
+                           ("max_induction", a_max)):
+                lbg[rows[k]], ubg[rows[k]] = -np.inf, cap
+            cache[t_cap] = (lbg, ubg)
+        return cache[t_cap]
 
     def _point(self, V: float, sol: PointSolve) -> SchedulePoint:
         m = self.model
@@ -455,18 +484,20 @@ class ScheduleOptimizer:
         lo, hi = np.radians(self.spec.pitch_min_deg), np.radians(self.spec.pitch_max_deg)
         if theta_ref is None:
             return None
+        # the reference may sit up to IPOPT's bound relaxation outside [lo, hi]: the
+        # branch bound stays inside them (lo == hi then fixes the pitch at its limit)
         if self.spec.branch == "feather":
-            return (max(lo, theta_ref - 1e-9), hi)
-        return (lo, min(hi, theta_ref + 1e-9))
+            return (min(hi, max(lo, theta_ref - 1e-9)), hi)
+        return (lo, max(lo, min(hi, theta_ref + 1e-9)))
 
     def run(self, winds: ArrayLike, *, progress: Callable[[int, int], None] | None = None,
             thrust_cap: float | None = None) -> Schedule:
         """Solve every wind speed by continuation outward from a region-2 start.
 
-        Each solve starts from the linear extrapolation, along the wind speed, of the last
-        two optimal solutions of its pass (primal and dual; :func:`extrapolate`), or from
-        the last one; every point is re-analysed at the end in one batch
-        (:meth:`verify_points`).
+        Each solve starts from the prediction (primal and dual, :meth:`predict`) out of the
+        last optimal solutions of its pass; a warm solve that does not end optimal is
+        retried from the last solution without multipliers. Every point is re-analysed at
+        the end in one batch (:meth:`verify_points`).
         """
         t0 = time.perf_counter()
         winds = np.asarray(winds, float)
@@ -510,7 +541,7 @@ class ScheduleOptimizer:
                 if progress is not None:
                     progress(done, winds.size)
                 if pt.status == "optimal":
-                    hist = [*hist[-1:], (V, sol)]
+                    hist = [*hist[-2:], (V, sol)]
                     if k == k0:
                         first = sol
                     if "rated power" not in pt.active:
@@ -522,37 +553,164 @@ class ScheduleOptimizer:
         return Schedule(points=ordered, spec=self.spec, thrust_cap=thrust_cap,
                         solve_time=time.perf_counter() - t0)
 
+    def regime(self, sol: PointSolve) -> tuple:
+        """The active set of a solution, coarsely: (rated power active, Ω at its lower (-1) /
+        upper (+1) bound or free (0), θ at a bound, thrust cap active). Solutions of one
+        regime lie on one smooth branch of the optimum, which a polynomial through them
+        extrapolates; across a change of regime it does not."""
+        n = sol.n
+        lbx, ubx, p_cap, t_cap = sol.bounds
+        om, th = sol.x[n], sol.x[n + 1]
+        T, _Q, P, _M = sol.totals
+        om_tol = 1e-4 * ubx[n]
+        om_at = -1 if om <= lbx[n] + om_tol else (1 if om >= ubx[n] - om_tol else 0)
+        th_at = bool(th <= lbx[n + 1] + 1e-7 or th >= ubx[n + 1] - 1e-7)
+        return (bool(P / self.P_scale >= p_cap - 1e-7), om_at, th_at,
+                bool(np.isfinite(t_cap) and T / self.T_scale >= t_cap - 1e-7))
+
     def predict(self, hist: list[tuple[float, PointSolve]], V: float,
                 pitch_bounds: tuple[float, float] | None = None) -> tuple[np.ndarray, tuple]:
         """The start (φ, Ω, θ) and multipliers at V from the last optimal solutions ``hist``
-        ((V, PointSolve), oldest first): the linear extrapolation of the last two, kept
-        inside the bounds (:func:`extrapolate`), or the last one."""
+        ((V, PointSolve), oldest first).
+
+        The line (:func:`lagrange_weights`) through the last two solutions if both are of
+        the last one's :meth:`regime` or the last is the only one of its regime (the
+        first after a change), in the NLP's own variables: the tip-speed ratio λ = ΩR/V
+        where Ω is free (on region 2 the optimum (φ, λ, θ) does not depend on V: the
+        prediction is exact), Ω where it sits at a bound; the multipliers as they are at
+        rated power (there the objective is the capped power itself), divided by V³ below
+        it (at fixed (φ, λ, θ) the objective P/P_rated grows as V³, so do its
+        multipliers). A quadratic through three was measured no better. The start is
+        kept inside the bounds and a multiplier that would change sign starts at zero
+        (:func:`extrapolate_multipliers`).
+
+        Where rated power may take over (the last power times (V/V_last)³ exceeds the
+        cap) and at the first ``rated_points`` rated wind speeds (where the pitch rises as
+        a square root of V − V_rated and no line predicts it) the start is
+        :meth:`contour_start`'s, with the rated multipliers (:meth:`_rated_multipliers`);
+        where that start is refused but the NLP's power at the prediction exceeds the cap,
+        the multiplier of the cap starts at 1 and the pitch's at 0. Where Ω takes over a
+        limit, the pitch's bound multiplier starts at 0. With ``extrapolate`` False: the
+        last solution as it is.
+        """
         V2, s2 = hist[-1]
-        if len(hist) < 2 or not self.extrapolate:
+        if not self.extrapolate:
             return s2.x, s2.lam
-        V1, s1 = hist[-2]
-        t = (V - V2) / (V2 - V1)
+        reg = self.regime(s2)
+        same = [hist[-1]]
+        for h in reversed(hist[:-1]):
+            if len(same) == 2 or self.regime(h[1]) != reg:
+                break
+            same.insert(0, h)
+        if len(same) == 1 and len(hist) > 1:
+            same = hist[-2:]  # the first of a regime: the line through the last two
+        Vs = np.array([v for v, _ in same])
+        w = lagrange_weights(Vs, V)
+        n = s2.n
+        R = self.model.rotor_radius
         lo, hi = s2.bounds[0].copy(), s2.bounds[1].copy()
         if pitch_bounds is not None:
             lo[-1], hi[-1] = pitch_bounds
-        x = extrapolate(s1.x, s2.x, t, lo, hi)
-        lam_x, lam_g = (extrapolate_multipliers(a, b, t).copy() for a, b in zip(s1.lam, s2.lam))
+        xs = np.stack([s.x for _, s in same])
+        x = w @ xs
+        if reg[1] == 0:  # Ω free: extrapolate λ
+            x[n] = float(w @ (xs[:, n] * R / Vs)) * V / R
+        om = x[n]
+        x = np.clip(x, lo, hi)
+        scale = np.ones(len(same)) if reg[0] else (V / Vs) ** 3
+        lam_x, lam_g = (extrapolate_multipliers(np.stack([s.lam[i] for _, s in same]) * scale[:, None], w)
+                        for i in (0, 1))
         b, _p, rows = self._problem
-        n = s2.n
-        row = rows["power_max"]
-        om = s2.x[n] + t * (s2.x[n] - s1.x[n])
-        # where the step takes over a new limit, the pitch leaves its bound and regulates
-        # (its bound's multiplier, positive before, ends at zero); starting the released
-        # multiplier at its old value costs IPOPT 5-10 iterations of tiny steps
-        release = not lo[n] <= om <= hi[n]  # Ω reaches its limit: regions 1.5 and 2.5
-        if np.all(lam_g[row] < 0.5) and self._power(V, x) > s2.bounds[2] * self.P_scale:
-            # rated power: there the objective is the power itself, so the multiplier of
-            # P <= P_rated is 1 (less the 1e-6 tie-break's share), not 0
-            lam_g[row] = 1.0
-            release = True
-        if release:
+        P_cap = s2.bounds[2] * self.P_scale
+        # rated power may take over (at fixed (φ, λ, θ) the power grows as V³: short of
+        # the cap then, nothing reaches it), or has just taken over: there the pitch rises
+        # as a square root of V − V_rated, which no line through the last two predicts
+        near = not reg[0] and s2.totals[2] * (V / V2) ** 3 > P_cap
+        if near or (reg[0] and self._rated_count(hist) < self.rated_points):
+            # the Newton succeeds only where the cap can be held: then the point is rated
+            x_rated = (self.contour_start(V, x, lo, hi, s2.bounds[3] * self.T_scale)
+                       if self.rated_start else None)
+            if x_rated is not None:
+                x = x_rated
+                lam_x, lam_g = self._rated_multipliers(V, x[n] >= hi[n] * (1 - 1e-4), lam_x,
+                                                       lam_g)
+            elif near and self._power(V, x) > P_cap:
+                # the objective is now the capped power itself: the multiplier of
+                # P <= P_rated is 1 (less the tie-break's share), not 0, and the pitch
+                # leaves its bound
+                lam_g[rows["power_max"]] = 1.0
+                lam_x[b.xs["pitch0"]] = 0.0
+        elif reg[1] == 0 and not lo[n] <= om <= hi[n]:
+            # Ω takes over a limit (regions 1.5 and 2.5): the pitch leaves its bound and
+            # regulates (its multiplier ends at zero); starting the released multiplier at
+            # its old value costs IPOPT 5-10 iterations of tiny steps
             lam_x[b.xs["pitch0"]] = 0.0
         return x, (lam_x, lam_g)
+
+    def _rated_count(self, hist) -> int:
+        return sum(1 for _, s in hist if self.regime(s)[0])
+
+    def contour_start(self, V: float, x: np.ndarray, lo: np.ndarray, hi: np.ndarray,
+                     thrust_cap: float = np.inf) -> np.ndarray | None:
+        """A start (φ, Ω, θ) on the rated-power contour: Ω at its limit (the tie-break's
+        choice), the pitch at which the BEMT power there is the cap (to ``rated_rel``), and
+        the φ of that point.
+
+        Newton on the pitch from the predicted one, each step one call of
+        :attr:`_pitch_power` (the float-free Newton solve of φ from the predicted φ, the
+        power and dP/dθ through it). Only a start: IPOPT solves the point and the
+        re-analysis proves its roots. None where a step fails (non-finite, no slope, φ far
+        from the prediction), where the cap cannot be held at Ω's limit on the branch's
+        side of the power maximum within the pitch bounds, or only above the thrust cap.
+        """
+        m = self.model
+        n = x.size - 2
+        P_cap = self._bounds_template[2] * self.P_scale
+        om, th = hi[n], float(x[n + 1])
+        side = 1.0 if self.spec.branch == "feather" else -1.0  # where the pitch regulates
+        for _ in range(self.rated_evals):
+            phi, T, P, dP = self._pitch_power(x[:n], m.parameters(V, om, th))
+            T, P, dP = float(T), float(P), float(dP)
+            if not (np.isfinite(P) and np.isfinite(dP) and dP != 0.0):
+                return None
+            if abs(P - P_cap) <= self.rated_rel * P_cap:
+                phi = flat(phi)
+                if (T > thrust_cap or not np.all(np.isfinite(phi))
+                        or np.max(np.abs(phi - x[:n])) > 0.2):
+                    return None
+                return np.concatenate([np.clip(phi, lo[:n], hi[:n]), [om, th]])
+            if dP * side >= 0.0:
+                # on the far side of the power's maximum over the pitch: step onto the
+                # branch's side if the power is above the cap, else it cannot be held
+                if P <= P_cap:
+                    return None
+                step = side * RATED_STEP
+            else:
+                # near that maximum (where rated power is first reached) the slope is
+                # small: a step of at most 2° keeps Newton on the branch's side
+                step = float(np.clip(-(P - P_cap) / dP, -RATED_STEP, RATED_STEP))
+            th_new = float(np.clip(th + step, lo[n + 1], hi[n + 1]))
+            if th_new == th:
+                return None
+            th = th_new
+        return None
+
+    @cached_property
+    def _pitch_power(self) -> ca.Function:
+        """(φ guess, p) → φ(p), thrust, power and dP/dθ at the BEMT root φ(p): the model's
+        ``rootfinder`` and ``totals_function``, one forward derivative through them (the
+        implicit-function theorem), rather than its ``sensitivity_function``'s whole
+        Jacobian in p."""
+        m = self.model
+        phi0 = ca.MX.sym("phi0", self._problem[0].n_phi)
+        p = ca.MX.sym("p", m.parameters(1.0, 1.0, 0.0).size)
+        phi = m.rootfinder(phi0, p)
+        tot = m.totals_function.call({"phi": phi, "p": p})
+        seed = np.zeros(p.shape[0])
+        seed[2] = 1.0  # p = (V, Ω, θ, chord, twist)
+        return ca.Function("pitch_power", [phi0, p],
+                           [phi, tot["thrust"], tot["power"],
+                            ca.jtimes(tot["power"], p, ca.DM(seed))])
 
     def _power(self, V: float, x: np.ndarray) -> float:
         """The NLP's rotor power (W) at wind speed V and x = (φ, Ω, θ)."""
@@ -560,19 +718,44 @@ class ScheduleOptimizer:
         p = p0.copy()
         p[b.ps["V0"]] = V
         p[b.ps["inv_tsr_hi0"]] = V / (self.omega_bounds[1] * self.model.rotor_radius)
-        return float(b.values.call({"x": self._x(V, x), "p": p})["totals"][2])
+        return float(flat(b.values.call({"x": self._x(V, x), "p": p})["totals"])[2])
+
+    def _rated_multipliers(self, V: float, at_max: bool, lam_x: np.ndarray,
+                           lam_g: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The multipliers at rated power: 1 on P <= P_rated, 0 on the BEMT rows, the
+        induction bound and the pitch bound (the capped power has no gradient left to
+        balance them); on Ω_max, if Ω sits there, the tie-break's own gradient."""
+        b, _p, rows = self._problem
+        lam_x, lam_g = np.zeros_like(lam_x), np.zeros_like(lam_g)
+        lam_g[rows["power_max"]] = 1.0
+        if at_max:
+            # f = -P/P_s - TIE_BREAK λ V/(Ω_max R): the upper bound on λ carries its slope
+            lam_x[b.xs["tsr0"]] = TIE_BREAK * V / (self.omega_bounds[1] * self.model.rotor_radius)
+        return lam_x, lam_g
 
 
+def flat(v) -> np.ndarray:
+    """A solver output as a flat float array: a dense DM through its nonzeros (several times
+    cheaper than numpy's conversion, which goes through the DM's shape and a full copy)."""
+    if hasattr(v, "nonzeros") and v.nnz() == v.numel():
+        return np.fromiter(v.nonzeros(), float, v.nnz())
+    return np.asarray(v, float).ravel()
 
-def extrapolate(x1: np.ndarray, x2: np.ndarray, t: float, lo: np.ndarray,
-                hi: np.ndarray) -> np.ndarray:
-    """x2 + t (x2 − x1), clipped into [lo, hi]: the predictor of a continuation step of
-    t times the last one."""
-    return np.clip(x2 + t * (x2 - x1), lo, hi)
+
+def lagrange_weights(Vs: np.ndarray, V: float) -> np.ndarray:
+    """Weights w with Σ w_i y_i the polynomial through (Vs_i, y_i) at V (Lagrange's basis)."""
+    w = np.ones(len(Vs))
+    for i in range(len(Vs)):
+        for j in range(len(Vs)):
+            if j != i:
+                w[i] *= (V - Vs[j]) / (Vs[i] - Vs[j])
+    return w
 
 
-def extrapolate_multipliers(l1: np.ndarray, l2: np.ndarray, t: float) -> np.ndarray:
-    """l2 + t (l2 − l1), with every multiplier that would change sign set to zero (a
-    constraint leaving its bound: its multiplier ends at zero, not beyond)."""
-    lam = l2 + t * (l2 - l1)
-    return np.where(lam * l2 < 0, 0.0, lam)
+def extrapolate_multipliers(ls: np.ndarray, w: np.ndarray) -> np.ndarray:
+    """Σ w_i ls_i (rows of ``ls`` oldest first, :func:`lagrange_weights`), with every
+    multiplier that would change sign against the newest set to zero (a constraint leaving
+    its bound: its multiplier ends at zero, not beyond)."""
+    last = ls[-1]
+    lam = w @ ls
+    return np.where(lam * last < 0, 0.0, lam)
