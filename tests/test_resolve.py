@@ -32,6 +32,8 @@ from rotoropt.study.resolve import (
     ResolvedProblem,
     extrapolated_state,
     extrapolation_step,
+    extrapolation_weights,
+    predicted_state,
 )
 
 
@@ -135,6 +137,51 @@ def test_extrapolation_step_only_along_a_line():
     assert extrapolation_step([1.0], [0.98], [1.0]) is None  # backwards
     assert extrapolation_step([1.0], [1.0], [0.9]) is None
     assert extrapolation_step(["a"], ["b"], ["c"]) is None
+
+
+def test_extrapolation_weights_are_exact_on_polynomials():
+    # newest first: values 0.96, 0.98, 1.0 (a cap tightening by 2 %), the next at 0.95
+    known = [[0.96], [0.98], [1.0]]
+    w1 = extrapolation_weights(known, [0.95], order=1)
+    np.testing.assert_allclose(w1, [1.5, -0.5])
+    w2 = extrapolation_weights(known, [0.95], order=2)
+    assert len(w2) == 3 and sum(w2) == pytest.approx(1.0)
+    for f in (lambda v: 3.0 - 2.0 * v, lambda v: 1.0 + v - 4.0 * v**2):
+        got = sum(w * f(k[0]) for w, k in zip(w2, known))
+        assert got == pytest.approx(f(0.95), abs=1e-12)
+    # an unevenly spaced older point is weighed by its own position
+    w = extrapolation_weights([[0.9], [0.95], [1.1]], [0.85], order=2)
+    f = lambda v: 2.0 - v + 3.0 * v**2  # noqa: E731
+    assert sum(wi * f(x) for wi, x in zip(w, (0.9, 0.95, 1.1))) == pytest.approx(f(0.85))
+    # the linear step of extrapolation_step is the order-1 weight
+    assert extrapolation_step([1.0], [0.98], [0.97]) == pytest.approx(-w1[1])
+    # an older point off the line (a snake turn) or not before the last: linear only
+    assert len(extrapolation_weights([[1.0, 3.0], [1.0, 2.0], [0.0, 2.0]], [1.0, 4.0],
+                                     order=2)) == 2
+    assert len(extrapolation_weights([[0.96], [0.98], [0.97]], [0.95], order=2)) == 2
+    assert extrapolation_weights([[0.96]], [0.95]) is None
+    assert extrapolation_weights([[0.96], [0.98]], [0.99]) is None  # backwards
+
+
+def test_predicted_state_combines_states_and_keeps_multiplier_signs():
+    states = [{"structure": "s", "chord_ctrl": [3.0], "twist_ctrl": None, "phi": [[0.3]],
+               "pitch_deg": [2.0], "tsr": None, "lam_x": [1.0], "lam_g": [0.1, -1.0]},
+              {"structure": "s", "chord_ctrl": [2.0], "twist_ctrl": None, "phi": [[0.2]],
+               "pitch_deg": [1.0], "tsr": None, "lam_x": [1.0], "lam_g": [0.4, -1.0]},
+              {"structure": "s", "chord_ctrl": [1.0], "twist_ctrl": None, "phi": [[0.1]],
+               "pitch_deg": [0.0], "tsr": None, "lam_x": [1.0], "lam_g": [0.5, -1.0]}]
+    out = predicted_state(states, [3.0, -3.0, 1.0])
+    np.testing.assert_allclose(out["chord_ctrl"], [4.0])
+    np.testing.assert_allclose(out["phi"][0], [0.4])
+    np.testing.assert_allclose(out["pitch_deg"], [3.0])
+    # 0.3 - 1.2 + 0.5 = -0.4 would flip the sign: 0
+    np.testing.assert_allclose(out["lam_g"], [0.0, -1.0], atol=1e-15)
+    assert out["tsr"] is None
+    assert predicted_state(states, [1.0, 0.0]) is None  # one weight per state
+    assert predicted_state([states[0], {**states[1], "structure": "t"}], [2.0, -1.0]) is None
+    # the linear case is extrapolated_state
+    lin = predicted_state(states[:2], [1.5, -0.5])
+    assert lin == extrapolated_state(states[0], states[1], 0.5)
 
 
 # ------------------------------------------------------------------ float re-analysis

@@ -129,7 +129,7 @@ from rotoropt.study.report import (
     study_summary,
     study_table,
 )
-from rotoropt.study.resolve import extrapolation_step
+from rotoropt.study.resolve import PREDICTOR_ORDER, extrapolation_weights
 from rotoropt.study.spec import EXECUTORS, Study, StudyPoint, load_study
 from rotoropt.study.store import PointStore, point_key, read_store
 
@@ -346,26 +346,26 @@ def _run_in_folder(study: Study, folder, out_dir: Path, inputs, t0: float, *, wo
 
     def task_for(i: int, c: dict) -> dict:
         p = study.points[i]
-        warm, before = c["warm"], c["before"]
-        if warm is None or not continuation:
-            warm = before = None
-        step = None if before is None else extrapolation_step(
-            *(study.points[j].values for j in (before[0], warm[0], i)))
+        good = c["good"] if continuation else []
+        warm = good[0] if good else None
+        weights = None if len(good) < 2 else extrapolation_weights(
+            [study.points[j].values for j, _ in good], p.values)
         return {"doc": p.doc, "source": study.base_source, "folder": study.folder,
                 "kind": study.kind, "index": p.index, "ij": p.ij,
                 "values": p.values, "key": key_of(p),
                 "warm": None if warm is None else warm[1],
                 "warm_from": None if warm is None else warm[0],
-                "before": None if step is None else before[1], "step": step,
-                "anchor_start": continuation}
+                "history": None if weights is None else [s for _, s in good[:len(weights)]],
+                "weights": weights, "anchor_start": continuation}
 
     def advance(c: dict, i: int, rec: dict) -> None:
-        # the last two good points of the chain: the warm start and the predictor's pair
+        # the last good points of the chain, newest first: the warm start and the
+        # predictor's points
         if rec["status"] in GOOD_STATUSES and rec.get("state"):
-            c["before"], c["warm"] = c["warm"], (i, rec["state"])
+            c["good"] = [(i, rec["state"])] + c["good"][:PREDICTOR_ORDER]
         c["pos"] += 1
 
-    chains = [{"order": ch, "pos": 0, "warm": None, "before": None} for ch in layout]
+    chains = [{"order": ch, "pos": 0, "good": []} for ch in layout]
     # the task function is module-level in rotoropt.study.points: process pools and Dask
     # pickle a reference to it, not a module's globals
     task_fn = solve_study_point

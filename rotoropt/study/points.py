@@ -38,7 +38,7 @@ from rotoropt.runs.records import GOOD_STATUSES
 from rotoropt.runs.schedule import run_schedule_problem
 from rotoropt.runs.verify import verify_design
 from rotoropt.runtime import interrupts
-from rotoropt.study.resolve import ResolvedProblem, extrapolated_state, numbers_key
+from rotoropt.study.resolve import ResolvedProblem, numbers_key, predicted_state
 from rotoropt.study.store import STORE_VERSION
 
 __all__ = ["OBJECTIVE_UNITS", "POINT_SOLVERS", "SCHEDULE_FRONTS", "WARM_DUAL", "clear_cache",
@@ -192,7 +192,9 @@ def _design_point(problem, warm_state: Mapping | None, *, anchor_start: bool = T
     if predicted is not None:
         # the linear extrapolation of the last two solutions; the neighbour's own state is
         # the fallback when the predicted start does not end optimal
-        started = "neighbours (linear extrapolation)"
+        started = {2: "neighbours (linear extrapolation)",
+                   3: "neighbours (quadratic extrapolation)"}.get(
+            predicted.get("predicted_from"), "neighbours (extrapolation)")
     if initial is None and unc is not None and anchor_start:
         # the first point of a chunk: the unconstrained optimum is a closer start than the
         # reference blade (and the same in every worker)
@@ -384,8 +386,10 @@ def solve_study_point(task: Mapping) -> dict:
                                     default_name=task["doc"].get("name", "problem"))
     solver = POINT_SOLVERS[task.get("kind", "design")]
     predicted = None
-    if PREDICT and task.get("warm") and task.get("before") and task.get("step") is not None:
-        predicted = extrapolated_state(task["warm"], task["before"], task["step"])
+    if PREDICT and task.get("warm") and task.get("history") and task.get("weights"):
+        predicted = predicted_state(task["history"], task["weights"])
+        if predicted is not None:
+            predicted["predicted_from"] = len(task["weights"])
     with _interrupt_watch() as hit:
         rec = solver(problem, task.get("warm"), anchor_start=task.get("anchor_start", True),
                      predicted=predicted)

@@ -26,7 +26,8 @@ from rotoropt.nlp.records import Constraint, DesignResult
 from rotoropt.nlp.sand import BuiltProblem
 from rotoropt.nlp.spec import Arguments, SANDProblem
 
-__all__ = ["ResolvedProblem", "extrapolated_state", "extrapolation_step", "numbers_key"]
+__all__ = ["PREDICTOR_ORDER", "ResolvedProblem", "extrapolated_state", "extrapolation_step",
+           "extrapolation_weights", "numbers_key", "predicted_state"]
 
 
 def numbers_key(constraints: Sequence[Constraint]) -> tuple:
@@ -87,30 +88,49 @@ def extrapolated_state(last: Mapping, before: Mapping, t: float) -> dict | None:
     its multiplier ends at zero, not beyond). ``None`` when the two states do not have
     the same structure and sizes.
     """
-    if last.get("structure") != before.get("structure"):
+    return predicted_state([last, before], [1.0 + t, -t])
+
+
+def predicted_state(states: Sequence[Mapping], weights: Sequence[float]) -> dict | None:
+    """The warm-start state Σ wᵢ stateᵢ of the last good solutions (newest first).
+
+    ``weights`` are those of :func:`extrapolation_weights` (they sum to one: a linear or
+    quadratic extrapolation along the sweep). As in :func:`extrapolated_state`, a
+    multiplier that would change sign against the newest state is set to zero and φ
+    stays in (0, π/2]. ``None`` when the states do not all have the newest one's
+    structure and sizes.
+    """
+    if len(states) != len(weights) or not states:
         return None
+    last = states[0]
+    if any(s.get("structure") != last.get("structure") for s in states[1:]):
+        return None
+    w = np.asarray(weights, float)
     out = dict(last)
 
-    def line(a, b, dual=False):
-        if a is None or b is None:
-            return a
-        a, b = np.asarray(a, float), np.asarray(b, float)
-        if a.shape != b.shape:
+    def comb(vals, dual=False):
+        if vals[0] is None:
+            return None
+        if any(v is None for v in vals[1:]):
             raise ValueError
-        x = a + t * (a - b)
+        a = [np.asarray(v, float) for v in vals]
+        if any(x.shape != a[0].shape for x in a[1:]):
+            raise ValueError
+        x = sum(wi * ai for wi, ai in zip(w, a))
         if dual:
-            x = np.where(x * a < 0, 0.0, x)
+            x = np.where(x * a[0] < 0, 0.0, x)
         return [float(v) for v in np.ravel(x)]
 
     try:
         for k in _PRIMAL:
-            out[k] = line(last.get(k), before.get(k))
+            out[k] = comb([s.get(k) for s in states])
         for k in _DUAL:
-            out[k] = line(last.get(k), before.get(k), dual=True)
-        phi_a, phi_b = last.get("phi") or [], before.get("phi") or []
-        if len(phi_a) != len(phi_b):
+            out[k] = comb([s.get(k) for s in states], dual=True)
+        phis = [s.get("phi") or [] for s in states]
+        if any(len(p) != len(phis[0]) for p in phis[1:]):
             return None
-        out["phi"] = [list(np.clip(line(a, b), 1e-4, np.pi / 2)) for a, b in zip(phi_a, phi_b)]
+        out["phi"] = [list(np.clip(comb([p[j] for p in phis]), 1e-4, np.pi / 2))
+                      for j in range(len(phis[0]))]
     except ValueError:
         return None
     return out
@@ -120,18 +140,65 @@ def extrapolation_step(v0: Sequence, v1: Sequence, v: Sequence) -> float | None:
     """t with v = v1 + t (v1 − v0) for the swept values of three points: the step of the
     continuation predictor; None unless the three lie on one line of numeric values, in
     order, at most four steps on (a 2-D sweep's snake turns are not extrapolated)."""
+    w = extrapolation_weights([v1, v0], v, order=1)
+    return None if w is None else float(-w[1])
+
+
+#: The predictor's polynomial degree at most: 2 extrapolates the last three good points
+#: quadratically (the front's curvature), 1 linearly.
+PREDICTOR_ORDER = 1
+
+
+def extrapolation_weights(known: Sequence[Sequence], v: Sequence,
+                          order: int = PREDICTOR_ORDER) -> list[float] | None:
+    """Weights w of the polynomial extrapolation state(v) ≈ Σ wᵢ state(knownᵢ).
+
+    ``known``: the swept values of the last good points, newest first (at most
+    ``order`` + 1 are used). The points and v must lie on one line of numeric values, in
+    order (each step in the direction of the last), v at most four last steps on; the
+    degree is one less than the number of points used. None where fewer than two qualify.
+    """
     try:
-        a, b, c = (np.array(x, float) for x in (v0, v1, v))
+        pts = [np.array(x, float) for x in known[:order + 1]]
+        c = np.array(v, float)
     except (TypeError, ValueError):
         return None
-    d1, d = b - a, c - b
-    if d1.shape != d.shape or not (np.all(np.isfinite(d1)) and np.all(np.isfinite(d))):
+    if len(pts) < 2:
+        return None
+    d1 = pts[0] - pts[1]
+    if any(p.shape != d1.shape for p in pts) or c.shape != d1.shape:
+        return None
+    if not all(np.all(np.isfinite(p)) for p in (*pts, c)):
         return None
     n1 = float(d1 @ d1)
     if n1 <= 0:
         return None
-    t = float(d @ d1) / n1
-    if np.linalg.norm(d - t * d1) > 1e-9 * (np.linalg.norm(d) + np.linalg.norm(d1)) or \
-            not 0 < t <= 4:
+    scale = np.linalg.norm(d1)
+
+    def pos(x):
+        """Position along the line in last steps from the newest point (None: off it)."""
+        d = x - pts[0]
+        u = float(d @ d1) / n1
+        if np.linalg.norm(d - u * d1) > 1e-9 * (np.linalg.norm(d) + scale):
+            return None
+        return u
+
+    t = pos(c)
+    if t is None or not 0 < t <= 4:
         return None
-    return t
+    us = [0.0, -1.0]
+    for p in pts[2:]:
+        u = pos(p)
+        if u is None or not u < us[-1] - 1e-12 or u < -4.0:
+            break  # not before the last one on the line (a snake turn) or too far back
+        us.append(u)
+    # Lagrange weights of the points at us, evaluated at t
+    w = []
+    for i, ui in enumerate(us):
+        wi = 1.0
+        for j, uj in enumerate(us):
+            if j != i:
+                wi *= (t - uj) / (ui - uj)
+        w.append(wi)
+    return w
+
