@@ -150,9 +150,9 @@ def test_extrapolation_weights_are_exact_on_polynomials():
         got = sum(w * f(k[0]) for w, k in zip(w2, known))
         assert got == pytest.approx(f(0.95), abs=1e-12)
     # an unevenly spaced older point is weighed by its own position
-    w = extrapolation_weights([[0.9], [0.95], [1.1]], [0.85], order=2)
+    w = extrapolation_weights([[0.9], [0.95], [1.05]], [0.85], order=2)
     f = lambda v: 2.0 - v + 3.0 * v**2  # noqa: E731
-    assert sum(wi * f(x) for wi, x in zip(w, (0.9, 0.95, 1.1))) == pytest.approx(f(0.85))
+    assert sum(wi * f(x) for wi, x in zip(w, (0.9, 0.95, 1.05))) == pytest.approx(f(0.85))
     # the linear step of extrapolation_step is the order-1 weight
     assert extrapolation_step([1.0], [0.98], [0.97]) == pytest.approx(-w1[1])
     # an older point off the line (a snake turn) or not before the last: linear only
