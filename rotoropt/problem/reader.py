@@ -9,6 +9,7 @@ are documented in ``docs/reference/problem-file.md`` (generated from the schema 
 
 from __future__ import annotations
 
+import functools
 import os
 from collections.abc import Mapping
 from dataclasses import replace
@@ -199,8 +200,6 @@ def _compile_switch(compile_: bool) -> None:
 
 def _resolve_turbine(src: str, spec: str, folder: Path) -> str | None:
     """A path for a file spec (relative to the problem file); None for a bundled name."""
-    from rotoropt.formats.turbine import resolve_turbine
-
     looks_like_file = (Path(spec).suffix.lower() in (".yaml", ".yml", ".toml")
                        or "/" in spec or os.sep in spec)
     if looks_like_file:
@@ -212,10 +211,20 @@ def _resolve_turbine(src: str, spec: str, folder: Path) -> str | None:
                          "turbine", spec)
         return os.fspath(p)
     try:
-        resolve_turbine(spec)
+        _check_turbine_name(spec)
     except InputError as exc:
         raise _error(src, exc.message, "turbine", spec) from None
     return None
+
+
+@functools.lru_cache(maxsize=64)
+def _check_turbine_name(spec: str) -> None:
+    """Refuse an unknown turbine name (a known one is remembered for the process: a
+    study reads the same name once per point, and looking for the windIO package costs
+    about a millisecond; the files themselves are read, and hashed, when loaded)."""
+    from rotoropt.formats.turbine import resolve_turbine
+
+    resolve_turbine(spec)
 
 
 def _control(src: str, t: ControlTable) -> ControlInput:
