@@ -27,6 +27,11 @@ The three ways (each in a fresh results folder, figures off)
     the points' ``solve_time`` (NLP assembly + IPOPT), "iterations" the points' IPOPT
     iterations (the anchor's not counted).
 
+``--split`` (serial runs only) also splits each run's wall time: IPOPT's NLP function
+evaluations (the sum of its ``t_wall_nlp_*`` statistics), IPOPT itself (the solver calls
+less those), the rest of the points' solves (assembly, polishing, reports) and
+everything else (problem files, float verification, store, one-time builds).
+
 Also printed: how far the cold-start front lies from the continuation front
 (max |dC_P|: the problem has nearby local optima), whether each front is monotone,
 and the largest difference between the shadow price and the central finite-difference
@@ -61,12 +66,50 @@ def make_study(n_points: int):
                            default_name=doc["name"])
 
 
-def run(study, out: Path, **kw):
+class _Timed:
+    """An IPOPT solver whose calls are timed and whose statistics are kept (``--split``)."""
+
+    calls: list[dict] = []
+
+    def __init__(self, solver):
+        self.solver = solver
+
+    def __call__(self, *a, **kw):
+        t0 = time.perf_counter()
+        out = self.solver(*a, **kw)
+        dt = time.perf_counter() - t0
+        stats = self.solver.stats() if hasattr(self.solver, "stats") else {}
+        fn = sum(v for k, v in stats.items() if k.startswith("t_wall_nlp"))
+        self.calls.append({"call": dt, "functions": fn})
+        return out
+
+    def __getattr__(self, name):
+        return getattr(self.solver, name)
+
+
+def _time_solvers() -> None:
+    """Wrap BuiltProblem.solver so that every IPOPT call of this process is timed."""
+    from rotoropt.nlp import sand
+
+    real = sand.BuiltProblem.solver
+    if getattr(real, "timed", False):
+        return
+
+    def solver(self, *a, **kw):
+        return _Timed(real(self, *a, **kw))
+
+    solver.timed = True
+    sand.BuiltProblem.solver = solver
+
+
+def run(study, out: Path, split: bool = False, **kw):
     from rotoropt.study.driver import run_study
 
+    _Timed.calls.clear()
     t0 = time.perf_counter()
     o = run_study(study, out, figures=False, fresh=True, **kw)
     wall = time.perf_counter() - t0
+    calls = list(_Timed.calls) if split else []
     s = o.summary
     cp = np.array([r["objective"] if r and r["status"] == "optimal" else np.nan
                    for r in o.records])
@@ -76,7 +119,11 @@ def run(study, out: Path, **kw):
             "optimal": s["counts"]["optimal"], "n": s["n_points"], "cp": cp,
             "monotone": s["front"]["checks"]["monotone"],
             "fd": s["front"]["checks"]["price_vs_fd_max_rel_diff"],
-            "fd_abs": s["front"]["checks"]["price_vs_fd_max_diff_per_max_price"]}
+            "fd_abs": s["front"]["checks"]["price_vs_fd_max_diff_per_max_price"],
+            "split": None if not calls else {
+                "functions": sum(c["functions"] for c in calls),
+                "ipopt": sum(c["call"] - c["functions"] for c in calls),
+                "solves": len(calls)}}
 
 
 def main(argv=None) -> int:
@@ -89,7 +136,11 @@ def main(argv=None) -> int:
                     help="only the serial runs (cold starts and continuation)")
     ap.add_argument("--continuation-only", action="store_true",
                     help="only the serial run with continuation (the aim's case)")
+    ap.add_argument("--split", action="store_true",
+                    help="split the serial runs' wall time: NLP functions, IPOPT, the rest")
     args = ap.parse_args(argv)
+    if args.split:
+        _time_solvers()
 
     import casadi
 
@@ -117,7 +168,8 @@ def main(argv=None) -> int:
                   f"{'max|dC_P| vs cont.':>19s}")
             res = {}
             for label, kw in ways:
-                r = run(study, Path(tmp) / f"{n}_{len(res)}", **kw)
+                r = run(study, Path(tmp) / f"{n}_{len(res)}",
+                        split=args.split and kw.get("executor", "serial") == "serial", **kw)
                 res[label] = r
             ref = res["serial, continuation"]["cp"]
             for label, r in res.items():
@@ -127,6 +179,15 @@ def main(argv=None) -> int:
                 print(f"  {label:32s} {r['wall']:7.2f} {r['solve']:8.2f} {r['iterations']:6d} "
                       f"{r['iterations'] / r['n']:6.1f} {r['optimal']:4d}/{r['n']:<3d} "
                       f"{'yes' if r['monotone'] else 'NO':>8s} {fd:>9s} {fda:>9s} {d:19.2e}")
+            for label, r in res.items():
+                sp = r["split"]
+                if sp:
+                    rest = r["solve"] - sp["functions"] - sp["ipopt"]
+                    print(f"  {label}: NLP functions {sp['functions']:.2f} s, IPOPT "
+                          f"{sp['ipopt']:.2f} s ({1e3 * sp['ipopt'] / sp['solves']:.1f} ms a "
+                          f"solve, {sp['solves']} solves), rest of the solves {rest:.2f} s, "
+                          f"outside the solves {r['wall'] - r['solve']:.2f} s "
+                          "(the anchor's solve included)")
             for label, r in res.items():
                 for i, st, solver in r["bad"]:
                     print(f"  {label}: point {i} {st} ({solver})")

@@ -11,7 +11,14 @@ IPOPT solver are the one built problem of the structure
 
 :func:`extrapolated_state` is the study's continuation predictor: the linear
 extrapolation of the last two solutions along the swept value, in the primal variables
-and IPOPT's multipliers.
+and IPOPT's multipliers (:func:`predicted_state` with the weights of
+:func:`extrapolation_weights`, which also gives the quadratic extrapolation of the last
+three). Measured on the IEA-15 thrust-cap study (100 points): linear 534 IPOPT
+iterations; quadratic 1555 (the solutions carry a noise of ~1e-6 along a flat direction
+of the optimum, which the quadratic weights 3, −3, 1 amplify); quadratic in the
+multipliers only 541; the last solution's multipliers with extrapolated primals 795;
+extrapolated multipliers with the last primals 607; φ re-solved from the BEMT equations
+at the predicted blade 648. Hence :data:`PREDICTOR_ORDER` = 1.
 """
 
 from __future__ import annotations
@@ -144,8 +151,8 @@ def extrapolation_step(v0: Sequence, v1: Sequence, v: Sequence) -> float | None:
     return None if w is None else float(-w[1])
 
 
-#: The predictor's polynomial degree at most: 2 extrapolates the last three good points
-#: quadratically (the front's curvature), 1 linearly.
+#: The predictor's polynomial degree at most: 1 extrapolates the last two good points
+#: linearly, 2 the last three quadratically (measured worse, see the module docstring).
 PREDICTOR_ORDER = 1
 
 
