@@ -29,8 +29,9 @@ The three ways (each in a fresh results folder, figures off)
 
 ``--split`` (serial runs only) also splits each run's wall time: IPOPT's NLP function
 evaluations (the sum of its ``t_wall_nlp_*`` statistics), IPOPT itself (the solver calls
-less those), the rest of the points' solves (assembly, polishing, reports) and
-everything else (problem files, float verification, store, one-time builds).
+less those; both over every solve, the anchor's included) and everything else (problem
+files, building the problems, assembling and polishing each solve, the float
+verification, the store, the table).
 
 Also printed: how far the cold-start front lies from the continuation front
 (max |dC_P|: the problem has nearby local optima), whether each front is monotone,
@@ -182,12 +183,10 @@ def main(argv=None) -> int:
             for label, r in res.items():
                 sp = r["split"]
                 if sp:
-                    rest = r["solve"] - sp["functions"] - sp["ipopt"]
                     print(f"  {label}: NLP functions {sp['functions']:.2f} s, IPOPT "
                           f"{sp['ipopt']:.2f} s ({1e3 * sp['ipopt'] / sp['solves']:.1f} ms a "
-                          f"solve, {sp['solves']} solves), rest of the solves {rest:.2f} s, "
-                          f"outside the solves {r['wall'] - r['solve']:.2f} s "
-                          "(the anchor's solve included)")
+                          f"solve, {sp['solves']} solves with the anchor's), everything else "
+                          f"{r['wall'] - sp['functions'] - sp['ipopt']:.2f} s")
             for label, r in res.items():
                 for i, st, solver in r["bad"]:
                     print(f"  {label}: point {i} {st} ({solver})")
