@@ -110,6 +110,10 @@ class SANDProblem:
     the already built problem.
     """
 
+    #: IPOPT options of a solve warm-started in primal and dual (``solve(warm_dual=True)``)
+    #: over :data:`rotoropt.nlp.sand.WARM_START`; None: those alone.
+    warm_options: dict | None = None
+
     def __init__(self, model: BEMTModel, points: list[OperatingSpec], variables: DesignVariables,
                  objective: str = "max_cp", constraints: list[Constraint] = (),
                  settings: SolverSettings | None = None, *, bound_rows: bool = True) -> None:
@@ -361,7 +365,7 @@ class SANDProblem:
         dual = (warm_dual and initial is not None and initial.lam_g is not None
                 and initial.structure == self.structure_key
                 and np.size(initial.lam_g) == b.g.shape[0])
-        solver = b.solver(warm=dual)
+        solver = b.solver(warm=dual, options=self.warm_options if dual else None)
         t_build = time.perf_counter() - t0
         args = a.solver_args()
         if dual:

@@ -57,6 +57,12 @@ from rotoropt.nlp.records import (
 from rotoropt.nlp.spec import SANDProblem
 
 TIE_BREAK = 1e-6
+#: IPOPT options of a warm solve past the first rated point. Under the adaptive barrier
+#: such a solve takes 3 iterations even from an exact start: its first μ (about 1e-10)
+#: pushes λ about 1e-3 off its bound, whose multiplier (the tie-break's) is tiny. A
+#: monotone μ from 1e-11 stays there (129 → 101 iterations on the IEA-15 schedule, the
+#: same optimum); below rated it is worse (6.5 m/s: 22 iterations).
+RATED_WARM_OPTIONS = {"mu_strategy": "monotone", "mu_init": 1e-11}
 #: The largest pitch step (rad) of the Newton that starts a point on the rated-power contour.
 RATED_STEP = float(np.radians(2.0))
 BRANCHES = ("feather", "stall")
@@ -304,8 +310,10 @@ class ScheduleOptimizer:
 
     def solve_point(self, V: float, x0: np.ndarray, lam0: tuple | None = None,
                     pitch_bounds: tuple[float, float] | None = None,
-                    thrust_cap: float | None = None) -> PointSolve:
-        """Re-solve the built problem at wind speed V from x0 = (φ, Ω, θ) (and multipliers)."""
+                    thrust_cap: float | None = None, options: dict | None = None
+                    ) -> PointSolve:
+        """Re-solve the built problem at wind speed V from x0 = (φ, Ω, θ) (and multipliers);
+        ``options``: IPOPT options of this solve (:data:`RATED_WARM_OPTIONS`)."""
         b, p0, rows = self._problem
         n = b.n_phi
         R = self.model.rotor_radius
@@ -321,7 +329,7 @@ class ScheduleOptimizer:
         args = dict(x0=self._x(V, x0), p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
         if lam0 is not None:
             args.update(lam_x0=lam0[0], lam_g0=lam0[1])
-        solver = b.solver(warm=True)
+        solver = b.solver(warm=True, options=options)
         sol = solver(**args)
         st = solver.stats()
         xn = flat(sol["x"])
@@ -530,7 +538,8 @@ class ScheduleOptimizer:
                     x0, lam0 = self.predict(hist, V, pb)
                 else:
                     x0, lam0 = x_start, None
-                sol = self.solve_point(V, x0, lam0, pb, thrust_cap)
+                opts = RATED_WARM_OPTIONS if (rated_seen and lam0 is not None) else None
+                sol = self.solve_point(V, x0, lam0, pb, thrust_cap, opts)
                 pt = self._point(V, sol)
                 if pt.status != "optimal" and lam0 is not None:
                     # retry cold from the last solution: the (predicted) multipliers can mislead

@@ -53,6 +53,13 @@ class ResolvedProblem(SANDProblem):
     (``tests/test_study.py`` compares them).
     """
 
+    #: A continuation step's warm start also keeps the slacks and the variables inside
+    #: their bounds by no more than 1e-9 (IPOPT pushes them to 1e-2 · the bound range by
+    #: default, which undoes most of the prediction): 534 → about 244 iterations on the
+    #: 100-point IEA-15 thrust-cap study. Not for the schedule (163 → 305 there).
+    warm_options = {"warm_start_slack_bound_push": 1e-9, "warm_start_slack_bound_frac": 1e-9,
+                    "warm_start_bound_frac": 1e-9}
+
     def prime(self) -> ResolvedProblem:
         """Compute and keep the numbers of this problem (no warm start)."""
         self.kept = {"key": numbers_key(self.constraints),
