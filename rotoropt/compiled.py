@@ -10,7 +10,8 @@ structure compiles once per machine and later runs load it in milliseconds.
 Compile small pieces: a per-station kernel mapped over stations and points
 compiles in about a second, a whole NLP in minutes. :func:`compile_in_background`
 runs the compiler in a thread while the caller goes on with the VM function; a
-process that exits first stops its compilers and leaves nothing in the cache.
+process that exits first waits for it (or, on Ctrl-C, stops it: nothing half-built
+enters the cache).
 
 Safety:
 
@@ -198,7 +199,11 @@ def _build(code: str, cc: list[str], flags: tuple[str, ...], lib: Path, record: 
            key: str) -> None:
     """Compile into a temporary file next to ``lib`` and move it into place atomically."""
     lib.parent.mkdir(parents=True, exist_ok=True)
-    with tempfile.TemporaryDirectory(prefix="build-", dir=lib.parent) as tmp:
+    _remove_stale_builds(lib.parent)
+    # mkdtemp, not TemporaryDirectory: that one's exit-time finaliser would delete the
+    # folder under a background build that the process is finishing at exit
+    tmp = tempfile.mkdtemp(prefix="build-", dir=lib.parent)
+    try:
         src = Path(tmp) / "f.c"
         src.write_text(code)
         tmp_lib = Path(tmp) / lib.name
@@ -226,6 +231,8 @@ def _build(code: str, cc: list[str], flags: tuple[str, ...], lib: Path, record: 
         # library first, then its record: a record always describes a complete library
         os.replace(tmp_lib, lib)
         os.replace(tmp_rec, record)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
 
 
 @dataclass
@@ -372,6 +379,18 @@ class Pending:
         return self._job.fn if out is None else out
 
 
+def _remove_stale_builds(folder: Path, age_s: float = 3600.0) -> None:
+    """Remove build folders a killed process left behind (older than an hour: a build
+    running now in another process is not touched)."""
+    now = time.time()
+    for d in folder.glob("build-*"):
+        try:
+            if now - d.stat().st_mtime > age_s:
+                shutil.rmtree(d, ignore_errors=True)
+        except OSError:
+            pass
+
+
 def _kill(proc: subprocess.Popen) -> None:
     try:
         if os.name == "posix":
@@ -382,12 +401,32 @@ def _kill(proc: subprocess.Popen) -> None:
         pass
 
 
+#: At exit, wait for unfinished background builds (True) or stop them (False).
+FINISH_AT_EXIT = True
+
+
 @atexit.register
-def _stop_background_builds() -> None:
-    """At exit, stop the compilers of unfinished background builds and let their
-    threads remove their temporary files (nothing half-built enters the cache)."""
+def _finish_background_builds() -> None:
+    """At exit, let unfinished background builds complete, so that a run shorter than
+    the compiler still leaves its library for the next one (one line on stderr says so;
+    Ctrl-C, or ``FINISH_AT_EXIT = False``, stops them instead). A stopped build's thread
+    removes its temporary files: nothing half-built enters the cache."""
     with _LOCK:
-        procs, threads = list(_RUNNING), list(_THREADS)
+        threads = list(_THREADS)
+    if not threads:
+        return
+    try:
+        if FINISH_AT_EXIT:
+            print(f"rotoropt: finishing {len(threads)} compilation(s) for later runs "
+                  "(Ctrl-C skips them)", file=sys.stderr, flush=True)
+            for thread in threads:
+                while thread.is_alive():
+                    thread.join(timeout=0.2)
+            return
+    except KeyboardInterrupt:
+        pass
+    with _LOCK:
+        procs = list(_RUNNING)
     for proc in procs:
         _kill(proc)
     for thread in threads:

@@ -177,24 +177,36 @@ def test_a_background_compilation_that_fails_gives_the_vm_function(fresh, monkey
     assert compiled.compile_in_background(fn, enabled=False).poll() is fn
 
 
-def test_a_process_exiting_during_a_background_build_leaves_nothing(tmp_path):
-    """The compiler (here one that first sleeps 30 s) is stopped at exit: no library,
-    no record, no temporary build folder in the cache, and the exit does not wait."""
+@pytest.mark.parametrize("finish", [True, False])
+def test_a_process_exiting_during_a_background_build(tmp_path, finish):
+    """At exit the build is finished (the library and its record in the cache, for the
+    next run) or, with FINISH_AT_EXIT off, stopped: then no library, no record and no
+    temporary build folder, and the exit does not wait for the (slow) compiler."""
     import subprocess
     import sys
     import time
 
     slow = tmp_path / "slowcc"
+    pause = 3 if finish else 30
     slow.write_text('#!/bin/sh\ncase "$1" in --version) exec cc --version;; esac\n'
-                    'sleep 30\nexec cc "$@"\n')
+                    f'sleep {pause}\nexec cc "$@"\n')
     slow.chmod(0o755)
     cache = tmp_path / "cache"
     code = ("import time, casadi as ca; from rotoropt import compiled\n"
+            f"compiled.FINISH_AT_EXIT = {finish}\n"
             "x = ca.MX.sym('x'); f = ca.Function('rotoropt_exit_fn', [x], [ca.sin(x)])\n"
             "job = compiled.compile_in_background(f); time.sleep(0.5)\n"
             "assert job.poll() is None\n")
     env = dict(os.environ, CC=str(slow), ROTOROPT_CACHE_DIR=str(cache), ROTOROPT_COMPILE="1")
     t0 = time.perf_counter()
-    subprocess.run([sys.executable, "-c", code], env=env, check=True, timeout=60)
-    assert time.perf_counter() - t0 < 15
-    assert not cache.exists() or not any(cache.iterdir()), list(cache.iterdir())
+    run = subprocess.run([sys.executable, "-c", code], env=env, check=True, timeout=60,
+                         capture_output=True, text=True)
+    left = sorted(p.name for p in cache.iterdir()) if cache.exists() else []
+    if finish:
+        assert "finishing 1 compilation" in run.stderr
+        assert [n for n in left if n.endswith((".so", ".dylib", ".dll"))], left
+        assert [n for n in left if n.endswith(".json")] and not [n for n in left
+                                                                 if n.startswith("build-")]
+    else:
+        assert time.perf_counter() - t0 < 15
+        assert not left, left
