@@ -156,8 +156,8 @@ def _failing_warm_start(monkeypatch, *, retry_fails: bool):
     original = ScheduleOptimizer.solve_point
     calls = []
 
-    def wrapped(self, V, x0, lam0=None, pitch_bounds=None, thrust_cap=None):
-        out = original(self, V, x0, lam0, pitch_bounds, thrust_cap)
+    def wrapped(self, V, x0, lam0=None, pitch_bounds=None, thrust_cap=None, options=None):
+        out = original(self, V, x0, lam0, pitch_bounds, thrust_cap, options)
         calls.append((V, lam0 is not None))
         if V == RETRY_WIND and (lam0 is not None or retry_fails):
             stats = dict(out.stats, return_status="Maximum_Iterations_Exceeded", success=False)
