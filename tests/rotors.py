@@ -198,3 +198,19 @@ def phase6_rotor() -> Rotor:
     r/R 0.25, ρ 1.246; run it at 71.9 rpm and pitch 4.815° (tip at 3°). Skips when absent."""
     shared_path("phase6", "blade.csv")
     return _phase6_cached()
+
+
+def iea15_flat_model(n_stations: int = 20):
+    """The bundled IEA-15-240-RWT at ``n_stations``, tilt and shear off (the schedule
+    tests' model); skips the test when the windIO package is not installed."""
+    import pytest
+
+    from rotoropt.analysis.operating import AnalysisOptions, BEMTModel
+    from rotoropt.errors import InputError
+    from rotoropt.formats.turbine import load_turbine
+
+    try:
+        rotor = load_turbine("IEA-15-240-RWT", n_stations=n_stations)
+    except InputError as exc:  # windIO not installed
+        pytest.skip(f"IEA-15-240-RWT not available: {exc}")
+    return BEMTModel(rotor, AnalysisOptions(tilt=False, shear=False))

@@ -13,9 +13,9 @@ import dataclasses
 
 import numpy as np
 import pytest
+from rotors import iea15_flat_model
 
-from rotoropt.analysis.operating import RPM, AnalysisOptions, BEMTModel, surface
-from rotoropt.errors import InputError
+from rotoropt.analysis.operating import RPM, BEMTModel, surface
 from rotoropt.problem.records import control_spec_from_turbine, turbine_metadata
 from rotoropt.schedule.aep import HOURS_PER_YEAR, Rayleigh, annual_energy, iec_class
 from rotoropt.schedule.optimal import ControlSpec, ScheduleOptimizer
@@ -39,13 +39,7 @@ TIP_LIMIT = 90.0
 
 @pytest.fixture(scope="module")
 def model():
-    try:
-        from rotoropt.formats.turbine import load_turbine
-
-        rotor = load_turbine("IEA-15-240-RWT", n_stations=20)
-    except InputError as exc:  # windIO not installed
-        pytest.skip(f"IEA-15-240-RWT not available: {exc}")
-    return BEMTModel(rotor, AnalysisOptions(tilt=False, shear=False))
+    return iea15_flat_model(20)
 
 
 def make_spec(model, **overrides) -> ControlSpec:

@@ -19,9 +19,9 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 import pytest
+from rotors import iea15_flat_model
 
-from rotoropt.analysis.operating import RPM, AnalysisOptions, BEMTModel
-from rotoropt.errors import InputError
+from rotoropt.analysis.operating import RPM
 from rotoropt.problem.records import control_spec_from_turbine, turbine_metadata
 from rotoropt.schedule.optimal import (
     ScheduleOptimizer,
@@ -38,13 +38,7 @@ CHECK = (5.0, 8.0, 11.0, 12.0, 20.0)
 
 @pytest.fixture(scope="module")
 def model():
-    try:
-        from rotoropt.formats.turbine import load_turbine
-
-        rotor = load_turbine("IEA-15-240-RWT", n_stations=20)
-    except InputError as exc:  # windIO not installed
-        pytest.skip(f"IEA-15-240-RWT not available: {exc}")
-    return BEMTModel(rotor, AnalysisOptions(tilt=False, shear=False))
+    return iea15_flat_model(20)
 
 
 @pytest.fixture(scope="module")
