@@ -154,6 +154,16 @@ def test_largest_root_proof_from_kept_grid_residuals_decides_as_the_fresh_scan(m
         kept = reference.largest_root_check(ctx, phi, tol=np.inf,
                                             prefix=model._grid_prefix(th))
         assert np.array_equal(fresh, kept)
+        # the single-point path: roots and the points above them through RootValues
+        assert model._root_values is not None and model._root_values.matches(ctx)
+        fused = reference.largest_root_check(ctx, phi, tol=np.inf, prefix=model._grid_prefix(th),
+                                             values=model._root_values)
+        assert np.array_equal(fresh, fused)
+        for tol in (1e-9, 1e-12):  # the residual's size decides as well
+            assert np.array_equal(
+                reference.largest_root_check(ctx, phi, tol=tol),
+                reference.largest_root_check(ctx, phi, tol=tol, prefix=model._grid_prefix(th),
+                                             values=model._root_values))
         decided += fresh.size
         rejected += int((~fresh).sum())
     assert rejected > decided // 4  # the corpus holds plenty of roots the proof refuses

@@ -35,6 +35,7 @@ from numpy.typing import ArrayLike
 
 from rotoropt.analysis import kernel, reference
 from rotoropt.analysis.floatpolar import NumpyPolar, PiecewiseCubic
+from rotoropt.analysis.floatstate import RootValues
 from rotoropt.analysis.limits import check_operating_point
 from rotoropt.analysis.results import OperatingPointResult, StationResults
 from rotoropt.bemt import (
@@ -431,14 +432,20 @@ class BEMTModel:
         the float proof of :func:`rotoropt.analysis.reference.largest_root_check`
         (independent of CasADi).
         """
-        if not np.all(np.isfinite(phi)) or np.any(phi <= 0) or np.any(phi > np.pi / 2):
-            return False
-        res, a = outs["residual"], outs["a"]
-        if not (np.all(np.abs(res) < self.options.residual_tol) and np.all(a < 1.0)):
+        # NaN fails every comparison: (φ > 0) & (φ ≤ π/2) also says φ is finite
+        if not ((phi > 0) & (phi <= np.pi / 2) & (np.abs(outs["residual"])
+                                                  < self.options.residual_tol)
+                & (outs["a"] < 1.0)).all():
             return False
         prefix = self._grid_prefix(ctx.pitch) if ctx.st is self.stations else None
-        return bool(np.all(reference.largest_root_check(ctx, phi, tol=self._float_tol,
-                                                        prefix=prefix)))
+        return bool(reference.largest_root_check(ctx, phi, tol=self._float_tol, prefix=prefix,
+                                                 values=self._root_values).all())
+
+    @cached_property
+    def _root_values(self) -> RootValues | None:
+        """The proof's float R(φ) and a of this model's stations taken twice (the roots and
+        the points above them), None where :class:`RootValues` does not cover the model."""
+        return RootValues.build(self._np_ctx, copies=2)
 
     @cached_property
     def _evaluator(self) -> kernel.StationEvaluator | None:

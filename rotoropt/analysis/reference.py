@@ -181,7 +181,7 @@ ABOVE_ROOT = 1e-6
 def largest_root_check(ctx: StationContext, phi: np.ndarray, *, tol: float = 1e-9, n_scan: int = 48,
                        groups: np.ndarray | None = None,
                        prefix: tuple[np.ndarray, ...] | None = None,
-                       last: np.ndarray | None = None) -> np.ndarray:
+                       last: np.ndarray | None = None, values=None) -> np.ndarray:
     """Per station: φ is a windmill root of the float residual, the one bracketing picks.
 
     The proof that a root found elsewhere (a CasADi Newton solve) is the largest-φ
@@ -209,10 +209,19 @@ def largest_root_check(ctx: StationContext, phi: np.ndarray, *, tol: float = 1e-
     entry (optional) gives each station's row of A and C (stations sharing data and pitch
     share a row); without it, row i is station i. ``last`` (optional, with ``prefix``) is
     :attr:`GridScan.last` of :func:`grid_changes` on the same prefix, if already computed.
+
+    ``values`` (optional, with ``prefix``) is a
+    :class:`~rotoropt.analysis.floatstate.RootValues` of ``ctx``'s stations taken twice: the
+    roots and the points above them are then evaluated by it (the same floats as
+    :func:`~rotoropt.bemt.station_state`, in fewer numpy calls); ignored where it does not
+    match ``ctx``.
     """
     phi = np.asarray(phi, float)
     m = phi.size
-    grid = np.linspace(EPS, np.pi / 2, n_scan)
+    if (prefix is not None and values is not None and m <= _ONE_CALL_MAX
+            and values.size == 2 * m and values.matches(ctx)):
+        return _prefix_check(ctx, phi, tol, n_scan, prefix, last, values)
+    grid = _scan_grid(n_scan)
     x0 = np.minimum(np.where(np.isfinite(phi), phi, 0.0) + ABOVE_ROOT, np.pi / 2)
     shared = groups is not None and ctx.shares_prefix
     if prefix is not None:
@@ -257,6 +266,61 @@ def largest_root_check(ctx: StationContext, phi: np.ndarray, *, tol: float = 1e-
             changed = change.any(axis=1)
     ok &= ~changed & np.isfinite(r0) & (r0 != 0)
     return ok if m else np.zeros(0, bool)
+
+
+def _prefix_check(ctx, phi, tol, n_scan, prefix, last, values):
+    """:func:`largest_root_check` from a kept grid prefix with the roots and the points above
+    them evaluated by ``values`` (a RootValues of the stations taken twice): the same
+    decisions, the same floats."""
+    if not ctx.shares_prefix:
+        raise ValueError("a grid prefix needs R(φ) to depend on the inflow only through λ_r")
+    m = phi.size
+    grid = _scan_grid(n_scan)
+    x0 = np.minimum(np.where(np.isfinite(phi), phi, 0.0) + ABOVE_ROOT, np.pi / 2)
+    lam = ctx.vy / ctx.vx
+    pitch = ctx.pitch
+    if np.ndim(pitch):
+        pitch = np.concatenate([pitch, pitch])
+    with np.errstate(all="ignore"):
+        res, a = values(np.concatenate([phi, x0]), pitch, np.concatenate([lam, lam]))
+        r0 = res[m:]
+        # NaN fails every comparison: (φ > 0) & (φ ≤ π/2) also says φ is finite
+        ok = (phi > 0) & (phi <= np.pi / 2) & (np.abs(res[:m]) < tol) & (a[:m] < 1.0)
+        rows = prefix[2] if len(prefix) > 2 else None
+        if last is None:
+            last = _last_change(prefix[0], prefix[1], rows, lam, n_scan)
+        changed = _prefix_changes(prefix[0], prefix[1], rows, lam, x0, r0, grid, last)
+    ok &= ~changed & np.isfinite(r0) & (r0 != 0)
+    return ok
+
+
+_GRIDS: dict[int, np.ndarray] = {}
+
+
+def _scan_grid(n_scan: int) -> np.ndarray:
+    """The windmill grid of :func:`solve_phi`'s scan, np.linspace(EPS, π/2, n_scan), made
+    once per size (read-only)."""
+    g = _GRIDS.get(n_scan)
+    if g is None:
+        g = np.linspace(EPS, np.pi / 2, n_scan)
+        g.setflags(write=False)
+        g = _GRIDS[n_scan] = g
+    return g
+
+
+def _last_change(A, C, rows, lam, n_scan):
+    """:attr:`GridScan.last` of :func:`grid_changes` without the guess (one block of
+    stations; ``rows`` None: row i is station i)."""
+    if rows is None:
+        v = A - C / lam[:, None]
+    else:
+        v = A.take(rows, axis=0) - C.take(rows, axis=0) / lam[:, None]
+    pos, neg = v > 0, v < 0
+    fin = np.isfinite(v)
+    change = (fin[:, :-1] & fin[:, 1:]
+              & ~((pos[:, :-1] & pos[:, 1:]) | (neg[:, :-1] & neg[:, 1:])))
+    j = n_scan - 2 - np.argmax(change[:, ::-1], axis=1)
+    return np.where(change.any(axis=1), j, -1)
 
 
 #: Stations per block of :func:`grid_changes` (its (block, n_scan) arrays stay in cache).
@@ -323,7 +387,8 @@ def _prefix_changes(A, C, rows, lam, x0, r0, grid, last):
     mid = np.flatnonzero((J >= 1) & (J < n))
     if mid.size:
         jm = J[mid]
-        v = A[rows[mid], jm] - C[rows[mid], jm] / lam[mid]
+        rm = mid if rows is None else rows[mid]
+        v = A[rm, jm] - C[rm, jm] / lam[mid]
         u = r0[mid]
         same = ((u > 0) & (v > 0)) | ((u < 0) & (v < 0))
         changed[mid] |= np.isfinite(u) & np.isfinite(v) & ~same
