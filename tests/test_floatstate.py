@@ -75,3 +75,38 @@ def test_root_values_refuse_another_context(iea15):
     other = BEMTModel(iea15)
     assert not rv.matches(other.numeric_context(10.0, 7.0 * RPM, 0.0))
     assert not rv.matches(dataclasses.replace(ctx, closure=Closure(drag_in_induction=False)))
+
+
+def test_root_values_at_the_roots_all_lightly_loaded(iea15):
+    """At converged roots (every station lightly loaded) the heavy-loading root is skipped:
+    still the same floats as station_state, and the proof accepts them."""
+    m = BEMTModel(iea15)
+    r = m.solve(10.0, 7.0, 0.0)
+    assert r.windmill and not r.fallback
+    phi = r.phi_points
+    ctx = m.numeric_context(10.0, 7.0 * RPM, 0.0)
+    x = np.concatenate([phi, phi + 1e-6])
+    st = ctx.subset(np.tile(np.arange(ctx.size), 2)).state(x)
+    assert np.all(st.k <= 0.4 / 0.6)
+    got, a = m._root_values(x, ctx.pitch, np.tile(ctx.vy / ctx.vx, 2))
+    assert np.array_equal(got, st.residual) and np.array_equal(a, st.a)
+
+
+def test_repeated_inflow_geometry_is_kept_read_only_and_exact(iea15):
+    """The model keeps the azimuths and geometry repeated per number of points (they do not
+    change between points): the inflow is wind_components' on fresh copies, and the kept
+    arrays cannot be written to."""
+    from rotoropt.bemt import wind_components
+
+    m = BEMTModel(iea15, AnalysisOptions(n_sectors=4))
+    for points in (1, 3, 1):
+        V = np.full(points * m.stations.s.size, 9.0)
+        vx, vy = m._vxvy(V, 0.8 * V, points)
+        psi = np.tile(np.repeat(m.azimuths, m.n_interior), points)
+        g = {k: np.tile(v, m.n_sectors * points) for k, v in m._geo.items()}
+        ex, ey = wind_components(V, 0.8 * V, psi, **g, tilt=m.tilt, yaw=m.yaw,
+                                 hub_height=m.hub_height, shear=m.shear)
+        assert np.array_equal(vx, ex) and np.array_equal(vy, ey)
+    kept = m._vxvy_tiles[1]["azimuth"]
+    with pytest.raises(ValueError):
+        kept[0] = 1.0

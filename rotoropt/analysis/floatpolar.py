@@ -14,6 +14,10 @@ from scipy.interpolate import BSpline, PPoly
 
 from rotoropt.polars.fit import DEGREE, SplineTable, wrap_angle
 
+#: Up to this many angles :class:`PiecewiseCubic` gathers each piece's coefficients in one
+#: call (:meth:`PiecewiseCubic.horner_rows`); above, one 1-D gather per coefficient.
+_FEW = 256
+
 
 class PiecewiseCubic:
     """The C_L and log C_D splines of a SplineTable as cubic polynomials per knot interval.
@@ -39,20 +43,42 @@ class PiecewiseCubic:
         flat = both.transpose(3, 1, 0, 2).reshape(2, n_pow, n_sec * n_int)
         self.cl_pow = [np.ascontiguousarray(c) for c in flat[0]]  # highest power first
         self.lcd_pow = [np.ascontiguousarray(c) for c in flat[1]]
+        # the same coefficients one row per (section, interval), C_L and log C_D interleaved
+        # (cl₃, lcd₃, cl₂, lcd₂, ...): for few angles one gather and both Horner sums at once
+        self.table = np.ascontiguousarray(
+            np.stack([c for pair in zip(self.cl_pow, self.lcd_pow) for c in pair], 1))
         self.drag_factor = table.drag_factor
 
     def __call__(self, alpha: ArrayLike, sections: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
         alpha = np.asarray(alpha, float)
         x = wrap_angle(alpha).reshape(-1)
-        i = np.clip(np.searchsorted(self.left, x, side="right") - 1, 0, self.n_int - 1)
-        d = x - self.left[i]
-        row = np.broadcast_to(sections, alpha.shape).reshape(-1) * self.n_int + i
+        i = np.searchsorted(self.left, x, side="right") - 1
+        np.minimum(np.maximum(i, 0, out=i), self.n_int - 1, out=i)  # np.clip, less overhead
+        d = x - self.left.take(i)
+        sec = np.asarray(sections)
+        sec = sec.reshape(-1) if sec.shape == alpha.shape else np.broadcast_to(
+            sec, alpha.shape).reshape(-1)
+        row = sec * self.n_int + i
+        if row.size <= _FEW:
+            cl, lcd = self.horner_rows(row, d)
+            return cl.reshape(alpha.shape), self.drag_factor * np.exp(lcd).reshape(alpha.shape)
         cl = self.cl_pow[0].take(row)
         lcd = self.lcd_pow[0].take(row)
         for c_cl, c_lcd in zip(self.cl_pow[1:], self.lcd_pow[1:]):
             cl = cl * d + c_cl.take(row)
             lcd = lcd * d + c_lcd.take(row)
         return cl.reshape(alpha.shape), self.drag_factor * np.exp(lcd).reshape(alpha.shape)
+
+    def horner_rows(self, row: np.ndarray, d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(C_L, log C_D) of the pieces ``row`` (section · n_int + interval) at the offsets
+        ``d`` from their left ends: the same operations as :meth:`__call__`'s, both outputs
+        in one array (one gather), so fewer numpy calls for few angles."""
+        c = self.table.take(row, axis=0)
+        y = c[:, 0:2]
+        dd = d[:, None]
+        for p in range(1, len(self.cl_pow)):
+            y = y * dd + c[:, 2 * p:2 * p + 2]
+        return y[:, 0], y[:, 1]
 
     def with_slopes(self, alpha: np.ndarray, sections: np.ndarray
                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:

@@ -63,11 +63,6 @@ class RootValues:
         self.left = pieces.left
         self.n_int = pieces.n_int
         self.row0 = np.tile(self.index, self.copies) * pieces.n_int
-        # per (section, interval) row: C_L and log C_D coefficients, highest power first,
-        # interleaved (cl₃, lcd₃, cl₂, lcd₂, ...): one gather, both Horner sums at once
-        self.table = np.ascontiguousarray(
-            np.stack([c for pair in zip(pieces.cl_pow, pieces.lcd_pow) for c in pair], 1))
-        self.n_pow = len(pieces.cl_pow)
         self.drag_factor = pieces.drag_factor
         ac = cl.momentum.a_c
         self.a_c = ac
@@ -102,13 +97,8 @@ class RootValues:
         x = alpha - 2 * np.pi * np.floor((alpha + np.pi) / (2 * np.pi))
         i = np.searchsorted(self.left, x, side="right") - 1
         np.minimum(np.maximum(i, 0, out=i), self.n_int - 1, out=i)
-        d = (x - self.left.take(i))[:, None]
-        c = self.table.take(self.row0 + i, axis=0)
-        y = c[:, 0:2]
-        for p in range(1, self.n_pow):
-            y = y * d + c[:, 2 * p:2 * p + 2]
-        cl = y[:, 0]
-        cd = self.drag_factor * np.exp(y[:, 1])
+        cl, lcd = self.pieces.horner_rows(self.row0 + i, x - self.left.take(i))
+        cd = self.drag_factor * np.exp(lcd)
         # station_state on floats
         sp, cp = np.sin(phi), np.cos(phi)
         if self.closure.drag_in_induction:
@@ -126,12 +116,16 @@ class RootValues:
         else:
             k = self.sigma * cn * self.kt / (g * sp)
             kp = self.sigma * ct * self.kq / (g * cp)
-        if self.a_c is None:
+        # WilsonWalker.axial_induction / one_minus_a_inverse: light loading where k ≤ the
+        # switch (its + 0·F is NaN only where F is, and then k is NaN and fails the test too)
+        light_side = None if self.a_c is None else k <= self.k_switch
+        if light_side is None or light_side.all():
+            # every value lightly loaded: the heavy root would be computed and discarded
             a = k / (1.0 + k)
             inv_1ma = 1.0 + k
         else:
             light = k / (1.0 + k)
-            # WilsonWalker.axial_induction / one_minus_a_inverse with rotoropt.bemt._heavy_root
+            # rotoropt.bemt._heavy_root
             F4k = F4 * k
             c2 = (self.b0 - F4) - F4k
             c1 = (F4 - self.b1) + 8.0 * F * k
@@ -139,7 +133,6 @@ class RootValues:
             disc = np.sqrt(np.maximum(c1**2 - 4.0 * c2 * c0, 0.0))
             denom = -c1 - disc
             heavy = 2.0 * c0 / np.where(np.abs(denom) > 1e-300, denom, -1e-300)
-            light_side = k <= self.k_switch + 0.0 * F
             a = np.where(light_side, light, heavy)
             inv_1ma = np.where(light_side, 1.0 + k, 1.0 / (1.0 - heavy))
         # rotoropt.bemt.ning_residual with a'/(1 + a') = k'

@@ -444,8 +444,8 @@ def newton(ev: StationEvaluator, phi0: np.ndarray, pitch, vx: np.ndarray, vy: np
 
     Returns (φ, the kernel's outputs at φ).
     """
-    x = np.asarray(phi0, float).copy()
-    x = np.clip(np.where(np.isfinite(x), x, np.pi / 4), EPS, np.pi / 2)
+    x = np.where(np.isfinite(phi0), np.asarray(phi0, float), np.pi / 4)
+    np.minimum(np.maximum(x, EPS, out=x), np.pi / 2, out=x)  # np.clip, less overhead
     first = ev.steps(x, pitch, vx, vy)  # compiled: the first steps in one call
     x, out = first if first is not None else (x, ev.evaluate(x, pitch, vx, vy))
     act = None  # every unknown active: no gathers

@@ -198,6 +198,7 @@ class BEMTModel:
         # the root row of the flap-moment quadrature over the flattened points (sector mean)
         self._flap_row = np.tile(self._flap[0], self.n_sectors) / self.n_sectors
         self._pieces = PiecewiseCubic(self.polars)
+        self._vxvy_tiles: dict[int, dict[str, np.ndarray]] = {}
         self._np_polar = NumpyPolar(self.polars, ps, self._pieces)
 
     # ------------------------------------------------------------- kinematics
@@ -220,9 +221,19 @@ class BEMTModel:
         (point, sector, station) when ``points`` > 1."""
         g = self._geo
         if not isinstance(V, (ca.MX, ca.SX)):
-            # one call: the same element-wise operations on repeated stations
-            psi = np.tile(np.repeat(self.azimuths, self.n_interior), points)
-            t = {k: np.tile(v, self.n_sectors * points) for k, v in g.items()}
+            # one call: the same element-wise operations on repeated stations (the repeated
+            # azimuths and geometry made once per number of points; read-only)
+            rep = self._vxvy_tiles.get(points)
+            if rep is None:
+                if len(self._vxvy_tiles) > 8:
+                    self._vxvy_tiles.clear()
+                rep = {k: np.tile(v, self.n_sectors * points) for k, v in g.items()}
+                rep["azimuth"] = np.tile(np.repeat(self.azimuths, self.n_interior), points)
+                for v in rep.values():
+                    v.setflags(write=False)
+                self._vxvy_tiles[points] = rep
+            psi = rep["azimuth"]
+            t = {k: rep[k] for k in g}
             return wind_components(V, omega, psi, **t, tilt=self.tilt, yaw=self.yaw,
                                    hub_height=self.hub_height, shear=self.shear)
         vx, vy = zip(*(wind_components(V, omega, psi, **g, tilt=self.tilt, yaw=self.yaw,
@@ -372,7 +383,9 @@ class BEMTModel:
         omega = float(rotor_speed_rpm) * RPM
         pitch = np.radians(float(pitch_deg))
         ctx = self.numeric_context(V, omega, pitch)
-        p = self.parameters(V, omega, pitch)
+        # the CasADi functions' parameters: not needed on the compiled kernel's path
+        kernel_path = self._evaluator is not None and not bracket and omega != 0.0
+        p = None if kernel_path else self.parameters(V, omega, pitch)
         fell_back = False
         if omega == 0.0:
             # parked: a' = ∞·0 is undefined; the rotor induces nothing, the blade sees V
@@ -386,7 +399,6 @@ class BEMTModel:
             # the cold guess of cold_guess, from the inflow already in ctx
             guess = (np.arctan2(ctx.vx * (2.0 / 3.0), ctx.vy) if warm_start is None
                      else np.asarray(warm_start, float))
-            region = np.full(guess.size, reference.WINDMILL, dtype=object)
             if self._evaluator is not None:
                 # the compiled kernel: damped Newton, and every station quantity at the root
                 phi, out = kernel.newton(self._evaluator, guess, pitch, ctx.vx, ctx.vy)
@@ -396,9 +408,11 @@ class BEMTModel:
                 # one CasADi call gives the acceptance check its residual and a, and the
                 # result every station quantity
                 outs = self._station_outputs(phi, p)
-            if self._accept(phi, ctx, p, outs):
-                return self._result(V, omega, pitch, phi, region, ctx,
+            if self._accept(phi, ctx, p, outs):  # every station windmill: region None
+                return self._result(V, omega, pitch, phi, None, ctx,
                                     time.perf_counter() - t0, False, p, outs)
+            if p is None:
+                p = self.parameters(V, omega, pitch)
             phi, region, fell_back = self._bracket_and_polish(ctx, p)
         return self._result(V, omega, pitch, phi, region, ctx, time.perf_counter() - t0,
                             fell_back, p)
@@ -635,23 +649,32 @@ class BEMTModel:
     def _end_nodes(self) -> np.ndarray:
         return np.flatnonzero(~self.interior)
 
+    @cached_property
+    def _interior_index(self) -> slice | np.ndarray:
+        # the interior stations as a slice where they are contiguous (cheaper indexing)
+        idx = np.flatnonzero(self.interior)
+        if np.array_equal(idx, np.arange(idx[0], idx[-1] + 1)):
+            return slice(int(idx[0]), int(idx[-1]) + 1)
+        return idx
+
     def _result(self, V, omega, pitch, phi, region, ctx, elapsed, fell_back, p, outs=None):
         # the station quantities by outputs_function's names (``outs``: already evaluated)
         st = dict(self._station_outputs(phi, p) if outs is None else outs)
-        if region is None:
-            region = np.full(phi.size, reference.WINDMILL, dtype=object)
-        brake = region == reference.BRAKE
-        if brake.any():
+        # region None: every station on the windmill branch (no per-station comparisons)
+        windmill = region is None or bool((region == reference.WINDMILL).all())
+        if windmill:
+            region = None
+        brake = None if windmill else region == reference.BRAKE
+        if not windmill and brake.any():
             # in the propeller-brake state CCBlade's induction is a = k/(k − 1)
             st["a"] = np.where(brake, st["k"] / (st["k"] - 1.0), st["a"])
             st["W"] = np.sqrt((ctx.vx * (1 - st["a"])) ** 2 + (ctx.vy * (1 + st["ap"])) ** 2)
-        parked = region == reference.PARKED
-        if parked.any():
+        parked = None if windmill else region == reference.PARKED
+        if not windmill and parked.any():
             st["a"] = np.where(parked, 0.0, st["a"])
             st["ap"] = np.where(parked, 0.0, st["ap"])
             st["F"] = np.where(parked, 1.0, st["F"])
             st["W"] = np.where(parked, np.hypot(ctx.vx, ctx.vy), st["W"])
-        no_root = region == reference.NO_ROOT
         Np, Tp = distributed_loads(self.rho, st["W"], self.stations.chord, st["cl"], st["cd"], phi)
         B = self.rotor.n_blades
         xi_full = self._xi_full_unpitched + pitch
@@ -672,14 +695,14 @@ class BEMTModel:
         q = 0.5 * self.rho * V**2
         cp, ct, cq = self.coefficients(P, T, Q, V)
         local_ct = B * mean["Np"] * np.cos(self._geo["cone"]) / (q * 2 * np.pi * self._geo["z_az"])
-        windmill = bool(np.all(region == reference.WINDMILL))
         out = dict(
             wind=V, rotor_speed_rpm=omega / RPM, pitch_deg=float(np.degrees(pitch)),
             tsr=omega * self.rotor_radius / V, power=P, thrust=T, torque=Q, cp=cp, ct=ct, cq=cq,
-            root_flap_moment=float(flap[0]), converged=not no_root.any(), windmill=windmill,
-            parked=bool(np.all(parked)), solve_time=elapsed, fallback=fell_back,
+            root_flap_moment=float(flap[0]),
+            converged=windmill or not (region == reference.NO_ROOT).any(), windmill=windmill,
+            parked=not windmill and bool(parked.all()), solve_time=elapsed, fallback=fell_back,
         )
-        interior, ends = self.interior, self._end_nodes
+        interior, ends = self._interior_index, self._end_nodes
         s_all = self.rotor.blade.span
         regions_all = np.full(s_all.size, reference.END, dtype=object)
         regions_all[interior] = (reference.WINDMILL if windmill
@@ -689,11 +712,11 @@ class BEMTModel:
         full = np.zeros((11, s_all.size))
         full[:10, interior] = X[:10]
         full[10, interior] = local_ct
-        phi_end = np.arctan2(np.interp(s_all, s_all[interior], mean["vx"]),
-                             np.interp(s_all, s_all[interior], mean["vy"]))
-        alpha_end = phi_end - self._twist_all - pitch
-        full[2, ends], full[3, ends] = phi_end[ends], alpha_end[ends]
-        full[4, ends], full[5, ends] = self._pieces(alpha_end[ends], ends)
+        s_in, s_end = s_all[interior], s_all[ends]
+        phi_end = np.arctan2(np.interp(s_end, s_in, mean["vx"]), np.interp(s_end, s_in, mean["vy"]))
+        alpha_end = phi_end - self._twist_all[ends] - pitch
+        full[2, ends], full[3, ends] = phi_end, alpha_end
+        full[4, ends], full[5, ends] = self._pieces(alpha_end, ends)
         bad = ~np.isfinite(full)
         if bad.any():
             full[bad] = 0.0
