@@ -81,15 +81,16 @@ def test_root_values_at_the_roots_all_lightly_loaded(iea15):
     """At converged roots (every station lightly loaded) the heavy-loading root is skipped:
     still the same floats as station_state, and the proof accepts them."""
     m = BEMTModel(iea15)
-    r = m.solve(10.0, 7.0, 0.0)
-    assert r.windmill and not r.fallback
-    phi = r.phi_points
-    ctx = m.numeric_context(10.0, 7.0 * RPM, 0.0)
-    x = np.concatenate([phi, phi + 1e-6])
-    st = ctx.subset(np.tile(np.arange(ctx.size), 2)).state(x)
-    assert np.all(st.k <= 0.4 / 0.6)
-    got, a = m._root_values(x, ctx.pitch, np.tile(ctx.vy / ctx.vx, 2))
-    assert np.array_equal(got, st.residual) and np.array_equal(a, st.a)
+    for rpm, light in ((3.0, True), (7.0, False)):  # 7 rpm: some stations heavily loaded
+        r = m.solve(10.0, rpm, 0.0)
+        assert r.windmill and not r.fallback
+        phi = r.phi_points
+        ctx = m.numeric_context(10.0, rpm * RPM, 0.0)
+        x = np.concatenate([phi, phi + 1e-6])
+        st = ctx.subset(np.tile(np.arange(ctx.size), 2)).state(x)
+        assert bool(np.all(st.k <= 0.4 / 0.6)) is light
+        got, a = m._root_values(x, ctx.pitch, np.tile(ctx.vy / ctx.vx, 2))
+        assert np.array_equal(got, st.residual) and np.array_equal(a, st.a)
 
 
 def test_repeated_inflow_geometry_is_kept_read_only_and_exact(iea15):
