@@ -288,10 +288,29 @@ def _prefix_check(ctx, phi, tol, n_scan, prefix, last, values):
         ok = (phi > 0) & (phi <= np.pi / 2) & (np.abs(res[:m]) < tol) & (a[:m] < 1.0)
         rows = prefix[2] if len(prefix) > 2 else None
         if last is None:
-            last = _last_change(prefix[0], prefix[1], rows, lam, n_scan)
-        changed = _prefix_changes(prefix[0], prefix[1], rows, lam, x0, r0, grid, last)
+            changed = _changes_above(prefix[0], prefix[1], rows, lam, x0, r0, grid)
+        else:
+            changed = _prefix_changes(prefix[0], prefix[1], rows, lam, x0, r0, grid, last)
     ok &= ~changed & np.isfinite(r0) & (r0 != 0)
     return ok
+
+
+def _changes_above(A, C, rows, lam, x0, r0, grid):
+    """:func:`_prefix_changes` in one pass over the grid, for the stations whose R(x0) =
+    ``r0`` is finite and non-zero (the proof refuses the others whatever this says): the
+    scan's values with every grid angle at or below x0 replaced by r0 — neighbours both r0
+    do not change sign, the pair straddling x0 compares r0 with R at the first angle above,
+    and the pairs above are the grid's own — compared pairwise as :func:`grid_changes`."""
+    if rows is None:
+        v = A - C / lam[:, None]
+    else:
+        v = A.take(rows, axis=0) - C.take(rows, axis=0) / lam[:, None]
+    v = np.where(grid[None, :] > x0[:, None], v, r0[:, None])
+    pos, neg = v > 0, v < 0
+    fin = np.isfinite(v)
+    change = (fin[:, :-1] & fin[:, 1:]
+              & ~((pos[:, :-1] & pos[:, 1:]) | (neg[:, :-1] & neg[:, 1:])))
+    return change.any(axis=1)
 
 
 _GRIDS: dict[int, np.ndarray] = {}
@@ -306,21 +325,6 @@ def _scan_grid(n_scan: int) -> np.ndarray:
         g.setflags(write=False)
         g = _GRIDS[n_scan] = g
     return g
-
-
-def _last_change(A, C, rows, lam, n_scan):
-    """:attr:`GridScan.last` of :func:`grid_changes` without the guess (one block of
-    stations; ``rows`` None: row i is station i)."""
-    if rows is None:
-        v = A - C / lam[:, None]
-    else:
-        v = A.take(rows, axis=0) - C.take(rows, axis=0) / lam[:, None]
-    pos, neg = v > 0, v < 0
-    fin = np.isfinite(v)
-    change = (fin[:, :-1] & fin[:, 1:]
-              & ~((pos[:, :-1] & pos[:, 1:]) | (neg[:, :-1] & neg[:, 1:])))
-    j = n_scan - 2 - np.argmax(change[:, ::-1], axis=1)
-    return np.where(change.any(axis=1), j, -1)
 
 
 #: Stations per block of :func:`grid_changes` (its (block, n_scan) arrays stay in cache).
