@@ -37,7 +37,7 @@ from rotoropt.analysis import kernel, reference
 from rotoropt.analysis.floatpolar import NumpyPolar, PiecewiseCubic
 from rotoropt.analysis.floatstate import RootValues
 from rotoropt.analysis.limits import check_operating_point
-from rotoropt.analysis.results import OperatingPointResult, StationResults
+from rotoropt.analysis.results import BatchResult, OperatingPointResult, StationResults
 from rotoropt.bemt import (
     Closure,
     StationContext,
@@ -221,25 +221,26 @@ class BEMTModel:
         (point, sector, station) when ``points`` > 1."""
         g = self._geo
         if not isinstance(V, (ca.MX, ca.SX)):
-            # one call: the same element-wise operations on repeated stations (the repeated
-            # azimuths and geometry made once per number of points; read-only)
-            rep = self._vxvy_tiles.get(points)
-            if rep is None:
-                if len(self._vxvy_tiles) > 8:
-                    self._vxvy_tiles.clear()
-                rep = {k: np.tile(v, self.n_sectors * points) for k, v in g.items()}
-                rep["azimuth"] = np.tile(np.repeat(self.azimuths, self.n_interior), points)
-                for v in rep.values():
-                    v.setflags(write=False)
-                self._vxvy_tiles[points] = rep
-            psi = rep["azimuth"]
-            t = {k: rep[k] for k in g}
+            # one call: the same element-wise operations on repeated stations (made once per
+            # number of points, read-only)
+            t = dict(self._vxvy_tiles.get(points) or self._tile_geometry(points))
+            psi = t.pop("azimuth")
             return wind_components(V, omega, psi, **t, tilt=self.tilt, yaw=self.yaw,
                                    hub_height=self.hub_height, shear=self.shear)
         vx, vy = zip(*(wind_components(V, omega, psi, **g, tilt=self.tilt, yaw=self.yaw,
                                        hub_height=self.hub_height, shear=self.shear)
                        for psi in self.azimuths))
         return ca.vertcat(*vx), ca.vertcat(*vy)
+
+    def _tile_geometry(self, points: int) -> dict[str, np.ndarray]:
+        if len(self._vxvy_tiles) > 8:
+            self._vxvy_tiles.clear()
+        t = {k: np.tile(v, self.n_sectors * points) for k, v in self._geo.items()}
+        t["azimuth"] = np.tile(np.repeat(self.azimuths, self.n_interior), points)
+        for v in t.values():
+            v.setflags(write=False)
+        self._vxvy_tiles[points] = t
+        return t
 
     def numeric_context(self, V: float, omega: float, pitch: float,
                         st: Stations | None = None) -> StationContext:
@@ -384,8 +385,8 @@ class BEMTModel:
         pitch = np.radians(float(pitch_deg))
         ctx = self.numeric_context(V, omega, pitch)
         # the CasADi functions' parameters: not needed on the compiled kernel's path
-        kernel_path = self._evaluator is not None and not bracket and omega != 0.0
-        p = None if kernel_path else self.parameters(V, omega, pitch)
+        p = (None if self._evaluator is not None and not bracket and omega != 0.0
+             else self.parameters(V, omega, pitch))
         fell_back = False
         if omega == 0.0:
             # parked: a' = ∞·0 is undefined; the rotor induces nothing, the blade sees V
@@ -446,19 +447,15 @@ class BEMTModel:
         the float proof of :func:`rotoropt.analysis.reference.largest_root_check`
         (independent of CasADi).
         """
-        # NaN fails every comparison: (φ > 0) & (φ ≤ π/2) also says φ is finite
-        if not ((phi > 0) & (phi <= np.pi / 2) & (np.abs(outs["residual"])
-                                                  < self.options.residual_tol)
-                & (outs["a"] < 1.0)).all():
+        res, tol = np.abs(outs["residual"]), self.options.residual_tol  # NaN fails every test
+        if not ((phi > 0) & (phi <= np.pi / 2) & (res < tol) & (outs["a"] < 1.0)).all():
             return False
         prefix = self._grid_prefix(ctx.pitch) if ctx.st is self.stations else None
         return bool(reference.largest_root_check(ctx, phi, tol=self._float_tol, prefix=prefix,
                                                  values=self._root_values).all())
 
     @cached_property
-    def _root_values(self) -> RootValues | None:
-        """The proof's float R(φ) and a of this model's stations taken twice (the roots and
-        the points above them), None where :class:`RootValues` does not cover the model."""
+    def _root_values(self) -> RootValues | None:  # the proof's R and a, stations taken twice
         return RootValues.build(self._np_ctx, copies=2)
 
     @cached_property
@@ -650,27 +647,23 @@ class BEMTModel:
         return np.flatnonzero(~self.interior)
 
     @cached_property
-    def _interior_index(self) -> slice | np.ndarray:
-        # the interior stations as a slice where they are contiguous (cheaper indexing)
-        idx = np.flatnonzero(self.interior)
-        if np.array_equal(idx, np.arange(idx[0], idx[-1] + 1)):
-            return slice(int(idx[0]), int(idx[-1]) + 1)
-        return idx
+    def _windmill_regions(self) -> np.ndarray:  # every interior station windmill (copied)
+        return np.where(self.interior, reference.WINDMILL, reference.END).astype(object)
 
     def _result(self, V, omega, pitch, phi, region, ctx, elapsed, fell_back, p, outs=None):
         # the station quantities by outputs_function's names (``outs``: already evaluated)
         st = dict(self._station_outputs(phi, p) if outs is None else outs)
         # region None: every station on the windmill branch (no per-station comparisons)
         windmill = region is None or bool((region == reference.WINDMILL).all())
-        if windmill:
-            region = None
-        brake = None if windmill else region == reference.BRAKE
-        if not windmill and brake.any():
+        brake = parked = no_root = np.zeros(1, bool)
+        if not windmill:
+            brake, parked, no_root = (region == r for r in (reference.BRAKE, reference.PARKED,
+                                                             reference.NO_ROOT))
+        if brake.any():
             # in the propeller-brake state CCBlade's induction is a = k/(k − 1)
             st["a"] = np.where(brake, st["k"] / (st["k"] - 1.0), st["a"])
             st["W"] = np.sqrt((ctx.vx * (1 - st["a"])) ** 2 + (ctx.vy * (1 + st["ap"])) ** 2)
-        parked = None if windmill else region == reference.PARKED
-        if not windmill and parked.any():
+        if parked.any():
             st["a"] = np.where(parked, 0.0, st["a"])
             st["ap"] = np.where(parked, 0.0, st["ap"])
             st["F"] = np.where(parked, 1.0, st["F"])
@@ -699,14 +692,14 @@ class BEMTModel:
             wind=V, rotor_speed_rpm=omega / RPM, pitch_deg=float(np.degrees(pitch)),
             tsr=omega * self.rotor_radius / V, power=P, thrust=T, torque=Q, cp=cp, ct=ct, cq=cq,
             root_flap_moment=float(flap[0]),
-            converged=windmill or not (region == reference.NO_ROOT).any(), windmill=windmill,
-            parked=not windmill and bool(parked.all()), solve_time=elapsed, fallback=fell_back,
+            converged=not no_root.any(), windmill=windmill, parked=bool(parked.all()),
+            solve_time=elapsed, fallback=fell_back,
         )
-        interior, ends = self._interior_index, self._end_nodes
+        interior, ends = self.interior, self._end_nodes
         s_all = self.rotor.blade.span
-        regions_all = np.full(s_all.size, reference.END, dtype=object)
-        regions_all[interior] = (reference.WINDMILL if windmill
-                                 else reference.worst_region(region.reshape(nsec, n)))
+        regions_all = self._windmill_regions.copy()  # ends "end", interior "windmill"
+        if not windmill:
+            regions_all[interior] = reference.worst_region(region.reshape(nsec, n))
         # full span: interior from the solve; end nodes: zero load, no induction, geometric
         # inflow, and the polars there
         full = np.zeros((11, s_all.size))
@@ -724,7 +717,7 @@ class BEMTModel:
             out["converged"] = False
         names = rows[:10] + ("local_ct",)
         flap_all = np.interp(s_all, self.full_span, flap)
-        if not np.all(np.isfinite(flap_all)):
+        if not np.isfinite(flap_all).all():
             regions_all[~np.isfinite(flap_all)] = reference.NO_ROOT
             flap_all = np.where(np.isfinite(flap_all), flap_all, 0.0)
             out["converged"] = False
@@ -804,22 +797,3 @@ def surface(model: BEMTModel, tsr: ArrayLike, pitch_deg: ArrayLike, wind: float,
                    ct=out.ct.reshape(shape), cq=out.cq.reshape(shape),
                    converged=out.converged.reshape(shape), windmill=out.windmill.reshape(shape),
                    solve_time=time.perf_counter() - t0)
-
-
-@dataclass(frozen=True)
-class BatchResult:
-    """Rotor totals of many operating points (arrays, one entry per point)."""
-
-    wind: np.ndarray
-    rpm: np.ndarray
-    pitch_deg: np.ndarray
-    power: np.ndarray
-    thrust: np.ndarray
-    torque: np.ndarray
-    root_flap_moment: np.ndarray
-    cp: np.ndarray
-    ct: np.ndarray
-    cq: np.ndarray
-    converged: np.ndarray
-    windmill: np.ndarray
-    rechecked: int  # points that failed the batch check and were re-solved one by one

@@ -153,6 +153,25 @@ class OperatingPointResult:
         }
 
 
+@dataclass(frozen=True)
+class BatchResult:
+    """Rotor totals of many operating points (arrays, one entry per point)."""
+
+    wind: np.ndarray
+    rpm: np.ndarray
+    pitch_deg: np.ndarray
+    power: np.ndarray
+    thrust: np.ndarray
+    torque: np.ndarray
+    root_flap_moment: np.ndarray
+    cp: np.ndarray
+    ct: np.ndarray
+    cq: np.ndarray
+    converged: np.ndarray
+    windmill: np.ndarray
+    rechecked: int  # points that failed the batch check and were re-solved one by one
+
+
 class RunOutcome:
     """The shared part of what a run returns (:class:`~rotoropt.runs.design.DesignOutcome`,
     :class:`~rotoropt.runs.schedule.ScheduleOutcome`): a subclass has ``status``,
