@@ -48,6 +48,20 @@ class PiecewiseCubic:
         self.table = np.ascontiguousarray(
             np.stack([c for pair in zip(self.cl_pow, self.lcd_pow) for c in pair], 1))
         self.drag_factor = table.drag_factor
+        # wrapped angles lie in [−π, π); an angle left of the first knot takes the first piece
+        ext = np.append(self.left, np.pi)
+        width = np.diff(ext)
+        width[0] = max(width[0], self.left[0] + np.pi)
+        # |piece| ≤ Σ |c_p| w^p on its interval: C_L, C_D finite at every angle if small
+        powers = width[None, :] ** np.arange(n_pow - 1, -1, -1)[:, None]  # (power, interval)
+
+        def bound(coef):  # coef: (power, section, interval)
+            return float(np.max(np.sum(np.abs(coef) * powers[:, None, :], axis=0)))
+
+        c3 = both.transpose(3, 1, 0, 2)  # (output, power, section, interval)
+        #: True if C_L and C_D are finite at every angle (no overflow of exp(log C_D)).
+        self.finite = bool(np.all(np.isfinite(both)) and np.all(np.isfinite(width))
+                           and bound(c3[0]) < 1e300 and bound(c3[1]) < 700.0)
 
     def __call__(self, alpha: ArrayLike, sections: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
         alpha = np.asarray(alpha, float)

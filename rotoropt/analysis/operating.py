@@ -198,7 +198,6 @@ class BEMTModel:
         # the root row of the flap-moment quadrature over the flattened points (sector mean)
         self._flap_row = np.tile(self._flap[0], self.n_sectors) / self.n_sectors
         self._pieces = PiecewiseCubic(self.polars)
-        self._vxvy_tiles: dict[int, dict[str, np.ndarray]] = {}
         self._np_polar = NumpyPolar(self.polars, ps, self._pieces)
 
     # ------------------------------------------------------------- kinematics
@@ -221,26 +220,15 @@ class BEMTModel:
         (point, sector, station) when ``points`` > 1."""
         g = self._geo
         if not isinstance(V, (ca.MX, ca.SX)):
-            # one call: the same element-wise operations on repeated stations (made once per
-            # number of points, read-only)
-            t = dict(self._vxvy_tiles.get(points) or self._tile_geometry(points))
-            psi = t.pop("azimuth")
+            # one call: the same element-wise operations on repeated stations
+            psi = np.tile(np.repeat(self.azimuths, self.n_interior), points)
+            t = {k: np.tile(v, self.n_sectors * points) for k, v in g.items()}
             return wind_components(V, omega, psi, **t, tilt=self.tilt, yaw=self.yaw,
                                    hub_height=self.hub_height, shear=self.shear)
         vx, vy = zip(*(wind_components(V, omega, psi, **g, tilt=self.tilt, yaw=self.yaw,
                                        hub_height=self.hub_height, shear=self.shear)
                        for psi in self.azimuths))
         return ca.vertcat(*vx), ca.vertcat(*vy)
-
-    def _tile_geometry(self, points: int) -> dict[str, np.ndarray]:
-        if len(self._vxvy_tiles) > 8:
-            self._vxvy_tiles.clear()
-        t = {k: np.tile(v, self.n_sectors * points) for k, v in self._geo.items()}
-        t["azimuth"] = np.tile(np.repeat(self.azimuths, self.n_interior), points)
-        for v in t.values():
-            v.setflags(write=False)
-        self._vxvy_tiles[points] = t
-        return t
 
     def numeric_context(self, V: float, omega: float, pitch: float,
                         st: Stations | None = None) -> StationContext:
@@ -646,9 +634,6 @@ class BEMTModel:
     def _end_nodes(self) -> np.ndarray:
         return np.flatnonzero(~self.interior)
 
-    @cached_property
-    def _windmill_regions(self) -> np.ndarray:  # every interior station windmill (copied)
-        return np.where(self.interior, reference.WINDMILL, reference.END).astype(object)
 
     def _result(self, V, omega, pitch, phi, region, ctx, elapsed, fell_back, p, outs=None):
         # the station quantities by outputs_function's names (``outs``: already evaluated)
@@ -687,7 +672,7 @@ class BEMTModel:
                 + (self._flap @ mean["Tp"]) * np.sin(xi_full))
         q = 0.5 * self.rho * V**2
         cp, ct, cq = self.coefficients(P, T, Q, V)
-        local_ct = B * mean["Np"] * np.cos(self._geo["cone"]) / (q * 2 * np.pi * self._geo["z_az"])
+        local_ct = B * X[8] * np.cos(self._geo["cone"]) / (q * 2 * np.pi * self._geo["z_az"])
         out = dict(
             wind=V, rotor_speed_rpm=omega / RPM, pitch_deg=float(np.degrees(pitch)),
             tsr=omega * self.rotor_radius / V, power=P, thrust=T, torque=Q, cp=cp, ct=ct, cq=cq,
@@ -695,18 +680,31 @@ class BEMTModel:
             converged=not no_root.any(), windmill=windmill, parked=bool(parked.all()),
             solve_time=elapsed, fallback=fell_back,
         )
+        # the station record on first access where none of it can be non-finite (the sector
+        # means X, flap moments below 1e300, local C_T finite; the end nodes: see _ends_finite)
+        if windmill and self._ends_finite and (np.abs(X) < 1e300).all() and (
+                np.abs(flap) < 1e300).all() and np.isfinite(local_ct).all():
+            stations = StationResults.deferred(
+                lambda: self._stations(pitch, X, flap, local_ct, None, nsec, {}))
+        else:
+            stations = self._stations(pitch, X, flap, local_ct, region, nsec, out)
+        return OperatingPointResult(**out, stations=stations, phi_points=np.asarray(phi))
+
+    def _stations(self, pitch, X, flap, local_ct, region, nsec, out) -> StationResults:
+        # the full-span record from the sector means X (rows a … Tp, Vx, Vy): non-finite
+        # entries zeroed, their stations no-root and ``out["converged"]`` False
         interior, ends = self.interior, self._end_nodes
         s_all = self.rotor.blade.span
-        regions_all = self._windmill_regions.copy()  # ends "end", interior "windmill"
-        if not windmill:
-            regions_all[interior] = reference.worst_region(region.reshape(nsec, n))
+        regions_all = np.full(s_all.size, reference.END, dtype=object)
+        regions_all[interior] = (reference.WINDMILL if region is None else
+                                 reference.worst_region(region.reshape(nsec, self.n_interior)))
         # full span: interior from the solve; end nodes: zero load, no induction, geometric
         # inflow, and the polars there
         full = np.zeros((11, s_all.size))
         full[:10, interior] = X[:10]
         full[10, interior] = local_ct
         s_in, s_end = s_all[interior], s_all[ends]
-        phi_end = np.arctan2(np.interp(s_end, s_in, mean["vx"]), np.interp(s_end, s_in, mean["vy"]))
+        phi_end = np.arctan2(np.interp(s_end, s_in, X[10]), np.interp(s_end, s_in, X[11]))
         alpha_end = phi_end - self._twist_all[ends] - pitch
         full[2, ends], full[3, ends] = phi_end, alpha_end
         full[4, ends], full[5, ends] = self._pieces(alpha_end, ends)
@@ -715,15 +713,18 @@ class BEMTModel:
             full[bad] = 0.0
             regions_all[bad.any(axis=0)] = reference.NO_ROOT
             out["converged"] = False
-        names = rows[:10] + ("local_ct",)
+        names = ("a", "ap", "phi", "alpha", "cl", "cd", "F", "W", "Np", "Tp", "local_ct")
         flap_all = np.interp(s_all, self.full_span, flap)
         if not np.isfinite(flap_all).all():
             regions_all[~np.isfinite(flap_all)] = reference.NO_ROOT
             flap_all = np.where(np.isfinite(flap_all), flap_all, 0.0)
             out["converged"] = False
-        stations = StationResults(r=s_all, region=regions_all, flap_moment=flap_all,
-                                  **dict(zip(names, full)))
-        return OperatingPointResult(**out, stations=stations, phi_points=np.asarray(phi))
+        return StationResults(r=s_all, region=regions_all, flap_moment=flap_all,
+                              **dict(zip(names, full)))
+
+    @cached_property
+    def _ends_finite(self) -> bool:  # finite twist and polar at the end nodes at any angle
+        return bool(np.isfinite(self._twist_all).all() and self._pieces.finite)
 
     @cached_property
     def _twist_all(self) -> np.ndarray:

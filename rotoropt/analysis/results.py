@@ -6,6 +6,7 @@ read months later still says what it holds.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field, fields
 
 import numpy as np
@@ -63,6 +64,30 @@ class StationResults:
     local_ct: np.ndarray
     flap_moment: np.ndarray
     region: np.ndarray
+
+    @classmethod
+    def deferred(cls, build: Callable[[], StationResults]) -> StationResults:
+        """A record whose arrays ``build()`` makes on first access of any of them (a solve
+        whose caller reads only the totals does not pay for the full-span arrays). The same
+        record as ``build()`` in every use: attributes, :func:`dataclasses.fields`, copies
+        and pickles (which make the arrays first)."""
+        out = object.__new__(cls)
+        object.__setattr__(out, "_build", build)
+        return out
+
+    def __getattr__(self, name: str):
+        # called only for attributes not set: a deferred record makes its arrays now
+        build = self.__dict__.get("_build")
+        if build is None or name.startswith("__"):
+            raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
+        made = build()
+        for f in fields(self):
+            object.__setattr__(self, f.name, getattr(made, f.name))
+        self.__dict__.pop("_build", None)
+        return getattr(self, name)
+
+    def __reduce__(self):
+        return (type(self), tuple(getattr(self, f.name) for f in fields(self)))
 
     def arrays(self) -> dict[str, np.ndarray]:
         """Every numeric array under its solver name (``region`` left out)."""
