@@ -9,8 +9,8 @@ computed once. It serves the largest-root proof of one operating point
 (:func:`rotoropt.analysis.reference.largest_root_check`), where a few hundred values make
 numpy's cost per call, not per value, the whole cost: one evaluation takes about half the
 calls of the general function (the loss factors of tip and hub in one array, the polar's
-C_L and log C_D Horner steps in one, the heavy-loading root once for a and 1/(1 − a), no
-a', W). Nothing here calls CasADi.
+C_L and log C_D Horner steps in one, the heavy-loading root once for a and 1/(1 − a) and
+not at all where every value is lightly loaded, no a', W). Nothing here calls CasADi.
 
 Covered: Prandtl's tip and hub loss with a hub radius, the Wilson–Walker momentum model
 (with or without its heavy-loading correction), drag in the induction or not, either
