@@ -92,3 +92,23 @@ def test_root_values_at_the_roots_all_lightly_loaded(iea15):
         got, a = m._root_values(x, ctx.pitch, np.tile(ctx.vy / ctx.vx, 2))
         assert np.array_equal(got, st.residual) and np.array_equal(a, st.a)
 
+
+
+def test_repeated_inflow_geometry_is_kept_read_only_and_exact(iea15):
+    """The model keeps the azimuths and geometry repeated per number of points (they do not
+    change between points): the inflow is wind_components' on fresh copies, and the kept
+    arrays cannot be written to."""
+    from rotoropt.bemt import wind_components
+
+    m = BEMTModel(iea15, AnalysisOptions(n_sectors=4))
+    for points in (1, 3, 1):
+        V = np.full(points * m.stations.s.size, 9.0)
+        vx, vy = m._vxvy(V, 0.8 * V, points)
+        psi = np.tile(np.repeat(m.azimuths, m.n_interior), points)
+        g = {k: np.tile(v, m.n_sectors * points) for k, v in m._geo.items()}
+        ex, ey = wind_components(V, 0.8 * V, psi, **g, tilt=m.tilt, yaw=m.yaw,
+                                 hub_height=m.hub_height, shear=m.shear)
+        assert np.array_equal(vx, ex) and np.array_equal(vy, ey)
+    assert set(m._tiles) == {1, 3} and "psi" in m._tiles[1]
+    with pytest.raises(ValueError):
+        m._tiles[1]["psi"][0] = 1.0

@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from functools import cached_property
 
 import casadi as ca
@@ -38,6 +38,7 @@ from rotoropt.analysis.floatpolar import NumpyPolar, PiecewiseCubic
 from rotoropt.analysis.floatstate import RootValues
 from rotoropt.analysis.limits import check_operating_point
 from rotoropt.analysis.results import BatchResult, OperatingPointResult, StationResults
+from rotoropt.analysis.stations import Stations
 from rotoropt.bemt import (
     Closure,
     StationContext,
@@ -101,29 +102,6 @@ class AnalysisOptions:
     verify: bool = True
     hub_height: float | None = None
     residual_tol: float = 1e-10
-
-
-@dataclass(frozen=True)
-class Stations:
-    """Per-point station data in the form :func:`rotoropt.bemt.station_state` reads."""
-
-    B: int
-    R: float
-    R_hub: float
-    s: np.ndarray
-    chord: np.ndarray
-    twist: np.ndarray
-    elastic_twist: np.ndarray
-    sigma: np.ndarray
-    cone: np.ndarray
-    alpha_stall: np.ndarray
-    thickness: np.ndarray
-
-    def subset(self, mask: ArrayLike) -> Stations:
-        sel = {k: getattr(self, k)[mask] for k in
-               ("s", "chord", "twist", "elastic_twist", "sigma", "cone", "alpha_stall",
-                "thickness")}
-        return replace(self, **sel)
 
 
 class BEMTModel:
@@ -198,6 +176,7 @@ class BEMTModel:
         # the root row of the flap-moment quadrature over the flattened points (sector mean)
         self._flap_row = np.tile(self._flap[0], self.n_sectors) / self.n_sectors
         self._pieces = PiecewiseCubic(self.polars)
+        self._tiles: dict[int, dict[str, np.ndarray]] = {}
         self._np_polar = NumpyPolar(self.polars, ps, self._pieces)
 
     # ------------------------------------------------------------- kinematics
@@ -220,9 +199,19 @@ class BEMTModel:
         (point, sector, station) when ``points`` > 1."""
         g = self._geo
         if not isinstance(V, (ca.MX, ca.SX)):
-            # one call: the same element-wise operations on repeated stations
-            psi = np.tile(np.repeat(self.azimuths, self.n_interior), points)
-            t = {k: np.tile(v, self.n_sectors * points) for k, v in g.items()}
+            # one call: the same element-wise operations on repeated stations (the azimuths
+            # and geometry repeated once per number of points, kept read-only)
+            t = self._tiles.get(points)
+            if t is None:
+                if len(self._tiles) > 8:
+                    self._tiles.clear()
+                t = {k: np.tile(v, self.n_sectors * points) for k, v in g.items()}
+                t["psi"] = np.tile(np.repeat(self.azimuths, self.n_interior), points)
+                for v in t.values():
+                    v.setflags(write=False)
+                self._tiles[points] = t
+            t = dict(t)
+            psi = t.pop("psi")
             return wind_components(V, omega, psi, **t, tilt=self.tilt, yaw=self.yaw,
                                    hub_height=self.hub_height, shear=self.shear)
         vx, vy = zip(*(wind_components(V, omega, psi, **g, tilt=self.tilt, yaw=self.yaw,
