@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from functools import cached_property
 
 import casadi as ca
@@ -35,8 +35,10 @@ from numpy.typing import ArrayLike
 
 from rotoropt.analysis import kernel, reference
 from rotoropt.analysis.floatpolar import NumpyPolar, PiecewiseCubic, TablePolar
+from rotoropt.analysis.floatstate import RootValues
 from rotoropt.analysis.limits import check_operating_point
-from rotoropt.analysis.results import OperatingPointResult, StationResults
+from rotoropt.analysis.results import BatchResult, OperatingPointResult, StationResults
+from rotoropt.analysis.stations import Stations
 from rotoropt.analysis.symbols import ModelSymbols, SymbolicStations
 from rotoropt.bemt import (
     Closure,
@@ -100,29 +102,6 @@ class AnalysisOptions:
     verify: bool = True
     hub_height: float | None = None
     residual_tol: float = 1e-10
-
-
-@dataclass(frozen=True)
-class Stations:
-    """Per-point station data in the form :func:`rotoropt.bemt.station_state` reads."""
-
-    B: int
-    R: float
-    R_hub: float
-    s: np.ndarray
-    chord: np.ndarray
-    twist: np.ndarray
-    elastic_twist: np.ndarray
-    sigma: np.ndarray
-    cone: np.ndarray
-    alpha_stall: np.ndarray
-    thickness: np.ndarray
-
-    def subset(self, mask: ArrayLike) -> Stations:
-        sel = {k: getattr(self, k)[mask] for k in
-               ("s", "chord", "twist", "elastic_twist", "sigma", "cone", "alpha_stall",
-                "thickness")}
-        return replace(self, **sel)
 
 
 class BEMTModel:
@@ -197,6 +176,7 @@ class BEMTModel:
         # the root row of the flap-moment quadrature over the flattened points (sector mean)
         self._flap_row = np.tile(self._flap[0], self.n_sectors) / self.n_sectors
         self._pieces = PiecewiseCubic(self.polars)
+        self._tiles: dict[int, dict[str, np.ndarray]] = {}
         self._np_polar = NumpyPolar(self.polars, ps, self._pieces)
 
     # ------------------------------------------------------------- kinematics
@@ -219,9 +199,19 @@ class BEMTModel:
         (point, sector, station) when ``points`` > 1."""
         g = self._geo
         if not isinstance(V, (ca.MX, ca.SX)):
-            # one call: the same element-wise operations on repeated stations
-            psi = np.tile(np.repeat(self.azimuths, self.n_interior), points)
-            t = {k: np.tile(v, self.n_sectors * points) for k, v in g.items()}
+            # one call: the same element-wise operations on repeated stations (the azimuths
+            # and geometry repeated once per number of points, kept read-only)
+            t = self._tiles.get(points)
+            if t is None:
+                if len(self._tiles) > 8:
+                    self._tiles.clear()
+                t = {k: np.tile(v, self.n_sectors * points) for k, v in g.items()}
+                t["psi"] = np.tile(np.repeat(self.azimuths, self.n_interior), points)
+                for v in t.values():
+                    v.setflags(write=False)
+                self._tiles[points] = t
+            t = dict(t)
+            psi = t.pop("psi")
             return wind_components(V, omega, psi, **t, tilt=self.tilt, yaw=self.yaw,
                                    hub_height=self.hub_height, shear=self.shear)
         vx, vy = zip(*(wind_components(V, omega, psi, **g, tilt=self.tilt, yaw=self.yaw,
@@ -386,7 +376,9 @@ class BEMTModel:
         omega = float(rotor_speed_rpm) * RPM
         pitch = np.radians(float(pitch_deg))
         ctx = self.numeric_context(V, omega, pitch)
-        p = self.parameters(V, omega, pitch)
+        # the CasADi functions' parameters: not needed on the compiled kernel's path
+        p = (None if self._evaluator is not None and not bracket and omega != 0.0
+             else self.parameters(V, omega, pitch))
         fell_back = False
         if omega == 0.0:
             # parked: a' = ∞·0 is undefined; the rotor induces nothing, the blade sees V
@@ -400,7 +392,6 @@ class BEMTModel:
             # the cold guess of cold_guess, from the inflow already in ctx
             guess = (np.arctan2(ctx.vx * (2.0 / 3.0), ctx.vy) if warm_start is None
                      else np.asarray(warm_start, float))
-            region = np.full(guess.size, reference.WINDMILL, dtype=object)
             if self._evaluator is not None:
                 # the compiled kernel: damped Newton, and every station quantity at the root
                 phi, out = kernel.newton(self._evaluator, guess, pitch, ctx.vx, ctx.vy)
@@ -410,9 +401,11 @@ class BEMTModel:
                 # one CasADi call gives the acceptance check its residual and a, and the
                 # result every station quantity
                 outs = self._station_outputs(phi, p)
-            if self._accept(phi, ctx, p, outs):
-                return self._result(V, omega, pitch, phi, region, ctx,
+            if self._accept(phi, ctx, p, outs):  # every station windmill: region None
+                return self._result(V, omega, pitch, phi, None, ctx,
                                     time.perf_counter() - t0, False, p, outs)
+            if p is None:
+                p = self.parameters(V, omega, pitch)
             phi, region, fell_back = self._bracket_and_polish(ctx, p)
         return self._result(V, omega, pitch, phi, region, ctx, time.perf_counter() - t0,
                             fell_back, p)
@@ -446,14 +439,16 @@ class BEMTModel:
         the float proof of :func:`rotoropt.analysis.reference.largest_root_check`
         (independent of CasADi).
         """
-        if not np.all(np.isfinite(phi)) or np.any(phi <= 0) or np.any(phi > np.pi / 2):
-            return False
-        res, a = outs["residual"], outs["a"]
-        if not (np.all(np.abs(res) < self.options.residual_tol) and np.all(a < 1.0)):
+        res, tol = np.abs(outs["residual"]), self.options.residual_tol  # NaN fails every test
+        if not ((phi > 0) & (phi <= np.pi / 2) & (res < tol) & (outs["a"] < 1.0)).all():
             return False
         prefix = self._grid_prefix(ctx.pitch) if ctx.st is self.stations else None
-        return bool(np.all(reference.largest_root_check(ctx, phi, tol=self._float_tol,
-                                                        prefix=prefix)))
+        return bool(reference.largest_root_check(ctx, phi, tol=self._float_tol, prefix=prefix,
+                                                 values=self._root_values).all())
+
+    @cached_property
+    def _root_values(self) -> RootValues | None:  # the proof's R and a, stations taken twice
+        return RootValues.build(self._np_ctx, copies=2)
 
     @cached_property
     def _evaluator(self) -> kernel.StationEvaluator | None:
@@ -643,23 +638,25 @@ class BEMTModel:
     def _end_nodes(self) -> np.ndarray:
         return np.flatnonzero(~self.interior)
 
+
     def _result(self, V, omega, pitch, phi, region, ctx, elapsed, fell_back, p, outs=None):
         # the station quantities by outputs_function's names (``outs``: already evaluated)
         st = dict(self._station_outputs(phi, p) if outs is None else outs)
-        if region is None:
-            region = np.full(phi.size, reference.WINDMILL, dtype=object)
-        brake = region == reference.BRAKE
+        # region None: every station on the windmill branch (no per-station comparisons)
+        windmill = region is None or bool((region == reference.WINDMILL).all())
+        brake = parked = no_root = np.zeros(1, bool)
+        if not windmill:
+            brake, parked, no_root = (region == r for r in (reference.BRAKE, reference.PARKED,
+                                                             reference.NO_ROOT))
         if brake.any():
             # in the propeller-brake state CCBlade's induction is a = k/(k − 1)
             st["a"] = np.where(brake, st["k"] / (st["k"] - 1.0), st["a"])
             st["W"] = np.sqrt((ctx.vx * (1 - st["a"])) ** 2 + (ctx.vy * (1 + st["ap"])) ** 2)
-        parked = region == reference.PARKED
         if parked.any():
             st["a"] = np.where(parked, 0.0, st["a"])
             st["ap"] = np.where(parked, 0.0, st["ap"])
             st["F"] = np.where(parked, 1.0, st["F"])
             st["W"] = np.where(parked, np.hypot(ctx.vx, ctx.vy), st["W"])
-        no_root = region == reference.NO_ROOT
         Np, Tp = distributed_loads(self.rho, st["W"], self.stations.chord, st["cl"], st["cd"], phi)
         B = self.rotor.n_blades
         xi_full = self._xi_full_unpitched + pitch
@@ -679,43 +676,59 @@ class BEMTModel:
                 + (self._flap @ mean["Tp"]) * np.sin(xi_full))
         q = 0.5 * self.rho * V**2
         cp, ct, cq = self.coefficients(P, T, Q, V)
-        local_ct = B * mean["Np"] * np.cos(self._geo["cone"]) / (q * 2 * np.pi * self._geo["z_az"])
-        windmill = bool(np.all(region == reference.WINDMILL))
+        local_ct = B * X[8] * np.cos(self._geo["cone"]) / (q * 2 * np.pi * self._geo["z_az"])
         out = dict(
             wind=V, rotor_speed_rpm=omega / RPM, pitch_deg=float(np.degrees(pitch)),
             tsr=omega * self.rotor_radius / V, power=P, thrust=T, torque=Q, cp=cp, ct=ct, cq=cq,
-            root_flap_moment=float(flap[0]), converged=not no_root.any(), windmill=windmill,
-            parked=bool(np.all(parked)), solve_time=elapsed, fallback=fell_back,
+            root_flap_moment=float(flap[0]),
+            converged=not no_root.any(), windmill=windmill, parked=bool(parked.all()),
+            solve_time=elapsed, fallback=fell_back,
         )
+        # the station record on first access where none of it can be non-finite (the sector
+        # means X, flap moments below 1e300, local C_T finite; the end nodes: see _ends_finite)
+        if windmill and self._ends_finite and (np.abs(X) < 1e300).all() and (
+                np.abs(flap) < 1e300).all() and np.isfinite(local_ct).all():
+            stations = StationResults.deferred(
+                lambda: self._stations(pitch, X, flap, local_ct, None, nsec, {}))
+        else:
+            stations = self._stations(pitch, X, flap, local_ct, region, nsec, out)
+        return OperatingPointResult(**out, stations=stations, phi_points=np.asarray(phi))
+
+    def _stations(self, pitch, X, flap, local_ct, region, nsec, out) -> StationResults:
+        # the full-span record from the sector means X (rows a … Tp, Vx, Vy): non-finite
+        # entries zeroed, their stations no-root and ``out["converged"]`` False
         interior, ends = self.interior, self._end_nodes
         s_all = self.rotor.blade.span
         regions_all = np.full(s_all.size, reference.END, dtype=object)
-        regions_all[interior] = (reference.WINDMILL if windmill
-                                 else reference.worst_region(region.reshape(nsec, n)))
+        regions_all[interior] = (reference.WINDMILL if region is None else
+                                 reference.worst_region(region.reshape(nsec, self.n_interior)))
         # full span: interior from the solve; end nodes: zero load, no induction, geometric
         # inflow, and the polars there
         full = np.zeros((11, s_all.size))
         full[:10, interior] = X[:10]
         full[10, interior] = local_ct
-        phi_end = np.arctan2(np.interp(s_all, s_all[interior], mean["vx"]),
-                             np.interp(s_all, s_all[interior], mean["vy"]))
-        alpha_end = phi_end - self._twist_all - pitch
-        full[2, ends], full[3, ends] = phi_end[ends], alpha_end[ends]
-        full[4, ends], full[5, ends] = self._pieces(alpha_end[ends], ends)
+        s_in, s_end = s_all[interior], s_all[ends]
+        phi_end = np.arctan2(np.interp(s_end, s_in, X[10]), np.interp(s_end, s_in, X[11]))
+        alpha_end = phi_end - self._twist_all[ends] - pitch
+        full[2, ends], full[3, ends] = phi_end, alpha_end
+        full[4, ends], full[5, ends] = self._pieces(alpha_end, ends)
         bad = ~np.isfinite(full)
         if bad.any():
             full[bad] = 0.0
             regions_all[bad.any(axis=0)] = reference.NO_ROOT
             out["converged"] = False
-        names = rows[:10] + ("local_ct",)
+        names = ("a", "ap", "phi", "alpha", "cl", "cd", "F", "W", "Np", "Tp", "local_ct")
         flap_all = np.interp(s_all, self.full_span, flap)
-        if not np.all(np.isfinite(flap_all)):
+        if not np.isfinite(flap_all).all():
             regions_all[~np.isfinite(flap_all)] = reference.NO_ROOT
             flap_all = np.where(np.isfinite(flap_all), flap_all, 0.0)
             out["converged"] = False
-        stations = StationResults(r=s_all, region=regions_all, flap_moment=flap_all,
-                                  **dict(zip(names, full)))
-        return OperatingPointResult(**out, stations=stations, phi_points=np.asarray(phi))
+        return StationResults(r=s_all, region=regions_all, flap_moment=flap_all,
+                              **dict(zip(names, full)))
+
+    @cached_property
+    def _ends_finite(self) -> bool:  # finite twist and polar at the end nodes at any angle
+        return bool(np.isfinite(self._twist_all).all() and self._pieces.finite)
 
     @cached_property
     def _twist_all(self) -> np.ndarray:
@@ -760,22 +773,3 @@ def surface(model: BEMTModel, tsr: ArrayLike, pitch_deg: ArrayLike, wind: float,
                    ct=out.ct.reshape(shape), cq=out.cq.reshape(shape),
                    converged=out.converged.reshape(shape), windmill=out.windmill.reshape(shape),
                    solve_time=time.perf_counter() - t0)
-
-
-@dataclass(frozen=True)
-class BatchResult:
-    """Rotor totals of many operating points (arrays, one entry per point)."""
-
-    wind: np.ndarray
-    rpm: np.ndarray
-    pitch_deg: np.ndarray
-    power: np.ndarray
-    thrust: np.ndarray
-    torque: np.ndarray
-    root_flap_moment: np.ndarray
-    cp: np.ndarray
-    ct: np.ndarray
-    cq: np.ndarray
-    converged: np.ndarray
-    windmill: np.ndarray
-    rechecked: int  # points that failed the batch check and were re-solved one by one
