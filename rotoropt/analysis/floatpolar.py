@@ -129,7 +129,7 @@ class PiecewiseCubic:
     def n_sections(self) -> int:
         return self.cl_pow[0].size // self.n_int
 
-    def table(self) -> np.ndarray:
+    def flat_table(self) -> np.ndarray:
         """The pieces as one flat array, the input :class:`TablePolar` reads: the
         intervals' left ends, then C_L's coefficients power by power (highest first), then
         log C_D's, each indexed by section × interval."""
@@ -137,10 +137,10 @@ class PiecewiseCubic:
 
 
 class TablePolar:
-    """α → (C_L, C_D) of chosen sections on CasADi symbols, from :meth:`PiecewiseCubic.table`.
+    """α → (C_L, C_D) of chosen sections on CasADi symbols, from :meth:`PiecewiseCubic.flat_table`.
 
     ``table`` is a CasADi symbol (an input of the function being built) of the size of
-    ``pieces.table()``. The operations are those of :meth:`PiecewiseCubic.__call__`: the
+    ``pieces.flat_table()``. The operations are those of :meth:`PiecewiseCubic.__call__`: the
     same interval (right-continuous at knots), Horner's rule, so the values agree with
     the numpy polar to rounding. Derivatives follow the piece (the interval index has
     none), which is the spline's derivative inside an interval; C_L, log C_D and their

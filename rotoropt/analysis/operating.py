@@ -322,7 +322,7 @@ class BEMTModel:
     @cached_property
     def polar_table(self) -> np.ndarray:
         """The station polars' cubic pieces, flat: the ``polar`` input of :attr:`point_function`."""
-        return self._pieces.table()
+        return self._pieces.flat_table()
 
     @cached_property
     def sensitivity_function(self) -> ca.Function:
