@@ -59,7 +59,9 @@ def measure(which=("run", "readme")) -> dict:
             cache = tmp / "cache"
             cache.mkdir()
             env = dict(os.environ, ROTOROPT_CACHE_DIR=str(cache), MPLBACKEND="Agg")
+            # a user's defaults: the other benchmarks force the NLP functions compiled
             env.pop("ROTOROPT_COMPILE", None)
+            env.pop("ROTOROPT_COMPILE_NLP", None)
             seq = commands(tmp)[name]
             la0 = os.getloadavg()[0] if hasattr(os, "getloadavg") else None
             cold = sum(_run(a, env) for a in seq)
