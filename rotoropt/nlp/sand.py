@@ -22,7 +22,7 @@ constraint Jacobian compiled in 58 s at -O1, and ran only 1.1-1.5x faster than t
 the time was the splines' derivative evaluations. From the table, each derivative
 function takes 2-3x less time in the VM (the point function is inlined: a call node
 would copy the table input once more per evaluation) and compiles, all three together,
-in about 30 s at -O1 (:data:`COMPILE_NLP`; the code is the same for every rotor of the
+in 10-30 s at -O1 (:data:`COMPILE_NLP`; the code is the same for every rotor of the
 structure). Compiled and VM functions give the same numbers (tests/test_nlp_compiled.py).
 """
 
@@ -203,7 +203,7 @@ _IPOPT_BASE = {"sb": "yes", "mu_strategy": "adaptive"}
 #: :meth:`BuiltProblem.solver`); False: CasADi's automatic derivatives on (x, p).
 LIFTED_DERIVATIVES = True
 #: Whether IPOPT's derivative functions are compiled (:meth:`BuiltProblem.solver`).
-#: True: before the first solve, waiting for the compiler (about half a minute per problem
+#: True: before the first solve, waiting for the compiler (10-30 s per problem
 #: structure at -O1; then cached on disk); False: CasADi's VM; None (the default): from
 #: the :data:`HOT_SOLVES`-th solve of one built problem in a process (a schedule, a
 #: study; never a single design) compiled ones, taken from the disk cache at once or,
