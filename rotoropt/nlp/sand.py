@@ -20,10 +20,13 @@ spline nodes of :class:`~rotoropt.polars.fit.SplineTable` instead, the generated
 0.4-1.9 MB per function (the coefficients of every spline and of its derivatives), the
 constraint Jacobian compiled in 58 s at -O1, and ran only 1.1-1.5x faster than the VM:
 the time was the splines' derivative evaluations. From the table, each derivative
-function takes 2-3x less time in the VM (the point function is inlined: a call node
-would copy the table input once more per evaluation) and compiles, all three together,
-in 10-30 s at -O1 (:data:`COMPILE_NLP`; the code is the same for every rotor of the
-structure). Compiled and VM functions give the same numbers (tests/test_nlp_compiled.py).
+function takes less time in the VM (2-3x on the schedule, 1.2-1.5x on the N = 50
+design; the point function is inlined, as a call node would copy the table input once
+more per evaluation) and compiles, all three together, in 10-30 s at -O1
+(:data:`COMPILE_NLP`; the code is the same for every rotor of the structure). Compiled
+and VM functions give the same numbers (tests/test_nlp_compiled.py). The objective and
+rows (in the VM) copy the table on every call, which costs the design more than the
+schedule.
 """
 
 from __future__ import annotations
