@@ -285,13 +285,26 @@ def _count_builds(monkeypatch) -> list:
     return built
 
 
+def _sweep(tmp_path, monkeypatch, base: str, parameter: str, values: str):
+    """Run a one-parameter sweep study on ``base`` (a problem file in ``tmp_path``), caches
+    cleared; (its outcome, the built problems it made). It must complete."""
+    from rotoropt.study.driver import run_study
+    from rotoropt.study.points import clear_cache
+
+    (tmp_path / "s.toml").write_text(
+        f'name = "caps"\nbase = "{base}"\n[[sweep]]\nparameter = "{parameter}"\n'
+        f"values = {values}\n", encoding="utf-8")
+    clear_cache()
+    built = _count_builds(monkeypatch)
+    o = run_study(tmp_path / "s.toml", tmp_path / "out")
+    assert o.status == "complete", o.describe()
+    return o, built
+
+
 def test_a_schedule_study_resolves_one_built_problem(tmp_path, monkeypatch):
     """Every point of a schedule study re-solves the one built schedule problem of its
     model (the model is kept per process), not a new one per point."""
     from test_problem_file import dump_toml
-
-    from rotoropt.study.driver import run_study
-    from rotoropt.study.points import clear_cache
 
     sched = {"name": "sched", "kind": "schedule", "turbine": "IEA-15-240-RWT", "n_stations": 12,
              "model": {"tilt": False, "n_sectors": 1},
@@ -299,13 +312,8 @@ def test_a_schedule_study_resolves_one_built_problem(tmp_path, monkeypatch):
              "wind": {"start": 7.0, "stop": 12.0, "step": 1.0}, "energy": {"iec_class": "I"},
              "surface": {"enabled": False}, "output": {"figures": False}}
     (tmp_path / "sched.toml").write_text(dump_toml(sched), encoding="utf-8")
-    (tmp_path / "s.toml").write_text(
-        'name = "caps"\nbase = "sched.toml"\n[[sweep]]\nparameter = "control.thrust_cap"\n'
-        "values = [1.8e6, 1.7e6, 1.6e6]\n", encoding="utf-8")
-    clear_cache()
-    built = _count_builds(monkeypatch)
-    o = run_study(tmp_path / "s.toml", tmp_path / "out")
-    assert o.status == "complete", o.describe()
+    _, built = _sweep(tmp_path, monkeypatch, "sched.toml", "control.thrust_cap",
+                      "[1.8e6, 1.7e6, 1.6e6]")
     assert len(built) == 1
 
 
@@ -313,22 +321,13 @@ def test_a_design_study_resolves_one_built_problem(tmp_path, monkeypatch):
     """The unconstrained anchor and every capped point: one built problem per structure."""
     from test_problem_file import base_problem, dump_toml, write_turbine
 
-    from rotoropt.study.driver import run_study
-    from rotoropt.study.points import clear_cache
-
     write_turbine(tmp_path)
     doc = base_problem()
     doc["constraints"] = [{"kind": "thrust", "name": "cap", "point": 0,
                            "bound_fraction_of_unconstrained": 1.0}]
     (tmp_path / "base.toml").write_text(dump_toml(doc), encoding="utf-8")
-    (tmp_path / "s.toml").write_text(
-        'name = "caps"\nbase = "base.toml"\n[[sweep]]\n'
-        'parameter = "constraints.cap.bound_fraction_of_unconstrained"\n'
-        "values = [0.95, 0.9, 0.85, 0.8]\n", encoding="utf-8")
-    clear_cache()
-    built = _count_builds(monkeypatch)
-    o = run_study(tmp_path / "s.toml", tmp_path / "out")
-    assert o.status == "complete", o.describe()
+    o, built = _sweep(tmp_path, monkeypatch, "base.toml",
+                      "constraints.cap.bound_fraction_of_unconstrained", "[0.95, 0.9, 0.85, 0.8]")
     # the anchor (no cap) and the capped points are two structures
     assert len(built) == 2
     rows = [r for r in o.records]
