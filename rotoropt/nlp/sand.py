@@ -22,11 +22,13 @@ constraint Jacobian compiled in 58 s at -O1, and ran only 1.1-1.5x faster than t
 the time was the splines' derivative evaluations. From the table, each derivative
 function takes less time in the VM (2-3x on the schedule, 1.2-1.5x on the N = 50
 design; the point function is inlined, as a call node would copy the table input once
-more per evaluation) and compiles, all three together, in 10-30 s at -O1
-(:data:`COMPILE_NLP`; the code is the same for every rotor of the structure). Compiled
-and VM functions give the same numbers (tests/test_nlp_compiled.py). The objective and
-rows (in the VM) copy the table on every call, which costs the design more than the
-schedule.
+more per evaluation) and compiles, with the objective, the rows and the points' totals,
+in 10-30 s at -O1 (:data:`COMPILE_NLP`; the code is the same for every rotor of the
+structure). Compiled and VM functions give the same numbers (tests/test_nlp_compiled.py).
+In the VM every call copies the table into the VM's work vector, and a DM argument is
+copied several times more on its way in: the compiled objective and rows (nlpsol's own
+copied the table on each of a design's ~70 evaluations of each) and the numpy buffers of
+:meth:`ParametricFunction.evaluate` avoid both.
 """
 
 from __future__ import annotations
@@ -202,6 +204,8 @@ def activity(g: np.ndarray, gb: float, upper: bool, lam: np.ndarray,
 ACTIVE_TOL = 1e-6
 
 _IPOPT_BASE = {"sb": "yes", "mu_strategy": "adaptive"}
+#: the functions IPOPT is handed as nlpsol options (f and g go through its cache)
+_DERIVATIVES = ("grad_f", "jac_g", "hess_lag")
 #: IPOPT's derivatives through the lifted station chord and twist (see
 #: :meth:`BuiltProblem.solver`); False: CasADi's automatic derivatives on (x, p).
 LIFTED_DERIVATIVES = True
@@ -241,6 +245,7 @@ class ParametricFunction:
         self.n_p = int(n_p)
         self.table = table
         self._template = ca.vertcat(ca.DM.zeros(self.n_p), table)
+        self._local = threading.local()
 
     def append(self, p: ArrayLike) -> ca.DM | ca.MX:
         """(p, table) for the problem's parameters ``p``."""
@@ -263,8 +268,82 @@ class ParametricFunction:
     def call(self, args: dict) -> dict:
         return self.fn.call(dict(args, p=self.append(args["p"])))
 
+    def evaluate(self, args: dict[str, ArrayLike]) -> dict[str, np.ndarray]:
+        """The function on numbers: ``args`` by input name (the problem's ``p``; inputs
+        not given take their defaults), outputs as flat float arrays by name.
+
+        The same call as :meth:`__call__`, through a CasADi function buffer that reads
+        and writes numpy arrays in place: a DM argument is copied several times on its way
+        into a call, which for the table-sized ``p`` costs about as much as a warm
+        re-solve's iterations. After an IPOPT solver's call, :meth:`stats` are this call's.
+        """
+        buf = getattr(self._local, "buffer", None)
+        if buf is None:
+            buf = self._local.buffer = _Buffer(self.fn, self._template)
+        out = buf.evaluate(args, self.n_p)
+        self._local.stats = buf.stats
+        return out
+
+    def stats(self) -> dict:
+        """The last call's statistics (this thread's :meth:`evaluate`, else the function's)."""
+        st = getattr(self._local, "stats", None)
+        if st is not None:
+            self._local.stats = None
+            return st()
+        return self.fn.stats()
+
     def __getattr__(self, name: str):
+        if name in {"fn", "_local", "_template", "n_p", "table"}:
+            raise AttributeError(name)  # not yet set (unpickling): never the function's
         return getattr(self.fn, name)
+
+
+class _Buffer:
+    """One thread's numpy arguments and results of a CasADi function, bound to a
+    ``Function.buffer``: the function reads and writes them in place."""
+
+    def __init__(self, fn: ca.Function, template: ca.DM) -> None:
+        self.buffer, self.run = fn.buffer()
+        self.name = fn.name()
+        self.names = fn.name_in()
+        self.defaults = [float(fn.default_in(i)) for i in range(fn.n_in())]
+        self.args = [np.full(fn.nnz_in(i), d) for i, d in enumerate(self.defaults)]
+        if "p" in self.names:
+            self.args[self.names.index("p")] = np.array(template.nonzeros(), float)
+        self.index = {n: i for i, n in enumerate(self.names)}
+        self.outs = {n: np.empty(fn.nnz_out(i)) for i, n in enumerate(fn.name_out())}
+        for i, a in enumerate(self.args):
+            self.buffer.set_arg(i, memoryview(a))
+        for i, a in enumerate(self.outs.values()):
+            self.buffer.set_res(i, memoryview(a))
+        self.given: set[int] = set()
+
+    def evaluate(self, args: dict[str, ArrayLike], n_p: int) -> dict[str, np.ndarray]:
+        given = set()
+        for name, value in args.items():
+            i = self.index[name]
+            a = self.args[i]
+            v = np.asarray(value, float).reshape(-1)
+            if name == "p":
+                if v.size != n_p:
+                    raise ValueError(f"{v.size} parameters given, the problem has {n_p}")
+                a[:n_p] = v
+            else:
+                a[:] = v
+            given.add(i)
+        for i in self.given - given:  # given last time, not now: back to the default
+            if self.names[i] == "p":
+                self.args[i][:n_p] = self.defaults[i]
+            else:
+                self.args[i].fill(self.defaults[i])
+        self.given = given
+        self.run()
+        if self.buffer.ret():  # what a DM call raises on (nlpsol's failures are statuses)
+            raise RuntimeError(f"{self.name} failed to evaluate")
+        return {n: a.copy() for n, a in self.outs.items()}
+
+    def stats(self) -> dict:
+        return self.buffer.stats()
 
 
 def _compile_mode(compile: bool | None) -> bool | None:
@@ -445,6 +524,9 @@ class BuiltProblem:
             [cv, tv, J, self.g, ca.vertcat(*[p.omega for p in pts]),
              ca.vertcat(*[p.pitch for p in pts]), totals],
             ["x", "p"], ["chord", "twist", "J", "g", "omega", "pitch", "totals"]))
+        self._totals = ca.Function("sand_totals", [self.x, p_all], [totals], ["x", "p"],
+                                   ["totals"])
+        self._totals_calls: dict[int, ParametricFunction] = {}
 
     def solver(self, warm: bool = False, lifted: bool | None = None,
                compile: bool | None = None, options: dict | None = None
@@ -470,24 +552,43 @@ class BuiltProblem:
             opts = {"print_time": False, "error_on_fail": False, "calc_lam_p": False,
                     "ipopt": ipopt}
             if lifted:
-                opts.update(fns or self.nlp_functions())
+                opts.update({k: f for k, f in (fns or self.nlp_functions()).items()
+                             if k in _DERIVATIVES})
+            if fns:
+                # nlpsol takes its objective and rows from its function cache when they
+                # are there: compiled, they read the table in place, where the VM copies
+                # it on every call
+                opts["cache"] = {f"nlp_{k}": fns[k] for k in ("f", "g")}
             self._solvers[key] = self._parametric(ca.nlpsol("sand", "ipopt", self.nlp, opts))
         return self._solvers[key]
 
     def nlp_functions(self) -> dict[str, ca.Function]:
-        """IPOPT's derivative functions on (x, (p, polar)): ``grad_f`` and
-        :meth:`derivative_functions` (``jac_g``, ``hess_lag``), in CasADi's VM.
+        """IPOPT's functions on (x, (p, polar)) in CasADi's VM: the objective ``f``, the
+        rows ``g``, ``grad_f`` and :meth:`derivative_functions` (``jac_g``, ``hess_lag``);
+        and the points' ``totals`` (:meth:`totals`), compiled with them.
 
         None of their code depends on the polars (a table input), so one compilation
-        serves every rotor of the same structure (stations, points, rows). The
-        objective and rows themselves stay in the VM: nlpsol takes no other function
-        for them, and differentiates them itself where it needs to."""
+        serves every rotor of the same structure (stations, points, rows). Compiled,
+        ``f`` and ``g`` replace nlpsol's own (through its function cache); nlpsol still
+        holds the symbolic problem, for anything else it derives from it."""
         if self._vm_functions is None:
             x, p = self.x, self.nlp["p"]
+            f = ca.Function("nlp_f", [x, p], [self.f], ["x", "p"], ["f"])
+            g = ca.Function("nlp_g", [x, p], [self.g], ["x", "p"], ["g"])
             grad = ca.Function("nlp_grad_f", [x, p], [self.f, ca.gradient(self.f, x)],
                                ["x", "p"], ["f", "grad"])
-            self._vm_functions = {"grad_f": grad, **self.derivative_functions()}
+            self._vm_functions = {"f": f, "g": g, "grad_f": grad,
+                                  **self.derivative_functions(), "totals": self._totals}
         return dict(self._vm_functions)
+
+    def totals(self, x: ArrayLike, p: ArrayLike) -> np.ndarray:
+        """(T, Q, P, M_flap) of every point, flat, at the variables ``x`` and the problem's
+        parameters ``p``: compiled with IPOPT's functions when those are."""
+        fn = (self._compiled or {}).get("totals", self._totals)
+        call = self._totals_calls.get(id(fn))
+        if call is None:
+            call = self._totals_calls[id(fn)] = self._parametric(fn)
+        return call.evaluate({"x": x, "p": p})["totals"]
 
     def _compiled_functions(self, compile: bool | None) -> dict[str, ca.Function] | None:
         """The compiled :meth:`nlp_functions` when they are to be used now, else None."""

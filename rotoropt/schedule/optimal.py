@@ -330,14 +330,14 @@ class ScheduleOptimizer:
         if lam0 is not None:
             args.update(lam_x0=lam0[0], lam_g0=lam0[1])
         solver = b.solver(warm=True, options=options)
-        sol = solver(**args)
+        sol = solver.evaluate(args)
         st = solver.stats()
-        xn = flat(sol["x"])
+        xn = sol["x"]
         x = np.concatenate([xn[b.xs["phi0"]], xn[b.xs["tsr0"]] * V / R, xn[b.xs["pitch0"]]])
-        lam = (flat(sol["lam_x"]), flat(sol["lam_g"]))
+        lam = (sol["lam_x"], sol["lam_g"])
         lo, hi = lbx0.copy(), ubx0.copy()
         lo[-1], hi[-1] = th_lo, th_hi
-        totals = flat(b.values.call({"x": xn, "p": p})["totals"])
+        totals = b.totals(xn, p)
         return PointSolve(x=x, lam=lam, stats=st, totals=totals, n=n,
                           bounds=(lo, hi, p_cap, t_cap))
 
@@ -727,7 +727,7 @@ class ScheduleOptimizer:
         p = p0.copy()
         p[b.ps["V0"]] = V
         p[b.ps["inv_tsr_hi0"]] = V / (self.omega_bounds[1] * self.model.rotor_radius)
-        return float(flat(b.values.call({"x": self._x(V, x), "p": p})["totals"])[2])
+        return float(b.totals(self._x(V, x), p)[2])
 
     def _rated_multipliers(self, V: float, at_max: bool, lam_x: np.ndarray,
                            lam_g: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
