@@ -83,6 +83,12 @@ def test_compiled_design_equals_the_vm_design(iea15, monkeypatch):
     vm, b_vm = _solve_design(iea15, "0", monkeypatch)
     cc, b_cc = _solve_design(iea15, "1", monkeypatch)
     assert b_vm._compiled is None and b_cc._compiled, "the compiled run used compiled functions"
+    # every function IPOPT calls is the compiled one: the objective and the rows through
+    # nlpsol's function cache, the derivatives as options
+    names = ("nlp_f", "nlp_g", "nlp_grad_f", "nlp_jac_g", "nlp_hess_l")
+    kinds = {n: b_cc.solver().get_function(n).class_name() for n in names}
+    assert set(kinds.values()) == {"External"}, kinds
+    assert b_vm.solver(compile=False).get_function("nlp_f").class_name() == "MXFunction"
     assert vm.status == cc.status == "optimal", (vm.message, cc.message)
     assert vm.iterations == cc.iterations
     for name in ("cp", "ct", "chord", "twist_deg", "x", "lam_x", "lam_g"):
@@ -104,6 +110,8 @@ def test_compiled_schedule_equals_the_vm_schedule(iea15, monkeypatch):
     for k in range(2):
         _close(cc_again.lam[k], vm_again.lam[k], f"multipliers {k}")
     _close(cc_again.x, vm_again.x, "x")
+    _close(cc_again.totals, vm_again.totals, "totals")  # the compiled totals function
+    assert "totals" in b._compiled
 
 
 def test_auto_takes_the_cached_library_from_the_third_solve(iea15, monkeypatch):

@@ -281,21 +281,25 @@ class ParametricFunction:
         if buf is None:
             buf = self._local.buffer = _Buffer(self.fn, self._template)
         out = buf.evaluate(args, self.n_p)
-        self._local.stats = buf.stats
+        self._local.stats = buf.stats() if buf.solver else None
         return out
 
     def stats(self) -> dict:
-        """The last call's statistics (this thread's :meth:`evaluate`, else the function's)."""
+        """The last call's statistics (this thread's :meth:`evaluate` of a solver, else
+        the function's)."""
         st = getattr(self._local, "stats", None)
         if st is not None:
             self._local.stats = None
-            return st()
+            return st
         return self.fn.stats()
 
     def __getattr__(self, name: str):
         if name in {"fn", "_local", "_template", "n_p", "table"}:
             raise AttributeError(name)  # not yet set (unpickling): never the function's
         return getattr(self.fn, name)
+
+
+_COUNTERS = ("n_call_", "t_wall_", "t_proc_")
 
 
 class _Buffer:
@@ -305,6 +309,7 @@ class _Buffer:
     def __init__(self, fn: ca.Function, template: ca.DM) -> None:
         self.buffer, self.run = fn.buffer()
         self.name = fn.name()
+        self.solver = fn.is_a("Nlpsol", True)
         self.names = fn.name_in()
         self.defaults = [float(fn.default_in(i)) for i in range(fn.n_in())]
         self.args = [np.full(fn.nnz_in(i), d) for i, d in enumerate(self.defaults)]
@@ -317,6 +322,7 @@ class _Buffer:
         for i, a in enumerate(self.outs.values()):
             self.buffer.set_res(i, memoryview(a))
         self.given: set[int] = set()
+        self.counters: dict[str, float] = {}
 
     def evaluate(self, args: dict[str, ArrayLike], n_p: int) -> dict[str, np.ndarray]:
         given = set()
@@ -343,7 +349,14 @@ class _Buffer:
         return {n: a.copy() for n, a in self.outs.items()}
 
     def stats(self) -> dict:
-        return self.buffer.stats()
+        """The last call's statistics, taken after each call of a solver: a buffer's
+        counters and timers of the functions it calls add up over its calls (its memory is
+        set up once), and the last call's are the difference from the call before."""
+        st = self.buffer.stats()
+        now = {k: v for k, v in st.items() if k.startswith(_COUNTERS)}
+        before, self.counters = self.counters, now
+        st.update({k: v - before.get(k, 0) for k, v in now.items()})
+        return st
 
 
 def _compile_mode(compile: bool | None) -> bool | None:
