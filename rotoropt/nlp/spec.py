@@ -371,7 +371,7 @@ class SANDProblem:
         if dual:
             args.update(lam_x0=initial.lam_x, lam_g0=initial.lam_g)
         try:
-            sol = solver(**args)
+            sol = solver.evaluate(args)
         except RuntimeError as exc:
             return self._failed(f"IPOPT stopped: {exc}", t0)
         stats = solver.stats()
@@ -383,9 +383,8 @@ class SANDProblem:
             # IPOPT gave up while still far from every constraint being met (e.g. at the
             # iteration limit): no feasible design was found
             verdict = "infeasible"
-        x = np.array(sol["x"]).ravel()
-        lam_g = np.array(sol["lam_g"]).ravel()
-        vals = {k: np.array(v).ravel() for k, v in b.values.call({"x": x, "p": a.p}).items()}
+        x, lam_g = sol["x"], sol["lam_g"]
+        vals = b.values.evaluate({"x": x, "p": a.p})
         cv, tv, om, th = vals["chord"], vals["twist"], vals["omega"], vals["pitch"]
         reports = [self._report(h, vals["g"], lam_g, a.J_ref, a.J_unit, verdict == "optimal")
                    for h in a.handles]
@@ -406,7 +405,7 @@ class SANDProblem:
             phi=phis,
             cp=cp, ct=ct, power=P, thrust=T,
             root_flap_moment=np.array([t[3] for t in totals]),
-            constraints=reports, x=x, lam_x=np.array(sol["lam_x"]).ravel(), lam_g=lam_g,
+            constraints=reports, x=x, lam_x=sol["lam_x"], lam_g=lam_g,
             structure=self.structure_key,
         )
         if verdict != "optimal":
