@@ -1,6 +1,6 @@
 """Calls of the built SAND problem's functions through numpy buffers.
 
-:meth:`rotoropt.nlp.sand.ParametricFunction.evaluate` is the same call as the DM call
+:meth:`rotoropt.nlp.parametric.ParametricFunction.evaluate` is the same call as the DM call
 (``fn(**args)``) without the DM copies of the table-sized parameter vector: it must give
 the same numbers bit for bit, put back the defaults of inputs a later call leaves out,
 report each solve's own statistics (a buffer's counters add up over its calls), and keep
