@@ -18,6 +18,7 @@ import yaml
 
 from rotoropt.errors import InputError
 from rotoropt.files.inputfile import read_input_bytes
+from rotoropt.files.parsecache import cached_parse
 
 __all__ = [
     "YamlContext",
@@ -145,20 +146,26 @@ def load_yaml(path: str | os.PathLike[str], *, source: str | None = None) -> dic
     """
     src = os.fspath(path) if source is None else source
     raw = read_input_bytes(path, src)  # regular files of sane size only
-    try:
-        text = raw.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        raise InputError("not a UTF-8 text file", source=src) from exc
     # The C loader reads the 0.7 MB IEA-22 file in a quarter of the pure-Python time.
     loader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
-    try:
-        data = yaml.load(text, Loader=loader)  # noqa: S506 - a SafeLoader subclass
-    except yaml.MarkedYAMLError as exc:
-        mark = exc.problem_mark
-        raise InputError(f"not valid YAML: {exc.problem}", source=src,
-                         row=None if mark is None else mark.line + 1) from exc
-    except yaml.YAMLError as exc:
-        raise InputError(f"not valid YAML: {exc}", source=src) from exc
+
+    def parse(raw: bytes) -> Any:
+        try:
+            text = raw.decode("utf-8")
+        except UnicodeDecodeError as exc:
+            raise InputError("not a UTF-8 text file", source=src) from exc
+        try:
+            return yaml.load(text, Loader=loader)  # noqa: S506 - a SafeLoader subclass
+        except yaml.MarkedYAMLError as exc:
+            mark = exc.problem_mark
+            raise InputError(f"not valid YAML: {exc.problem}", source=src,
+                             row=None if mark is None else mark.line + 1) from exc
+        except yaml.YAMLError as exc:
+            raise InputError(f"not valid YAML: {exc}", source=src) from exc
+
+    # building the Python objects is most of the time (0.25 s for IEA-15): the parsed
+    # document is kept on disk, keyed by these bytes and the loader
+    data = cached_parse(raw, parse, f"yaml {loader.__name__} {yaml.__version__}")
     if not isinstance(data, dict):
         raise InputError("the top level of a windIO file must be a mapping", source=src,
                          value=type(data).__name__)
