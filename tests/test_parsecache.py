@@ -154,3 +154,54 @@ def test_errors_are_unchanged_and_not_cached(cache, tmp_path):
         with pytest.raises(InputError, match="must be a mapping"):
             load_yaml(h)
     assert len(_entries(cache)) == 1
+
+
+def _same_obj(a, b, path="rotor"):
+    """Recursively equal, arrays bit for bit (dataclasses, dicts, lists, numpy, floats)."""
+    import dataclasses
+
+    import numpy as np
+
+    assert type(a) is type(b), path
+    if dataclasses.is_dataclass(a):
+        for f in dataclasses.fields(a):
+            _same_obj(getattr(a, f.name), getattr(b, f.name), f"{path}.{f.name}")
+    elif isinstance(a, dict):
+        assert list(a) == list(b), path
+        for k in a:
+            _same_obj(a[k], b[k], f"{path}[{k!r}]")
+    elif isinstance(a, (list, tuple)):
+        assert len(a) == len(b), path
+        for i, (x, y) in enumerate(zip(a, b)):
+            _same_obj(x, y, f"{path}[{i}]")
+    elif isinstance(a, np.ndarray):
+        assert a.dtype == b.dtype and a.shape == b.shape, path
+        assert a.tobytes() == b.tobytes(), path
+    elif isinstance(a, float):
+        assert _same(a, b), path
+    elif hasattr(a, "__dict__") and not isinstance(a, type):
+        _same_obj(vars(a), vars(b), path)
+    else:
+        assert a == b, path
+
+
+def test_windio_turbine_is_the_same_from_the_cache(cache, monkeypatch):
+    """The bundled IEA-15 windIO turbine (what the thrust-cap study reads): the Rotor
+    built from the cached document is the Rotor built from a fresh parse, bit for bit."""
+    from rotoropt.formats.turbine import load_turbine, resolve_turbine
+
+    try:
+        path = resolve_turbine("IEA-15-240-RWT")
+    except InputError:
+        pytest.skip("the windIO package's examples are not installed")
+    if path.suffix.lower() not in (".yaml", ".yml"):
+        pytest.skip("the bundled IEA-15 turbine is not read from windIO here")
+    monkeypatch.setenv("ROTOROPT_PARSE_CACHE", "0")
+    fresh = load_turbine("IEA-15-240-RWT", n_stations=30)
+    monkeypatch.delenv("ROTOROPT_PARSE_CACHE")
+    first = load_turbine("IEA-15-240-RWT", n_stations=30)  # parses and stores
+    assert len(_entries(cache)) == 1
+    _no_yaml(monkeypatch)
+    cached = load_turbine("IEA-15-240-RWT", n_stations=30)
+    _same_obj(fresh, first)
+    _same_obj(fresh, cached)

@@ -133,7 +133,7 @@ def predicted_state(states: Sequence[Mapping], weights: Sequence[float]) -> dict
         x = sum(wi * ai for wi, ai in zip(w, a))
         if dual:
             x = np.where(x * a[0] < 0, 0.0, x)
-        return [float(v) for v in np.ravel(x)]
+        return np.ravel(x).tolist()  # Python floats, as float() of each gives
 
     try:
         for k in _PRIMAL:
@@ -143,7 +143,7 @@ def predicted_state(states: Sequence[Mapping], weights: Sequence[float]) -> dict
         phis = [s.get("phi") or [] for s in states]
         if any(len(p) != len(phis[0]) for p in phis[1:]):
             return None
-        out["phi"] = [list(np.clip(comb([p[j] for p in phis]), 1e-4, np.pi / 2))
+        out["phi"] = [np.clip(comb([p[j] for p in phis]), 1e-4, np.pi / 2).tolist()
                       for j in range(len(phis[0]))]
     except ValueError:
         return None
