@@ -31,7 +31,9 @@ The three ways (each in a fresh results folder, figures off)
 evaluations (the sum of its ``t_wall_nlp_*`` statistics), IPOPT itself (the solver calls
 less those; both over every solve, the anchor's included) and everything else (problem
 files, building the problems, assembling and polishing each solve, the float
-verification, the store, the table).
+verification, the store, the table), of which it names the float verification of the
+designs and the set-up (reading the turbine, building the model, the reference
+analyses).
 
 Also printed: how far the cold-start front lies from the continuation front
 (max |dC_P|: the problem has nearby local optima), whether each front is monotone,
@@ -88,10 +90,38 @@ class _Timed:
         return getattr(self.solver, name)
 
 
-def _time_solvers() -> None:
-    """Wrap BuiltProblem.solver so that every IPOPT call of this process is timed."""
-    from rotoropt.nlp import sand
+#: Seconds spent in the parts of "everything else" that ``--split`` names.
+_PARTS: dict[str, float] = {}
 
+
+def _timed_part(owner, name: str, part: str) -> None:
+    """Replace ``owner.name`` by a wrapper that adds its wall time to ``_PARTS[part]``."""
+    real = getattr(owner, name)
+    if getattr(real, "timed", False):
+        return
+
+    def wrapper(*a, **kw):
+        t0 = time.perf_counter()
+        try:
+            return real(*a, **kw)
+        finally:
+            _PARTS[part] = _PARTS.get(part, 0.0) + time.perf_counter() - t0
+
+    wrapper.timed = True
+    setattr(owner, name, wrapper)
+
+
+def _time_solvers() -> None:
+    """Wrap BuiltProblem.solver so that every IPOPT call of this process is timed, and
+    the study's float verification and model set-up (turbine, model, reference
+    analyses) as the point solver calls them."""
+    from rotoropt.nlp import sand
+    from rotoropt.study import driver, points
+
+    _timed_part(points, "verify_design", "verification")
+    for name in ("build_model", "reference_analyses"):
+        _timed_part(points, name, "set-up")
+    _timed_part(driver, "load_turbine", "set-up")
     real = sand.BuiltProblem.solver
     if getattr(real, "timed", False):
         return
@@ -107,6 +137,7 @@ def run(study, out: Path, split: bool = False, **kw):
     from rotoropt.study.driver import run_study
 
     _Timed.calls.clear()
+    _PARTS.clear()
     t0 = time.perf_counter()
     o = run_study(study, out, figures=False, fresh=True, **kw)
     wall = time.perf_counter() - t0
@@ -124,7 +155,7 @@ def run(study, out: Path, split: bool = False, **kw):
             "split": None if not calls else {
                 "functions": sum(c["functions"] for c in calls),
                 "ipopt": sum(c["call"] - c["functions"] for c in calls),
-                "solves": len(calls)}}
+                "solves": len(calls), **_PARTS}}
 
 
 def main(argv=None) -> int:
@@ -186,7 +217,9 @@ def main(argv=None) -> int:
                     print(f"  {label}: NLP functions {sp['functions']:.2f} s, IPOPT "
                           f"{sp['ipopt']:.2f} s ({1e3 * sp['ipopt'] / sp['solves']:.1f} ms a "
                           f"solve, {sp['solves']} solves with the anchor's), everything else "
-                          f"{r['wall'] - sp['functions'] - sp['ipopt']:.2f} s")
+                          f"{r['wall'] - sp['functions'] - sp['ipopt']:.2f} s, of which the "
+                          f"float verification {sp.get('verification', 0.0):.2f} s and the "
+                          f"turbine, model and reference analyses {sp.get('set-up', 0.0):.2f} s")
             for label, r in res.items():
                 for i, st, solver in r["bad"]:
                     print(f"  {label}: point {i} {st} ({solver})")
