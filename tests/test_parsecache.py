@@ -205,3 +205,20 @@ def test_windio_turbine_is_the_same_from_the_cache(cache, monkeypatch):
     cached = load_turbine("IEA-15-240-RWT", n_stations=30)
     _same_obj(fresh, first)
     _same_obj(fresh, cached)
+
+
+def test_least_recently_used_entries_are_removed(cache, monkeypatch):
+    monkeypatch.setattr(parsecache, "MAX_ENTRIES", 3)
+    import os
+    import time
+
+    for i in range(3):
+        parsecache.cached_parse(f"doc {i}".encode(), lambda raw: raw.decode(), "p")
+    keys = [parsecache._key(f"doc {i}".encode(), "p")[:32] + ".marshal" for i in range(4)]
+    old = time.time() - 100
+    for i in range(3):  # doc 0 the oldest, then 1, then 2
+        os.utime(cache / keys[i], (old + i, old + i))
+    # doc 0 is read (and so used last): doc 1 is the one a fourth entry removes
+    assert parsecache.cached_parse(b"doc 0", lambda raw: "parsed again", "p") == "doc 0"
+    parsecache.cached_parse(b"doc 3", lambda raw: raw.decode(), "p")
+    assert sorted(e.name for e in _entries(cache)) == sorted([keys[0], keys[2], keys[3]])

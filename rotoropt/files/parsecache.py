@@ -16,7 +16,8 @@ or foreign file is ignored and replaced. Entries are written to a temporary name
 renamed (two processes may write the same entry at once: either rename wins, both are
 whole). A document :mod:`marshal` cannot store (a YAML date, a custom class) is parsed
 every time. A folder that cannot be written only means no caching. Parse errors pass
-through and nothing is stored. ``ROTOROPT_PARSE_CACHE=0`` turns the cache off.
+through and nothing is stored. At most :data:`MAX_ENTRIES` entries are kept (the least
+recently used go first). ``ROTOROPT_PARSE_CACHE=0`` turns the cache off.
 
 The returned object is a fresh copy on every call (the caller may change it).
 """
@@ -33,10 +34,12 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-__all__ = ["cache_folder", "cached_parse", "enabled"]
+__all__ = ["MAX_ENTRIES", "cache_folder", "cached_parse", "enabled"]
 
 _FALSE = {"0", "false", "no", "off"}
 _MAGIC = b"rotoropt-parsed-1\n"
+#: Entries kept at most; writing one more removes the least recently used ones.
+MAX_ENTRIES = 128
 
 
 def enabled() -> bool:
@@ -75,7 +78,25 @@ def _read(path: Path, key: str) -> tuple[bool, Any]:
         stored_key, data = marshal.loads(payload)
     except (EOFError, ValueError, TypeError):
         return False, None
-    return (True, data) if stored_key == key else (False, None)
+    if stored_key != key:
+        return False, None
+    with contextlib.suppress(OSError):
+        os.utime(path)  # recently used: the last to be removed
+    return True, data
+
+
+def _prune(folder: Path, keep: int) -> None:
+    """Remove the least recently used entries beyond ``keep``."""
+    try:
+        entries = [(e.stat().st_mtime, e) for e in folder.glob("*.marshal")]
+    except OSError:
+        return
+    if len(entries) <= keep:
+        return
+    entries.sort(key=lambda t: t[0])
+    for _, e in entries[:len(entries) - keep]:
+        with contextlib.suppress(OSError):
+            e.unlink()
 
 
 def _write(path: Path, key: str, data: Any) -> None:
@@ -92,6 +113,7 @@ def _write(path: Path, key: str, data: Any) -> None:
             f.write(blob)
         os.replace(tmp, path)
         tmp = None
+        _prune(path.parent, MAX_ENTRIES)
     except OSError:  # a read-only or full cache: parse every time
         pass
     finally:
