@@ -70,21 +70,37 @@ def make_study(n_points: int):
 
 
 class _Timed:
-    """An IPOPT solver whose calls are timed and whose statistics are kept (``--split``)."""
+    """An IPOPT solver whose calls are timed and whose statistics are kept (``--split``).
+
+    Called directly or through ``evaluate`` (the numpy-buffer call, where the solver has
+    one). A solver's ``stats()`` may describe its last call only once, so the statistics
+    read here are what this wrapper's ``stats()`` returns next."""
 
     calls: list[dict] = []
 
     def __init__(self, solver):
         self.solver = solver
+        self._stats = None
 
-    def __call__(self, *a, **kw):
+    def _timed(self, call, *a, **kw):
         t0 = time.perf_counter()
-        out = self.solver(*a, **kw)
+        out = call(*a, **kw)
         dt = time.perf_counter() - t0
         stats = self.solver.stats() if hasattr(self.solver, "stats") else {}
+        self._stats = stats
         fn = sum(v for k, v in stats.items() if k.startswith("t_wall_nlp"))
         self.calls.append({"call": dt, "functions": fn})
         return out
+
+    def __call__(self, *a, **kw):
+        return self._timed(self.solver, *a, **kw)
+
+    def evaluate(self, *a, **kw):
+        return self._timed(self.solver.evaluate, *a, **kw)
+
+    def stats(self):
+        st, self._stats = self._stats, None
+        return st if st is not None else self.solver.stats()
 
     def __getattr__(self, name):
         return getattr(self.solver, name)
