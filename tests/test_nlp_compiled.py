@@ -111,7 +111,7 @@ def test_compiled_schedule_equals_the_vm_schedule(iea15, monkeypatch):
         _close(cc_again.lam[k], vm_again.lam[k], f"multipliers {k}")
     _close(cc_again.x, vm_again.x, "x")
     _close(cc_again.totals, vm_again.totals, "totals")  # the compiled totals function
-    assert "totals" in b._compiled
+    assert {"totals", "values"} <= set(b._compiled)
 
 
 def test_auto_takes_the_cached_library_from_the_third_solve(iea15, monkeypatch):

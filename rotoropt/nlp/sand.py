@@ -411,7 +411,7 @@ class BuiltProblem:
             ["x", "p"], ["chord", "twist", "J", "g", "omega", "pitch", "totals"]))
         self._totals = ca.Function("sand_totals", [self.x, p_all], [totals], ["x", "p"],
                                    ["totals"])
-        self._totals_calls: dict[int, ParametricFunction] = {}
+        self._calls: dict[int, ParametricFunction] = {}
 
     def solver(self, warm: bool = False, lifted: bool | None = None,
                compile: bool | None = None, options: dict | None = None
@@ -450,7 +450,8 @@ class BuiltProblem:
     def nlp_functions(self) -> dict[str, ca.Function]:
         """IPOPT's functions on (x, (p, polar)) in CasADi's VM: the objective ``f``, the
         rows ``g``, ``grad_f`` and :meth:`derivative_functions` (``jac_g``, ``hess_lag``);
-        and the points' ``totals`` (:meth:`totals`), compiled with them.
+        and the points' ``totals`` (:meth:`totals`) and the ``values`` of a solution
+        (:meth:`evaluate_values`), compiled with them.
 
         None of their code depends on the polars (a table input), so one compilation
         serves every rotor of the same structure (stations, points, rows). Compiled,
@@ -463,17 +464,26 @@ class BuiltProblem:
             grad = ca.Function("nlp_grad_f", [x, p], [self.f, ca.gradient(self.f, x)],
                                ["x", "p"], ["f", "grad"])
             self._vm_functions = {"f": f, "g": g, "grad_f": grad,
-                                  **self.derivative_functions(), "totals": self._totals}
+                                  **self.derivative_functions(), "totals": self._totals,
+                                  "values": self.values.fn}
         return dict(self._vm_functions)
 
     def totals(self, x: ArrayLike, p: ArrayLike) -> np.ndarray:
         """(T, Q, P, M_flap) of every point, flat, at the variables ``x`` and the problem's
         parameters ``p``: compiled with IPOPT's functions when those are."""
-        fn = (self._compiled or {}).get("totals", self._totals)
-        call = self._totals_calls.get(id(fn))
+        return self._evaluate("totals", self._totals, x, p)["totals"]
+
+    def evaluate_values(self, x: ArrayLike, p: ArrayLike) -> dict[str, np.ndarray]:
+        """:attr:`values` on numbers (flat arrays by output name), compiled with IPOPT's
+        functions when those are."""
+        return self._evaluate("values", self.values.fn, x, p)
+
+    def _evaluate(self, name: str, vm: ca.Function, x, p) -> dict[str, np.ndarray]:
+        fn = (self._compiled or {}).get(name, vm)
+        call = self._calls.get(id(fn))
         if call is None:
-            call = self._totals_calls[id(fn)] = self._parametric(fn)
-        return call.evaluate({"x": x, "p": p})["totals"]
+            call = self._calls[id(fn)] = self._parametric(fn)
+        return call.evaluate({"x": x, "p": p})
 
     def _compiled_functions(self, compile: bool | None) -> dict[str, ca.Function] | None:
         """The compiled :meth:`nlp_functions` when they are to be used now, else None."""

@@ -384,7 +384,7 @@ class SANDProblem:
             # iteration limit): no feasible design was found
             verdict = "infeasible"
         x, lam_g = sol["x"], sol["lam_g"]
-        vals = b.values.evaluate({"x": x, "p": a.p})
+        vals = b.evaluate_values(x, a.p)
         cv, tv, om, th = vals["chord"], vals["twist"], vals["omega"], vals["pitch"]
         reports = [self._report(h, vals["g"], lam_g, a.J_ref, a.J_unit, verdict == "optimal")
                    for h in a.handles]
