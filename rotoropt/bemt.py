@@ -30,7 +30,7 @@ from typing import Any
 
 import numpy as np
 
-from rotoropt.symbolic import Expr, ops, smooth_step, weighted_sum
+from rotoropt.symbolic import Expr, is_symbolic, ops, smooth_step, weighted_sum
 
 #: Tip-loss model names (problem files, CLI): :class:`Prandtl`, :class:`Xu`, :class:`NoLoss`.
 LOSS_MODELS = ("prandtl", "xu", "none")
@@ -42,16 +42,18 @@ MOMENTUM_MODELS = ("wilson-walker", "classical")
 # --------------------------------------------------------------------------
 
 
-def prandtl(B: int, distance: Expr, radius: Expr, phi: Expr) -> Expr:
+def prandtl(B: int, distance: Expr, radius: Expr, phi: Expr, abs_sin: Expr = None) -> Expr:
     """Prandtl's factor (2/π) acos(exp(−f)), f = B d / (2 r |sin φ|) (A.41, A.42).
 
     ``distance`` is R − s (tip) or s − R_hub (hub), ``radius`` is s (tip) or
     R_hub (hub). The smooth formula is used everywhere (no cut-off at f = 7):
     the seed's jump would be visible to a gradient-based solver. |sin φ| keeps
-    f positive under negative inflow.
+    f positive under negative inflow; ``abs_sin`` is |sin φ| if already computed.
     """
     m = ops(phi)
-    f = B * distance / (2.0 * radius * m.fabs(m.sin(phi)) + 1e-300)
+    if abs_sin is None:
+        abs_sin = m.fabs(m.sin(phi))
+    f = B * distance / (2.0 * radius * abs_sin + 1e-300)
     return (2.0 / np.pi) * m.arccos(m.exp(-f))
 
 
@@ -84,6 +86,13 @@ class Prandtl:
 
     def factor(self, B: int, s: Expr, R: float, R_hub: float, phi: Expr, alpha: Expr = None,
                alpha_stall: Expr = None) -> Expr:
+        if (type(self) is Prandtl and self.tip and self.hub and R_hub > 0
+                and not is_symbolic(phi)):
+            # numbers: |sin φ| once for both factors (the same floats, fewer numpy calls);
+            # symbols keep the expression as it was, and so the generated code
+            abs_sin = np.abs(np.sin(phi))
+            return (prandtl(B, R - s, s, phi, abs_sin)
+                    * prandtl(B, s - R_hub, R_hub, phi, abs_sin))
         return self.tip_factor(B, s, R, R_hub, phi, alpha, alpha_stall) * self.hub_factor(
             B, s, R, R_hub, phi
         )
@@ -180,15 +189,25 @@ class WilsonWalker:
         light = k / (1.0 + k)
         if self.a_c is None:
             return light
+        low = k <= self.k_switch(F)
+        if _all_light(m, low, light):
+            return light
         b0, b1, b2 = self.heavy_coefficients(F)
-        return m.where(k <= self.k_switch(F), light, _heavy_root(m, b0, b1, b2, F, k))
+        return m.where(low, light, _heavy_root(m, b0, b1, b2, F, k))
 
-    def one_minus_a_inverse(self, k: Expr, F: Expr) -> Expr:
-        """1/(1 − a): written as 1 + k in light loading, which has no pole at k = −1."""
+    def one_minus_a_inverse(self, k: Expr, F: Expr, a: Expr = None) -> Expr:
+        """1/(1 − a): written as 1 + k in light loading, which has no pole at k = −1.
+
+        ``a``: :meth:`axial_induction` of the same k and F if already computed; on
+        numbers its heavy-loading root is then not solved again (the same floats: where
+        the heavy branch is taken, ``a`` is that root)."""
         m = ops(k, F)
         light = 1.0 + k
         if self.a_c is None:
             return light
+        if a is not None and not m.symbolic:
+            low = k <= self.k_switch(F)
+            return light if _all_light(m, low, light) else np.where(low, light, 1.0 / (1.0 - a))
         b0, b1, b2 = self.heavy_coefficients(F)
         heavy = 1.0 / (1.0 - _heavy_root(m, b0, b1, b2, F, k))
         return m.where(k <= self.k_switch(F), light, heavy)
@@ -245,14 +264,26 @@ class Classical:
         a0, a1, a2 = self.heavy_coefficients(F)
         return m.where(k <= self.k_switch(F), light, _heavy_root(m, a0, a1, a2, F, k))
 
-    def one_minus_a_inverse(self, k: Expr, F: Expr) -> Expr:
-        """1/(1 − a)."""
+    def one_minus_a_inverse(self, k: Expr, F: Expr, a: Expr = None) -> Expr:
+        """1/(1 − a); ``a``: :meth:`axial_induction` of the same k and F if already
+        computed (on numbers it is then used, the same floats)."""
         m = ops(k, F)
-        return 1.0 / (1.0 - self.axial_induction(k, F)) + 0.0 * m.sin(k)
+        if a is None or m.symbolic:
+            a = self.axial_induction(k, F)
+        return 1.0 / (1.0 - a) + 0.0 * m.sin(k)
 
     def swirl_fraction(self, kp: Expr, a: Expr, F: Expr) -> Expr:
         """a'/(1 + a') from C_M0 = 4 a'(1 − aF) λ_r: k' F (1 − a)/(1 − aF)."""
         return kp * F * (1.0 - a) / (1.0 - a * F)
+
+
+def _all_light(m, low: Expr, light: Expr) -> bool:
+    """On numbers: every value lightly loaded (``low``, the light branch's condition, true
+    everywhere), so the heavy branch need not be evaluated — ``where(low, light, heavy)``
+    would be ``light``, the same floats. Always False on symbols (their expression keeps
+    both branches)."""
+    return (not m.symbolic and isinstance(low, np.ndarray) and low.shape == np.shape(light)
+            and bool(low.all()))
 
 
 def _heavy_root(m, c2h, c1h, c0h, F, k):
@@ -302,35 +333,68 @@ def curvature(span: np.ndarray, precurve: np.ndarray, presweep: np.ndarray,
     return x_az, y_az, z_az, cone, arc
 
 
+@dataclass(frozen=True)
+class InflowGeometry:
+    """What :func:`wind_components` takes from the geometry, the azimuth and the rotor's
+    attitude only (numpy arrays, one entry per station): kept, it leaves a handful of
+    operations per operating point.
+
+    ``shear`` the factor (z/z_hub)^shear of the hub wind, or None without shear (then
+    ``zero`` = 0 · height is added to V instead, as the formula has it); ``normal`` and
+    ``tangential`` the hub wind's direction cosines normal and tangential to the blade;
+    ``y_az``, ``sin_cone``, ``z_az`` the arms of the rotation's share.
+    """
+
+    shear: np.ndarray | None
+    zero: np.ndarray
+    normal: np.ndarray
+    tangential: np.ndarray
+    y_az: np.ndarray
+    sin_cone: np.ndarray
+    z_az: np.ndarray
+
+
+def inflow_geometry(azimuth: float | np.ndarray, *, x_az: np.ndarray, y_az: np.ndarray,
+                    z_az: np.ndarray, cone: np.ndarray, tilt: float = 0.0, yaw: float = 0.0,
+                    hub_height: float = 100.0, shear: float = 0.0) -> InflowGeometry:
+    """The geometric part of :func:`wind_components` (same arguments but V and Ω)."""
+    sy, cy = np.sin(yaw), np.cos(yaw)
+    st, ct = np.sin(tilt), np.cos(tilt)
+    sa, ca_ = np.sin(azimuth), np.cos(azimuth)
+    sc, cc = np.sin(cone), np.cos(cone)
+    height = (y_az * sa + z_az * ca_) * ct - x_az * st
+    factor = None
+    if shear != 0.0:
+        # clip: a blade tip sweeping near the ground must not take a negative power of z
+        ratio = np.maximum(1.0 + height / hub_height, 1e-3)
+        factor = ratio**shear
+    return InflowGeometry(shear=factor, zero=0.0 * height,
+                          normal=(cy * st * ca_ + sy * sa) * sc + cy * ct * cc,
+                          tangential=cy * st * sa - sy * ca_, y_az=y_az, sin_cone=sc, z_az=z_az)
+
+
 def wind_components(V: Expr, omega: Expr, azimuth: float, *, x_az: np.ndarray,
                     y_az: np.ndarray, z_az: np.ndarray, cone: np.ndarray, tilt: float = 0.0,
                     yaw: float = 0.0, hub_height: float = 100.0,
-                    shear: float = 0.0) -> tuple[Expr, Expr]:
+                    shear: float = 0.0, geometry: InflowGeometry | None = None
+                    ) -> tuple[Expr, Expr]:
     """Inflow normal (Vx) and tangential (Vy) to the blade at each station.
 
     The exact kinematics of a coned, tilted, yawed rotor in a power-law shear,
     ``V(z) = V_hub (z / z_hub)^shear`` (CCBlade's and AeroDyn's model). With
     tilt = 0 and shear = 0 it reduces to the seed's A.11 (yaw) and A.16 (no yaw)
     without its small-δ approximation: Vx = V cos γ cos δ, Vy = Ω r − V sin γ cos ψ.
-    ``azimuth`` ψ is measured from the blade pointing up.
+    ``azimuth`` ψ is measured from the blade pointing up. ``geometry``: the
+    :func:`inflow_geometry` of these arguments, if kept (the rest are then not read).
     """
-    m = ops(V, omega)
-    sy, cy = np.sin(yaw), np.cos(yaw)
-    st, ct = np.sin(tilt), np.cos(tilt)
-    sa, ca_ = np.sin(azimuth), np.cos(azimuth)
-    sc, cc = np.sin(cone), np.cos(cone)
-    height = (y_az * sa + z_az * ca_) * ct - x_az * st
-    if shear != 0.0:
-        # clip: a blade tip sweeping near the ground must not take a negative power of z
-        ratio = np.maximum(1.0 + height / hub_height, 1e-3)
-        Vs = V * ratio**shear
-    else:
-        Vs = V + 0.0 * height
-    vx = Vs * ((cy * st * ca_ + sy * sa) * sc + cy * ct * cc)
-    vy = Vs * (cy * st * sa - sy * ca_)
-    vx = vx - omega * y_az * sc
-    vy = vy + omega * z_az
-    del m
+    g = geometry if geometry is not None else inflow_geometry(
+        azimuth, x_az=x_az, y_az=y_az, z_az=z_az, cone=cone, tilt=tilt, yaw=yaw,
+        hub_height=hub_height, shear=shear)
+    Vs = V * g.shear if g.shear is not None else V + g.zero
+    vx = Vs * g.normal
+    vy = Vs * g.tangential
+    vx = vx - omega * g.y_az * g.sin_cone
+    vy = vy + omega * g.z_az
     return vx, vy
 
 
@@ -370,14 +434,15 @@ def cascade_correction(phi0: Expr, a: Expr, ap: Expr, lambda_r: Expr, cos_delta:
     return d1 + d2
 
 
-def force_coefficients(cl: Expr, cd: Expr, phi: Expr,
-                       use_drag: bool = True) -> tuple[Expr, Expr]:
+def force_coefficients(cl: Expr, cd: Expr, phi: Expr, use_drag: bool = True,
+                       sin_cos: tuple[Expr, Expr] | None = None) -> tuple[Expr, Expr]:
     """Normal and tangential coefficients c_n = C_L cos φ + C_D sin φ, c_t = C_L sin φ − C_D cos φ.
 
     (A.46, A.53, A.79); with ``use_drag=False`` the drag-free forms of A.71/A.72.
+    ``sin_cos``: (sin φ, cos φ) if already computed.
     """
     m = ops(cl, cd, phi)
-    sp, cp = m.sin(phi), m.cos(phi)
+    sp, cp = (m.sin(phi), m.cos(phi)) if sin_cos is None else sin_cos
     if use_drag:
         return cl * cp + cd * sp, cl * sp - cd * cp
     return cl * cp, cl * sp
@@ -619,7 +684,7 @@ def ning_residual(sin_phi: Expr, cos_phi: Expr, k: Expr, kp: Expr, a: Expr, F: E
     largest-root proof, which re-evaluates it at many λ_r.
     """
     mom = closure.momentum
-    inv_1ma = mom.one_minus_a_inverse(k, F)
+    inv_1ma = mom.one_minus_a_inverse(k, F, a)
     frac = mom.swirl_fraction(kp, a, F) if closure.wake_rotation else 0.0 * kp  # a'/(1 + a')
     return sin_phi * inv_1ma - cos_phi * (1.0 - frac) / lam, frac
 
@@ -637,15 +702,29 @@ def _state(m, phi, st, polar, closure, pitch, vx, vy, delta_alpha):
         cl = cl + f_l * dcl
         cd = cd + f_d * dcd
     sp, cp = m.sin(phi), m.cos(phi)
-    cn, ct = force_coefficients(cl, cd, phi, closure.drag_in_induction)
+    # on numbers sin φ and cos φ are passed on, and below 4 F sin φ is formed once and a
+    # product with κ = 1 left out: the same floats (x · 1 = x; products evaluate left to
+    # right) in fewer numpy calls, whose cost per call is most of a small evaluation's; on
+    # symbols each expression stays as it was, and so the generated code
+    cn, ct = force_coefficients(cl, cd, phi, closure.drag_in_induction,
+                                None if m.symbolic else (sp, cp))
     F = closure.loss.factor(st.B, st.s, st.R, st.R_hub, phi, alpha, st.alpha_stall)
-    if closure.precone_closure == "seed":
+    seed = closure.precone_closure == "seed"
+    if seed:
         mc = ops(st.cone)  # numbers, or symbols (the compiled kernel's input)
         kt, kq = mc.cos(st.cone), 1.0 / mc.cos(st.cone)
     else:
         kt, kq = 1.0, 1.0
-    k = st.sigma * cn * kt / (4.0 * F * sp * sp)
-    kp = st.sigma * ct * kq / (4.0 * F * sp * cp)
+    if m.symbolic:
+        k = st.sigma * cn * kt / (4.0 * F * sp * sp)
+        kp = st.sigma * ct * kq / (4.0 * F * sp * cp)
+    else:
+        q = 4.0 * F * sp
+        sn, sq = st.sigma * cn, st.sigma * ct
+        if seed:
+            sn, sq = sn * kt, sq * kq
+        k = sn / (q * sp)
+        kp = sq / (q * cp)
     a = closure.momentum.axial_induction(k, F)
     residual, frac = ning_residual(sp, cp, k, kp, a, F, closure, vy / vx)
     ap = frac / (1.0 - frac)
@@ -734,7 +813,7 @@ def flap_moment_matrix(arc: np.ndarray) -> np.ndarray:
 
 
 def rotor_totals(Np: Expr, Tp: Expr, *, n_blades: int, w_thrust: np.ndarray,
-                 w_torque: np.ndarray, w_flap: np.ndarray, xi: Expr,
+                 w_torque: np.ndarray, w_flap: np.ndarray | None, xi: Expr,
                  omega: Expr) -> tuple[Expr, Expr, Expr, Expr]:
     """Thrust, torque, power and root flap moment from the distributed loads (A.77–A.81).
 
@@ -743,7 +822,7 @@ def rotor_totals(Np: Expr, Tp: Expr, *, n_blades: int, w_thrust: np.ndarray,
     lever arm of :func:`flap_moment_matrix`'s root row; all include the sector mean) and
     ξ = β₀ + β_e + θ at the root (A.81). The loads are a CasADi column (one solve) or a
     numpy array with one row per operating point (``xi`` and ``omega`` then one per row,
-    ``xi`` as a column).
+    ``xi`` as a column). ``w_flap`` None: no flap moment (returned as None).
 
     >>> T, Q, P, M = rotor_totals(np.array([1.0, 2.0]), np.array([0.5, 0.5]), n_blades=3,
     ...     w_thrust=np.array([1.0, 1.0]), w_torque=np.array([2.0, 4.0]),
@@ -754,6 +833,8 @@ def rotor_totals(Np: Expr, Tp: Expr, *, n_blades: int, w_thrust: np.ndarray,
     m = ops(Np, Tp, xi, omega)
     T = n_blades * weighted_sum(w_thrust, Np)
     Q = n_blades * weighted_sum(w_torque, Tp)
+    if w_flap is None:  # a caller that takes the flap moment from its spanwise distribution
+        return T, Q, omega * Q, None
     Mf = weighted_sum(w_flap, Np * m.cos(xi) + Tp * m.sin(xi))
     return T, Q, omega * Q, Mf
 

@@ -21,7 +21,10 @@ Expr = float | np.ndarray | ca.MX | ca.SX | ca.DM
 
 def is_symbolic(*args) -> bool:
     """True if any argument is a CasADi matrix or expression."""
-    return any(isinstance(x, _CASADI) for x in args)
+    for x in args:  # a loop, not any(generator): called on every float evaluation
+        if isinstance(x, _CASADI):
+            return True
+    return False
 
 
 def _np_where(cond, a, b):

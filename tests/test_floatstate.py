@@ -95,9 +95,9 @@ def test_root_values_at_the_roots_all_lightly_loaded(iea15):
 
 
 def test_repeated_inflow_geometry_is_kept_read_only_and_exact(iea15):
-    """The model keeps the azimuths and geometry repeated per number of points (they do not
-    change between points): the inflow is wind_components' on fresh copies, and the kept
-    arrays cannot be written to."""
+    """The model keeps the inflow geometry of the azimuths and stations repeated per number
+    of points (it does not change between points): the inflow is wind_components' on fresh
+    copies, bit for bit, and the kept arrays cannot be written to."""
     from rotoropt.bemt import wind_components
 
     m = BEMTModel(iea15, AnalysisOptions(n_sectors=4))
@@ -109,6 +109,7 @@ def test_repeated_inflow_geometry_is_kept_read_only_and_exact(iea15):
         ex, ey = wind_components(V, 0.8 * V, psi, **g, tilt=m.tilt, yaw=m.yaw,
                                  hub_height=m.hub_height, shear=m.shear)
         assert np.array_equal(vx, ex) and np.array_equal(vy, ey)
-    assert set(m._tiles) == {1, 3} and "psi" in m._tiles[1]
-    with pytest.raises(ValueError):
-        m._tiles[1]["psi"][0] = 1.0
+    assert set(m._tiles) == {1, 3}
+    for name in ("zero", "normal", "tangential", "y_az", "sin_cone", "z_az"):
+        with pytest.raises(ValueError):
+            getattr(m._tiles[1], name)[0] = 1.0

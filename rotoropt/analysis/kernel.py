@@ -360,32 +360,39 @@ class StationEvaluator:
         with self._lock:
             return self._evaluate(phi, pitch, vx, vy, index)
 
-    def _evaluate(self, phi, pitch, vx, vy, index):
+    def _evaluate(self, phi, pitch, vx, vy, index, copy=True):
         n = phi.size
         b = self._bound(n)
+        fused = self._shared is not None
         if index is None:
             index, tw, el, sec = self._tiled(n)
             if b.stations is not index:
                 b.geo[:n] = self.geo[index]
+                if fused:
+                    b.polar[:n, 0] = sec
                 b.stations = index
         else:
             tw, el, sec = self.twist[index], self.elastic_twist[index], self.sections[index]
             b.geo[:n] = self.geo[index]
+            if fused:
+                b.polar[:n, 0] = sec
             b.stations = None
+        # the geometry and (fused) each station's section rows stay bound while the same
+        # stations are evaluated again (b.stations)
         b.phi[:n, 0] = phi
         b.flow[:n, 0] = pitch
         b.flow[:n, 1] = vx
         b.flow[:n, 2] = vy
-        if self._shared is not None:
-            b.polar[:n, 0] = sec
-        else:
+        if not fused:
             # the kernel's own α (same operations, same order): α − α₀ is exactly 0 there
             alpha0 = angle_of_attack(phi, tw, pitch, el, 0.0)
             b.flow[:n, 3] = alpha0
             for j, v in enumerate(self.pieces.with_slopes(alpha0, sec)):
                 b.polar[:n, j] = v
         b.call(n)
-        if self._shared is not None:
+        if not copy:
+            return None
+        if fused:
             return b.out[:n, 1:].T.copy()
         return b.out[:n].T.copy()
 
@@ -398,7 +405,7 @@ class StationEvaluator:
         with self._lock:
             self._shared[-1][0] = 1.0
             try:
-                self._evaluate(phi, pitch, vx, vy, None)
+                self._evaluate(phi, pitch, vx, vy, None, copy=False)
             finally:
                 self._shared[-1][0] = 0.0
             b = self._bound(phi.size)

@@ -42,10 +42,12 @@ from rotoropt.analysis.stations import Stations
 from rotoropt.analysis.symbols import ModelSymbols, SymbolicStations
 from rotoropt.bemt import (
     Closure,
+    InflowGeometry,
     StationContext,
     curvature,
     distributed_loads,
     flap_moment_matrix,
+    inflow_geometry,
     integration_weights,
     rotor_coefficients,
     rotor_totals,
@@ -176,7 +178,7 @@ class BEMTModel:
         # the root row of the flap-moment quadrature over the flattened points (sector mean)
         self._flap_row = np.tile(self._flap[0], self.n_sectors) / self.n_sectors
         self._pieces = PiecewiseCubic(self.polars)
-        self._tiles: dict[int, dict[str, np.ndarray]] = {}
+        self._tiles: dict[int, InflowGeometry] = {}
         self._np_polar = NumpyPolar(self.polars, ps, self._pieces)
 
     # ------------------------------------------------------------- kinematics
@@ -200,20 +202,21 @@ class BEMTModel:
         g = self._geo
         if not isinstance(V, (ca.MX, ca.SX)):
             # one call: the same element-wise operations on repeated stations (the azimuths
-            # and geometry repeated once per number of points, kept read-only)
-            t = self._tiles.get(points)
-            if t is None:
+            # and geometry repeated once per number of points; their inflow geometry kept)
+            geo = self._tiles.get(points)
+            if geo is None:
                 if len(self._tiles) > 8:
                     self._tiles.clear()
                 t = {k: np.tile(v, self.n_sectors * points) for k, v in g.items()}
-                t["psi"] = np.tile(np.repeat(self.azimuths, self.n_interior), points)
-                for v in t.values():
-                    v.setflags(write=False)
-                self._tiles[points] = t
-            t = dict(t)
-            psi = t.pop("psi")
-            return wind_components(V, omega, psi, **t, tilt=self.tilt, yaw=self.yaw,
-                                   hub_height=self.hub_height, shear=self.shear)
+                psi = np.tile(np.repeat(self.azimuths, self.n_interior), points)
+                geo = self._tiles[points] = inflow_geometry(
+                    psi, **t, tilt=self.tilt, yaw=self.yaw, hub_height=self.hub_height,
+                    shear=self.shear)
+                for v in vars(geo).values():
+                    if v is not None:
+                        v.setflags(write=False)
+            return wind_components(V, omega, 0.0, x_az=None, y_az=None, z_az=None, cone=None,
+                                   geometry=geo)
         vx, vy = zip(*(wind_components(V, omega, psi, **g, tilt=self.tilt, yaw=self.yaw,
                                        hub_height=self.hub_height, shear=self.shear)
                        for psi in self.azimuths))
@@ -644,26 +647,28 @@ class BEMTModel:
         st = dict(self._station_outputs(phi, p) if outs is None else outs)
         # region None: every station on the windmill branch (no per-station comparisons)
         windmill = region is None or bool((region == reference.WINDMILL).all())
-        brake = parked = no_root = np.zeros(1, bool)
+        converged, parked_all = True, False
         if not windmill:
             brake, parked, no_root = (region == r for r in (reference.BRAKE, reference.PARKED,
                                                              reference.NO_ROOT))
-        if brake.any():
-            # in the propeller-brake state CCBlade's induction is a = k/(k − 1)
-            st["a"] = np.where(brake, st["k"] / (st["k"] - 1.0), st["a"])
-            st["W"] = np.sqrt((ctx.vx * (1 - st["a"])) ** 2 + (ctx.vy * (1 + st["ap"])) ** 2)
-        if parked.any():
-            st["a"] = np.where(parked, 0.0, st["a"])
-            st["ap"] = np.where(parked, 0.0, st["ap"])
-            st["F"] = np.where(parked, 1.0, st["F"])
-            st["W"] = np.where(parked, np.hypot(ctx.vx, ctx.vy), st["W"])
+            converged, parked_all = not no_root.any(), bool(parked.all())
+            if brake.any():
+                # in the propeller-brake state CCBlade's induction is a = k/(k − 1)
+                st["a"] = np.where(brake, st["k"] / (st["k"] - 1.0), st["a"])
+                st["W"] = np.sqrt((ctx.vx * (1 - st["a"])) ** 2
+                                  + (ctx.vy * (1 + st["ap"])) ** 2)
+            if parked.any():
+                st["a"] = np.where(parked, 0.0, st["a"])
+                st["ap"] = np.where(parked, 0.0, st["ap"])
+                st["F"] = np.where(parked, 1.0, st["F"])
+                st["W"] = np.where(parked, np.hypot(ctx.vx, ctx.vy), st["W"])
         Np, Tp = distributed_loads(self.rho, st["W"], self.stations.chord, st["cl"], st["cd"], phi)
         B = self.rotor.n_blades
         xi_full = self._xi_full_unpitched + pitch
         # the root flap moment is reported from the spanwise distribution below
-        T, Q, P, _ = (float(x) for x in rotor_totals(
-            Np, Tp, n_blades=B, w_thrust=self._wT, w_torque=self._wQ, w_flap=self._flap_row,
-            xi=xi_full[0], omega=omega))
+        T, Q, P, _ = rotor_totals(Np, Tp, n_blades=B, w_thrust=self._wT, w_torque=self._wQ,
+                                  w_flap=None, xi=xi_full[0], omega=omega)
+        T, Q, P = float(T), float(Q), float(P)
         nsec, n = self.n_sectors, self.n_interior
         # every station quantity in one array, its sector means in one reduction
         rows = ("a", "ap", "phi", "alpha", "cl", "cd", "F", "W", "Np", "Tp", "vx", "vy")
@@ -676,18 +681,19 @@ class BEMTModel:
                 + (self._flap @ mean["Tp"]) * np.sin(xi_full))
         q = 0.5 * self.rho * V**2
         cp, ct, cq = self.coefficients(P, T, Q, V)
-        local_ct = B * X[8] * np.cos(self._geo["cone"]) / (q * 2 * np.pi * self._geo["z_az"])
+        local_ct = B * X[8] * self._cos_cone / (q * 2 * np.pi * self._geo["z_az"])
         out = dict(
             wind=V, rotor_speed_rpm=omega / RPM, pitch_deg=float(np.degrees(pitch)),
             tsr=omega * self.rotor_radius / V, power=P, thrust=T, torque=Q, cp=cp, ct=ct, cq=cq,
             root_flap_moment=float(flap[0]),
-            converged=not no_root.any(), windmill=windmill, parked=bool(parked.all()),
+            converged=converged, windmill=windmill, parked=parked_all,
             solve_time=elapsed, fallback=fell_back,
         )
         # the station record on first access where none of it can be non-finite (the sector
-        # means X, flap moments below 1e300, local C_T finite; the end nodes: see _ends_finite)
-        if windmill and self._ends_finite and (np.abs(X) < 1e300).all() and (
-                np.abs(flap) < 1e300).all() and np.isfinite(local_ct).all():
+        # means X, flap moments below 1e300 — a NaN maximum fails the comparison —, local
+        # C_T finite; the end nodes: see _ends_finite)
+        if windmill and self._ends_finite and np.abs(X).max() < 1e300 and (
+                np.abs(flap).max() < 1e300) and np.isfinite(local_ct).all():
             stations = StationResults.deferred(
                 lambda: self._stations(pitch, X, flap, local_ct, None, nsec, {}))
         else:
@@ -725,6 +731,10 @@ class BEMTModel:
             out["converged"] = False
         return StationResults(r=s_all, region=regions_all, flap_moment=flap_all,
                               **dict(zip(names, full)))
+
+    @cached_property
+    def _cos_cone(self) -> np.ndarray:  # cos δ of the interior stations (local C_T)
+        return np.cos(self._geo["cone"])
 
     @cached_property
     def _ends_finite(self) -> bool:  # finite twist and polar at the end nodes at any angle

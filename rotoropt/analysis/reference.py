@@ -306,11 +306,12 @@ def _changes_above(A, C, rows, lam, x0, r0, grid):
     else:
         v = A.take(rows, axis=0) - C.take(rows, axis=0) / lam[:, None]
     v = np.where(grid[None, :] > x0[:, None], v, r0[:, None])
-    pos, neg = v > 0, v < 0
-    fin = np.isfinite(v)
-    change = (fin[:, :-1] & fin[:, 1:]
-              & ~((pos[:, :-1] & pos[:, 1:]) | (neg[:, :-1] & neg[:, 1:])))
-    return change.any(axis=1)
+    # sign(v), NaN where v is not finite (v − v is 0 for finite v, NaN for ±inf and NaN):
+    # neighbours change sign iff the product of their signs is ≤ 0 — false for NaN, so both
+    # must be finite — in fewer operations on the (stations, n_scan) arrays than booleans
+    sg = np.sign(v)
+    sg += v - v
+    return (sg[:, :-1] * sg[:, 1:] <= 0).any(axis=1)
 
 
 _GRIDS: dict[int, np.ndarray] = {}
