@@ -562,7 +562,8 @@ class StationState:
     tangential induction; ``F`` the loss factor; ``k``, ``kp`` the induction parameters
     k, k'; ``alpha`` (rad), ``cl``, ``cd`` the element's angle and coefficients; ``W``
     the relative speed (m/s); ``phi`` the angle they belong to. Each is a float, a numpy
-    array (one entry per station) or a CasADi expression, like φ.
+    array (one entry per station) or a CasADi expression, like φ (``ap`` and ``W`` None
+    from ``station_state(..., speed=False)``).
     """
 
     residual: Expr
@@ -623,7 +624,7 @@ class StationContext:
 
 
 def station_state(phi: Expr, *, st: Any, polar: Callable, closure: Closure, pitch: Expr,
-                  vx: Expr, vy: Expr) -> StationState:
+                  vx: Expr, vy: Expr, speed: bool = True) -> StationState:
     """Every station quantity as a function of the inflow angle φ (A.71–A.76, Ning's form).
 
     Parameters
@@ -642,6 +643,9 @@ def station_state(phi: Expr, *, st: Any, polar: Callable, closure: Closure, pitc
         Blade pitch (rad).
     vx, vy
         Normal and tangential inflow (m/s) per station.
+    speed
+        False: a' and W are not formed (None in the result), for a caller that reads the
+        residual and the axial induction only (the largest-root proof).
 
     Returns
     -------
@@ -663,13 +667,13 @@ def station_state(phi: Expr, *, st: Any, polar: Callable, closure: Closure, pitc
     (True, 6.0)
     """
     m = ops(phi, vx, vy, pitch)
-    state = _state(m, phi, st, polar, closure, pitch, vx, vy, 0.0)
+    state = _state(m, phi, st, polar, closure, pitch, vx, vy, 0.0, speed or closure.cascade)
     if closure.cascade:
         lam = vy / vx
         phi0 = m.arctan(m.tan(phi) * (1.0 + state.ap))
         d_alpha = cascade_correction(phi0, state.a, state.ap, lam, 1.0, B=st.B, r=st.s,
                                      chord=st.chord, thickness=st.thickness)
-        state = _state(m, phi, st, polar, closure, pitch, vx, vy, d_alpha)
+        state = _state(m, phi, st, polar, closure, pitch, vx, vy, d_alpha, speed)
     return state
 
 
@@ -689,7 +693,7 @@ def ning_residual(sin_phi: Expr, cos_phi: Expr, k: Expr, kp: Expr, a: Expr, F: E
     return sin_phi * inv_1ma - cos_phi * (1.0 - frac) / lam, frac
 
 
-def _state(m, phi, st, polar, closure, pitch, vx, vy, delta_alpha):
+def _state(m, phi, st, polar, closure, pitch, vx, vy, delta_alpha, speed=True):
     alpha = angle_of_attack(phi, st.twist, pitch, st.elastic_twist, delta_alpha)
     cl, cd = polar(alpha)
     law = getattr(polar, "stall_delay", None)
@@ -727,8 +731,10 @@ def _state(m, phi, st, polar, closure, pitch, vx, vy, delta_alpha):
         kp = sq / (q * cp)
     a = closure.momentum.axial_induction(k, F)
     residual, frac = ning_residual(sp, cp, k, kp, a, F, closure, vy / vx)
-    ap = frac / (1.0 - frac)
-    W = m.sqrt((vx * (1.0 - a)) ** 2 + (vy * (1.0 + ap)) ** 2)
+    ap = W = None
+    if speed:
+        ap = frac / (1.0 - frac)
+        W = m.sqrt((vx * (1.0 - a)) ** 2 + (vy * (1.0 + ap)) ** 2)
     return StationState(
         residual=residual, a=a, ap=ap, F=F, k=k, kp=kp, alpha=alpha, cl=cl, cd=cd, W=W, phi=phi
     )

@@ -52,10 +52,11 @@ class PiecewiseCubic:
         flat = both.transpose(3, 1, 0, 2).reshape(2, n_pow, n_sec * n_int)
         self.cl_pow = [np.ascontiguousarray(c) for c in flat[0]]  # highest power first
         self.lcd_pow = [np.ascontiguousarray(c) for c in flat[1]]
-        # the same coefficients one row per (section, interval), C_L and log C_D interleaved
-        # (cl₃, lcd₃, cl₂, lcd₂, ...): for few angles one gather and both Horner sums at once
+        # the same coefficients one column per (section, interval), C_L and log C_D
+        # interleaved (rows cl₃, lcd₃, cl₂, lcd₂, ...): for few angles one gather and both
+        # Horner sums at once, on contiguous rows
         self.table = np.ascontiguousarray(
-            np.stack([c for pair in zip(self.cl_pow, self.lcd_pow) for c in pair], 1))
+            np.stack([c for pair in zip(self.cl_pow, self.lcd_pow) for c in pair], 0))
         self.drag_factor = table.drag_factor
         # wrapped angles lie in [−π, π); an angle left of the first knot takes the first piece
         ext = np.append(self.left, np.pi)
@@ -74,14 +75,20 @@ class PiecewiseCubic:
 
     def __call__(self, alpha: ArrayLike, sections: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
         alpha = np.asarray(alpha, float)
+        sec = np.asarray(sections)
+        sec = sec.reshape(-1) if sec.shape == alpha.shape else np.broadcast_to(
+            sec, alpha.shape).reshape(-1)
+        return self.at_rows(alpha, sec * self.n_int)
+
+    def at_rows(self, alpha: np.ndarray, first: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`__call__` at float α with each angle's section given by its first piece,
+        section · ``n_int`` (one entry per angle, flat): a caller evaluating the same
+        sections again keeps ``first``."""
         x = wrap_angle(alpha).reshape(-1)
         i = np.searchsorted(self.left, x, side="right") - 1
         np.minimum(np.maximum(i, 0, out=i), self.n_int - 1, out=i)  # np.clip, less overhead
         d = x - self.left.take(i)
-        sec = np.asarray(sections)
-        sec = sec.reshape(-1) if sec.shape == alpha.shape else np.broadcast_to(
-            sec, alpha.shape).reshape(-1)
-        row = sec * self.n_int + i
+        row = first + i
         if row.size <= _FEW:
             cl, lcd = self.horner_rows(row, d)
             return cl.reshape(alpha.shape), self.drag_factor * np.exp(lcd).reshape(alpha.shape)
@@ -96,12 +103,11 @@ class PiecewiseCubic:
         """(C_L, log C_D) of the pieces ``row`` (section · n_int + interval) at the offsets
         ``d`` from their left ends: the same operations as :meth:`__call__`'s, both outputs
         in one array (one gather), so fewer numpy calls for few angles."""
-        c = self.table.take(row, axis=0)
-        y = c[:, 0:2]
-        dd = d[:, None]
+        c = self.table.take(row, axis=1)
+        y = c[0:2]
         for p in range(1, len(self.cl_pow)):
-            y = y * dd + c[:, 2 * p:2 * p + 2]
-        return y[:, 0], y[:, 1]
+            y = y * d + c[2 * p:2 * p + 2]
+        return y[0], y[1]
 
     def with_slopes(self, alpha: np.ndarray, sections: np.ndarray
                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -188,9 +194,14 @@ class NumpyPolar:
         self.index = np.asarray(index, int)
         self.stall_delay = table.stall_delay  # operating-point stall delay, or None
         self.pieces = pieces
+        # each section's first piece, kept (PiecewiseCubic.at_rows)
+        self._first = None if pieces is None else self.index.reshape(-1) * pieces.n_int
 
     def __call__(self, alpha: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
         if self.pieces is not None:
+            alpha = np.asarray(alpha, float)
+            if alpha.shape == self.index.shape:  # one angle per section
+                return self.pieces.at_rows(alpha, self._first)
             return self.pieces(alpha, self.index)
         return self.table.evaluate(alpha, sections=self.index)
 

@@ -68,7 +68,7 @@ class RootValues:
         """(R, a) at φ (``size`` values), pitch (rad; one or one per value) and λ_r."""
         # R depends on the inflow through λ_r = vy / vx only: vx = 1 gives λ_r itself
         state = station_state(phi, st=self._st, polar=self._polar, closure=self.closure,
-                              pitch=pitch, vx=1.0, vy=lam)
+                              pitch=pitch, vx=1.0, vy=lam, speed=False)
         return state.residual, state.a
 
 

@@ -7,6 +7,8 @@ line and in problem files alike.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from rotoropt.errors import InputError
@@ -28,7 +30,9 @@ MAX_ASPECT_RATIO = 1e4
 def check_operating_point(wind: float, rpm: float, pitch_deg: float) -> None:
     """Refuse a non-finite, non-positive wind, a negative rotor speed, a pitch beyond ±180°."""
     for name, v in (("wind", wind), ("rotor speed", rpm), ("pitch", pitch_deg)):
-        if not isinstance(v, (int, float, np.floating, np.integer)) or not np.isfinite(v):
+        # integers are finite; math.isfinite on floats (np.isfinite costs a ufunc call)
+        if not (isinstance(v, (int, np.integer)) or (
+                isinstance(v, (float, np.floating)) and math.isfinite(v))):
             raise InputError(f"{name} must be a finite number", field=name, value=v)
     if wind <= 0:
         raise InputError("wind speed must be > 0 m/s", field="wind", value=wind)

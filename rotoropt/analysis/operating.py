@@ -472,11 +472,15 @@ class BEMTModel:
             n = self.n_interior
             self._prefixes = reference.PrefixCache(
                 lambda th: self.numeric_context(1.0, 1.0, th).subset(np.arange(n)))
-        A, C = self._prefixes(float(pitch))
+        pitch = float(pitch)
+        A, C = self._prefixes(pitch)
         if self.n_sectors == 1 or not tiled:
             return A, C
-        rows = np.tile(np.arange(self.n_interior), self.n_sectors)
-        return A[rows], C[rows]
+        last = self.__dict__.get("_tiled_prefix")  # the last pitch's, kept
+        if last is None or last[0] != pitch or last[1] is not A:
+            rows = np.tile(np.arange(self.n_interior), self.n_sectors)
+            last = self._tiled_prefix = (pitch, A, A[rows], C[rows])
+        return last[2], last[3]
 
     @cached_property
     def _np_ctx(self) -> StationContext:
@@ -676,9 +680,7 @@ class BEMTModel:
                       Np, Tp, ctx.vx, ctx.vy], dtype=float)
         if nsec > 1:
             X = X.reshape(len(rows), nsec, n).mean(axis=1)
-        mean = dict(zip(rows, X))
-        flap = ((self._flap @ mean["Np"]) * np.cos(xi_full)
-                + (self._flap @ mean["Tp"]) * np.sin(xi_full))
+        flap = (self._flap @ X[8]) * np.cos(xi_full) + (self._flap @ X[9]) * np.sin(xi_full)
         q = 0.5 * self.rho * V**2
         cp, ct, cq = self.coefficients(P, T, Q, V)
         local_ct = B * X[8] * self._cos_cone / (q * 2 * np.pi * self._geo["z_az"])
