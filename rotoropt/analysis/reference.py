@@ -305,7 +305,8 @@ def _changes_above(A, C, rows, lam, x0, r0, grid):
         v = A - C / lam[:, None]
     else:
         v = A.take(rows, axis=0) - C.take(rows, axis=0) / lam[:, None]
-    v = np.where(grid[None, :] > x0[:, None], v, r0[:, None])
+    # (x0 is finite: at or below it is "not above it"; v is a fresh array)
+    np.copyto(v, r0[:, None], where=grid[None, :] <= x0[:, None])
     # sign(v), NaN where v is not finite (v − v is 0 for finite v, NaN for ±inf and NaN):
     # neighbours change sign iff the product of their signs is ≤ 0 — false for NaN, so both
     # must be finite — in fewer operations on the (stations, n_scan) arrays than booleans

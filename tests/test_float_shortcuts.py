@@ -1,0 +1,201 @@
+"""The float evaluation of the BEMT equations in fewer numpy calls: the same floats.
+
+On numbers :func:`rotoropt.bemt.station_state` reuses what it has already computed — the
+heavy-loading root of a in 1/(1 − a), |sin φ| for both Prandtl factors, sin φ and cos φ
+in the force coefficients, 4 F sin φ in k and k′ — skips the heavy branch where every
+value is lightly loaded, and the analysis keeps the inflow geometry per model. Each
+shortcut is held here bit for bit to the formula it replaces, on corner cases (NaN, ±inf,
+0, negative inflow, heavy loading, F = 0); on CasADi symbols none applies, so the
+expressions (and the compiled code built from them) are the ones written in the equations.
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from rotoropt import bemt
+from rotoropt.bemt import Classical, Closure, Prandtl, WilsonWalker
+
+RNG = np.random.default_rng(11)
+
+
+def _corner(values: np.ndarray) -> np.ndarray:
+    out = values.copy()
+    out[:8] = [np.nan, np.inf, -np.inf, 0.0, -0.0, 1e-300, -1e-300, 1e300]
+    return out
+
+
+def _same(x, y) -> bool:
+    x, y = np.asarray(x, float), np.asarray(y, float)
+    # bit for bit (a NaN's payload aside): equal values with equal signs of zero
+    return bool(np.array_equal(x, y, equal_nan=True)
+                and np.array_equal(np.signbit(x), np.signbit(y)))
+
+
+@pytest.mark.parametrize("model", [WilsonWalker(), WilsonWalker(a_c=0.3), WilsonWalker(a_c=None),
+                                   Classical(), Classical(a_c=None)])
+def test_one_minus_a_inverse_from_a_is_the_formula(model):
+    k = _corner(np.concatenate([RNG.uniform(-1.5, 0.6, 200), RNG.uniform(0.6, 50.0, 200)]))
+    F = np.concatenate([RNG.uniform(0.0, 1.0, 396), [0.0, 1.0, np.nan, 0.5]])
+    with np.errstate(all="ignore"):
+        a = model.axial_induction(k, F)
+        assert _same(model.one_minus_a_inverse(k, F, a), model.one_minus_a_inverse(k, F))
+        # every value lightly loaded: the heavy branch is not evaluated, the floats the same
+        light = np.abs(k[8:]) < 0.3
+        kl, Fl = k[8:][light], F[8:][light]
+        al = model.axial_induction(kl, Fl)
+        assert _same(model.one_minus_a_inverse(kl, Fl, al), model.one_minus_a_inverse(kl, Fl))
+
+
+def test_axial_induction_all_light_is_the_where():
+    ww = WilsonWalker()
+    with np.errstate(all="ignore"):
+        for k in (RNG.uniform(-0.9, 0.6, 50), _corner(RNG.uniform(-0.9, 0.6, 50))):
+            F = RNG.uniform(0.01, 1.0, k.size)
+            b0, b1, b2 = ww.heavy_coefficients(F)
+            full = np.where(k <= ww.k_switch(F), k / (1.0 + k),
+                            bemt._heavy_root(bemt.ops(k), b0, b1, b2, F, k))
+            assert _same(ww.axial_induction(k, F), full)
+    # a scalar keeps its type (no shortcut on numbers that are not arrays)
+    assert isinstance(ww.axial_induction(0.1, 0.9), np.ndarray)
+
+
+def test_prandtl_on_numbers_is_tip_times_hub():
+    B, R, Rh = 3, 120.0, 3.0
+    s = np.concatenate([RNG.uniform(Rh, R, 300), [Rh, R, 0.5 * R]])
+    phi = _corner(RNG.uniform(-3.5, 3.5, s.size))
+    loss = Prandtl()
+    with np.errstate(all="ignore"):
+        ref = loss.tip_factor(B, s, R, Rh, phi) * loss.hub_factor(B, s, R, Rh, phi)
+        assert _same(loss.factor(B, s, R, Rh, phi), ref)
+        assert _same(loss.factor(B, s, R, Rh, phi), bemt.prandtl(B, R - s, s, phi)
+                     * bemt.prandtl(B, s - Rh, Rh, phi))
+
+
+def test_force_coefficients_with_given_sin_cos():
+    phi = _corner(RNG.uniform(-3.5, 3.5, 300))
+    cl, cd = RNG.normal(size=300), RNG.uniform(0.0, 1.5, 300)
+    for drag in (True, False):
+        with np.errstate(all="ignore"):
+            a = bemt.force_coefficients(cl, cd, phi, drag)
+            b = bemt.force_coefficients(cl, cd, phi, drag, (np.sin(phi), np.cos(phi)))
+        assert all(_same(x, y) for x, y in zip(a, b))
+
+
+def _station_record(n):
+    from types import SimpleNamespace
+
+    s = RNG.uniform(4.0, 118.0, n)
+    chord = RNG.uniform(0.5, 5.0, n)
+    return SimpleNamespace(B=3, R=120.0, R_hub=3.0, s=s, chord=chord,
+                           twist=RNG.uniform(-0.1, 0.3, n), elastic_twist=np.zeros(n),
+                           sigma=bemt.solidity(3, chord, s), cone=RNG.uniform(0.0, 0.1, n),
+                           alpha_stall=np.full(n, 0.25), thickness=np.full(n, 0.3))
+
+
+def _thin_polar(alpha):
+    return 2 * np.pi * np.sin(alpha), 0.01 + 0.0 * alpha
+
+
+@pytest.mark.parametrize("closure", [Closure(), Closure(precone_closure="seed"),
+                                     Closure(drag_in_induction=False),
+                                     Closure(momentum=Classical()),
+                                     Closure(wake_rotation=False), Closure(cascade=True)],
+                         ids=["default", "seed", "no-drag", "classical", "no-swirl", "cascade"])
+def test_station_state_on_numbers_is_the_written_formula(closure):
+    """station_state on numbers against k, k′, a and R formed as written (A.71–A.76)."""
+    n = 400
+    st = _station_record(n)
+    phi = _corner(RNG.uniform(-0.8, 1.7, n))
+    vx = np.concatenate([RNG.uniform(-2.0, 12.0, n - 4), [0.0, np.inf, 1.0, 1.0]])
+    vy = np.concatenate([RNG.uniform(-5.0, 90.0, n - 4), [1.0, 1.0, 0.0, np.nan]])
+    pitch = RNG.uniform(-0.1, 0.5, n)
+    with np.errstate(all="ignore"):
+        x = bemt.station_state(phi, st=st, polar=_thin_polar, closure=closure, pitch=pitch,
+                               vx=vx, vy=vy)
+        lean = bemt.station_state(phi, st=st, polar=_thin_polar, closure=closure,
+                                  pitch=pitch, vx=vx, vy=vy, speed=False)
+        if closure.cascade:
+            assert lean.ap is None and lean.W is None
+            return  # the cascade's second pass reads the first; the rest is checked below
+        sp, cp = np.sin(phi), np.cos(phi)
+        cn, ct = bemt.force_coefficients(x.cl, x.cd, phi, closure.drag_in_induction)
+        F = closure.loss.tip_factor(st.B, st.s, st.R, st.R_hub, phi) * closure.loss.hub_factor(
+            st.B, st.s, st.R, st.R_hub, phi)
+        if closure.precone_closure == "seed":
+            kt, kq = np.cos(st.cone), 1.0 / np.cos(st.cone)
+        else:
+            kt, kq = 1.0, 1.0
+        k = st.sigma * cn * kt / (4.0 * F * sp * sp)
+        kp = st.sigma * ct * kq / (4.0 * F * sp * cp)
+        mom = closure.momentum
+        a = mom.axial_induction(k, F)
+        inv = (mom.one_minus_a_inverse(k, F) if isinstance(mom, WilsonWalker)
+               else 1.0 / (1.0 - mom.axial_induction(k, F)) + 0.0 * np.sin(k))
+        frac = mom.swirl_fraction(kp, a, F) if closure.wake_rotation else 0.0 * kp
+        R = sp * inv - cp * (1.0 - frac) / (vy / vx)
+        ap = frac / (1.0 - frac)
+        W = np.sqrt((vx * (1.0 - a)) ** 2 + (vy * (1.0 + ap)) ** 2)
+    for name, ref in (("F", F), ("k", k), ("kp", kp), ("a", a), ("residual", R), ("ap", ap),
+                      ("W", W)):
+        assert _same(getattr(x, name), ref), name
+    for name in ("residual", "a", "F", "k", "kp", "alpha", "cl", "cd"):
+        assert _same(getattr(lean, name), getattr(x, name)), name
+    assert lean.ap is None and lean.W is None
+
+
+def test_symbols_keep_the_written_expressions():
+    """No shortcut reaches CasADi: the expressions are those of the formulas as written."""
+    k, F, a = ca.SX.sym("k"), ca.SX.sym("F"), ca.SX.sym("a")
+    for mom in (WilsonWalker(), Classical()):
+        assert ca.is_equal(mom.one_minus_a_inverse(k, F, a), mom.one_minus_a_inverse(k, F), 40)
+    phi, s = ca.SX.sym("phi"), ca.SX.sym("s")
+    loss = Prandtl()
+    ref = loss.tip_factor(3, s, 120.0, 3.0, phi) * loss.hub_factor(3, s, 120.0, 3.0, phi)
+    assert ca.is_equal(loss.factor(3, s, 120.0, 3.0, phi), ref, 40)
+    # the residual of one symbolic station: the same as k, k′, a and R formed as written
+    st = _station_record(1)
+    sym = dict(vars(st))
+    sym.update(s=s, sigma=ca.SX.sym("sigma"))
+    from types import SimpleNamespace
+
+    rec = SimpleNamespace(**sym)
+    vx, vy = ca.SX.sym("vx"), ca.SX.sym("vy")
+    x = bemt.station_state(phi, st=rec, polar=lambda al: (2 * np.pi * ca.sin(al), 0.01 + 0 * al),
+                           closure=Closure(), pitch=0.1, vx=vx, vy=vy)
+    sp = ca.sin(phi)
+    cn, _ = bemt.force_coefficients(x.cl, x.cd, phi, True)
+    Fx = loss.tip_factor(3, s, rec.R, rec.R_hub, phi) * loss.hub_factor(3, s, rec.R, rec.R_hub,
+                                                                        phi)
+    kk = rec.sigma * cn * 1.0 / (4.0 * Fx * sp * sp)
+    assert ca.is_equal(x.k, kk, 60)
+    f = ca.Function("f", [phi, s, rec.sigma, vx, vy], [x.residual, x.k, x.kp, x.a, x.W])
+    g = ca.Function("g", [phi, s, rec.sigma, vx, vy], [x.residual])
+    assert f.n_instructions() > g.n_instructions() > 0
+
+
+def test_kept_inflow_geometry_is_wind_components():
+    n = 60
+    geo = dict(x_az=RNG.normal(size=n), y_az=RNG.normal(size=n), z_az=RNG.uniform(3, 120, n),
+               cone=RNG.uniform(-0.1, 0.1, n))
+    psi = RNG.uniform(0.0, 2 * np.pi, n)
+    for tilt, yaw, shear in ((0.0, 0.0, 0.0), (0.1, 0.0, 0.2), (0.087, 0.3, 0.14), (0.0, -0.2, 0.0)):
+        kw = dict(tilt=tilt, yaw=yaw, hub_height=150.0, shear=shear)
+        g = bemt.inflow_geometry(psi, **geo, **kw)
+        for V, om in ((10.0, 0.8), (np.full(n, 3.3), np.full(n, 0.0)), (25.0, 1.2)):
+            a = bemt.wind_components(V, om, psi, **geo, **kw)
+            b = bemt.wind_components(V, om, 0.0, x_az=None, y_az=None, z_az=None, cone=None,
+                                     geometry=g)
+            assert _same(a[0], b[0]) and _same(a[1], b[1])
+    # symbolic wind and rotor speed: the same expressions
+    V, om = ca.MX.sym("V"), ca.MX.sym("om")
+    a = bemt.wind_components(V, om, psi, **geo, tilt=0.1, shear=0.2)
+    b = bemt.wind_components(V, om, 0.0, x_az=None, y_az=None, z_az=None, cone=None,
+                             geometry=bemt.inflow_geometry(psi, **geo, tilt=0.1, shear=0.2))
+    fa = ca.Function("fa", [V, om], list(a))
+    fb = ca.Function("fb", [V, om], list(b))
+    assert fa.n_instructions() == fb.n_instructions()
+    for x, y in zip(fa(9.0, 0.7), fb(9.0, 0.7)):
+        assert _same(np.array(x), np.array(y))
