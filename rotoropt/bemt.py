@@ -288,9 +288,13 @@ def _all_light(m, low: Expr, light: Expr) -> bool:
 
 def _heavy_root(m, c2h, c1h, c0h, F, k):
     """Root in [a_c, 1] of c2h a² + c1h a + c0h = 4 F k (1 − a)², in a stable form."""
-    c2 = c2h - 4.0 * F * k
-    c1 = c1h + 8.0 * F * k
-    c0 = c0h - 4.0 * F * k
+    if m.symbolic:
+        c2 = c2h - 4.0 * F * k
+        c1 = c1h + 8.0 * F * k
+        c0 = c0h - 4.0 * F * k
+    else:  # numbers: 4 F k once (the same floats), fewer numpy calls
+        fk = 4.0 * F * k
+        c2, c1, c0 = c2h - fk, c1h + 8.0 * F * k, c0h - fk
     disc = _sqrt_pos(m, c1**2 - 4.0 * c2 * c0)
     denom = -c1 - disc
     # the heavy branch is also evaluated (and discarded) in light loading, where denom may vanish

@@ -199,3 +199,15 @@ def test_kept_inflow_geometry_is_wind_components():
     assert fa.n_instructions() == fb.n_instructions()
     for x, y in zip(fa(9.0, 0.7), fb(9.0, 0.7)):
         assert _same(np.array(x), np.array(y))
+
+
+def test_heavy_root_on_numbers_is_the_formula():
+    k = _corner(RNG.uniform(-2.0, 60.0, 300))
+    F = np.concatenate([RNG.uniform(0.0, 1.0, 297), [0.0, 1.0, np.nan]])
+    for mom in (WilsonWalker(), Classical()):
+        c2h, c1h, c0h = mom.heavy_coefficients(F)
+        with np.errstate(all="ignore"):
+            c2, c1, c0 = c2h - 4.0 * F * k, c1h + 8.0 * F * k, c0h - 4.0 * F * k
+            denom = -c1 - np.sqrt(np.maximum(c1**2 - 4.0 * c2 * c0, 0.0))
+            ref = 2.0 * c0 / np.where(np.abs(denom) > 1e-300, denom, -1e-300)
+            assert _same(bemt._heavy_root(bemt.ops(k), c2h, c1h, c0h, F, k), ref)

@@ -442,8 +442,9 @@ class BEMTModel:
         the float proof of :func:`rotoropt.analysis.reference.largest_root_check`
         (independent of CasADi).
         """
+        # (the range of φ is the proof's first test)
         res, tol = np.abs(outs["residual"]), self.options.residual_tol  # NaN fails every test
-        if not ((phi > 0) & (phi <= np.pi / 2) & (res < tol) & (outs["a"] < 1.0)).all():
+        if not ((res < tol) & (outs["a"] < 1.0)).all():
             return False
         prefix = self._grid_prefix(ctx.pitch) if ctx.st is self.stations else None
         return bool(reference.largest_root_check(ctx, phi, tol=self._float_tol, prefix=prefix,
