@@ -1,0 +1,110 @@
+"""Kinematics of the blade (A.10–A.17), extended to tilt, shear, precurve and presweep.
+
+The reference axis in the azimuthal frame (:func:`curvature`) and the inflow normal and
+tangential to the blade at each station (:func:`wind_components`; its geometric part,
+:func:`inflow_geometry`, can be kept per model). Re-exported by :mod:`rotoropt.bemt`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from rotoropt.symbolic import Expr
+
+
+def curvature(span: np.ndarray, precurve: np.ndarray, presweep: np.ndarray,
+              precone: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray,
+                                       np.ndarray]:
+    """Blade reference-axis geometry in the azimuthal frame (as CCBlade models it).
+
+    Returns ``x_az`` (downwind), ``y_az`` (in-plane, sweep), ``z_az``
+    (radial in the rotor plane), the local cone angle (precone plus the local
+    slope of the precurve) and the arc length along the curved axis. With no
+    precurve: z_az = s cos δ (the rotor-plane radius r of A.13) and cone = δ.
+    """
+    s = np.asarray(span, float)
+    pc = np.asarray(precurve, float)
+    sw = np.asarray(presweep, float)
+    x_az = -s * np.sin(precone) + pc * np.cos(precone)
+    z_az = s * np.cos(precone) + pc * np.sin(precone)
+    y_az = sw
+    # local cone: the angle of the reference axis from the rotor plane, averaged over the two
+    # segments at each node (CCBlade's rule); a downwind precurve slope *reduces* the cone,
+    # since precone is positive upwind: cone = δ − atan(d precurve / ds) for small slopes
+    if s.size > 1:
+        seg = np.arctan2(-np.diff(x_az), np.diff(z_az))
+        cone = np.empty_like(s)
+        cone[0], cone[-1] = seg[0], seg[-1]
+        cone[1:-1] = 0.5 * (seg[:-1] + seg[1:])
+    else:
+        cone = np.full_like(s, precone)
+    ds = np.sqrt(np.diff(s) ** 2 + np.diff(pc) ** 2 + np.diff(sw) ** 2)
+    arc = s[0] + np.concatenate([[0.0], np.cumsum(ds)])
+    return x_az, y_az, z_az, cone, arc
+
+
+@dataclass(frozen=True)
+class InflowGeometry:
+    """What :func:`wind_components` takes from the geometry, the azimuth and the rotor's
+    attitude only (numpy arrays, one entry per station): kept, it leaves a handful of
+    operations per operating point.
+
+    ``shear`` the factor (z/z_hub)^shear of the hub wind, or None without shear (then
+    ``zero`` = 0 · height is added to V instead, as the formula has it); ``normal`` and
+    ``tangential`` the hub wind's direction cosines normal and tangential to the blade;
+    ``y_az``, ``sin_cone``, ``z_az`` the arms of the rotation's share.
+    """
+
+    shear: np.ndarray | None
+    zero: np.ndarray
+    normal: np.ndarray
+    tangential: np.ndarray
+    y_az: np.ndarray
+    sin_cone: np.ndarray
+    z_az: np.ndarray
+
+
+def inflow_geometry(azimuth: float | np.ndarray, *, x_az: np.ndarray, y_az: np.ndarray,
+                    z_az: np.ndarray, cone: np.ndarray, tilt: float = 0.0, yaw: float = 0.0,
+                    hub_height: float = 100.0, shear: float = 0.0) -> InflowGeometry:
+    """The geometric part of :func:`wind_components` (same arguments but V and Ω)."""
+    sy, cy = np.sin(yaw), np.cos(yaw)
+    st, ct = np.sin(tilt), np.cos(tilt)
+    sa, ca_ = np.sin(azimuth), np.cos(azimuth)
+    sc, cc = np.sin(cone), np.cos(cone)
+    height = (y_az * sa + z_az * ca_) * ct - x_az * st
+    factor = None
+    if shear != 0.0:
+        # clip: a blade tip sweeping near the ground must not take a negative power of z
+        ratio = np.maximum(1.0 + height / hub_height, 1e-3)
+        factor = ratio**shear
+    return InflowGeometry(shear=factor, zero=0.0 * height,
+                          normal=(cy * st * ca_ + sy * sa) * sc + cy * ct * cc,
+                          tangential=cy * st * sa - sy * ca_, y_az=y_az, sin_cone=sc, z_az=z_az)
+
+
+def wind_components(V: Expr, omega: Expr, azimuth: float, *, x_az: np.ndarray,
+                    y_az: np.ndarray, z_az: np.ndarray, cone: np.ndarray, tilt: float = 0.0,
+                    yaw: float = 0.0, hub_height: float = 100.0,
+                    shear: float = 0.0, geometry: InflowGeometry | None = None
+                    ) -> tuple[Expr, Expr]:
+    """Inflow normal (Vx) and tangential (Vy) to the blade at each station.
+
+    The exact kinematics of a coned, tilted, yawed rotor in a power-law shear,
+    ``V(z) = V_hub (z / z_hub)^shear`` (CCBlade's and AeroDyn's model). With
+    tilt = 0 and shear = 0 it reduces to the seed's A.11 (yaw) and A.16 (no yaw)
+    without its small-δ approximation: Vx = V cos γ cos δ, Vy = Ω r − V sin γ cos ψ.
+    ``azimuth`` ψ is measured from the blade pointing up. ``geometry``: the
+    :func:`inflow_geometry` of these arguments, if kept (the rest are then not read).
+    """
+    g = geometry if geometry is not None else inflow_geometry(
+        azimuth, x_az=x_az, y_az=y_az, z_az=z_az, cone=cone, tilt=tilt, yaw=yaw,
+        hub_height=hub_height, shear=shear)
+    Vs = V * g.shear if g.shear is not None else V + g.zero
+    vx = Vs * g.normal
+    vy = Vs * g.tangential
+    vx = vx - omega * g.y_az * g.sin_cone
+    vy = vy + omega * g.z_az
+    return vx, vy
