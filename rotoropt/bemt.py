@@ -30,7 +30,14 @@ from typing import Any
 
 import numpy as np
 
-from rotoropt.symbolic import Expr, ops, smooth_step, weighted_sum
+# the kinematics (A.10–A.17) are part of the equations: re-exported here
+from rotoropt.kinematics import (  # noqa: F401
+    InflowGeometry,
+    curvature,
+    inflow_geometry,
+    wind_components,
+)
+from rotoropt.symbolic import Expr, is_symbolic, ops, smooth_step, weighted_sum
 
 #: Tip-loss model names (problem files, CLI): :class:`Prandtl`, :class:`Xu`, :class:`NoLoss`.
 LOSS_MODELS = ("prandtl", "xu", "none")
@@ -42,16 +49,18 @@ MOMENTUM_MODELS = ("wilson-walker", "classical")
 # --------------------------------------------------------------------------
 
 
-def prandtl(B: int, distance: Expr, radius: Expr, phi: Expr) -> Expr:
+def prandtl(B: int, distance: Expr, radius: Expr, phi: Expr, abs_sin: Expr = None) -> Expr:
     """Prandtl's factor (2/π) acos(exp(−f)), f = B d / (2 r |sin φ|) (A.41, A.42).
 
     ``distance`` is R − s (tip) or s − R_hub (hub), ``radius`` is s (tip) or
     R_hub (hub). The smooth formula is used everywhere (no cut-off at f = 7):
     the seed's jump would be visible to a gradient-based solver. |sin φ| keeps
-    f positive under negative inflow.
+    f positive under negative inflow; ``abs_sin`` is |sin φ| if already computed.
     """
     m = ops(phi)
-    f = B * distance / (2.0 * radius * m.fabs(m.sin(phi)) + 1e-300)
+    if abs_sin is None:
+        abs_sin = m.fabs(m.sin(phi))
+    f = B * distance / (2.0 * radius * abs_sin + 1e-300)
     return (2.0 / np.pi) * m.arccos(m.exp(-f))
 
 
@@ -84,6 +93,13 @@ class Prandtl:
 
     def factor(self, B: int, s: Expr, R: float, R_hub: float, phi: Expr, alpha: Expr = None,
                alpha_stall: Expr = None) -> Expr:
+        if (type(self) is Prandtl and self.tip and self.hub and R_hub > 0
+                and not is_symbolic(phi)):
+            # numbers: |sin φ| once for both factors (the same floats, fewer numpy calls);
+            # symbols keep the expression as it was, and so the generated code
+            abs_sin = np.abs(np.sin(phi))
+            return (prandtl(B, R - s, s, phi, abs_sin)
+                    * prandtl(B, s - R_hub, R_hub, phi, abs_sin))
         return self.tip_factor(B, s, R, R_hub, phi, alpha, alpha_stall) * self.hub_factor(
             B, s, R, R_hub, phi
         )
@@ -180,15 +196,25 @@ class WilsonWalker:
         light = k / (1.0 + k)
         if self.a_c is None:
             return light
+        low = k <= self.k_switch(F)
+        if _all_light(m, low, light):
+            return light
         b0, b1, b2 = self.heavy_coefficients(F)
-        return m.where(k <= self.k_switch(F), light, _heavy_root(m, b0, b1, b2, F, k))
+        return m.where(low, light, _heavy_root(m, b0, b1, b2, F, k))
 
-    def one_minus_a_inverse(self, k: Expr, F: Expr) -> Expr:
-        """1/(1 − a): written as 1 + k in light loading, which has no pole at k = −1."""
+    def one_minus_a_inverse(self, k: Expr, F: Expr, a: Expr = None) -> Expr:
+        """1/(1 − a): written as 1 + k in light loading, which has no pole at k = −1.
+
+        ``a``: :meth:`axial_induction` of the same k and F if already computed; on
+        numbers its heavy-loading root is then not solved again (the same floats: where
+        the heavy branch is taken, ``a`` is that root)."""
         m = ops(k, F)
         light = 1.0 + k
         if self.a_c is None:
             return light
+        if a is not None and not m.symbolic:
+            low = k <= self.k_switch(F)
+            return light if _all_light(m, low, light) else np.where(low, light, 1.0 / (1.0 - a))
         b0, b1, b2 = self.heavy_coefficients(F)
         heavy = 1.0 / (1.0 - _heavy_root(m, b0, b1, b2, F, k))
         return m.where(k <= self.k_switch(F), light, heavy)
@@ -245,93 +271,41 @@ class Classical:
         a0, a1, a2 = self.heavy_coefficients(F)
         return m.where(k <= self.k_switch(F), light, _heavy_root(m, a0, a1, a2, F, k))
 
-    def one_minus_a_inverse(self, k: Expr, F: Expr) -> Expr:
-        """1/(1 − a)."""
+    def one_minus_a_inverse(self, k: Expr, F: Expr, a: Expr = None) -> Expr:
+        """1/(1 − a); ``a``: :meth:`axial_induction` of the same k and F if already
+        computed (on numbers it is then used, the same floats)."""
         m = ops(k, F)
-        return 1.0 / (1.0 - self.axial_induction(k, F)) + 0.0 * m.sin(k)
+        if a is None or m.symbolic:
+            a = self.axial_induction(k, F)
+        return 1.0 / (1.0 - a) + 0.0 * m.sin(k)
 
     def swirl_fraction(self, kp: Expr, a: Expr, F: Expr) -> Expr:
         """a'/(1 + a') from C_M0 = 4 a'(1 − aF) λ_r: k' F (1 − a)/(1 − aF)."""
         return kp * F * (1.0 - a) / (1.0 - a * F)
 
 
+def _all_light(m, low: Expr, light: Expr) -> bool:
+    """On numbers: every value lightly loaded (``low``, the light branch's condition, true
+    everywhere), so the heavy branch need not be evaluated — ``where(low, light, heavy)``
+    would be ``light``, the same floats. Always False on symbols (their expression keeps
+    both branches)."""
+    return (not m.symbolic and isinstance(low, np.ndarray) and low.shape == np.shape(light)
+            and bool(low.all()))
+
+
 def _heavy_root(m, c2h, c1h, c0h, F, k):
     """Root in [a_c, 1] of c2h a² + c1h a + c0h = 4 F k (1 − a)², in a stable form."""
-    c2 = c2h - 4.0 * F * k
-    c1 = c1h + 8.0 * F * k
-    c0 = c0h - 4.0 * F * k
+    if m.symbolic:
+        c2 = c2h - 4.0 * F * k
+        c1 = c1h + 8.0 * F * k
+        c0 = c0h - 4.0 * F * k
+    else:  # numbers: 4 F k once (the same floats), fewer numpy calls
+        fk = 4.0 * F * k
+        c2, c1, c0 = c2h - fk, c1h + 8.0 * F * k, c0h - fk
     disc = _sqrt_pos(m, c1**2 - 4.0 * c2 * c0)
     denom = -c1 - disc
     # the heavy branch is also evaluated (and discarded) in light loading, where denom may vanish
     return 2.0 * c0 / m.where(m.fabs(denom) > 1e-300, denom, -1e-300)
-
-
-# --------------------------------------------------------------------------
-# Kinematics (A.10–A.17), extended to tilt, shear, precurve and presweep
-# --------------------------------------------------------------------------
-
-
-def curvature(span: np.ndarray, precurve: np.ndarray, presweep: np.ndarray,
-              precone: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray,
-                                       np.ndarray]:
-    """Blade reference-axis geometry in the azimuthal frame (as CCBlade models it).
-
-    Returns ``x_az`` (downwind), ``y_az`` (in-plane, sweep), ``z_az``
-    (radial in the rotor plane), the local cone angle (precone plus the local
-    slope of the precurve) and the arc length along the curved axis. With no
-    precurve: z_az = s cos δ (the rotor-plane radius r of A.13) and cone = δ.
-    """
-    s = np.asarray(span, float)
-    pc = np.asarray(precurve, float)
-    sw = np.asarray(presweep, float)
-    x_az = -s * np.sin(precone) + pc * np.cos(precone)
-    z_az = s * np.cos(precone) + pc * np.sin(precone)
-    y_az = sw
-    # local cone: the angle of the reference axis from the rotor plane, averaged over the two
-    # segments at each node (CCBlade's rule); a downwind precurve slope *reduces* the cone,
-    # since precone is positive upwind: cone = δ − atan(d precurve / ds) for small slopes
-    if s.size > 1:
-        seg = np.arctan2(-np.diff(x_az), np.diff(z_az))
-        cone = np.empty_like(s)
-        cone[0], cone[-1] = seg[0], seg[-1]
-        cone[1:-1] = 0.5 * (seg[:-1] + seg[1:])
-    else:
-        cone = np.full_like(s, precone)
-    ds = np.sqrt(np.diff(s) ** 2 + np.diff(pc) ** 2 + np.diff(sw) ** 2)
-    arc = s[0] + np.concatenate([[0.0], np.cumsum(ds)])
-    return x_az, y_az, z_az, cone, arc
-
-
-def wind_components(V: Expr, omega: Expr, azimuth: float, *, x_az: np.ndarray,
-                    y_az: np.ndarray, z_az: np.ndarray, cone: np.ndarray, tilt: float = 0.0,
-                    yaw: float = 0.0, hub_height: float = 100.0,
-                    shear: float = 0.0) -> tuple[Expr, Expr]:
-    """Inflow normal (Vx) and tangential (Vy) to the blade at each station.
-
-    The exact kinematics of a coned, tilted, yawed rotor in a power-law shear,
-    ``V(z) = V_hub (z / z_hub)^shear`` (CCBlade's and AeroDyn's model). With
-    tilt = 0 and shear = 0 it reduces to the seed's A.11 (yaw) and A.16 (no yaw)
-    without its small-δ approximation: Vx = V cos γ cos δ, Vy = Ω r − V sin γ cos ψ.
-    ``azimuth`` ψ is measured from the blade pointing up.
-    """
-    m = ops(V, omega)
-    sy, cy = np.sin(yaw), np.cos(yaw)
-    st, ct = np.sin(tilt), np.cos(tilt)
-    sa, ca_ = np.sin(azimuth), np.cos(azimuth)
-    sc, cc = np.sin(cone), np.cos(cone)
-    height = (y_az * sa + z_az * ca_) * ct - x_az * st
-    if shear != 0.0:
-        # clip: a blade tip sweeping near the ground must not take a negative power of z
-        ratio = np.maximum(1.0 + height / hub_height, 1e-3)
-        Vs = V * ratio**shear
-    else:
-        Vs = V + 0.0 * height
-    vx = Vs * ((cy * st * ca_ + sy * sa) * sc + cy * ct * cc)
-    vy = Vs * (cy * st * sa - sy * ca_)
-    vx = vx - omega * y_az * sc
-    vy = vy + omega * z_az
-    del m
-    return vx, vy
 
 
 # --------------------------------------------------------------------------
@@ -370,14 +344,15 @@ def cascade_correction(phi0: Expr, a: Expr, ap: Expr, lambda_r: Expr, cos_delta:
     return d1 + d2
 
 
-def force_coefficients(cl: Expr, cd: Expr, phi: Expr,
-                       use_drag: bool = True) -> tuple[Expr, Expr]:
+def force_coefficients(cl: Expr, cd: Expr, phi: Expr, use_drag: bool = True,
+                       sin_cos: tuple[Expr, Expr] | None = None) -> tuple[Expr, Expr]:
     """Normal and tangential coefficients c_n = C_L cos φ + C_D sin φ, c_t = C_L sin φ − C_D cos φ.
 
     (A.46, A.53, A.79); with ``use_drag=False`` the drag-free forms of A.71/A.72.
+    ``sin_cos``: (sin φ, cos φ) if already computed.
     """
     m = ops(cl, cd, phi)
-    sp, cp = m.sin(phi), m.cos(phi)
+    sp, cp = (m.sin(phi), m.cos(phi)) if sin_cos is None else sin_cos
     if use_drag:
         return cl * cp + cd * sp, cl * sp - cd * cp
     return cl * cp, cl * sp
@@ -497,7 +472,8 @@ class StationState:
     tangential induction; ``F`` the loss factor; ``k``, ``kp`` the induction parameters
     k, k'; ``alpha`` (rad), ``cl``, ``cd`` the element's angle and coefficients; ``W``
     the relative speed (m/s); ``phi`` the angle they belong to. Each is a float, a numpy
-    array (one entry per station) or a CasADi expression, like φ.
+    array (one entry per station) or a CasADi expression, like φ (``ap`` and ``W`` None
+    from ``station_state(..., speed=False)``).
     """
 
     residual: Expr
@@ -558,7 +534,7 @@ class StationContext:
 
 
 def station_state(phi: Expr, *, st: Any, polar: Callable, closure: Closure, pitch: Expr,
-                  vx: Expr, vy: Expr) -> StationState:
+                  vx: Expr, vy: Expr, speed: bool = True) -> StationState:
     """Every station quantity as a function of the inflow angle φ (A.71–A.76, Ning's form).
 
     Parameters
@@ -577,6 +553,9 @@ def station_state(phi: Expr, *, st: Any, polar: Callable, closure: Closure, pitc
         Blade pitch (rad).
     vx, vy
         Normal and tangential inflow (m/s) per station.
+    speed
+        False: a' and W are not formed (None in the result), for a caller that reads the
+        residual and the axial induction only (the largest-root proof).
 
     Returns
     -------
@@ -598,13 +577,13 @@ def station_state(phi: Expr, *, st: Any, polar: Callable, closure: Closure, pitc
     (True, 6.0)
     """
     m = ops(phi, vx, vy, pitch)
-    state = _state(m, phi, st, polar, closure, pitch, vx, vy, 0.0)
+    state = _state(m, phi, st, polar, closure, pitch, vx, vy, 0.0, speed or closure.cascade)
     if closure.cascade:
         lam = vy / vx
         phi0 = m.arctan(m.tan(phi) * (1.0 + state.ap))
         d_alpha = cascade_correction(phi0, state.a, state.ap, lam, 1.0, B=st.B, r=st.s,
                                      chord=st.chord, thickness=st.thickness)
-        state = _state(m, phi, st, polar, closure, pitch, vx, vy, d_alpha)
+        state = _state(m, phi, st, polar, closure, pitch, vx, vy, d_alpha, speed)
     return state
 
 
@@ -619,12 +598,12 @@ def ning_residual(sin_phi: Expr, cos_phi: Expr, k: Expr, kp: Expr, a: Expr, F: E
     largest-root proof, which re-evaluates it at many λ_r.
     """
     mom = closure.momentum
-    inv_1ma = mom.one_minus_a_inverse(k, F)
+    inv_1ma = mom.one_minus_a_inverse(k, F, a)
     frac = mom.swirl_fraction(kp, a, F) if closure.wake_rotation else 0.0 * kp  # a'/(1 + a')
     return sin_phi * inv_1ma - cos_phi * (1.0 - frac) / lam, frac
 
 
-def _state(m, phi, st, polar, closure, pitch, vx, vy, delta_alpha):
+def _state(m, phi, st, polar, closure, pitch, vx, vy, delta_alpha, speed=True):
     alpha = angle_of_attack(phi, st.twist, pitch, st.elastic_twist, delta_alpha)
     cl, cd = polar(alpha)
     law = getattr(polar, "stall_delay", None)
@@ -637,19 +616,35 @@ def _state(m, phi, st, polar, closure, pitch, vx, vy, delta_alpha):
         cl = cl + f_l * dcl
         cd = cd + f_d * dcd
     sp, cp = m.sin(phi), m.cos(phi)
-    cn, ct = force_coefficients(cl, cd, phi, closure.drag_in_induction)
+    # on numbers sin φ and cos φ are passed on, and below 4 F sin φ is formed once and a
+    # product with κ = 1 left out: the same floats (x · 1 = x; products evaluate left to
+    # right) in fewer numpy calls, whose cost per call is most of a small evaluation's; on
+    # symbols each expression stays as it was, and so the generated code
+    cn, ct = force_coefficients(cl, cd, phi, closure.drag_in_induction,
+                                None if m.symbolic else (sp, cp))
     F = closure.loss.factor(st.B, st.s, st.R, st.R_hub, phi, alpha, st.alpha_stall)
-    if closure.precone_closure == "seed":
+    seed = closure.precone_closure == "seed"
+    if seed:
         mc = ops(st.cone)  # numbers, or symbols (the compiled kernel's input)
         kt, kq = mc.cos(st.cone), 1.0 / mc.cos(st.cone)
     else:
         kt, kq = 1.0, 1.0
-    k = st.sigma * cn * kt / (4.0 * F * sp * sp)
-    kp = st.sigma * ct * kq / (4.0 * F * sp * cp)
+    if m.symbolic:
+        k = st.sigma * cn * kt / (4.0 * F * sp * sp)
+        kp = st.sigma * ct * kq / (4.0 * F * sp * cp)
+    else:
+        q = 4.0 * F * sp
+        sn, sq = st.sigma * cn, st.sigma * ct
+        if seed:
+            sn, sq = sn * kt, sq * kq
+        k = sn / (q * sp)
+        kp = sq / (q * cp)
     a = closure.momentum.axial_induction(k, F)
     residual, frac = ning_residual(sp, cp, k, kp, a, F, closure, vy / vx)
-    ap = frac / (1.0 - frac)
-    W = m.sqrt((vx * (1.0 - a)) ** 2 + (vy * (1.0 + ap)) ** 2)
+    ap = W = None
+    if speed:
+        ap = frac / (1.0 - frac)
+        W = m.sqrt((vx * (1.0 - a)) ** 2 + (vy * (1.0 + ap)) ** 2)
     return StationState(
         residual=residual, a=a, ap=ap, F=F, k=k, kp=kp, alpha=alpha, cl=cl, cd=cd, W=W, phi=phi
     )
@@ -734,7 +729,7 @@ def flap_moment_matrix(arc: np.ndarray) -> np.ndarray:
 
 
 def rotor_totals(Np: Expr, Tp: Expr, *, n_blades: int, w_thrust: np.ndarray,
-                 w_torque: np.ndarray, w_flap: np.ndarray, xi: Expr,
+                 w_torque: np.ndarray, w_flap: np.ndarray | None, xi: Expr,
                  omega: Expr) -> tuple[Expr, Expr, Expr, Expr]:
     """Thrust, torque, power and root flap moment from the distributed loads (A.77–A.81).
 
@@ -743,7 +738,7 @@ def rotor_totals(Np: Expr, Tp: Expr, *, n_blades: int, w_thrust: np.ndarray,
     lever arm of :func:`flap_moment_matrix`'s root row; all include the sector mean) and
     ξ = β₀ + β_e + θ at the root (A.81). The loads are a CasADi column (one solve) or a
     numpy array with one row per operating point (``xi`` and ``omega`` then one per row,
-    ``xi`` as a column).
+    ``xi`` as a column). ``w_flap`` None: no flap moment (returned as None).
 
     >>> T, Q, P, M = rotor_totals(np.array([1.0, 2.0]), np.array([0.5, 0.5]), n_blades=3,
     ...     w_thrust=np.array([1.0, 1.0]), w_torque=np.array([2.0, 4.0]),
@@ -754,6 +749,8 @@ def rotor_totals(Np: Expr, Tp: Expr, *, n_blades: int, w_thrust: np.ndarray,
     m = ops(Np, Tp, xi, omega)
     T = n_blades * weighted_sum(w_thrust, Np)
     Q = n_blades * weighted_sum(w_torque, Tp)
+    if w_flap is None:  # a caller that takes the flap moment from its spanwise distribution
+        return T, Q, omega * Q, None
     Mf = weighted_sum(w_flap, Np * m.cos(xi) + Tp * m.sin(xi))
     return T, Q, omega * Q, Mf
 
