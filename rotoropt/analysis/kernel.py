@@ -183,14 +183,26 @@ class StationKernel:
         body = ca.Function("bemt_eval_body", args, [out])
         # NEWTON_STEPS undamped steps first (limited to MAX_STEP, kept in (0, π/2]), then the
         # kernel's outputs at the last iterate: the caller goes on with damped steps where
-        # a station has not converged
-        x = phi
-        for _ in range(NEWTON_STEPS):
-            o = body(x, *args[1:])
+        # a station has not converged. Once no station of the block moves (or with
+        # stepping 0) the remaining steps would leave φ as it is: a switch returns φ and
+        # the outputs already evaluated there, the same numbers, without evaluating the
+        # block again (at stepping 0 it is evaluated once instead of nine times)
+        rest = args[1:] + [stepping]
+        xs, xn_s = ca.MX.sym("x", 1, BLOCK), ca.MX.sym("x_next", 1, BLOCK)
+        o_s = ca.MX.sym("out", len(OUTPUTS), BLOCK)
+        stage = ca.Function("bemt_steps_done", [xs, *rest], [ca.vertcat(xs, body(xs, *args[1:]))])
+        for k in reversed(range(NEWTON_STEPS)):
+            o = body(xs, *args[1:])
             r, d = o[0, :], o[1, :]
-            x = ca.if_else((ca.fabs(r) >= NEWTON_TOL) * stepping, newton_step(x, r, d), x)
-        fn = ca.Function(f"bemt_eval_x{BLOCK}", args + [stepping],
-                         [ca.vertcat(x, body(x, *args[1:]))])
+            moving = (ca.fabs(r) >= NEWTON_TOL) * stepping
+            xn = ca.if_else(moving, newton_step(xs, r, d), xs)
+            inputs = [xs, xn_s, o_s, *rest]
+            go = ca.Function(f"bemt_step{k}_go", inputs, [stage(xn_s, *rest)])
+            stop = ca.Function(f"bemt_step{k}_stop", inputs, [ca.vertcat(xs, o_s)])
+            switch = ca.Function.if_else(f"bemt_step{k}_switch", go, stop)
+            stage = ca.Function(f"bemt_step{k}", [xs, *rest],
+                                [switch(ca.mmax(moving) > 0, xs, xn, o, *rest)])
+        fn = ca.Function(f"bemt_eval_x{BLOCK}", args + [stepping], [stage(phi, *rest)])
         out_fn = compiled.compile_function(fn, enabled=self._compile)
         return None if out_fn is fn else out_fn
 
