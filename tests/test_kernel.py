@@ -201,3 +201,25 @@ def test_prefix_needs_an_inflow_free_residual():
     ctx = m.numeric_context(8.0, 1.0, 0.0)
     with pytest.raises(ValueError):
         reference.largest_root_check(ctx, np.full(ctx.size, 0.3), prefix=(None, None))
+
+
+@pytest.mark.parametrize("tsr, pitch", [(7.55, 0.0), (3.0, 12.0), (12.0, -2.0), (1.0, 85.0)])
+def test_compiled_steps_are_the_step_loop(model, tsr, pitch):
+    """The compiled steps skip a block's remaining steps once none of its stations moves:
+    the same φ and outputs as every step taken, bit for bit (and at stepping 0, one
+    evaluation is the outputs at φ)."""
+    ev = model._evaluator
+    assert ev.kernel.is_compiled
+    ctx = model.numeric_context(10.0, _rpm(model, tsr) * RPM, np.radians(pitch))
+    x = np.arctan2(ctx.vx * (2.0 / 3.0), ctx.vy)
+    th = np.radians(pitch)
+    x0 = x.copy()
+    for _ in range(kernel.NEWTON_STEPS):
+        out = ev.evaluate(x, th, ctx.vx, ctx.vy)
+        moving = np.abs(out[0]) >= kernel.NEWTON_TOL
+        with np.errstate(all="ignore"):
+            x = np.where(moving, kernel.newton_step(x, out[0], out[1]), x)
+    want = ev.evaluate(x, th, ctx.vx, ctx.vy)
+    got_x, got = ev.steps(x0, th, ctx.vx, ctx.vy)
+    np.testing.assert_array_equal(got_x, x)
+    np.testing.assert_array_equal(got, want)
