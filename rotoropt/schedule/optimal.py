@@ -270,6 +270,7 @@ class ScheduleOptimizer:
         self.rated_rel = 1e-3
         self.rated_evals = 6
         self.T_scale = 0.5 * model.rho * model.area * 11.0**2  # thrust at ~rated wind, CT = 1
+        self._row_bounds_cache: dict[float, tuple[np.ndarray, np.ndarray]] = {}
 
     @cached_property
     def _problem(self):
@@ -314,14 +315,12 @@ class ScheduleOptimizer:
                     ) -> PointSolve:
         """Re-solve the built problem at wind speed V from x0 = (φ, Ω, θ) (and multipliers);
         ``options``: IPOPT options of this solve (:data:`RATED_WARM_OPTIONS`)."""
-        b, p0, rows = self._problem
+        b = self._problem[0]
         n = b.n_phi
         R = self.model.rotor_radius
         lbx0, ubx0, p_cap = self._bounds_template
         th_lo, th_hi = pitch_bounds or (lbx0[-1], ubx0[-1])
-        p = p0.copy()
-        p[b.ps["V0"]] = V
-        p[b.ps["inv_tsr_hi0"]] = V / (self.omega_bounds[1] * R)
+        p = self._parameters(V)
         lbx, ubx = self._x(V, lbx0), self._x(V, ubx0)
         lbx[b.xs["pitch0"]], ubx[b.xs["pitch0"]] = th_lo, th_hi
         t_cap = np.inf if thrust_cap is None else thrust_cap / self.T_scale
@@ -353,7 +352,7 @@ class ScheduleOptimizer:
 
     def _row_bounds(self, t_cap: float) -> tuple[np.ndarray, np.ndarray]:
         """(lbg, ubg) of the rows at a scaled thrust cap (kept per cap: the same every solve)."""
-        cache = self.__dict__.setdefault("_row_bounds_cache", {})
+        cache = self._row_bounds_cache
         if t_cap not in cache:
             b, _p, rows = self._problem
             ng = b.g.shape[0]
@@ -721,13 +720,17 @@ class ScheduleOptimizer:
                            [phi, tot["thrust"], tot["power"],
                             ca.jtimes(tot["power"], p, ca.DM(seed))])
 
-    def _power(self, V: float, x: np.ndarray) -> float:
-        """The NLP's rotor power (W) at wind speed V and x = (φ, Ω, θ)."""
+    def _parameters(self, V: float) -> np.ndarray:
+        """The built problem's parameters at wind speed V."""
         b, p0, _ = self._problem
         p = p0.copy()
         p[b.ps["V0"]] = V
         p[b.ps["inv_tsr_hi0"]] = V / (self.omega_bounds[1] * self.model.rotor_radius)
-        return float(b.totals(self._x(V, x), p)[2])
+        return p
+
+    def _power(self, V: float, x: np.ndarray) -> float:
+        """The NLP's rotor power (W) at wind speed V and x = (φ, Ω, θ)."""
+        return float(self._problem[0].totals(self._x(V, x), self._parameters(V))[2])
 
     def _rated_multipliers(self, V: float, at_max: bool, lam_x: np.ndarray,
                            lam_g: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
