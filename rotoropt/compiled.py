@@ -42,6 +42,7 @@ import atexit
 import hashlib
 import json
 import os
+import re
 import shlex
 import shutil
 import subprocess
@@ -166,10 +167,16 @@ def _warn_once(message: str) -> None:
                       RuntimeWarning, stacklevel=3)
 
 
+#: CasADi's zeros read in place of an absent input, as long as the longest input: an
+#: initialised constant (in the library file: 8 MB for a 1M-double input); uninitialised it
+#: is the same zeros in .bss, which takes no room in the file.
+_ZEROS = re.compile(r"static const casadi_real casadi_zeros\[(\d+)\] =\s*\{0\.\};")
+
+
 def _generate(fn: ca.Function) -> str:
     cg = ca.CodeGenerator(f"{fn.name()}.c", {"with_header": False, "verbose": False})
     cg.add(fn)
-    return cg.dump()
+    return _ZEROS.sub(r"static casadi_real casadi_zeros[\1];", cg.dump())
 
 
 def _same_signature(a: ca.Function, b: ca.Function) -> bool:

@@ -61,8 +61,21 @@ POLAR = ("cl", "cd", "dcl", "dcd")
 #: Rows of the kernel's output.
 OUTPUTS = ("residual", "slope", "a", "ap", "F", "k", "alpha", "cl", "cd", "W")
 ROW = {name: i for i, name in enumerate(OUTPUTS)}
-#: Stations per compiled call (the generated code loops over a block; padding is discarded).
+#: Stations per call of the virtual machine's block (the numpy polar's path; padding is
+#: discarded).
 BLOCK = 64
+#: Stations per compiled sub-block: its Newton steps stop on their own once none of its
+#: stations moves (NREL 5-MW's 68 unknowns are 9 sub-blocks, 72 station evaluations a step
+#: where blocks of 64 took 128; 8 measured a little faster than 16, 32 slower).
+SUB = 8
+#: Sub-blocks per compiled call; those past the unknowns are skipped.
+SUBS = 32
+#: Unknowns (stations × sectors) per compiled call.
+CAPACITY = SUB * SUBS
+#: The compiled kernel's optimisation flag: -O3 runs its steps 10–25 % faster than -O2 (the
+#: same numbers: no flag that contracts or reorders floating-point operations), for about
+#: 1.5 times the compile time.
+OPTIMISE = "-O3"
 #: Blocks per call of the mapped block function.
 MAP_BLOCKS = 16
 #: Capacity of the compiled polar's piece table and of its knot list (doubles): a rotor
@@ -144,25 +157,58 @@ class StationKernel:
 
     @cached_property
     def fused(self) -> ca.Function:
-        """The block with the polar inside, compiled (or None when compiling is off or fails).
+        """The stations with the polar inside, compiled (or None when compiling is off or fails).
 
-        ``bemt_eval_x64(phi, geo, flow[3], section, n_int, drag, table, left, stepping)`` → φ
-        after :data:`NEWTON_STEPS` Newton steps from ``phi`` (none if ``stepping`` is 0) and
-        the 10 outputs there: the spline
+        ``bemt_eval_x256(phi, geo, flow[3], section, n_int, drag, table, left, stepping,
+        count)`` → φ after :data:`NEWTON_STEPS` Newton steps from ``phi`` (none if
+        ``stepping`` is 0) and the 10 outputs there, for the first ``count`` unknowns (in
+        sub-blocks of :data:`SUB`; the sub-blocks past them are not evaluated, their columns
+        are 0, and the padding in the last takes no steps): the spline
         values and slopes at α₀ = φ − twist − elastic twist − pitch from the cubic pieces
         (``table``, indexed as :func:`polar_table` lays them out, ``left`` the pieces' left
         ends), evaluated as :meth:`PiecewiseCubic.with_slopes` does (the same operations),
-        then the block. The table is an input of fixed size (``TABLE``), so the code is
+        then the stations. The table is an input of fixed size (``TABLE``), so the code is
         the same for every rotor; in CasADi's virtual machine its lookup would copy the
         table on every call, so without a compiler the evaluator keeps the numpy polar."""
         if not compiled.enabled(self._compile):
             return None
-        phi = ca.MX.sym("phi", 1, BLOCK)
-        geo = ca.MX.sym("geo", len(GEOMETRY), BLOCK)
-        flow = ca.MX.sym("flow", 3, BLOCK)
-        sec = ca.MX.sym("section", 1, BLOCK)
         n_int, drag, stepping = ca.MX.sym("n_int"), ca.MX.sym("drag"), ca.MX.sym("stepping")
         table, left = ca.MX.sym("table", TABLE), ca.MX.sym("left", LEFT)
+        shared = [n_int, drag, table, left, stepping]
+        sub = self._sub_steps(*shared)
+        # SUBS sub-blocks in one call, each behind a switch on ``count`` (the number of
+        # unknowns): those past the unknowns cost nothing, and a padding station
+        # (``live`` 0) takes no step, so it keeps no sub-block stepping. The generated
+        # code hands every sub-block the table by pointer (a CasADi map would copy an
+        # input its calls share)
+        skip = ca.Function("bemt_sub_skip", sub.mx_in(),
+                           [ca.MX(ca.DM.zeros(len(OUTPUTS) + 1, SUB))])
+        switch = ca.Function.if_else("bemt_sub_switch", sub, skip)
+        phi = ca.MX.sym("phi", 1, CAPACITY)
+        geo = ca.MX.sym("geo", len(GEOMETRY), CAPACITY)
+        flow = ca.MX.sym("flow", 3, CAPACITY)
+        sec = ca.MX.sym("section", 1, CAPACITY)
+        count = ca.MX.sym("count")
+        parts = []
+        for k in range(SUBS):
+            sl = slice(k * SUB, (k + 1) * SUB)
+            live = ca.DM(np.arange(k * SUB, (k + 1) * SUB)).T < count
+            parts.append(switch(count > k * SUB, phi[:, sl], geo[:, sl], flow[:, sl],
+                                sec[:, sl], live, *shared))
+        fn = ca.Function(f"bemt_eval_x{CAPACITY}",
+                         [phi, geo, flow, sec, *shared, count], [ca.horzcat(*parts)])
+        out_fn = compiled.compile_function(fn, enabled=self._compile, optimise=OPTIMISE)
+        return None if out_fn is fn else out_fn
+
+    def _sub_steps(self, n_int, drag, table, left, stepping) -> ca.Function:
+        """One sub-block of :data:`SUB` stations: the polar from the table, the stations,
+        and the Newton steps of its ``live`` stations, as an MX function (inputs as
+        :attr:`fused`'s, ``live`` in place of ``count``)."""
+        phi = ca.MX.sym("phi", 1, SUB)
+        geo = ca.MX.sym("geo", len(GEOMETRY), SUB)
+        flow = ca.MX.sym("flow", 3, SUB)
+        sec = ca.MX.sym("section", 1, SUB)
+        live = ca.MX.sym("live", 1, SUB)
         g = dict(zip(GEOMETRY, ca.vertsplit(geo)))
         alpha0 = phi - g["twist"] - g["elastic_twist"] - flow[0, :]
         x = wrap_angle(alpha0).T
@@ -178,33 +224,35 @@ class StationKernel:
             vals.append((y, dy))
         cd = drag * ca.exp(vals[1][0])
         pol = ca.horzcat(vals[0][0], cd, vals[0][1], cd * vals[1][1]).T
-        out = self.block(phi, geo, ca.vertcat(flow, alpha0), pol)
+        block = self.symbolic.map(f"bemt_station_x{SUB}", "serial", SUB, [], [])
+        out = block(phi, geo, ca.vertcat(flow, alpha0), pol)
         args = [phi, geo, flow, sec, n_int, drag, table, left]
         body = ca.Function("bemt_eval_body", args, [out])
         # NEWTON_STEPS undamped steps first (limited to MAX_STEP, kept in (0, π/2]), then the
         # kernel's outputs at the last iterate: the caller goes on with damped steps where
-        # a station has not converged. Once no station of the block moves (or with
-        # stepping 0) the remaining steps would leave φ as it is: a switch returns φ and
-        # the outputs already evaluated there, the same numbers, without evaluating the
-        # block again (at stepping 0 it is evaluated once instead of nine times)
-        rest = args[1:] + [stepping]
-        xs, xn_s = ca.MX.sym("x", 1, BLOCK), ca.MX.sym("x_next", 1, BLOCK)
-        o_s = ca.MX.sym("out", len(OUTPUTS), BLOCK)
-        stage = ca.Function("bemt_steps_done", [xs, *rest], [ca.vertcat(xs, body(xs, *args[1:]))])
-        for k in reversed(range(NEWTON_STEPS)):
-            o = body(xs, *args[1:])
-            r, d = o[0, :], o[1, :]
-            moving = (ca.fabs(r) >= NEWTON_TOL) * stepping
-            xn = ca.if_else(moving, newton_step(xs, r, d), xs)
-            inputs = [xs, xn_s, o_s, *rest]
-            go = ca.Function(f"bemt_step{k}_go", inputs, [stage(xn_s, *rest)])
-            stop = ca.Function(f"bemt_step{k}_stop", inputs, [ca.vertcat(xs, o_s)])
-            switch = ca.Function.if_else(f"bemt_step{k}_switch", go, stop)
-            stage = ca.Function(f"bemt_step{k}", [xs, *rest],
-                                [switch(ca.mmax(moving) > 0, xs, xn, o, *rest)])
-        fn = ca.Function(f"bemt_eval_x{BLOCK}", args + [stepping], [stage(phi, *rest)])
-        out_fn = compiled.compile_function(fn, enabled=self._compile)
-        return None if out_fn is fn else out_fn
+        # a station has not converged. Once no station of the sub-block moves (or with
+        # stepping 0) a step would leave φ as it is: a switch passes φ and the outputs
+        # already evaluated there on, the same numbers, without evaluating the sub-block
+        # again (at stepping 0 it is evaluated once instead of nine times). One step
+        # function called NEWTON_STEPS times: its code is generated once
+        data = args[1:]
+        xs, o_s = ca.MX.sym("x", 1, SUB), ca.MX.sym("out", len(OUTPUTS), SUB)
+        moving_s = ca.MX.sym("moving", 1, SUB)
+        r, d = o_s[0, :], o_s[1, :]
+        xn = ca.if_else(moving_s, newton_step(xs, r, d), xs)
+        inputs = [xs, o_s, moving_s, *data]
+        go = ca.Function("bemt_step_go", inputs, [xn, body(xn, *data)])
+        stop = ca.Function("bemt_step_stop", inputs, [xs, o_s])
+        switch = ca.Function.if_else("bemt_step_switch", go, stop)
+        moving = (ca.fabs(r) >= NEWTON_TOL) * live * stepping
+        step = ca.Function("bemt_step", [xs, o_s, *data, live, stepping],
+                           switch(ca.mmax(moving) > 0, xs, o_s, moving, *data))
+        x, o = phi, body(phi, *data)
+        for _ in range(NEWTON_STEPS):
+            x, o = step(x, o, *data, live, stepping)
+        return ca.Function(f"bemt_steps_x{SUB}",
+                           [phi, geo, flow, sec, live, n_int, drag, table, left, stepping],
+                           [ca.vertcat(x, o)])
 
     @cached_property
     def block(self) -> ca.Function:
@@ -236,22 +284,23 @@ def kernel_for(closure: Closure, *, R_hub: float) -> StationKernel:
 
 
 class _Buffers:
-    """Numpy arrays bound to the block function's inputs and output (no conversion per call).
+    """Numpy arrays bound to the kernel function's inputs and output (no conversion per call).
 
-    Room for ``n_blocks`` blocks of :data:`BLOCK` stations: one call of the block function
-    mapped over them up to :data:`MAP_BLOCKS` blocks, beyond that one such call per
-    :data:`MAP_BLOCKS` blocks (creating a CasADi map costs time in proportion to its size).
-    ``shared``: inputs after the per-station ones, the same for every block (the polar)."""
+    Room for ``size`` unknowns, evaluated ``chunk`` at a time: the compiled function
+    (``shared``: its inputs after the per-station ones, the polar table, the stepping flag
+    and the sub-block count) takes :data:`CAPACITY` unknowns a call, the same for every
+    chunk (the table is passed by pointer); the virtual machine's block function is
+    mapped over up to :data:`MAP_BLOCKS` blocks of :data:`BLOCK` stations (creating a
+    CasADi map costs time in proportion to its size), one such call per chunk."""
 
-    def __init__(self, fn: ca.Function, n_blocks: int, shared: tuple[np.ndarray, ...]) -> None:
-        size = n_blocks * BLOCK
+    def __init__(self, fn: ca.Function, size: int, shared: tuple[np.ndarray, ...]) -> None:
         fused = bool(shared)
-        # a CasADi map copies inputs shared by its calls: the fused function's table is
-        # passed by pointer, block after block, instead
-        n_map = 1 if fused else min(n_blocks, MAP_BLOCKS)
-        self.fn = fn if n_map == 1 else fn.map(f"{fn.name()}_map", "serial", n_map,
-                                               list(range(4, 4 + len(shared))), [])
-        self.chunk = n_map * BLOCK
+        if fused:
+            self.fn, self.chunk = fn, CAPACITY
+        else:
+            n_map = min(size // BLOCK, MAP_BLOCKS)
+            self.fn = fn if n_map == 1 else fn.map(f"{fn.name()}_map", "serial", n_map, [], [])
+            self.chunk = n_map * BLOCK
         # one row per station: CasADi's column-major (rows, size) input is a C-order (size, rows)
         self.phi = np.full((size, 1), 0.5)
         self.geo = np.zeros((size, len(GEOMETRY)))
@@ -267,7 +316,7 @@ class _Buffers:
         self.out = np.zeros((size, len(OUTPUTS) + fused))  # fused: φ after its steps first
         self.stations: np.ndarray | None = None  # the station index the geometry rows hold
         self.buf, self._call = self.fn.buffer()
-        self._shared = shared
+        self._count = shared[-1] if fused else None
         for i, a in enumerate(shared):
             self.buf.set_arg(4 + i, memoryview(a.reshape(-1)))
         self._bind(0)
@@ -279,17 +328,22 @@ class _Buffers:
         self.buf.set_res(0, memoryview(self.out[sl].reshape(-1)))
 
     def call(self, n: int) -> None:
+        count = self._count
         if n <= self.chunk:
+            if count is not None:
+                count[0] = n
             self._call()
             return
         for start in range(0, n, self.chunk):
+            if count is not None:
+                count[0] = min(n - start, self.chunk)
             self._bind(start)
             self._call()
         self._bind(0)
 
 
 def polar_table(pieces) -> tuple[np.ndarray, ...] | None:
-    """The compiled polar's inputs (n_int, drag, table, left, stepping = 0) from a
+    """The compiled polar's inputs (n_int, drag, table, left, stepping = 0, count) from a
     :class:`~rotoropt.analysis.floatpolar.PiecewiseCubic`, or None if they do not fit:
     ``table[((section · 2 + output) · 4 + power) · n_int + interval]`` (C_L, then log C_D;
     highest power first), ``left`` padded with a value above every angle."""
@@ -305,7 +359,7 @@ def polar_table(pieces) -> tuple[np.ndarray, ...] | None:
     left = np.full(LEFT, 1e30)
     left[:n_int] = pieces.left
     return (np.array([float(n_int)]), np.array([float(pieces.drag_factor)]), table, left,
-            np.zeros(1))
+            np.zeros(1), np.zeros(1))
 
 
 class StationEvaluator:
@@ -342,16 +396,18 @@ class StationEvaluator:
         return self._shared is not None
 
     def _bound(self, n: int) -> _Buffers:
-        n_blocks = -(-n // BLOCK)
-        # few distinct sizes: powers of two up to a map, then whole maps
-        n_blocks = (1 << (n_blocks - 1).bit_length() if n_blocks <= MAP_BLOCKS
-                    else -(-n_blocks // MAP_BLOCKS) * MAP_BLOCKS)
-        b = self._buffers.get(n_blocks)
+        if self._shared is not None:  # compiled: whole calls of CAPACITY unknowns
+            size = -(-n // CAPACITY) * CAPACITY
+        else:  # few distinct sizes: powers of two blocks up to a map, then whole maps
+            n_blocks = -(-n // BLOCK)
+            size = BLOCK * (1 << (n_blocks - 1).bit_length() if n_blocks <= MAP_BLOCKS
+                            else -(-n_blocks // MAP_BLOCKS) * MAP_BLOCKS)
+        b = self._buffers.get(size)
         if b is None:
             if len(self._buffers) > 16:
                 self._buffers.clear()
                 self._tiles.clear()
-            b = self._buffers[n_blocks] = _Buffers(self._fn, n_blocks, self._shared or ())
+            b = self._buffers[size] = _Buffers(self._fn, size, self._shared or ())
         return b
 
     def subset_index(self, n: int, act: np.ndarray) -> np.ndarray:
@@ -415,11 +471,11 @@ class StationEvaluator:
         if self._shared is None:
             return None
         with self._lock:
-            self._shared[-1][0] = 1.0
+            self._shared[-2][0] = 1.0
             try:
                 self._evaluate(phi, pitch, vx, vy, None, copy=False)
             finally:
-                self._shared[-1][0] = 0.0
+                self._shared[-2][0] = 0.0
             b = self._bound(phi.size)
             return b.out[:phi.size, 0].copy(), b.out[:phi.size, 1:].T.copy()
 
