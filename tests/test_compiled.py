@@ -50,6 +50,21 @@ def test_compiled_function_gives_the_vm_numbers_and_is_cached(fresh):
     np.testing.assert_allclose(np.array(again(x, 0.3)), np.array(fn(x, 0.3)), rtol=0, atol=1e-15)
 
 
+def test_a_long_input_does_not_make_a_long_library(fresh):
+    """CasADi's zeros for an absent input are as long as the longest input: kept out of the
+    library file (8 MB for the kernel's 1M-double polar table), still zeros."""
+    x = ca.MX.sym("x", 1 << 20)
+    i = ca.MX.sym("i")
+    fn = ca.Function("rotoropt_test_long", [x, i], [2.0 * x[i] + 1.0])
+    out = compiled.compile_function(fn)
+    assert out is not fn
+    (lib,) = _entries(fresh)
+    assert lib.stat().st_size < (1 << 20)
+    table = np.arange(1 << 20, dtype=float)
+    assert float(out(table, 12345.0)) == 2.0 * 12345.0 + 1.0
+    assert float(out.call([ca.DM(), 7.0])[0]) == 1.0  # an absent input reads the zeros
+
+
 @pytest.mark.parametrize("damage", ["truncate", "foreign", "record"])
 def test_a_corrupted_or_foreign_cache_entry_is_rebuilt(fresh, damage):
     fn = _function()

@@ -223,3 +223,23 @@ def test_compiled_steps_are_the_step_loop(model, tsr, pitch):
     got_x, got = ev.steps(x0, th, ctx.vx, ctx.vy)
     np.testing.assert_array_equal(got_x, x)
     np.testing.assert_array_equal(got, want)
+
+
+def test_compiled_steps_do_not_depend_on_how_many_unknowns_a_call_holds(model):
+    """The stations repeated past one call's capacity (several calls, the last one partly
+    filled) and subsets of every size across a sub-block's end: each unknown's φ and
+    outputs are those of the stations evaluated once, bit for bit."""
+    ev = model._evaluator
+    ctx = model.numeric_context(10.0, _rpm(model, 7.55) * RPM, 0.0)
+    x0 = np.arctan2(ctx.vx * (2.0 / 3.0), ctx.vy)
+    one_x, one = ev.steps(x0, 0.0, ctx.vx, ctx.vy)
+    reps = kernel.CAPACITY // x0.size + 2
+    assert reps * x0.size > kernel.CAPACITY
+    many_x, many = ev.steps(np.tile(x0, reps), 0.0, np.tile(ctx.vx, reps), np.tile(ctx.vy, reps))
+    np.testing.assert_array_equal(many_x, np.tile(one_x, reps))
+    np.testing.assert_array_equal(many, np.tile(one, reps))
+    full = ev.evaluate(x0, 0.0, ctx.vx, ctx.vy)
+    for m in (1, kernel.SUB - 1, kernel.SUB, kernel.SUB + 1, 3 * kernel.SUB + 2):
+        act = np.arange(x0.size)[-m:]
+        got = ev.evaluate(x0[act], 0.0, ctx.vx[act], ctx.vy[act], ev.subset_index(x0.size, act))
+        np.testing.assert_array_equal(got, full[:, act])
