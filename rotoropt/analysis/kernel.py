@@ -426,27 +426,28 @@ class StationEvaluator:
     def evaluate(self, phi: np.ndarray, pitch, vx: np.ndarray, vy: np.ndarray,
                  index: np.ndarray | None = None) -> np.ndarray:
         with self._lock:
-            return self._evaluate(phi, pitch, vx, vy, index)
+            b = self._evaluate(phi, pitch, vx, vy, index)
+            return b.out[:phi.size, self._shared is not None:].T.copy()
 
-    def _evaluate(self, phi, pitch, vx, vy, index, copy=True):
+    def _evaluate(self, phi, pitch, vx, vy, index) -> _Buffers:
+        """Fill the bound inputs, call, and return the buffers (the outputs in ``out``)."""
         n = phi.size
         b = self._bound(n)
         fused = self._shared is not None
         if index is None:
             index, tw, el, sec = self._tiled(n)
-            if b.stations is not index:
-                b.geo[:n] = self.geo[index]
-                if fused:
-                    b.polar[:n, 0] = sec
-                b.stations = index
+            # the geometry and (fused) each station's section rows stay bound while the
+            # same stations are evaluated again (b.stations)
+            rebind, b.stations = b.stations is not index, index
         else:
-            tw, el, sec = self.twist[index], self.elastic_twist[index], self.sections[index]
+            sec = self.sections[index]
+            if not fused:
+                tw, el = self.twist[index], self.elastic_twist[index]
+            rebind, b.stations = True, None
+        if rebind:
             b.geo[:n] = self.geo[index]
             if fused:
                 b.polar[:n, 0] = sec
-            b.stations = None
-        # the geometry and (fused) each station's section rows stay bound while the same
-        # stations are evaluated again (b.stations)
         b.phi[:n, 0] = phi
         b.flow[:n, 0] = pitch
         b.flow[:n, 1] = vx
@@ -458,11 +459,7 @@ class StationEvaluator:
             for j, v in enumerate(self.pieces.with_slopes(alpha0, sec)):
                 b.polar[:n, j] = v
         b.call(n)
-        if not copy:
-            return None
-        if fused:
-            return b.out[:n, 1:].T.copy()
-        return b.out[:n].T.copy()
+        return b
 
     def steps(self, phi: np.ndarray, pitch, vx: np.ndarray, vy: np.ndarray
               ) -> tuple[np.ndarray, np.ndarray] | None:
@@ -470,14 +467,15 @@ class StationEvaluator:
         outputs there (the stations repeated to the length of φ); None if not compiled."""
         if self._shared is None:
             return None
+        n = phi.size
         with self._lock:
-            self._shared[-2][0] = 1.0
+            stepping = self._shared[-2]
+            stepping[0] = 1.0
             try:
-                self._evaluate(phi, pitch, vx, vy, None, copy=False)
+                b = self._evaluate(phi, pitch, vx, vy, None)
             finally:
-                self._shared[-2][0] = 0.0
-            b = self._bound(phi.size)
-            return b.out[:phi.size, 0].copy(), b.out[:phi.size, 1:].T.copy()
+                stepping[0] = 0.0
+            return b.out[:n, 0].copy(), b.out[:n, 1:].T.copy()
 
 
 #: Lower end of the windmill region for Newton (rad), as the float solvers.
