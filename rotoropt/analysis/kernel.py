@@ -29,9 +29,11 @@ Not covered (:func:`supported` is False; the analysis keeps its CasADi rootfinde
 the cascade correction (it evaluates the polar at a second, induction-dependent angle) and
 operating-point stall delay.
 
-:meth:`StationKernel.evaluator` maps the kernel over ``n_stations`` stations × any number
-of blocks (sectors × points) in one call; the geometry is given once per station and
-shared by every block.
+:meth:`StationKernel.evaluator` evaluates the kernel on ``n_stations`` stations × any
+number of copies (sectors × points); the geometry is given once per station. Compiled
+(:attr:`StationKernel.fused`), one C call takes up to :data:`CAPACITY` unknowns in
+sub-blocks of :data:`SUB` stations, each taking its Newton steps until none of its stations
+moves; without a compiler the virtual machine maps blocks of :data:`BLOCK` stations.
 """
 
 from __future__ import annotations
@@ -256,7 +258,8 @@ class StationKernel:
 
     @cached_property
     def block(self) -> ca.Function:
-        """:attr:`symbolic` over a block of :data:`BLOCK` stations, before compiling."""
+        """:attr:`symbolic` over a block of :data:`BLOCK` stations (the virtual machine's
+        path, with the numpy polar)."""
         return self.symbolic.map(f"bemt_station_x{BLOCK}", "serial", BLOCK, [], [])
 
     @property
