@@ -37,7 +37,7 @@ from rotoropt.kinematics import (  # noqa: F401
     inflow_geometry,
     wind_components,
 )
-from rotoropt.symbolic import Expr, is_symbolic, ops, smooth_step, weighted_sum
+from rotoropt.symbolic import NUMPY, Expr, is_symbolic, ops, smooth_step, weighted_sum
 
 #: Tip-loss model names (problem files, CLI): :class:`Prandtl`, :class:`Xu`, :class:`NoLoss`.
 LOSS_MODELS = ("prandtl", "xu", "none")
@@ -64,12 +64,22 @@ def prandtl(B: int, distance: Expr, radius: Expr, phi: Expr, abs_sin: Expr = Non
     return (2.0 / np.pi) * m.arccos(m.exp(-f))
 
 
+def prandtl_terms(B: int, s: np.ndarray, R: float, R_hub: float) -> tuple[np.ndarray, np.ndarray]:
+    """The φ-free parts of the tip and hub factors of stations at ``s`` (numbers), one row
+    each: B d and 2 r of f = B d / (2 r |sin φ|) (:func:`prandtl`), for a caller that
+    evaluates the same stations many times (:meth:`Prandtl.factor`'s ``terms``)."""
+    s = np.asarray(s, float)
+    Bd = np.stack([B * (R - s), B * (s - R_hub)])
+    r2 = np.stack([2.0 * s, np.full(s.shape, 2.0 * R_hub)])
+    return Bd, r2
+
+
 @dataclass(frozen=True)
 class NoLoss:
     """No tip or hub loss: F = 1."""
 
     def factor(self, B: int, s: Expr, R: float, R_hub: float, phi: Expr, alpha: Expr = None,
-               alpha_stall: Expr = None) -> Expr:
+               alpha_stall: Expr = None, *, sin_phi: Expr = None, terms=None) -> Expr:
         return 0.0 * phi + 1.0
 
     def tip_factor(self, B: int, s: Expr, R: float, R_hub: float, phi: Expr,
@@ -92,12 +102,20 @@ class Prandtl:
         return prandtl(B, s - R_hub, R_hub, phi) if (self.hub and R_hub > 0) else 0.0 * phi + 1.0
 
     def factor(self, B: int, s: Expr, R: float, R_hub: float, phi: Expr, alpha: Expr = None,
-               alpha_stall: Expr = None) -> Expr:
+               alpha_stall: Expr = None, *, sin_phi: Expr = None, terms=None) -> Expr:
+        """F = F_tip F_hub. On numbers, ``sin_phi`` is sin φ if already computed and
+        ``terms`` (optional) :func:`prandtl_terms` of these stations (any other loss model
+        ignores both)."""
         if (type(self) is Prandtl and self.tip and self.hub and R_hub > 0
                 and not is_symbolic(phi)):
-            # numbers: |sin φ| once for both factors (the same floats, fewer numpy calls);
+            # numbers: |sin φ| once for both factors, and with kept terms both factors in
+            # one pass over their stacked rows (the same floats, fewer numpy calls);
             # symbols keep the expression as it was, and so the generated code
-            abs_sin = np.abs(np.sin(phi))
+            abs_sin = np.abs(np.sin(phi) if sin_phi is None else sin_phi)
+            if terms is not None:
+                f = terms[0] / (terms[1] * abs_sin + 1e-300)
+                both = (2.0 / np.pi) * np.arccos(np.exp(-f))
+                return both[0] * both[1]
             return (prandtl(B, R - s, s, phi, abs_sin)
                     * prandtl(B, s - R_hub, R_hub, phi, abs_sin))
         return self.tip_factor(B, s, R, R_hub, phi, alpha, alpha_stall) * self.hub_factor(
@@ -219,6 +237,20 @@ class WilsonWalker:
         heavy = 1.0 / (1.0 - _heavy_root(m, b0, b1, b2, F, k))
         return m.where(k <= self.k_switch(F), light, heavy)
 
+    def induction(self, k: np.ndarray, F: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """On numbers: (a, 1/(1 − a)), the floats of :meth:`axial_induction` and
+        :meth:`one_minus_a_inverse`, with the loading test and 1 + k made once."""
+        den = 1.0 + k
+        light = k / den
+        if self.a_c is None:
+            return light, den
+        low = k <= self.k_switch(F)
+        if _all_light(NUMPY, low, light):
+            return light, den
+        b0, b1, b2 = self.heavy_coefficients(F)
+        a = np.where(low, light, _heavy_root(NUMPY, b0, b1, b2, F, k))
+        return a, np.where(low, den, 1.0 / (1.0 - a))
+
     def swirl_fraction(self, kp: Expr, a: Expr, F: Expr) -> Expr:
         """a'/(1 + a') from the tangential balance: k' (A.39)."""
         return kp
@@ -278,6 +310,12 @@ class Classical:
         if a is None or m.symbolic:
             a = self.axial_induction(k, F)
         return 1.0 / (1.0 - a) + 0.0 * m.sin(k)
+
+    def induction(self, k: np.ndarray, F: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """On numbers: (a, 1/(1 − a)) as :meth:`axial_induction` and
+        :meth:`one_minus_a_inverse` give them."""
+        a = self.axial_induction(k, F)
+        return a, self.one_minus_a_inverse(k, F, a)
 
     def swirl_fraction(self, kp: Expr, a: Expr, F: Expr) -> Expr:
         """a'/(1 + a') from C_M0 = 4 a'(1 − aF) λ_r: k' F (1 − a)/(1 − aF)."""
@@ -588,17 +626,19 @@ def station_state(phi: Expr, *, st: Any, polar: Callable, closure: Closure, pitc
 
 
 def ning_residual(sin_phi: Expr, cos_phi: Expr, k: Expr, kp: Expr, a: Expr, F: Expr,
-                  closure: Closure, lam: Expr) -> tuple[Expr, Expr]:
+                  closure: Closure, lam: Expr, inv_1ma: Expr = None) -> tuple[Expr, Expr]:
     """Ning's one-unknown residual R(φ) = sin φ/(1 − a) − cos φ (1 − a'/(1 + a'))/λ_r
     from the induction parameters k, k′ (A.44/A.45 through ``closure.momentum``), the
     axial induction a and the loss factor F; returns (R, a'/(1 + a')).
 
     Works on floats and CasADi symbols alike (sin φ and cos φ are passed in, so a
     symbolic φ keeps one node each). Written once for the solvers and for the
-    largest-root proof, which re-evaluates it at many λ_r.
+    largest-root proof, which re-evaluates it at many λ_r. ``inv_1ma``: 1/(1 − a) if
+    already computed (``closure.momentum.induction`` on numbers).
     """
     mom = closure.momentum
-    inv_1ma = mom.one_minus_a_inverse(k, F, a)
+    if inv_1ma is None:
+        inv_1ma = mom.one_minus_a_inverse(k, F, a)
     frac = mom.swirl_fraction(kp, a, F) if closure.wake_rotation else 0.0 * kp  # a'/(1 + a')
     return sin_phi * inv_1ma - cos_phi * (1.0 - frac) / lam, frac
 
@@ -622,7 +662,11 @@ def _state(m, phi, st, polar, closure, pitch, vx, vy, delta_alpha, speed=True):
     # symbols each expression stays as it was, and so the generated code
     cn, ct = force_coefficients(cl, cd, phi, closure.drag_in_induction,
                                 None if m.symbolic else (sp, cp))
-    F = closure.loss.factor(st.B, st.s, st.R, st.R_hub, phi, alpha, st.alpha_stall)
+    if m.symbolic:
+        F = closure.loss.factor(st.B, st.s, st.R, st.R_hub, phi, alpha, st.alpha_stall)
+    else:  # sin φ passed on, and the loss terms a caller keeps for its stations
+        F = closure.loss.factor(st.B, st.s, st.R, st.R_hub, phi, alpha, st.alpha_stall,
+                                sin_phi=sp, terms=getattr(st, "loss_terms", None))
     seed = closure.precone_closure == "seed"
     if seed:
         mc = ops(st.cone)  # numbers, or symbols (the compiled kernel's input)
@@ -639,8 +683,14 @@ def _state(m, phi, st, polar, closure, pitch, vx, vy, delta_alpha, speed=True):
             sn, sq = sn * kt, sq * kq
         k = sn / (q * sp)
         kp = sq / (q * cp)
-    a = closure.momentum.axial_induction(k, F)
-    residual, frac = ning_residual(sp, cp, k, kp, a, F, closure, vy / vx)
+    if m.symbolic:
+        a = closure.momentum.axial_induction(k, F)
+        residual, frac = ning_residual(sp, cp, k, kp, a, F, closure, vy / vx)
+    else:
+        # a and 1/(1 − a) from one loading test; vy/1.0 is vy (the proof passes λ_r as vy)
+        a, inv_1ma = closure.momentum.induction(k, F)
+        lam = vy if type(vx) is float and vx == 1.0 else vy / vx
+        residual, frac = ning_residual(sp, cp, k, kp, a, F, closure, lam, inv_1ma)
     ap = W = None
     if speed:
         ap = frac / (1.0 - frac)

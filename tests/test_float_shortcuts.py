@@ -211,3 +211,49 @@ def test_heavy_root_on_numbers_is_the_formula():
             denom = -c1 - np.sqrt(np.maximum(c1**2 - 4.0 * c2 * c0, 0.0))
             ref = 2.0 * c0 / np.where(np.abs(denom) > 1e-300, denom, -1e-300)
             assert _same(bemt._heavy_root(bemt.ops(k), c2h, c1h, c0h, F, k), ref)
+
+
+@pytest.mark.parametrize("model", [WilsonWalker(), WilsonWalker(a_c=0.3), WilsonWalker(a_c=None),
+                                   Classical(), Classical(a_c=None)])
+def test_induction_on_numbers_is_a_and_its_inverse(model):
+    k = _corner(np.concatenate([RNG.uniform(-1.5, 0.6, 200), RNG.uniform(0.6, 50.0, 200)]))
+    F = np.concatenate([RNG.uniform(0.0, 1.0, 396), [0.0, 1.0, np.nan, 0.5]])
+    with np.errstate(all="ignore"):
+        for kk, FF in ((k, F), (np.abs(k[8:]) * 0.1, F[8:])):  # mixed, then all light
+            a, inv = model.induction(kk, FF)
+            assert _same(a, model.axial_induction(kk, FF))
+            assert _same(inv, model.one_minus_a_inverse(kk, FF))
+
+
+def test_prandtl_from_kept_terms_is_tip_times_hub():
+    B, R, Rh = 3, 120.0, 3.0
+    s = np.concatenate([RNG.uniform(Rh, R, 300), [Rh, R, 0.5 * R]])
+    phi = _corner(RNG.uniform(-3.5, 3.5, s.size))
+    loss = Prandtl()
+    with np.errstate(all="ignore"):
+        ref = bemt.prandtl(B, R - s, s, phi) * bemt.prandtl(B, s - Rh, Rh, phi)
+        terms = bemt.prandtl_terms(B, s, R, Rh)
+        assert _same(loss.factor(B, s, R, Rh, phi, terms=terms), ref)
+        assert _same(loss.factor(B, s, R, Rh, phi, sin_phi=np.sin(phi), terms=terms), ref)
+        assert _same(loss.factor(B, s, R, Rh, phi, sin_phi=np.sin(phi)), ref)
+    # the other loss models take the same keywords and ignore them
+    for other in (bemt.Xu(), bemt.NoLoss(), Prandtl(hub=False)):
+        with np.errstate(all="ignore"):
+            assert _same(other.factor(B, s, R, Rh, phi, sin_phi=np.sin(phi), terms=terms),
+                         other.factor(B, s, R, Rh, phi))
+
+
+def test_inflow_ratio_given_as_vy_with_unit_vx():
+    """vx = 1.0 (a float) passes vy on as λ_r: vy / 1.0 is vy, the same floats."""
+    n = 300
+    st = _station_record(n)
+    phi = _corner(RNG.uniform(-0.8, 1.7, n))
+    lam = np.concatenate([RNG.uniform(-5.0, 90.0, n - 3), [0.0, np.inf, np.nan]])
+    with np.errstate(all="ignore"):
+        for closure in (Closure(), Closure(momentum=Classical())):
+            one = bemt.station_state(phi, st=st, polar=_thin_polar, closure=closure, pitch=0.1,
+                                     vx=1.0, vy=lam)
+            ones = bemt.station_state(phi, st=st, polar=_thin_polar, closure=closure,
+                                      pitch=0.1, vx=np.ones(n), vy=lam)
+            for name in ("residual", "a", "ap", "F", "k", "kp", "W"):
+                assert _same(getattr(one, name), getattr(ones, name)), name

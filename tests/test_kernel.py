@@ -169,6 +169,32 @@ def test_largest_root_proof_from_kept_grid_residuals_decides_as_the_fresh_scan(m
     assert rejected > decided // 4  # the corpus holds plenty of roots the proof refuses
 
 
+def test_one_point_proof_is_every_station_s_proof(model):
+    """all_largest_roots (a point's proof: reductions, stopping at the first failed test)
+    decides as largest_root_check(...).all() — on the corpus, and on the roots with one
+    station's φ replaced by each of the corpus's refused values."""
+    proven = refused = 0
+    roots = {}
+    for ctx, th, phi in _corpus(model):
+        roots.setdefault(id(ctx), reference.solve_phi(ctx).phi)
+        ref = roots[id(ctx)]
+        cases = [phi]
+        for j in (0, ctx.size // 2, ctx.size - 1):  # one station wrong, the others roots
+            one = ref.copy()
+            one[j] = phi[j]
+            cases.append(one)
+        for x in cases:
+            for tol in (np.inf, 1e-9, 1e-12):
+                each = reference.largest_root_check(ctx, x, tol=tol)
+                point = reference.all_largest_roots(ctx, x, tol=tol,
+                                                    prefix=model._grid_prefix(th),
+                                                    values=model._root_values)
+                assert point is bool(each.all())
+                proven += point
+                refused += not point
+    assert proven > 10 and refused > 10
+
+
 def test_grid_scan_shared_rows_decide_as_the_fresh_scan(model):
     """The kept grid prefix with one row per (pitch, station) shared by many stations, and the
     scan done once ahead of the proof (grid_changes, as solve_many does), decides every case

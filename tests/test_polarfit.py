@@ -197,3 +197,30 @@ def test_reynolds_interpolation_in_log_re_and_nearest_choice():
     assert select_table(af, 1.5e6, "nearest") is lo
     assert select_table(af, 3.5e6, "nearest") is hi
     assert select_table(af, 1e5, "interpolate") is lo
+
+
+
+def test_pieces_at_rows_is_the_searched_piece():
+    """NumpyPolar through PiecewiseCubic.at_rows (a search whose first end is −∞, so no
+    clip; no wrap within ±3 rad) gives the values of with_slopes (the plain search, wrapped
+    and clipped), bit for bit: inside and outside ±3 rad, at ±π, at the knots, left of the
+    first knot, at ±0, NaN and ±inf."""
+    from rotoropt.analysis.floatpolar import NumpyPolar, PiecewiseCubic
+
+    polars = [full_range_polar(scale=f) for f in (1.0, 0.8, 1.2)]
+    grid = union_grid([polars[0].alpha_deg])
+    table = SplineTable.fit([resample(q, grid) for q in polars], grid, ["a", "b", "c"])
+    pieces = PiecewiseCubic(table)
+    rng = np.random.default_rng(5)
+    edges = [np.pi, -np.pi, 3.0, -3.0, 2.9999999, -2.9999999, np.nan, np.inf, -np.inf, 0.0,
+             -0.0, pieces.left[0], pieces.left[1], pieces.left[-1], pieces.left[0] - 1e-9]
+    alpha = np.concatenate([rng.uniform(-3.2, 3.2, 300), rng.uniform(-40, 40, 20), edges])
+    sec = rng.integers(0, 3, alpha.size)
+    inside = np.abs(alpha) < 3.0  # (NaN is not)
+    with np.errstate(all="ignore"):
+        ref = pieces.with_slopes(alpha, sec)
+        for keep in (np.ones(alpha.size, bool), inside):  # the unwrapped path on its own
+            cl, cd = NumpyPolar(table, sec[keep], pieces)(alpha[keep])
+            assert np.array_equal(cl, ref[0][keep], equal_nan=True)
+            assert np.array_equal(cd, ref[1][keep], equal_nan=True)
+            assert np.array_equal(np.signbit(cl), np.signbit(ref[0][keep]))

@@ -26,6 +26,7 @@ from rotoropt.polars.fit import DEGREE, SplineTable, wrap_angle
 #: Up to this many angles :class:`PiecewiseCubic` gathers each piece's coefficients in one
 #: call (:meth:`PiecewiseCubic.horner_rows`); above, one 1-D gather per coefficient.
 _FEW = 256
+_MIN, _MAX = np.minimum.reduce, np.maximum.reduce
 
 
 class PiecewiseCubic:
@@ -58,6 +59,11 @@ class PiecewiseCubic:
         self.table = np.ascontiguousarray(
             np.stack([c for pair in zip(self.cl_pow, self.lcd_pow) for c in pair], 0))
         self.drag_factor = table.drag_factor
+        # at_rows's search: the first left end replaced by −∞ (an angle left of it takes the
+        # first piece without a clip), and the left ends one place on (index j is piece j − 1)
+        self._search = self.left.copy()
+        self._search[0] = -np.inf
+        self._left_before = np.concatenate([[np.nan], self.left])
         # wrapped angles lie in [−π, π); an angle left of the first knot takes the first piece
         ext = np.append(self.left, np.pi)
         width = np.diff(ext)
@@ -78,17 +84,22 @@ class PiecewiseCubic:
         sec = np.asarray(sections)
         sec = sec.reshape(-1) if sec.shape == alpha.shape else np.broadcast_to(
             sec, alpha.shape).reshape(-1)
-        return self.at_rows(alpha, sec * self.n_int)
+        return self.at_rows(alpha, sec * self.n_int - 1)
 
-    def at_rows(self, alpha: np.ndarray, first: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """:meth:`__call__` at float α with each angle's section given by its first piece,
-        section · ``n_int`` (one entry per angle, flat): a caller evaluating the same
-        sections again keeps ``first``."""
-        x = wrap_angle(alpha).reshape(-1)
-        i = np.searchsorted(self.left, x, side="right") - 1
-        np.minimum(np.maximum(i, 0, out=i), self.n_int - 1, out=i)  # np.clip, less overhead
-        d = x - self.left.take(i)
-        row = first + i
+    def at_rows(self, alpha: np.ndarray, before: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`__call__` at float α with each angle's section given by the piece before
+        its first, section · ``n_int`` − 1 (one entry per angle, flat): a caller evaluating
+        the same sections again keeps ``before``."""
+        x = alpha.reshape(-1)
+        if not (x.size and _MIN(x) > -3.0 and _MAX(x) < 3.0):  # NaN fails both
+            # (within ±3 rad the wrap is α − 2π · 0, which is α: two reductions instead)
+            x = wrap_angle(x)
+        # j − 1 is the interval of __call__'s search (clipped into [0, n_int − 1]: an angle
+        # left of the first knot finds −∞ only, NaN and angles right of the last knot the
+        # last piece)
+        j = self._search.searchsorted(x, side="right")
+        d = x - self._left_before.take(j)
+        row = before + j
         if row.size <= _FEW:
             cl, lcd = self.horner_rows(row, d)
             return cl.reshape(alpha.shape), self.drag_factor * np.exp(lcd).reshape(alpha.shape)
@@ -194,14 +205,14 @@ class NumpyPolar:
         self.index = np.asarray(index, int)
         self.stall_delay = table.stall_delay  # operating-point stall delay, or None
         self.pieces = pieces
-        # each section's first piece, kept (PiecewiseCubic.at_rows)
-        self._first = None if pieces is None else self.index.reshape(-1) * pieces.n_int
+        # the piece before each section's first, kept (PiecewiseCubic.at_rows)
+        self._before = None if pieces is None else self.index.reshape(-1) * pieces.n_int - 1
 
     def __call__(self, alpha: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
         if self.pieces is not None:
             alpha = np.asarray(alpha, float)
             if alpha.shape == self.index.shape:  # one angle per section
-                return self.pieces.at_rows(alpha, self._first)
+                return self.pieces.at_rows(alpha, self._before)
             return self.pieces(alpha, self.index)
         return self.table.evaluate(alpha, sections=self.index)
 

@@ -21,7 +21,7 @@ from types import SimpleNamespace
 import numpy as np
 
 from rotoropt.analysis.floatpolar import NumpyPolar
-from rotoropt.bemt import Prandtl, StationContext, WilsonWalker, station_state
+from rotoropt.bemt import Prandtl, StationContext, WilsonWalker, prandtl_terms, station_state
 
 
 class RootValues:
@@ -41,9 +41,10 @@ class RootValues:
         def rep(x):
             return np.tile(np.broadcast_to(np.asarray(x, float), np.shape(st.s)), self.copies)
 
-        self._st = SimpleNamespace(
-            B=st.B, R=st.R, R_hub=st.R_hub,
-            **{name: rep(getattr(st, name)) for name in _STATION_ARRAYS})
+        arrays = {name: rep(getattr(st, name)) for name in _STATION_ARRAYS}
+        # Prandtl's φ-free terms kept with the repeated record (station_state reads them)
+        self._st = SimpleNamespace(B=st.B, R=st.R, R_hub=st.R_hub, **arrays,
+                                   loss_terms=prandtl_terms(st.B, arrays["s"], st.R, st.R_hub))
         self._polar = NumpyPolar(pol.table, np.tile(np.asarray(pol.index, int), self.copies),
                                  pol.pieces)
 

@@ -440,15 +440,16 @@ class BEMTModel:
 
         CasADi's residual and a (from ``outs``, the station outputs at φ), then
         the float proof of :func:`rotoropt.analysis.reference.largest_root_check`
-        (independent of CasADi).
+        (independent of CasADi; :func:`~rotoropt.analysis.reference.all_largest_roots`).
         """
         # (the range of φ is the proof's first test)
-        res, tol = np.abs(outs["residual"]), self.options.residual_tol  # NaN fails every test
-        if not ((res < tol) & (outs["a"] < 1.0)).all():
+        res, a = outs["residual"], outs["a"]
+        if res.size and not (np.abs(res).max() < self.options.residual_tol
+                             and a.max() < 1.0):  # NaN fails both
             return False
         prefix = self._grid_prefix(ctx.pitch) if ctx.st is self.stations else None
-        return bool(reference.largest_root_check(ctx, phi, tol=self._float_tol, prefix=prefix,
-                                                 values=self._root_values).all())
+        return reference.all_largest_roots(ctx, phi, tol=self._float_tol, prefix=prefix,
+                                           values=self._root_values)
 
     @cached_property
     def _root_values(self) -> RootValues | None:  # the proof's R and a, stations taken twice

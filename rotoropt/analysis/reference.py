@@ -268,6 +268,49 @@ def largest_root_check(ctx: StationContext, phi: np.ndarray, *, tol: float = 1e-
     return ok if m else np.zeros(0, bool)
 
 
+_MIN, _MAX = np.minimum.reduce, np.maximum.reduce
+
+
+def all_largest_roots(ctx: StationContext, phi: np.ndarray, *, tol: float = 1e-9,
+                      n_scan: int = 48, prefix: tuple[np.ndarray, ...] | None = None,
+                      values=None) -> bool:
+    """``largest_root_check(ctx, phi, ...).all()``: every station's φ is proven the largest-φ
+    windmill root (the proof of one operating point).
+
+    With a kept ``prefix`` and ``values`` (as :func:`largest_root_check` takes them) the
+    same tests are made as reductions over all stations, in fewer numpy calls, and stop
+    at the first that fails: φ in (0, π/2], then |R(φ)| < ``tol`` and a < 1, then R finite
+    and non-zero just above φ, then no sign change above φ. Elsewhere the per-station
+    check, reduced.
+    """
+    phi = np.asarray(phi, float)
+    m = phi.size
+    if not (m and prefix is not None and values is not None and m <= _ONE_CALL_MAX
+            and values.size == 2 * m and ctx.shares_prefix and values.matches(ctx)):
+        return bool(largest_root_check(ctx, phi, tol=tol, n_scan=n_scan, prefix=prefix,
+                                       values=values).all())
+    if not (_MIN(phi) > 0.0 and _MAX(phi) <= np.pi / 2):  # NaN fails both
+        return False
+    # φ finite: the point above each root as largest_root_check takes it
+    x0 = np.minimum(phi + ABOVE_ROOT, np.pi / 2)
+    lam = ctx.vy / ctx.vx
+    pitch = ctx.pitch
+    if np.ndim(pitch):
+        pitch = np.concatenate([pitch, pitch])
+    with np.errstate(all="ignore"):
+        res, a = values(np.concatenate([phi, x0]), pitch, np.concatenate([lam, lam]))
+        if not (_MAX(np.abs(res[:m])) < tol and _MAX(a[:m]) < 1.0):
+            return False
+        r0 = res[m:]
+        size = np.abs(r0)
+        if not (_MIN(size) > 0.0 and _MAX(size) < np.inf):
+            return False
+        # every R(x0) finite and non-zero: where _changes_above's answer is the proof's
+        rows = prefix[2] if len(prefix) > 2 else None
+        return not _changes_above(prefix[0], prefix[1], rows, lam, x0, r0,
+                                  _scan_grid(n_scan)).any()
+
+
 def _prefix_check(ctx, phi, tol, n_scan, prefix, last, values):
     """:func:`largest_root_check` from a kept grid prefix with the roots and the points above
     them evaluated by ``values`` (a RootValues of the stations taken twice): the same
