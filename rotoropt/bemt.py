@@ -24,6 +24,7 @@ momentum balances A.35/A.38 (light) and A.44/A.45 (heavy loading) fix a(k).
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass, replace
 from typing import Any
@@ -37,7 +38,7 @@ from rotoropt.kinematics import (  # noqa: F401
     inflow_geometry,
     wind_components,
 )
-from rotoropt.symbolic import NUMPY, Expr, is_symbolic, ops, smooth_step, weighted_sum
+from rotoropt.symbolic import NUMPY, SCALAR, Expr, is_symbolic, ops, smooth_step, weighted_sum
 
 #: Tip-loss model names (problem files, CLI): :class:`Prandtl`, :class:`Xu`, :class:`NoLoss`.
 LOSS_MODELS = ("prandtl", "xu", "none")
@@ -247,6 +248,21 @@ class WilsonWalker:
         low = k <= self.k_switch(F)
         if _all_light(NUMPY, low, light):
             return light, den
+        heavy = _few_heavy(low, light, F)
+        if heavy is not None:
+            # a few heavily loaded values (a tip station's): their root one float at a time
+            # (the same IEEE operations as on arrays) instead of twenty numpy calls
+            a, inv = light.copy(), den.copy()
+            ks, Fs = k[heavy].tolist(), F[heavy].tolist()
+            roots, invs = [], []
+            for kj, Fj in zip(ks, Fs):
+                b0, b1, b2 = self.heavy_coefficients(Fj)
+                aj = _heavy_root(SCALAR, b0, b1, b2, Fj, kj)
+                roots.append(aj)
+                invs.append(_inverse(1.0 - aj))
+            a[heavy] = roots
+            inv[heavy] = invs
+            return a, inv
         b0, b1, b2 = self.heavy_coefficients(F)
         a = np.where(low, light, _heavy_root(NUMPY, b0, b1, b2, F, k))
         return a, np.where(low, den, 1.0 / (1.0 - a))
@@ -331,16 +347,38 @@ def _all_light(m, low: Expr, light: Expr) -> bool:
             and bool(low.all()))
 
 
+#: Up to this many heavily loaded values :meth:`WilsonWalker.induction` takes one at a time.
+FEW_HEAVY = 24
+
+
+def _few_heavy(low, light, F) -> np.ndarray | None:
+    """The indices of the values not lightly loaded (``low`` false; NaN included) if a 1-D
+    array holds at most :data:`FEW_HEAVY` of them, else None."""
+    if not (isinstance(low, np.ndarray) and low.ndim == 1 and low.shape == np.shape(light)
+            and np.shape(F) == low.shape):
+        return None
+    heavy = np.flatnonzero(~low)
+    return heavy if heavy.size <= FEW_HEAVY else None
+
+
+def _inverse(x: float) -> float:
+    """1/x on one float as numpy divides (±inf at ±0, no exception)."""
+    return 1.0 / x if x != 0.0 else math.copysign(math.inf, x)
+
+
 def _heavy_root(m, c2h, c1h, c0h, F, k):
     """Root in [a_c, 1] of c2h a² + c1h a + c0h = 4 F k (1 − a)², in a stable form."""
     if m.symbolic:
         c2 = c2h - 4.0 * F * k
         c1 = c1h + 8.0 * F * k
         c0 = c0h - 4.0 * F * k
-    else:  # numbers: 4 F k once (the same floats), fewer numpy calls
+        disc = _sqrt_pos(m, c1**2 - 4.0 * c2 * c0)
+    else:
+        # numbers: 4 F k once (the same floats), fewer numpy calls; c1 · c1 is what numpy
+        # computes for c1**2 on arrays, and on single floats the exactly rounded square
         fk = 4.0 * F * k
         c2, c1, c0 = c2h - fk, c1h + 8.0 * F * k, c0h - fk
-    disc = _sqrt_pos(m, c1**2 - 4.0 * c2 * c0)
+        disc = _sqrt_pos(m, c1 * c1 - 4.0 * c2 * c0)
     denom = -c1 - disc
     # the heavy branch is also evaluated (and discarded) in light loading, where denom may vanish
     return 2.0 * c0 / m.where(m.fabs(denom) > 1e-300, denom, -1e-300)

@@ -7,6 +7,7 @@ NLP). :func:`ops` picks the namespace from the arguments.
 
 from __future__ import annotations
 
+import math
 from types import SimpleNamespace
 
 import casadi as ca
@@ -39,6 +40,17 @@ NUMPY = SimpleNamespace(
     sin=np.sin, cos=np.cos, tan=np.tan, arctan=np.arctan, arctan2=np.arctan2,
     sqrt=np.sqrt, exp=np.exp, log=np.log, arccos=np.arccos, tanh=np.tanh,
     fabs=np.abs, fmax=np.maximum, fmin=np.minimum, where=_np_where, sign=np.sign,
+    symbolic=False,
+)
+def _float_max(a: float, b: float) -> float:
+    # numpy's maximum on one pair: the first if it is NaN or not below the second
+    return a if (a >= b or a != a) else b
+
+
+#: The few operations the heavy-loading root needs, on single Python floats: IEEE's
+#: exactly rounded +, −, ×, ÷ and √ as numpy's (NaN passed on, never an exception).
+SCALAR = SimpleNamespace(
+    sqrt=math.sqrt, fmax=_float_max, fabs=abs, where=lambda c, a, b: a if c else b,
     symbolic=False,
 )
 CASADI = SimpleNamespace(

@@ -29,9 +29,11 @@ def _corner(values: np.ndarray) -> np.ndarray:
 
 def _same(x, y) -> bool:
     x, y = np.asarray(x, float), np.asarray(y, float)
-    # bit for bit (a NaN's payload aside): equal values with equal signs of zero
+    # bit for bit, a NaN's payload and sign aside (numpy's vector loops and single floats
+    # may carry either sign on a NaN): equal values with equal signs of zero
+    num = ~np.isnan(x)
     return bool(np.array_equal(x, y, equal_nan=True)
-                and np.array_equal(np.signbit(x), np.signbit(y)))
+                and np.array_equal(np.signbit(x[num]), np.signbit(y[num])))
 
 
 @pytest.mark.parametrize("model", [WilsonWalker(), WilsonWalker(a_c=0.3), WilsonWalker(a_c=None),
@@ -216,13 +218,22 @@ def test_heavy_root_on_numbers_is_the_formula():
 @pytest.mark.parametrize("model", [WilsonWalker(), WilsonWalker(a_c=0.3), WilsonWalker(a_c=None),
                                    Classical(), Classical(a_c=None)])
 def test_induction_on_numbers_is_a_and_its_inverse(model):
+    """a and 1/(1 − a) together: the floats of axial_induction and one_minus_a_inverse —
+    many heavily loaded values (numpy), none, and a few (taken one float at a time)."""
     k = _corner(np.concatenate([RNG.uniform(-1.5, 0.6, 200), RNG.uniform(0.6, 50.0, 200)]))
     F = np.concatenate([RNG.uniform(0.0, 1.0, 396), [0.0, 1.0, np.nan, 0.5]])
+    light = RNG.uniform(-0.3, 0.3, 300)
+    few = light.copy()
+    few[[0, 7, 150, 299]] = [0.9, 45.0, 1.0 / 0.6 * 0.4 + 1e-12, np.nan]  # past k_switch
+    few2 = _corner(RNG.uniform(-0.3, 0.3, 300))  # NaN, ±inf, 1e300 among the light ones
+    Fl = np.concatenate([RNG.uniform(0.0, 1.0, 297), [0.0, 1.0, 1e-300]])
     with np.errstate(all="ignore"):
-        for kk, FF in ((k, F), (np.abs(k[8:]) * 0.1, F[8:])):  # mixed, then all light
+        for kk, FF in ((k, F), (light, Fl), (few, Fl), (few2, Fl), (few2, F[:300])):
             a, inv = model.induction(kk, FF)
             assert _same(a, model.axial_induction(kk, FF))
             assert _same(inv, model.one_minus_a_inverse(kk, FF))
+    if isinstance(model, WilsonWalker) and model.a_c is not None:
+        assert 0 < np.count_nonzero(few > model.k_switch(Fl)) <= bemt.FEW_HEAVY
 
 
 def test_prandtl_from_kept_terms_is_tip_times_hub():

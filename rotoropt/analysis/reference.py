@@ -307,8 +307,10 @@ def all_largest_roots(ctx: StationContext, phi: np.ndarray, *, tol: float = 1e-9
             return False
         # every R(x0) finite and non-zero: where _changes_above's answer is the proof's
         rows = prefix[2] if len(prefix) > 2 else None
-        return not _changes_above(prefix[0], prefix[1], rows, lam, x0, r0,
-                                  _scan_grid(n_scan)).any()
+        prod = _sign_products(prefix[0], prefix[1], rows, lam, x0, r0, _scan_grid(n_scan))
+        # no product ≤ 0 anywhere; fmin passes over NaN (pairs not both finite), and is NaN
+        # only if every product is
+        return not (prod.size and np.fmin.reduce(prod, axis=None) <= 0)
 
 
 def _prefix_check(ctx, phi, tol, n_scan, prefix, last, values):
@@ -338,12 +340,13 @@ def _prefix_check(ctx, phi, tol, n_scan, prefix, last, values):
     return ok
 
 
-def _changes_above(A, C, rows, lam, x0, r0, grid):
+def _sign_products(A, C, rows, lam, x0, r0, grid):
     """:func:`_prefix_changes` in one pass over the grid, for the stations whose R(x0) =
     ``r0`` is finite and non-zero (the proof refuses the others whatever this says): the
     scan's values with every grid angle at or below x0 replaced by r0 — neighbours both r0
     do not change sign, the pair straddling x0 compares r0 with R at the first angle above,
-    and the pairs above are the grid's own — compared pairwise as :func:`grid_changes`."""
+    and the pairs above are the grid's own — as the products of their neighbours' signs
+    (≤ 0: a change, as :func:`grid_changes` compares them; NaN: not both finite)."""
     if rows is None:
         v = A - C / lam[:, None]
     else:
@@ -355,7 +358,12 @@ def _changes_above(A, C, rows, lam, x0, r0, grid):
     # must be finite — in fewer operations on the (stations, n_scan) arrays than booleans
     sg = np.sign(v)
     sg += v - v
-    return (sg[:, :-1] * sg[:, 1:] <= 0).any(axis=1)
+    return sg[:, :-1] * sg[:, 1:]
+
+
+def _changes_above(A, C, rows, lam, x0, r0, grid):
+    """Per station: a change of sign above x0 (:func:`_sign_products` ≤ 0)."""
+    return (_sign_products(A, C, rows, lam, x0, r0, grid) <= 0).any(axis=1)
 
 
 _GRIDS: dict[int, np.ndarray] = {}
