@@ -268,6 +268,51 @@ def largest_root_check(ctx: StationContext, phi: np.ndarray, *, tol: float = 1e-
     return ok if m else np.zeros(0, bool)
 
 
+_MIN, _MAX = np.minimum.reduce, np.maximum.reduce
+
+
+def all_largest_roots(ctx: StationContext, phi: np.ndarray, *, tol: float = 1e-9,
+                      n_scan: int = 48, prefix: tuple[np.ndarray, ...] | None = None,
+                      values=None) -> bool:
+    """``largest_root_check(ctx, phi, ...).all()``: every station's φ is proven the largest-φ
+    windmill root (the proof of one operating point).
+
+    With a kept ``prefix`` and ``values`` (as :func:`largest_root_check` takes them) the
+    same tests are made as reductions over all stations, in fewer numpy calls, and stop
+    at the first that fails: φ in (0, π/2], then |R(φ)| < ``tol`` and a < 1, then R finite
+    and non-zero just above φ, then no sign change above φ. Elsewhere the per-station
+    check, reduced.
+    """
+    phi = np.asarray(phi, float)
+    m = phi.size
+    if not (m and prefix is not None and values is not None and m <= _ONE_CALL_MAX
+            and values.size == 2 * m and ctx.shares_prefix and values.matches(ctx)):
+        return bool(largest_root_check(ctx, phi, tol=tol, n_scan=n_scan, prefix=prefix,
+                                       values=values).all())
+    if not (_MIN(phi) > 0.0 and _MAX(phi) <= np.pi / 2):  # NaN fails both
+        return False
+    # φ finite: the point above each root as largest_root_check takes it
+    x0 = np.minimum(phi + ABOVE_ROOT, np.pi / 2)
+    lam = ctx.vy / ctx.vx
+    pitch = ctx.pitch
+    if np.ndim(pitch):
+        pitch = np.concatenate([pitch, pitch])
+    with np.errstate(all="ignore"):
+        res, a = values(np.concatenate([phi, x0]), pitch, np.concatenate([lam, lam]))
+        if not (_MAX(np.abs(res[:m])) < tol and _MAX(a[:m]) < 1.0):
+            return False
+        r0 = res[m:]
+        size = np.abs(r0)
+        if not (_MIN(size) > 0.0 and _MAX(size) < np.inf):
+            return False
+        # every R(x0) finite and non-zero: where _changes_above's answer is the proof's
+        rows = prefix[2] if len(prefix) > 2 else None
+        prod = _sign_products(prefix[0], prefix[1], rows, lam, x0, r0, _scan_grid(n_scan))
+        # no product ≤ 0 anywhere; fmin passes over NaN (pairs not both finite), and is NaN
+        # only if every product is
+        return not (prod.size and np.fmin.reduce(prod, axis=None) <= 0)
+
+
 def _prefix_check(ctx, phi, tol, n_scan, prefix, last, values):
     """:func:`largest_root_check` from a kept grid prefix with the roots and the points above
     them evaluated by ``values`` (a RootValues of the stations taken twice): the same
@@ -295,12 +340,13 @@ def _prefix_check(ctx, phi, tol, n_scan, prefix, last, values):
     return ok
 
 
-def _changes_above(A, C, rows, lam, x0, r0, grid):
+def _sign_products(A, C, rows, lam, x0, r0, grid):
     """:func:`_prefix_changes` in one pass over the grid, for the stations whose R(x0) =
     ``r0`` is finite and non-zero (the proof refuses the others whatever this says): the
     scan's values with every grid angle at or below x0 replaced by r0 — neighbours both r0
     do not change sign, the pair straddling x0 compares r0 with R at the first angle above,
-    and the pairs above are the grid's own — compared pairwise as :func:`grid_changes`."""
+    and the pairs above are the grid's own — as the products of their neighbours' signs
+    (≤ 0: a change, as :func:`grid_changes` compares them; NaN: not both finite)."""
     if rows is None:
         v = A - C / lam[:, None]
     else:
@@ -312,7 +358,12 @@ def _changes_above(A, C, rows, lam, x0, r0, grid):
     # must be finite — in fewer operations on the (stations, n_scan) arrays than booleans
     sg = np.sign(v)
     sg += v - v
-    return (sg[:, :-1] * sg[:, 1:] <= 0).any(axis=1)
+    return sg[:, :-1] * sg[:, 1:]
+
+
+def _changes_above(A, C, rows, lam, x0, r0, grid):
+    """Per station: a change of sign above x0 (:func:`_sign_products` ≤ 0)."""
+    return (_sign_products(A, C, rows, lam, x0, r0, grid) <= 0).any(axis=1)
 
 
 _GRIDS: dict[int, np.ndarray] = {}
