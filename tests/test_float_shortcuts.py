@@ -15,7 +15,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from rotoropt import bemt
+from rotoropt import bemt, momentum
 from rotoropt.bemt import Classical, Closure, Prandtl, WilsonWalker
 
 RNG = np.random.default_rng(11)
@@ -58,7 +58,7 @@ def test_axial_induction_all_light_is_the_where():
             F = RNG.uniform(0.01, 1.0, k.size)
             b0, b1, b2 = ww.heavy_coefficients(F)
             full = np.where(k <= ww.k_switch(F), k / (1.0 + k),
-                            bemt._heavy_root(bemt.ops(k), b0, b1, b2, F, k))
+                            momentum._heavy_root(bemt.ops(k), b0, b1, b2, F, k))
             assert _same(ww.axial_induction(k, F), full)
     # a scalar keeps its type (no shortcut on numbers that are not arrays)
     assert isinstance(ww.axial_induction(0.1, 0.9), np.ndarray)
@@ -212,7 +212,7 @@ def test_heavy_root_on_numbers_is_the_formula():
             c2, c1, c0 = c2h - 4.0 * F * k, c1h + 8.0 * F * k, c0h - 4.0 * F * k
             denom = -c1 - np.sqrt(np.maximum(c1**2 - 4.0 * c2 * c0, 0.0))
             ref = 2.0 * c0 / np.where(np.abs(denom) > 1e-300, denom, -1e-300)
-            assert _same(bemt._heavy_root(bemt.ops(k), c2h, c1h, c0h, F, k), ref)
+            assert _same(momentum._heavy_root(bemt.ops(k), c2h, c1h, c0h, F, k), ref)
 
 
 @pytest.mark.parametrize("model", [WilsonWalker(), WilsonWalker(a_c=0.3), WilsonWalker(a_c=None),
@@ -233,7 +233,7 @@ def test_induction_on_numbers_is_a_and_its_inverse(model):
             assert _same(a, model.axial_induction(kk, FF))
             assert _same(inv, model.one_minus_a_inverse(kk, FF))
     if isinstance(model, WilsonWalker) and model.a_c is not None:
-        assert 0 < np.count_nonzero(few > model.k_switch(Fl)) <= bemt.FEW_HEAVY
+        assert 0 < np.count_nonzero(few > model.k_switch(Fl)) <= momentum.FEW_HEAVY
 
 
 def test_prandtl_from_kept_terms_is_tip_times_hub():
