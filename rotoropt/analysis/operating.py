@@ -24,6 +24,7 @@ solved by :meth:`BEMTModel.solve` with bracketing.
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -669,39 +670,83 @@ class BEMTModel:
                 st["W"] = np.where(parked, np.hypot(ctx.vx, ctx.vy), st["W"])
         Np, Tp = distributed_loads(self.rho, st["W"], self.stations.chord, st["cl"], st["cd"], phi)
         B = self.rotor.n_blades
-        xi_full = self._xi_full_unpitched + pitch
+        xi_full, cos_xi, sin_xi = self._xi_trig(pitch)
         # the root flap moment is reported from the spanwise distribution below
         T, Q, P, _ = rotor_totals(Np, Tp, n_blades=B, w_thrust=self._wT, w_torque=self._wQ,
                                   w_flap=None, xi=xi_full[0], omega=omega)
         T, Q, P = float(T), float(Q), float(P)
         nsec, n = self.n_sectors, self.n_interior
-        # every station quantity in one array, its sector means in one reduction
-        rows = ("a", "ap", "phi", "alpha", "cl", "cd", "F", "W", "Np", "Tp", "vx", "vy")
+        # every station quantity in one array (rows _ROWS); the sector means of its load rows
+        # now (the same floats as the means of all rows, taken by the record)
         X = np.array([st["a"], st["ap"], phi, st["alpha"], st["cl"], st["cd"], st["F"], st["W"],
                       Np, Tp, ctx.vx, ctx.vy], dtype=float)
-        if nsec > 1:
-            X = X.reshape(len(rows), nsec, n).mean(axis=1)
-        flap = (self._flap @ X[8]) * np.cos(xi_full) + (self._flap @ X[9]) * np.sin(xi_full)
+        loads = X[8:10] if nsec == 1 else X[8:10].reshape(2, nsec, n).mean(axis=1)
+        # the flap moments' quadratures; of the moment itself only the root's now, in floats
+        # (the same products and sum as the spanwise array's first entry)
+        fN, fT = self._flap @ loads[0], self._flap @ loads[1]
         q = 0.5 * self.rho * V**2
         cp, ct, cq = self.coefficients(P, T, Q, V)
-        local_ct = B * X[8] * self._cos_cone / (q * 2 * np.pi * self._geo["z_az"])
         out = dict(
             wind=V, rotor_speed_rpm=omega / RPM, pitch_deg=float(np.degrees(pitch)),
             tsr=omega * self.rotor_radius / V, power=P, thrust=T, torque=Q, cp=cp, ct=ct, cq=cq,
-            root_flap_moment=float(flap[0]),
+            root_flap_moment=float(fN[0]) * float(cos_xi[0]) + float(fT[0]) * float(sin_xi[0]),
             converged=converged, windmill=windmill, parked=parked_all,
             solve_time=elapsed, fallback=fell_back,
         )
-        # the station record on first access where none of it can be non-finite (the sector
-        # means X, flap moments below 1e300 — a NaN maximum fails the comparison —, local
-        # C_T finite; the end nodes: see _ends_finite)
-        if windmill and self._ends_finite and np.abs(X).max() < 1e300 and (
-                np.abs(flap).max() < 1e300) and np.isfinite(local_ct).all():
-            stations = StationResults.deferred(
-                lambda: self._stations(pitch, X, flap, local_ct, None, nsec, {}))
+
+        def record(region, out):
+            Xm = X if nsec == 1 else X.reshape(len(self._ROWS), nsec, n).mean(axis=1)
+            flap = fN * cos_xi + fT * sin_xi
+            local_ct = B * Xm[8] * self._cos_cone / (q * 2 * np.pi * self._geo["z_az"])
+            return self._stations(pitch, Xm, flap, local_ct, region, nsec, out)
+
+        # the station record on first access where none of it can be non-finite, else now
+        # (it may mark stations no-root and the point not converged): see _deferrable
+        flat = X.ravel()
+        if windmill and self._deferrable(flat @ flat, q * 2 * np.pi):
+            stations = StationResults.deferred(lambda: record(None, {}))
         else:
-            stations = self._stations(pitch, X, flap, local_ct, region, nsec, out)
-        return OperatingPointResult(**out, stations=stations, phi_points=np.asarray(phi))
+            stations = record(region, out)
+        return OperatingPointResult.assemble(
+            {**out, "stations": stations, "phi_points": np.asarray(phi)})
+
+    #: The rows of the station array of :meth:`_result`.
+    _ROWS = ("a", "ap", "phi", "alpha", "cl", "cd", "F", "W", "Np", "Tp", "vx", "vy")
+
+    def _deferrable(self, squares: float, scale: float) -> bool:
+        """Whether a windmill point's station record is finite everywhere, so it can wait
+        for its first access: ``squares`` the sum of squares of the station array (below
+        1e300: every entry finite, magnitude below 1e150), ``scale`` local C_T's
+        denominator over z_az. Then the sector means are as bounded, the flap moments too
+        (:attr:`_bounds`: the quadrature's row sums), local C_T is finite (its
+        denominator at least the smallest z_az times ``scale``) and the end nodes' values
+        are (:attr:`_ends_finite`)."""
+        if not squares < 1e300:  # NaN fails
+            return False
+        ok, z_min = self._bounds
+        return ok and scale * z_min > 1e-100
+
+    @cached_property
+    def _bounds(self) -> tuple[bool, float]:
+        # (end nodes finite at any angle and flap quadrature row sums below 1e100, the
+        # smallest z_az of the interior stations, positive for local C_T to be bounded)
+        rows = np.abs(self._flap).sum(axis=1)
+        z_min = float(np.min(self._geo["z_az"]))
+        ok = self._ends_finite and bool(np.all(rows < 1e100)) and 0.0 < z_min < np.inf
+        return ok, z_min
+
+    def _xi_trig(self, pitch) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """ξ = β₀ + β_e + θ over the full span at this pitch, its cosine and sine (A.81);
+        the last pitch's kept (points of a sweep mostly share one)."""
+        last = self.__dict__.get("_xi_last")
+        if (last is None or not last[0] == pitch
+                or math.copysign(1.0, last[0]) != math.copysign(1.0, pitch)):
+            xi = self._xi_full_unpitched + pitch
+            trig = (xi, np.cos(xi), np.sin(xi))
+            for v in trig:
+                v.setflags(write=False)
+            last = self._xi_last = (pitch, *trig)
+        return last[1:]
 
     def _stations(self, pitch, X, flap, local_ct, region, nsec, out) -> StationResults:
         # the full-span record from the sector means X (rows a … Tp, Vx, Vy): non-finite

@@ -134,6 +134,14 @@ class OperatingPointResult:
     stations: StationResults = field(repr=False)
     phi_points: np.ndarray = field(repr=False)
 
+    @classmethod
+    def assemble(cls, values: dict) -> OperatingPointResult:
+        """The result of ``values`` (every field, by name): the record ``cls(**values)``
+        makes, set in one step rather than field by field (a solve builds one per point)."""
+        out = object.__new__(cls)
+        out.__dict__.update(values)
+        return out
+
     def __getattr__(self, name):
         # the files' names of the totals (``power_W``, ``CP``) as read-only aliases
         if name in _TOTAL_ALIASES:
