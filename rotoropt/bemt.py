@@ -746,11 +746,11 @@ def rotor_totals(Np: Expr, Tp: Expr, *, n_blades: int, w_thrust: np.ndarray,
     >>> float(T), float(Q), float(P), float(M)
     (9.0, 9.0, 18.0, 5.0)
     """
-    m = ops(Np, Tp, xi, omega)
     T = n_blades * weighted_sum(w_thrust, Np)
     Q = n_blades * weighted_sum(w_torque, Tp)
     if w_flap is None:  # a caller that takes the flap moment from its spanwise distribution
         return T, Q, omega * Q, None
+    m = ops(Np, Tp, xi, omega)
     Mf = weighted_sum(w_flap, Np * m.cos(xi) + Tp * m.sin(xi))
     return T, Q, omega * Q, Mf
 

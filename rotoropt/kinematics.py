@@ -7,6 +7,7 @@ tangential to the blade at each station (:func:`wind_components`; its geometric 
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -54,7 +55,12 @@ class InflowGeometry:
     ``shear`` the factor (z/z_hub)^shear of the hub wind, or None without shear (then
     ``zero`` = 0 · height is added to V instead, as the formula has it); ``normal`` and
     ``tangential`` the hub wind's direction cosines normal and tangential to the blade;
-    ``y_az``, ``sin_cone``, ``z_az`` the arms of the rotation's share.
+    ``y_az``, ``sin_cone``, ``z_az`` the arms of the rotation's share. ``sweep_free``:
+    y_az = ±0 at every station and the normal cosines positive (then Ω y_az sin δ is ±0
+    and subtracting it from Vx ≥ +0 changes no float); ``axial``: the tangential cosines
+    ±0 and every z_az positive (then adding V·(±0) to Ω z_az > 0 changes none);
+    :func:`wind_components` leaves such a term out on positive finite V and Ω (the shear
+    factor and the heights bounded: V·factor finite).
     """
 
     shear: np.ndarray | None
@@ -64,6 +70,8 @@ class InflowGeometry:
     y_az: np.ndarray
     sin_cone: np.ndarray
     z_az: np.ndarray
+    sweep_free: bool = False
+    axial: bool = False
 
 
 def inflow_geometry(azimuth: float | np.ndarray, *, x_az: np.ndarray, y_az: np.ndarray,
@@ -80,9 +88,22 @@ def inflow_geometry(azimuth: float | np.ndarray, *, x_az: np.ndarray, y_az: np.n
         # clip: a blade tip sweeping near the ground must not take a negative power of z
         ratio = np.maximum(1.0 + height / hub_height, 1e-3)
         factor = ratio**shear
-    return InflowGeometry(shear=factor, zero=0.0 * height,
-                          normal=(cy * st * ca_ + sy * sa) * sc + cy * ct * cc,
-                          tangential=cy * st * sa - sy * ca_, y_az=y_az, sin_cone=sc, z_az=z_az)
+    normal = (cy * st * ca_ + sy * sa) * sc + cy * ct * cc
+    tangential = cy * st * sa - sy * ca_
+    # the terms wind_components may leave out (see InflowGeometry); only where Vx and Vy
+    # keep their shape without them (the normal cosines and z_az span every station)
+    shape = np.broadcast_shapes(*(np.shape(x) for x in (height, normal, tangential, y_az, sc,
+                                                        z_az)))
+    whole = np.shape(normal) == np.shape(z_az) == shape
+    # bounded: V·factor finite for V < 1e100, and V + 0·height = V
+    finite = whole and bool(np.all(np.isfinite(height)) and (
+        factor is None or np.all(factor < 1e100)))
+    sweep_free = finite and bool(np.all(y_az == 0.0) and np.all(np.isfinite(sc))
+                                 and np.all(normal > 0.0) and np.all(np.isfinite(normal)))
+    axial = finite and bool(np.all(tangential == 0.0) and np.all(z_az > 0.0)
+                            and np.all(np.isfinite(z_az)))
+    return InflowGeometry(shear=factor, zero=0.0 * height, normal=normal, tangential=tangential,
+                          y_az=y_az, sin_cone=sc, z_az=z_az, sweep_free=sweep_free, axial=axial)
 
 
 def wind_components(V: Expr, omega: Expr, azimuth: float, *, x_az: np.ndarray,
@@ -102,6 +123,16 @@ def wind_components(V: Expr, omega: Expr, azimuth: float, *, x_az: np.ndarray,
     g = geometry if geometry is not None else inflow_geometry(
         azimuth, x_az=x_az, y_az=y_az, z_az=z_az, cone=cone, tilt=tilt, yaw=yaw,
         hub_height=hub_height, shear=shear)
+    if ((g.sweep_free or g.axial) and isinstance(V, float) and isinstance(omega, float)
+            and 0.0 < V < 1e100 and 0.0 < omega < math.inf):
+        # numbers: the terms that are ±0 at every station left out, the same floats (see
+        # InflowGeometry); V + (±0) is V for V > 0
+        Vs = V * g.shear if g.shear is not None else V
+        vx = Vs * g.normal
+        if not g.sweep_free:
+            vx = vx - omega * g.y_az * g.sin_cone
+        vy = omega * g.z_az if g.axial else Vs * g.tangential + omega * g.z_az
+        return vx, vy
     Vs = V * g.shear if g.shear is not None else V + g.zero
     vx = Vs * g.normal
     vy = Vs * g.tangential

@@ -11,6 +11,8 @@ expressions (and the compiled code built from them) are the ones written in the 
 
 from __future__ import annotations
 
+import dataclasses
+
 import casadi as ca
 import numpy as np
 import pytest
@@ -199,6 +201,56 @@ def test_kept_inflow_geometry_is_wind_components():
     assert fa.n_instructions() == fb.n_instructions()
     for x, y in zip(fa(9.0, 0.7), fb(9.0, 0.7)):
         assert _same(np.array(x), np.array(y))
+
+
+def _wind_formula(V, omega, g):
+    # wind_components' formula on kept geometry, every term written
+    Vs = V * g.shear if g.shear is not None else V + g.zero
+    return Vs * g.normal - omega * g.y_az * g.sin_cone, Vs * g.tangential + omega * g.z_az
+
+
+def test_wind_components_without_zero_terms_is_the_formula():
+    """Without sweep the rotation's share of Vx is ±0 at every station, without tilt and
+    yaw the wind's share of Vy: left out on positive V and Ω, the same floats (signs of
+    zero included) — at tiny, subnormal and huge speeds, cones of either sign and ±0."""
+    n = 40
+    cone = RNG.uniform(-0.1, 0.1, n)
+    cone[:5] = [-0.0, 0.0, -0.05, 1e-300, -1e-300]
+    y_az = np.zeros(n)
+    y_az[::3] = -0.0
+    z_az = RNG.uniform(3.0, 120.0, n)
+    z_az[:2] = [1e-320, 5e-324]  # Ω z_az underflows to +0
+    geo = dict(x_az=RNG.normal(size=n), y_az=y_az, z_az=z_az, cone=cone)
+    psi = RNG.uniform(0.0, 2 * np.pi, n)
+    psi[:4] = [0.0, np.pi, 0.5 * np.pi, 1.5 * np.pi]
+    seen = set()
+    for azimuth in (0.0, psi):
+        for tilt, yaw, shear in ((0.0, 0.0, 0.0), (0.0, 0.0, 0.2), (0.1, 0.0, 0.0),
+                                 (0.087, 0.0, 0.14), (0.0, 0.3, 0.0)):
+            g = bemt.inflow_geometry(azimuth, **geo, tilt=tilt, yaw=yaw, hub_height=150.0,
+                                     shear=shear)
+            seen.add((g.sweep_free, g.axial))
+            assert g.sweep_free  # no sweep anywhere: always
+            # (at ψ = 0 a tilt has no tangential share either)
+            assert g.axial == (tilt == 0.0 and yaw == 0.0 or np.ndim(azimuth) == 0 and yaw == 0)
+            full = dataclasses.replace(g, sweep_free=False, axial=False)
+            for V in (1e-300, 0.1, 10.0, np.float64(11.4), 99.0, 9e99):
+                for om in (5e-324, 1e-300, 0.7, np.float64(1.2), 1e300, 0.0, -0.0):
+                    with np.errstate(all="ignore"):
+                        got = bemt.wind_components(V, om, 0.0, x_az=None, y_az=None, z_az=None,
+                                                   cone=None, geometry=g)
+                        ref = _wind_formula(V, om, full)
+                    assert _same(got[0], ref[0]) and _same(got[1], ref[1]), (V, om)
+                    assert np.shape(got[0]) == np.shape(ref[0]) == (n,)
+    assert seen == {(True, True), (True, False)}
+    # swept stations: neither term is ±0, nothing left out
+    g = bemt.inflow_geometry(psi, **(geo | {"y_az": RNG.normal(size=n)}))
+    assert not g.sweep_free and g.axial
+    # unbounded geometry: no shortcut (V + 0·height is V only for finite heights)
+    with np.errstate(all="ignore"):
+        bad = bemt.inflow_geometry(0.0, **(geo | {"x_az": _corner(RNG.normal(size=n))}),
+                                   tilt=0.1)
+    assert not bad.sweep_free and not bad.axial
 
 
 def test_heavy_root_on_numbers_is_the_formula():

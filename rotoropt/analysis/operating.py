@@ -214,7 +214,7 @@ class BEMTModel:
                     psi, **t, tilt=self.tilt, yaw=self.yaw, hub_height=self.hub_height,
                     shear=self.shear)
                 for v in vars(geo).values():
-                    if v is not None:
+                    if isinstance(v, np.ndarray):
                         v.setflags(write=False)
             return wind_components(V, omega, 0.0, x_az=None, y_az=None, z_az=None, cone=None,
                                    geometry=geo)
