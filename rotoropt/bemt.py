@@ -661,6 +661,12 @@ def distributed_loads(rho: float, W: Expr, chord: Expr, cl: Expr, cd: Expr,
 
     N' = ½ ρ W² c (C_L cos φ + C_D sin φ), T' = ½ ρ W² c (C_L sin φ − C_D cos φ).
     """
+    if not is_symbolic(W, chord, cl, cd, phi):
+        # numbers: force_coefficients' operations written out, the same floats without its
+        # dispatch (one evaluation per operating point); symbols keep the call below
+        sp, cp = np.sin(phi), np.cos(phi)
+        q = 0.5 * rho * W**2 * chord
+        return q * (cl * cp + cd * sp), q * (cl * sp - cd * cp)
     cn, ct = force_coefficients(cl, cd, phi, True)
     q = 0.5 * rho * W**2 * chord
     return q * cn, q * ct
@@ -746,8 +752,14 @@ def rotor_totals(Np: Expr, Tp: Expr, *, n_blades: int, w_thrust: np.ndarray,
     >>> float(T), float(Q), float(P), float(M)
     (9.0, 9.0, 18.0, 5.0)
     """
-    T = n_blades * weighted_sum(w_thrust, Np)
-    Q = n_blades * weighted_sum(w_torque, Tp)
+    if type(Np) is np.ndarray and type(Tp) is np.ndarray:
+        # numbers: weighted_sum's x @ w as ndarray.dot, the same BLAS product (and floats)
+        # for less dispatch
+        T = n_blades * Np.dot(w_thrust)
+        Q = n_blades * Tp.dot(w_torque)
+    else:
+        T = n_blades * weighted_sum(w_thrust, Np)
+        Q = n_blades * weighted_sum(w_torque, Tp)
     if w_flap is None:  # a caller that takes the flap moment from its spanwise distribution
         return T, Q, omega * Q, None
     m = ops(Np, Tp, xi, omega)

@@ -4,7 +4,8 @@ On numbers :func:`rotoropt.bemt.station_state` reuses what it has already comput
 heavy-loading root of a in 1/(1 − a), |sin φ| for both Prandtl factors, sin φ and cos φ
 in the force coefficients, 4 F sin φ in k and k′ — skips the heavy branch where every
 value is lightly loaded, and the analysis keeps the inflow geometry per model. Each
-shortcut is held here bit for bit to the formula it replaces, on corner cases (NaN, ±inf,
+shortcut is held here bit for bit to the formula it replaces (so are those of a point's
+result: the loads and totals without dispatch, the inflow without its ±0 terms), on corner cases (NaN, ±inf,
 0, negative inflow, heavy loading, F = 0); on CasADi symbols none applies, so the
 expressions (and the compiled code built from them) are the ones written in the equations.
 """
@@ -84,6 +85,41 @@ def test_force_coefficients_with_given_sin_cos():
             a = bemt.force_coefficients(cl, cd, phi, drag)
             b = bemt.force_coefficients(cl, cd, phi, drag, (np.sin(phi), np.cos(phi)))
         assert all(_same(x, y) for x, y in zip(a, b))
+
+
+def test_loads_and_totals_on_numbers_are_the_formulas():
+    """distributed_loads with force_coefficients written out, rotor_totals' weighted sums as
+    ndarray.dot (the same BLAS product as @), the sector mean as its sum over the count:
+    bit for bit, on corner values, one point (1-D) and many (rows)."""
+    n = 300
+    phi = _corner(RNG.uniform(-3.5, 3.5, n))
+    cl, cd = _corner(RNG.normal(size=n))[::-1], RNG.uniform(0.0, 1.5, n)
+    W, chord = _corner(RNG.uniform(0.0, 90.0, n)), RNG.uniform(0.5, 5.0, n)
+    with np.errstate(all="ignore"):
+        got = bemt.distributed_loads(1.225, W, chord, cl, cd, phi)
+        cn, ct = bemt.force_coefficients(cl, cd, phi, True)
+        q = 0.5 * 1.225 * W**2 * chord
+        assert _same(got[0], q * cn) and _same(got[1], q * ct)
+    kw = dict(n_blades=3, w_thrust=RNG.uniform(0.0, 2.0, 49), w_torque=RNG.uniform(0.0, 60.0, 49))
+    for rows in ((49,), (5, 49), (7, 49)):
+        Np, Tp = RNG.normal(size=rows) * 1e4, _corner(RNG.normal(size=(int(np.prod(rows)),)))
+        Tp = Tp.reshape(rows)
+        for flap in (None, RNG.uniform(0.0, 3e3, 49)):
+            with np.errstate(all="ignore"):
+                got = bemt.rotor_totals(Np, Tp, **kw, w_flap=flap, xi=0.1, omega=0.8)
+                T, Q = 3 * (Np @ kw["w_thrust"]), 3 * (Tp @ kw["w_torque"])
+            assert _same(got[0], T) and _same(got[1], Q) and _same(got[2], 0.8 * Q)
+            assert np.asarray(got[0]).dtype == np.asarray(T).dtype
+    # the quadratures and sector means of a point's result
+    M = RNG.uniform(0.0, 3e3, (51, 49))
+    for sectors in (2, 4, 8):
+        X = RNG.normal(size=(12, sectors * 49)) * 10.0 ** RNG.uniform(-3, 6, (12, 1))
+        X[9, :8] = _corner(X[9, :8])
+        with np.errstate(all="ignore"):
+            mean = X.reshape(12, sectors, 49).mean(axis=1)
+            assert _same(np.add.reduce(X[8:10].reshape(2, sectors, 49), 1) / sectors,
+                         mean[8:10])
+            assert _same(M.dot(mean[8]), M @ mean[8]) and _same(M.dot(mean[9]), M @ mean[9])
 
 
 def _station_record(n):

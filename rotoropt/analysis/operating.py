@@ -39,6 +39,7 @@ from rotoropt.analysis.floatpolar import NumpyPolar, PiecewiseCubic, TablePolar
 from rotoropt.analysis.floatstate import RootValues
 from rotoropt.analysis.limits import check_operating_point
 from rotoropt.analysis.results import BatchResult, OperatingPointResult, StationResults
+from rotoropt.analysis.spanwise import SpanwiseRecord
 from rotoropt.analysis.stations import Stations
 from rotoropt.analysis.symbols import ModelSymbols, SymbolicStations
 from rotoropt.bemt import (
@@ -644,9 +645,13 @@ class BEMTModel:
         return np.radians(np.interp(self.full_span, b.span, b.twist_deg + b.elastic_twist_deg))
 
     @cached_property
-    def _end_nodes(self) -> np.ndarray:
-        return np.flatnonzero(~self.interior)
-
+    def _spanwise(self) -> SpanwiseRecord:
+        b = self.rotor.blade
+        return SpanwiseRecord(
+            span=b.span, interior=self.interior, full_span=self.full_span,
+            twist=np.radians(b.twist_deg + b.elastic_twist_deg), pieces=self._pieces,
+            flap=self._flap, cone=self._geo["cone"], z_az=self._geo["z_az"],
+            n_sectors=self.n_sectors, n_blades=self.rotor.n_blades)
 
     def _result(self, V, omega, pitch, phi, region, ctx, elapsed, fell_back, p, outs=None):
         # the station quantities by outputs_function's names (``outs``: already evaluated)
@@ -676,64 +681,36 @@ class BEMTModel:
                                   w_flap=None, xi=xi_full[0], omega=omega)
         T, Q, P = float(T), float(Q), float(P)
         nsec, n = self.n_sectors, self.n_interior
-        # every station quantity in one array (rows _ROWS); the sector means of its load rows
-        # now (the same floats as the means of all rows, taken by the record)
+        # every station quantity in one array (rows spanwise.ROWS); the sector means of its
+        # load rows now (the same floats as the means of all rows, taken by the record)
         X = np.array([st["a"], st["ap"], phi, st["alpha"], st["cl"], st["cd"], st["F"], st["W"],
                       Np, Tp, ctx.vx, ctx.vy], dtype=float)
-        loads = X[8:10] if nsec == 1 else X[8:10].reshape(2, nsec, n).mean(axis=1)
-        # the flap moments' quadratures; of the moment itself only the root's now, in floats
-        # (the same products and sum as the spanwise array's first entry)
-        fN, fT = self._flap @ loads[0], self._flap @ loads[1]
+        # (ndarray.mean's sum and division by the count, without its dispatch)
+        loads = X[8:10] if nsec == 1 else np.add.reduce(X[8:10].reshape(2, nsec, n), 1) / nsec
+        # the flap moments' quadratures (ndarray.dot: the product of @, less dispatch); of the
+        # moment itself only the root's now, in floats (the same products and sum as the
+        # spanwise array's first entry)
+        fN, fT = self._flap.dot(loads[0]), self._flap.dot(loads[1])
         q = 0.5 * self.rho * V**2
         cp, ct, cq = self.coefficients(P, T, Q, V)
-        out = dict(
-            wind=V, rotor_speed_rpm=omega / RPM, pitch_deg=float(np.degrees(pitch)),
-            tsr=omega * self.rotor_radius / V, power=P, thrust=T, torque=Q, cp=cp, ct=ct, cq=cq,
-            root_flap_moment=float(fN[0]) * float(cos_xi[0]) + float(fT[0]) * float(sin_xi[0]),
-            converged=converged, windmill=windmill, parked=parked_all,
-            solve_time=elapsed, fallback=fell_back,
-        )
-
-        def record(region, out):
-            Xm = X if nsec == 1 else X.reshape(len(self._ROWS), nsec, n).mean(axis=1)
-            flap = fN * cos_xi + fT * sin_xi
-            local_ct = B * Xm[8] * self._cos_cone / (q * 2 * np.pi * self._geo["z_az"])
-            return self._stations(pitch, Xm, flap, local_ct, region, nsec, out)
-
+        out = {
+            "wind": V, "rotor_speed_rpm": omega / RPM, "pitch_deg": float(np.degrees(pitch)),
+            "tsr": omega * self.rotor_radius / V, "power": P, "thrust": T, "torque": Q,
+            "cp": cp, "ct": ct, "cq": cq,
+            "root_flap_moment": float(fN[0]) * float(cos_xi[0]) + float(fT[0]) * float(sin_xi[0]),
+            "converged": converged, "windmill": windmill, "parked": parked_all,
+            "solve_time": elapsed, "fallback": fell_back,
+        }
         # the station record on first access where none of it can be non-finite, else now
-        # (it may mark stations no-root and the point not converged): see _deferrable
-        flat = X.ravel()
-        if windmill and self._deferrable(flat @ flat, q * 2 * np.pi):
-            stations = StationResults.deferred(lambda: record(None, {}))
+        # (it may mark stations no-root and the point not converged)
+        rec, flat = self._spanwise, X.ravel()
+        if windmill and rec.deferrable(flat.dot(flat), q * 2 * np.pi):
+            out["stations"] = StationResults.deferred(
+                lambda: rec.build(pitch, X, fN, fT, cos_xi, sin_xi, q, None, {}))
         else:
-            stations = record(region, out)
-        return OperatingPointResult.assemble(
-            {**out, "stations": stations, "phi_points": np.asarray(phi)})
-
-    #: The rows of the station array of :meth:`_result`.
-    _ROWS = ("a", "ap", "phi", "alpha", "cl", "cd", "F", "W", "Np", "Tp", "vx", "vy")
-
-    def _deferrable(self, squares: float, scale: float) -> bool:
-        """Whether a windmill point's station record is finite everywhere, so it can wait
-        for its first access: ``squares`` the sum of squares of the station array (below
-        1e300: every entry finite, magnitude below 1e150), ``scale`` local C_T's
-        denominator over z_az. Then the sector means are as bounded, the flap moments too
-        (:attr:`_bounds`: the quadrature's row sums), local C_T is finite (its
-        denominator at least the smallest z_az times ``scale``) and the end nodes' values
-        are (:attr:`_ends_finite`)."""
-        if not squares < 1e300:  # NaN fails
-            return False
-        ok, z_min = self._bounds
-        return ok and scale * z_min > 1e-100
-
-    @cached_property
-    def _bounds(self) -> tuple[bool, float]:
-        # (end nodes finite at any angle and flap quadrature row sums below 1e100, the
-        # smallest z_az of the interior stations, positive for local C_T to be bounded)
-        rows = np.abs(self._flap).sum(axis=1)
-        z_min = float(np.min(self._geo["z_az"]))
-        ok = self._ends_finite and bool(np.all(rows < 1e100)) and 0.0 < z_min < np.inf
-        return ok, z_min
+            out["stations"] = rec.build(pitch, X, fN, fT, cos_xi, sin_xi, q, region, out)
+        out["phi_points"] = np.asarray(phi)
+        return OperatingPointResult.assemble(out)
 
     def _xi_trig(self, pitch) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """ξ = β₀ + β_e + θ over the full span at this pitch, its cosine and sine (A.81);
@@ -747,50 +724,6 @@ class BEMTModel:
                 v.setflags(write=False)
             last = self._xi_last = (pitch, *trig)
         return last[1:]
-
-    def _stations(self, pitch, X, flap, local_ct, region, nsec, out) -> StationResults:
-        # the full-span record from the sector means X (rows a … Tp, Vx, Vy): non-finite
-        # entries zeroed, their stations no-root and ``out["converged"]`` False
-        interior, ends = self.interior, self._end_nodes
-        s_all = self.rotor.blade.span
-        regions_all = np.full(s_all.size, reference.END, dtype=object)
-        regions_all[interior] = (reference.WINDMILL if region is None else
-                                 reference.worst_region(region.reshape(nsec, self.n_interior)))
-        # full span: interior from the solve; end nodes: zero load, no induction, geometric
-        # inflow, and the polars there
-        full = np.zeros((11, s_all.size))
-        full[:10, interior] = X[:10]
-        full[10, interior] = local_ct
-        s_in, s_end = s_all[interior], s_all[ends]
-        phi_end = np.arctan2(np.interp(s_end, s_in, X[10]), np.interp(s_end, s_in, X[11]))
-        alpha_end = phi_end - self._twist_all[ends] - pitch
-        full[2, ends], full[3, ends] = phi_end, alpha_end
-        full[4, ends], full[5, ends] = self._pieces(alpha_end, ends)
-        bad = ~np.isfinite(full)
-        if bad.any():
-            full[bad] = 0.0
-            regions_all[bad.any(axis=0)] = reference.NO_ROOT
-            out["converged"] = False
-        names = ("a", "ap", "phi", "alpha", "cl", "cd", "F", "W", "Np", "Tp", "local_ct")
-        flap_all = np.interp(s_all, self.full_span, flap)
-        if not np.isfinite(flap_all).all():
-            regions_all[~np.isfinite(flap_all)] = reference.NO_ROOT
-            flap_all = np.where(np.isfinite(flap_all), flap_all, 0.0)
-            out["converged"] = False
-        return StationResults(r=s_all, region=regions_all, flap_moment=flap_all,
-                              **dict(zip(names, full)))
-
-    @cached_property
-    def _cos_cone(self) -> np.ndarray:  # cos δ of the interior stations (local C_T)
-        return np.cos(self._geo["cone"])
-
-    @cached_property
-    def _ends_finite(self) -> bool:  # finite twist and polar at the end nodes at any angle
-        return bool(np.isfinite(self._twist_all).all() and self._pieces.finite)
-
-    @cached_property
-    def _twist_all(self) -> np.ndarray:
-        return np.radians(self.rotor.blade.twist_deg + self.rotor.blade.elastic_twist_deg)
 
 
 @dataclass(frozen=True)
