@@ -176,7 +176,7 @@ class BEMTModel:
         self._wT = np.tile(w_int * np.cos(cone[ii]), self.n_sectors) / self.n_sectors
         self._wQ = np.tile(w_int * z_az[ii], self.n_sectors) / self.n_sectors
         flap = flap_moment_matrix(arc)  # rows: full nodes; columns: full nodes
-        self._flap = flap[:, ii]
+        self._flap = np.ascontiguousarray(flap[:, ii])  # contiguous: no copy per product
         # the root row of the flap-moment quadrature over the flattened points (sector mean)
         self._flap_row = np.tile(self._flap[0], self.n_sectors) / self.n_sectors
         self._pieces = PiecewiseCubic(self.polars)
