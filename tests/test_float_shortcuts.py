@@ -4,12 +4,15 @@ On numbers :func:`rotoropt.bemt.station_state` reuses what it has already comput
 heavy-loading root of a in 1/(1 − a), |sin φ| for both Prandtl factors, sin φ and cos φ
 in the force coefficients, 4 F sin φ in k and k′ — skips the heavy branch where every
 value is lightly loaded, and the analysis keeps the inflow geometry per model. Each
-shortcut is held here bit for bit to the formula it replaces, on corner cases (NaN, ±inf,
+shortcut is held here bit for bit to the formula it replaces (so are those of a point's
+result: the loads and totals without dispatch, the inflow without its ±0 terms), on corner cases (NaN, ±inf,
 0, negative inflow, heavy loading, F = 0); on CasADi symbols none applies, so the
 expressions (and the compiled code built from them) are the ones written in the equations.
 """
 
 from __future__ import annotations
+
+import dataclasses
 
 import casadi as ca
 import numpy as np
@@ -84,6 +87,41 @@ def test_force_coefficients_with_given_sin_cos():
             a = bemt.force_coefficients(cl, cd, phi, drag)
             b = bemt.force_coefficients(cl, cd, phi, drag, (np.sin(phi), np.cos(phi)))
         assert all(_same(x, y) for x, y in zip(a, b))
+
+
+def test_loads_and_totals_on_numbers_are_the_formulas():
+    """distributed_loads with force_coefficients written out, rotor_totals' weighted sums as
+    ndarray.dot (the same BLAS product as @), the sector mean as its sum over the count:
+    bit for bit, on corner values, one point (1-D) and many (rows)."""
+    n = 300
+    phi = _corner(RNG.uniform(-3.5, 3.5, n))
+    cl, cd = _corner(RNG.normal(size=n))[::-1], RNG.uniform(0.0, 1.5, n)
+    W, chord = _corner(RNG.uniform(0.0, 90.0, n)), RNG.uniform(0.5, 5.0, n)
+    with np.errstate(all="ignore"):
+        got = bemt.distributed_loads(1.225, W, chord, cl, cd, phi)
+        cn, ct = bemt.force_coefficients(cl, cd, phi, True)
+        q = 0.5 * 1.225 * W**2 * chord
+        assert _same(got[0], q * cn) and _same(got[1], q * ct)
+    kw = dict(n_blades=3, w_thrust=RNG.uniform(0.0, 2.0, 49), w_torque=RNG.uniform(0.0, 60.0, 49))
+    for rows in ((49,), (5, 49), (7, 49)):
+        Np, Tp = RNG.normal(size=rows) * 1e4, _corner(RNG.normal(size=(int(np.prod(rows)),)))
+        Tp = Tp.reshape(rows)
+        for flap in (None, RNG.uniform(0.0, 3e3, 49)):
+            with np.errstate(all="ignore"):
+                got = bemt.rotor_totals(Np, Tp, **kw, w_flap=flap, xi=0.1, omega=0.8)
+                T, Q = 3 * (Np @ kw["w_thrust"]), 3 * (Tp @ kw["w_torque"])
+            assert _same(got[0], T) and _same(got[1], Q) and _same(got[2], 0.8 * Q)
+            assert np.asarray(got[0]).dtype == np.asarray(T).dtype
+    # the quadratures and sector means of a point's result
+    M = RNG.uniform(0.0, 3e3, (51, 49))
+    for sectors in (2, 4, 8):
+        X = RNG.normal(size=(12, sectors * 49)) * 10.0 ** RNG.uniform(-3, 6, (12, 1))
+        X[9, :8] = _corner(X[9, :8])
+        with np.errstate(all="ignore"):
+            mean = X.reshape(12, sectors, 49).mean(axis=1)
+            assert _same(np.add.reduce(X[8:10].reshape(2, sectors, 49), 1) / sectors,
+                         mean[8:10])
+            assert _same(M.dot(mean[8]), M @ mean[8]) and _same(M.dot(mean[9]), M @ mean[9])
 
 
 def _station_record(n):
@@ -201,6 +239,56 @@ def test_kept_inflow_geometry_is_wind_components():
     assert fa.n_instructions() == fb.n_instructions()
     for x, y in zip(fa(9.0, 0.7), fb(9.0, 0.7)):
         assert _same(np.array(x), np.array(y))
+
+
+def _wind_formula(V, omega, g):
+    # wind_components' formula on kept geometry, every term written
+    Vs = V * g.shear if g.shear is not None else V + g.zero
+    return Vs * g.normal - omega * g.y_az * g.sin_cone, Vs * g.tangential + omega * g.z_az
+
+
+def test_wind_components_without_zero_terms_is_the_formula():
+    """Without sweep the rotation's share of Vx is ±0 at every station, without tilt and
+    yaw the wind's share of Vy: left out on positive V and Ω, the same floats (signs of
+    zero included) — at tiny, subnormal and huge speeds, cones of either sign and ±0."""
+    n = 40
+    cone = RNG.uniform(-0.1, 0.1, n)
+    cone[:5] = [-0.0, 0.0, -0.05, 1e-300, -1e-300]
+    y_az = np.zeros(n)
+    y_az[::3] = -0.0
+    z_az = RNG.uniform(3.0, 120.0, n)
+    z_az[:2] = [1e-320, 5e-324]  # Ω z_az underflows to +0
+    geo = dict(x_az=RNG.normal(size=n), y_az=y_az, z_az=z_az, cone=cone)
+    psi = RNG.uniform(0.0, 2 * np.pi, n)
+    psi[:4] = [0.0, np.pi, 0.5 * np.pi, 1.5 * np.pi]
+    seen = set()
+    for azimuth in (0.0, psi):
+        for tilt, yaw, shear in ((0.0, 0.0, 0.0), (0.0, 0.0, 0.2), (0.1, 0.0, 0.0),
+                                 (0.087, 0.0, 0.14), (0.0, 0.3, 0.0)):
+            g = bemt.inflow_geometry(azimuth, **geo, tilt=tilt, yaw=yaw, hub_height=150.0,
+                                     shear=shear)
+            seen.add((g.sweep_free, g.axial))
+            assert g.sweep_free  # no sweep anywhere: always
+            # (at ψ = 0 a tilt has no tangential share either)
+            assert g.axial == (tilt == 0.0 and yaw == 0.0 or np.ndim(azimuth) == 0 and yaw == 0)
+            full = dataclasses.replace(g, sweep_free=False, axial=False)
+            for V in (1e-300, 0.1, 10.0, np.float64(11.4), 99.0, 9e99):
+                for om in (5e-324, 1e-300, 0.7, np.float64(1.2), 1e300, 0.0, -0.0):
+                    with np.errstate(all="ignore"):
+                        got = bemt.wind_components(V, om, 0.0, x_az=None, y_az=None, z_az=None,
+                                                   cone=None, geometry=g)
+                        ref = _wind_formula(V, om, full)
+                    assert _same(got[0], ref[0]) and _same(got[1], ref[1]), (V, om)
+                    assert np.shape(got[0]) == np.shape(ref[0]) == (n,)
+    assert seen == {(True, True), (True, False)}
+    # swept stations: neither term is ±0, nothing left out
+    g = bemt.inflow_geometry(psi, **(geo | {"y_az": RNG.normal(size=n)}))
+    assert not g.sweep_free and g.axial
+    # unbounded geometry: no shortcut (V + 0·height is V only for finite heights)
+    with np.errstate(all="ignore"):
+        bad = bemt.inflow_geometry(0.0, **(geo | {"x_az": _corner(RNG.normal(size=n))}),
+                                   tilt=0.1)
+    assert not bad.sweep_free and not bad.axial
 
 
 def test_heavy_root_on_numbers_is_the_formula():

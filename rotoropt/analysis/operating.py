@@ -24,6 +24,7 @@ solved by :meth:`BEMTModel.solve` with bracketing.
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -38,6 +39,7 @@ from rotoropt.analysis.floatpolar import NumpyPolar, PiecewiseCubic, TablePolar
 from rotoropt.analysis.floatstate import RootValues
 from rotoropt.analysis.limits import check_operating_point
 from rotoropt.analysis.results import BatchResult, OperatingPointResult, StationResults
+from rotoropt.analysis.spanwise import SpanwiseRecord
 from rotoropt.analysis.stations import Stations
 from rotoropt.analysis.symbols import ModelSymbols, SymbolicStations
 from rotoropt.bemt import (
@@ -174,7 +176,7 @@ class BEMTModel:
         self._wT = np.tile(w_int * np.cos(cone[ii]), self.n_sectors) / self.n_sectors
         self._wQ = np.tile(w_int * z_az[ii], self.n_sectors) / self.n_sectors
         flap = flap_moment_matrix(arc)  # rows: full nodes; columns: full nodes
-        self._flap = flap[:, ii]
+        self._flap = np.ascontiguousarray(flap[:, ii])  # contiguous: no copy per product
         # the root row of the flap-moment quadrature over the flattened points (sector mean)
         self._flap_row = np.tile(self._flap[0], self.n_sectors) / self.n_sectors
         self._pieces = PiecewiseCubic(self.polars)
@@ -213,7 +215,7 @@ class BEMTModel:
                     psi, **t, tilt=self.tilt, yaw=self.yaw, hub_height=self.hub_height,
                     shear=self.shear)
                 for v in vars(geo).values():
-                    if v is not None:
+                    if isinstance(v, np.ndarray):
                         v.setflags(write=False)
             return wind_components(V, omega, 0.0, x_az=None, y_az=None, z_az=None, cone=None,
                                    geometry=geo)
@@ -644,9 +646,13 @@ class BEMTModel:
         return np.radians(np.interp(self.full_span, b.span, b.twist_deg + b.elastic_twist_deg))
 
     @cached_property
-    def _end_nodes(self) -> np.ndarray:
-        return np.flatnonzero(~self.interior)
-
+    def _spanwise(self) -> SpanwiseRecord:
+        b = self.rotor.blade
+        return SpanwiseRecord(
+            span=b.span, interior=self.interior, full_span=self.full_span,
+            twist=np.radians(b.twist_deg + b.elastic_twist_deg), pieces=self._pieces,
+            flap=self._flap, cone=self._geo["cone"], z_az=self._geo["z_az"],
+            n_sectors=self.n_sectors, n_blades=self.rotor.n_blades)
 
     def _result(self, V, omega, pitch, phi, region, ctx, elapsed, fell_back, p, outs=None):
         # the station quantities by outputs_function's names (``outs``: already evaluated)
@@ -670,83 +676,55 @@ class BEMTModel:
                 st["W"] = np.where(parked, np.hypot(ctx.vx, ctx.vy), st["W"])
         Np, Tp = distributed_loads(self.rho, st["W"], self.stations.chord, st["cl"], st["cd"], phi)
         B = self.rotor.n_blades
-        xi_full = self._xi_full_unpitched + pitch
+        xi_full, cos_xi, sin_xi = self._xi_trig(pitch)
         # the root flap moment is reported from the spanwise distribution below
         T, Q, P, _ = rotor_totals(Np, Tp, n_blades=B, w_thrust=self._wT, w_torque=self._wQ,
                                   w_flap=None, xi=xi_full[0], omega=omega)
         T, Q, P = float(T), float(Q), float(P)
         nsec, n = self.n_sectors, self.n_interior
-        # every station quantity in one array, its sector means in one reduction
-        rows = ("a", "ap", "phi", "alpha", "cl", "cd", "F", "W", "Np", "Tp", "vx", "vy")
+        # every station quantity in one array (rows spanwise.ROWS); the sector means of its
+        # load rows now (the same floats as the means of all rows, taken by the record)
         X = np.array([st["a"], st["ap"], phi, st["alpha"], st["cl"], st["cd"], st["F"], st["W"],
                       Np, Tp, ctx.vx, ctx.vy], dtype=float)
-        if nsec > 1:
-            X = X.reshape(len(rows), nsec, n).mean(axis=1)
-        flap = (self._flap @ X[8]) * np.cos(xi_full) + (self._flap @ X[9]) * np.sin(xi_full)
+        # (ndarray.mean's sum and division by the count, without its dispatch)
+        loads = X[8:10] if nsec == 1 else np.add.reduce(X[8:10].reshape(2, nsec, n), 1) / nsec
+        # the flap moments' quadratures (ndarray.dot: the product of @, less dispatch); of the
+        # moment itself only the root's now, in floats (the same products and sum as the
+        # spanwise array's first entry)
+        fN, fT = self._flap.dot(loads[0]), self._flap.dot(loads[1])
         q = 0.5 * self.rho * V**2
         cp, ct, cq = self.coefficients(P, T, Q, V)
-        local_ct = B * X[8] * self._cos_cone / (q * 2 * np.pi * self._geo["z_az"])
-        out = dict(
-            wind=V, rotor_speed_rpm=omega / RPM, pitch_deg=float(np.degrees(pitch)),
-            tsr=omega * self.rotor_radius / V, power=P, thrust=T, torque=Q, cp=cp, ct=ct, cq=cq,
-            root_flap_moment=float(flap[0]),
-            converged=converged, windmill=windmill, parked=parked_all,
-            solve_time=elapsed, fallback=fell_back,
-        )
-        # the station record on first access where none of it can be non-finite (the sector
-        # means X, flap moments below 1e300 — a NaN maximum fails the comparison —, local
-        # C_T finite; the end nodes: see _ends_finite)
-        if windmill and self._ends_finite and np.abs(X).max() < 1e300 and (
-                np.abs(flap).max() < 1e300) and np.isfinite(local_ct).all():
-            stations = StationResults.deferred(
-                lambda: self._stations(pitch, X, flap, local_ct, None, nsec, {}))
+        out = {
+            "wind": V, "rotor_speed_rpm": omega / RPM, "pitch_deg": float(np.degrees(pitch)),
+            "tsr": omega * self.rotor_radius / V, "power": P, "thrust": T, "torque": Q,
+            "cp": cp, "ct": ct, "cq": cq,
+            "root_flap_moment": float(fN[0]) * float(cos_xi[0]) + float(fT[0]) * float(sin_xi[0]),
+            "converged": converged, "windmill": windmill, "parked": parked_all,
+            "solve_time": elapsed, "fallback": fell_back,
+        }
+        # the station record on first access where none of it can be non-finite, else now
+        # (it may mark stations no-root and the point not converged)
+        rec, flat = self._spanwise, X.ravel()
+        if windmill and rec.deferrable(flat.dot(flat), q * 2 * np.pi):
+            out["stations"] = StationResults.deferred(
+                lambda: rec.build(pitch, X, fN, fT, cos_xi, sin_xi, q, None, {}))
         else:
-            stations = self._stations(pitch, X, flap, local_ct, region, nsec, out)
-        return OperatingPointResult(**out, stations=stations, phi_points=np.asarray(phi))
+            out["stations"] = rec.build(pitch, X, fN, fT, cos_xi, sin_xi, q, region, out)
+        out["phi_points"] = np.asarray(phi)
+        return OperatingPointResult.assemble(out)
 
-    def _stations(self, pitch, X, flap, local_ct, region, nsec, out) -> StationResults:
-        # the full-span record from the sector means X (rows a … Tp, Vx, Vy): non-finite
-        # entries zeroed, their stations no-root and ``out["converged"]`` False
-        interior, ends = self.interior, self._end_nodes
-        s_all = self.rotor.blade.span
-        regions_all = np.full(s_all.size, reference.END, dtype=object)
-        regions_all[interior] = (reference.WINDMILL if region is None else
-                                 reference.worst_region(region.reshape(nsec, self.n_interior)))
-        # full span: interior from the solve; end nodes: zero load, no induction, geometric
-        # inflow, and the polars there
-        full = np.zeros((11, s_all.size))
-        full[:10, interior] = X[:10]
-        full[10, interior] = local_ct
-        s_in, s_end = s_all[interior], s_all[ends]
-        phi_end = np.arctan2(np.interp(s_end, s_in, X[10]), np.interp(s_end, s_in, X[11]))
-        alpha_end = phi_end - self._twist_all[ends] - pitch
-        full[2, ends], full[3, ends] = phi_end, alpha_end
-        full[4, ends], full[5, ends] = self._pieces(alpha_end, ends)
-        bad = ~np.isfinite(full)
-        if bad.any():
-            full[bad] = 0.0
-            regions_all[bad.any(axis=0)] = reference.NO_ROOT
-            out["converged"] = False
-        names = ("a", "ap", "phi", "alpha", "cl", "cd", "F", "W", "Np", "Tp", "local_ct")
-        flap_all = np.interp(s_all, self.full_span, flap)
-        if not np.isfinite(flap_all).all():
-            regions_all[~np.isfinite(flap_all)] = reference.NO_ROOT
-            flap_all = np.where(np.isfinite(flap_all), flap_all, 0.0)
-            out["converged"] = False
-        return StationResults(r=s_all, region=regions_all, flap_moment=flap_all,
-                              **dict(zip(names, full)))
-
-    @cached_property
-    def _cos_cone(self) -> np.ndarray:  # cos δ of the interior stations (local C_T)
-        return np.cos(self._geo["cone"])
-
-    @cached_property
-    def _ends_finite(self) -> bool:  # finite twist and polar at the end nodes at any angle
-        return bool(np.isfinite(self._twist_all).all() and self._pieces.finite)
-
-    @cached_property
-    def _twist_all(self) -> np.ndarray:
-        return np.radians(self.rotor.blade.twist_deg + self.rotor.blade.elastic_twist_deg)
+    def _xi_trig(self, pitch) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """ξ = β₀ + β_e + θ over the full span at this pitch, its cosine and sine (A.81);
+        the last pitch's kept (points of a sweep mostly share one)."""
+        last = self.__dict__.get("_xi_last")
+        if (last is None or not last[0] == pitch
+                or math.copysign(1.0, last[0]) != math.copysign(1.0, pitch)):
+            xi = self._xi_full_unpitched + pitch
+            trig = (xi, np.cos(xi), np.sin(xi))
+            for v in trig:
+                v.setflags(write=False)
+            last = self._xi_last = (pitch, *trig)
+        return last[1:]
 
 
 @dataclass(frozen=True)
