@@ -67,10 +67,15 @@ def test_axial_induction_all_light_is_the_where():
     assert isinstance(ww.axial_induction(0.1, 0.9), np.ndarray)
 
 
-def test_prandtl_on_numbers_is_tip_times_hub():
+def _prandtl_case():
+    """B, R, R_hub, stations from hub to tip and angles with corner values."""
     B, R, Rh = 3, 120.0, 3.0
     s = np.concatenate([RNG.uniform(Rh, R, 300), [Rh, R, 0.5 * R]])
-    phi = _corner(RNG.uniform(-3.5, 3.5, s.size))
+    return B, R, Rh, s, _corner(RNG.uniform(-3.5, 3.5, s.size))
+
+
+def test_prandtl_on_numbers_is_tip_times_hub():
+    B, R, Rh, s, phi = _prandtl_case()
     loss = Prandtl()
     with np.errstate(all="ignore"):
         ref = loss.tip_factor(B, s, R, Rh, phi) * loss.hub_factor(B, s, R, Rh, phi)
@@ -325,9 +330,7 @@ def test_induction_on_numbers_is_a_and_its_inverse(model):
 
 
 def test_prandtl_from_kept_terms_is_tip_times_hub():
-    B, R, Rh = 3, 120.0, 3.0
-    s = np.concatenate([RNG.uniform(Rh, R, 300), [Rh, R, 0.5 * R]])
-    phi = _corner(RNG.uniform(-3.5, 3.5, s.size))
+    B, R, Rh, s, phi = _prandtl_case()
     loss = Prandtl()
     with np.errstate(all="ignore"):
         ref = bemt.prandtl(B, R - s, s, phi) * bemt.prandtl(B, s - Rh, Rh, phi)

@@ -293,12 +293,8 @@ def all_largest_roots(ctx: StationContext, phi: np.ndarray, *, tol: float = 1e-9
         return False
     # φ finite: the point above each root as largest_root_check takes it
     x0 = np.minimum(phi + ABOVE_ROOT, np.pi / 2)
-    lam = ctx.vy / ctx.vx
-    pitch = ctx.pitch
-    if np.ndim(pitch):
-        pitch = np.concatenate([pitch, pitch])
     with np.errstate(all="ignore"):
-        res, a = values(np.concatenate([phi, x0]), pitch, np.concatenate([lam, lam]))
+        lam, res, a = _at_roots_and_above(ctx, phi, x0, values)
         if not (_MAX(np.abs(res[:m])) < tol and _MAX(a[:m]) < 1.0):
             return False
         r0 = res[m:]
@@ -313,6 +309,17 @@ def all_largest_roots(ctx: StationContext, phi: np.ndarray, *, tol: float = 1e-9
         return not (prod.size and np.fmin.reduce(prod, axis=None) <= 0)
 
 
+def _at_roots_and_above(ctx, phi, x0, values):
+    """λ_r, and R and a at the roots φ and at the points x0 above them (one evaluation of
+    ``values``, a RootValues of the stations taken twice)."""
+    lam = ctx.vy / ctx.vx
+    pitch = ctx.pitch
+    if np.ndim(pitch):
+        pitch = np.concatenate([pitch, pitch])
+    res, a = values(np.concatenate([phi, x0]), pitch, np.concatenate([lam, lam]))
+    return lam, res, a
+
+
 def _prefix_check(ctx, phi, tol, n_scan, prefix, last, values):
     """:func:`largest_root_check` from a kept grid prefix with the roots and the points above
     them evaluated by ``values`` (a RootValues of the stations taken twice): the same
@@ -322,12 +329,8 @@ def _prefix_check(ctx, phi, tol, n_scan, prefix, last, values):
     m = phi.size
     grid = _scan_grid(n_scan)
     x0 = np.minimum(np.where(np.isfinite(phi), phi, 0.0) + ABOVE_ROOT, np.pi / 2)
-    lam = ctx.vy / ctx.vx
-    pitch = ctx.pitch
-    if np.ndim(pitch):
-        pitch = np.concatenate([pitch, pitch])
     with np.errstate(all="ignore"):
-        res, a = values(np.concatenate([phi, x0]), pitch, np.concatenate([lam, lam]))
+        lam, res, a = _at_roots_and_above(ctx, phi, x0, values)
         r0 = res[m:]
         # NaN fails every comparison: (φ > 0) & (φ ≤ π/2) also says φ is finite
         ok = (phi > 0) & (phi <= np.pi / 2) & (np.abs(res[:m]) < tol) & (a[:m] < 1.0)
