@@ -39,7 +39,7 @@ from rotoropt.kinematics import (  # noqa: F401
     wind_components,
 )
 from rotoropt.momentum import Classical, WilsonWalker  # noqa: F401
-from rotoropt.symbolic import Expr, is_symbolic, ops, smooth_step, weighted_sum
+from rotoropt.symbolic import NUMPY, Expr, is_symbolic, ops, smooth_step, weighted_sum
 
 #: Tip-loss model names (problem files, CLI): :class:`Prandtl`, :class:`Xu`, :class:`NoLoss`.
 LOSS_MODELS = ("prandtl", "xu", "none")
@@ -62,7 +62,12 @@ def prandtl(B: int, distance: Expr, radius: Expr, phi: Expr, abs_sin: Expr = Non
     m = ops(phi)
     if abs_sin is None:
         abs_sin = m.fabs(m.sin(phi))
-    f = B * distance / (2.0 * radius * abs_sin + 1e-300)
+    return _prandtl_of(m, B * distance, 2.0 * radius, abs_sin)
+
+
+def _prandtl_of(m, Bd: Expr, two_r: Expr, abs_sin: Expr) -> Expr:
+    # (2/π) acos(exp(−B d / (2 r |sin φ|))) from B d and 2 r: prandtl's operations in its order
+    f = Bd / (two_r * abs_sin + 1e-300)
     return (2.0 / np.pi) * m.arccos(m.exp(-f))
 
 
@@ -115,8 +120,7 @@ class Prandtl:
             # symbols keep the expression as it was, and so the generated code
             abs_sin = np.abs(np.sin(phi) if sin_phi is None else sin_phi)
             if terms is not None:
-                f = terms[0] / (terms[1] * abs_sin + 1e-300)
-                both = (2.0 / np.pi) * np.arccos(np.exp(-f))
+                both = _prandtl_of(NUMPY, terms[0], terms[1], abs_sin)
                 return both[0] * both[1]
             return (prandtl(B, R - s, s, phi, abs_sin)
                     * prandtl(B, s - R_hub, R_hub, phi, abs_sin))
@@ -530,12 +534,6 @@ def distributed_loads(rho: float, W: Expr, chord: Expr, cl: Expr, cd: Expr,
 
     N' = ½ ρ W² c (C_L cos φ + C_D sin φ), T' = ½ ρ W² c (C_L sin φ − C_D cos φ).
     """
-    if not is_symbolic(W, chord, cl, cd, phi):
-        # numbers: force_coefficients' operations written out, the same floats without its
-        # dispatch (one evaluation per operating point); symbols keep the call below
-        sp, cp = np.sin(phi), np.cos(phi)
-        q = 0.5 * rho * W**2 * chord
-        return q * (cl * cp + cd * sp), q * (cl * sp - cd * cp)
     cn, ct = force_coefficients(cl, cd, phi, True)
     q = 0.5 * rho * W**2 * chord
     return q * cn, q * ct
@@ -621,14 +619,8 @@ def rotor_totals(Np: Expr, Tp: Expr, *, n_blades: int, w_thrust: np.ndarray,
     >>> float(T), float(Q), float(P), float(M)
     (9.0, 9.0, 18.0, 5.0)
     """
-    if type(Np) is np.ndarray and type(Tp) is np.ndarray:
-        # numbers: weighted_sum's x @ w as ndarray.dot, the same BLAS product (and floats)
-        # for less dispatch
-        T = n_blades * Np.dot(w_thrust)
-        Q = n_blades * Tp.dot(w_torque)
-    else:
-        T = n_blades * weighted_sum(w_thrust, Np)
-        Q = n_blades * weighted_sum(w_torque, Tp)
+    T = n_blades * weighted_sum(w_thrust, Np)
+    Q = n_blades * weighted_sum(w_torque, Tp)
     if w_flap is None:  # a caller that takes the flap moment from its spanwise distribution
         return T, Q, omega * Q, None
     m = ops(Np, Tp, xi, omega)

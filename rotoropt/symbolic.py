@@ -85,4 +85,5 @@ def weighted_sum(w: np.ndarray, x: Expr) -> Expr:
     """
     if is_symbolic(x):
         return ca.dot(ca.DM(w), x)
-    return np.asarray(x) @ w
+    # ndarray.dot: the BLAS product of ``@`` (the same floats) with less dispatch
+    return np.asarray(x).dot(w)

@@ -95,8 +95,8 @@ def test_force_coefficients_with_given_sin_cos():
 
 
 def test_loads_and_totals_on_numbers_are_the_formulas():
-    """distributed_loads with force_coefficients written out, rotor_totals' weighted sums as
-    ndarray.dot (the same BLAS product as @), the sector mean as its sum over the count:
+    """distributed_loads as q (c_n, c_t), rotor_totals' weighted sums (weighted_sum's
+    ndarray.dot) as the @ product, the sector mean as its sum over the count:
     bit for bit, on corner values, one point (1-D) and many (rows)."""
     n = 300
     phi = _corner(RNG.uniform(-3.5, 3.5, n))
