@@ -493,14 +493,17 @@ def rotoropt_design(case: Case, thrust_cap: float | None, cpu: list | None = Non
 
 
 def aim_design(n: int, cc, *, rounds: int = 3, thrust_fraction: float | None = 0.8,
-               seed: int = 12345) -> dict:
+               seed: int = 12345, solves_per_round: int = 5) -> dict:
     """The aim's design case: rotoropt SAND against CCBlade + SLSQP in interleaved rounds.
 
     Thrust <= ``thrust_fraction`` x the reference blade's thrust at the design point
     (rotoropt's verified solve of the reference blade gives the one number both codes
     use). rotoropt's first solve on a new model (symbolic build, compile or cache load,
-    solve) is timed on its own; each round then times one rotoropt re-solve and one
-    SLSQP run, in a shuffled order. C_P of both optima is printed in both codes.
+    solve) is timed on its own; each round then times ``solves_per_round`` rotoropt
+    re-solves and one SLSQP run, in a shuffled order, and each code's time is the median
+    of its runs. One SLSQP run takes ~10 s, a re-solve ~0.1 s: on a shared machine whose
+    speed drifts by up to 2x within a minute, one re-solve per round samples a moment,
+    several sample the round. C_P of both optima is printed in both codes.
     """
     CCBlade, CCAirfoil = cc
     case = Case(n)
@@ -517,8 +520,9 @@ def aim_design(n: int, cc, *, rounds: int = 3, thrust_fraction: float | None = 0
     for _ in range(max(1, rounds)):
         for k in rng.permutation(2):
             if k == 0:
-                rot, t = rotoropt_design(case, cap, cpu_rot)
-                t_rot.append(t)
+                for _ in range(max(1, solves_per_round)):
+                    rot, t = rotoropt_design(case, cap, cpu_rot)
+                    t_rot.append(t)
             else:
                 ccb = nested.solve()
                 t_ccb.append(ccb["time"])
@@ -534,7 +538,8 @@ def aim_design(n: int, cc, *, rounds: int = 3, thrust_fraction: float | None = 0
                 first_build_time=float(first.build_time),
                 compile_first=compile_first, rotoropt=tr, ccblade=tc, ratio=tc / tr,
                 cpu_rotoropt=float(np.median(cpu_rot)), cpu_ccblade=float(np.median(cpu_ccb)),
-                rounds=len(t_rot), load=(la0, la1), slsqp_success=ccb["success"],
+                rounds=len(t_ccb), rotoropt_runs=len(t_rot), load=(la0, la1),
+                slsqp_success=ccb["success"],
                 slsqp_message=ccb["message"], slsqp_iterations=ccb["nit"],
                 ccblade_evals=ccb["n_eval"], cp_rot_own=cp_rot_own, cp_ccb_own=cp_ccb_own,
                 cp_rot_in_ccb=cp_rot_in_ccb, cp_ccb_in_rot=cp_ccb_in_rot,
@@ -553,7 +558,8 @@ def print_aim_design(d: dict) -> None:
           f"iterations, {d['ccblade_evals']} CCBlade evaluations with gradients, "
           f"{'success' if d['slsqp_success'] else 'FAILED: ' + d['slsqp_message']}); ratio "
           f"{d['ratio']:.1f}x  [load {d['load'][0]:.1f} -> {d['load'][1]:.1f}, {d['rounds']} "
-          "interleaved rounds, medians]")
+          f"interleaved rounds, medians of {d.get('rotoropt_runs', d['rounds'])} re-solves and "
+          f"{d['rounds']} SLSQP runs]")
     print(f"  process CPU time: rotoropt {d['cpu_rotoropt']:.3f} s, CCBlade + SLSQP "
           f"{d['cpu_ccblade']:.3f} s, ratio {d['cpu_ccblade'] / d['cpu_rotoropt']:.1f}x (less "
           "sensitive to the machine's load than wall time)")
@@ -563,21 +569,39 @@ def print_aim_design(d: dict) -> None:
           f"CCBlade {d['thrust_ccb'] / 1e3:.1f} kN; max a {d['a_max_rot']:.3f} / {d['a_max_ccb']:.3f}")
 
 
-def sweep(sizes, *, repeats: int = 2, thrust_fraction: float | None = 0.8) -> dict:
-    """rotoropt's design at each N: first solve, median re-solve, iterations; fitted exponents."""
-    rows = []
+def sweep(sizes, *, repeats: int = 2, thrust_fraction: float | None = 0.8,
+          seed: int = 12345) -> dict:
+    """rotoropt's design at each N: first solve, median re-solve, iterations; fitted exponents.
+
+    Every size's first solve (build, compile or cache load) comes first; the re-solves are
+    then timed in ``repeats`` rounds of one re-solve per size, in a shuffled order per round,
+    so that all sizes share the machine's load of the same minutes (timed one size after
+    the other, a slow minute at one end of the range tilts the fitted exponent).
+    """
+    cases = []
     for n in sizes:
         case = Case(n)
         cap = None if thrust_fraction is None else thrust_fraction * case.reference_thrust()
         first, t_first = rotoropt_design(case, cap)
-        again = [rotoropt_design(case, cap) for _ in range(max(1, repeats))]
-        t = float(np.median([w for _, w in again]))
-        r = again[-1][0]
-        rows.append(dict(N=n, first=t_first, time=t, iterations=int(r.iterations),
-                         status=r.status, cp=float(r.cp[0]), setup=float(r.build_time)))
-        print(f"  N={n:4d}: {r.status}, {r.iterations} iterations, first {t_first:.2f} s, "
-              f"re-solve {t:.3f} s (of it set-up before IPOPT {r.build_time:.3f} s), C_P "
-              f"{float(r.cp[0]):.6f}", flush=True)
+        cases.append((n, case, cap, first, t_first))
+        print(f"  N={n:4d}: first solve {t_first:.2f} s ({first.status})", flush=True)
+    times: list[list[float]] = [[] for _ in cases]
+    last = [first for *_, first, _t in cases]
+    rng = np.random.default_rng(seed)
+    for _ in range(max(1, repeats)):
+        for i in rng.permutation(len(cases)):
+            _n, case, cap, _f, _t = cases[i]
+            last[i], t = rotoropt_design(case, cap)
+            times[i].append(t)
+    rows = []
+    for (n, _case, _cap, _first, t_first), ts, r in zip(cases, times, last):
+        t = float(np.median(ts))
+        rows.append(dict(N=n, first=t_first, time=t, times=[float(v) for v in ts],
+                         iterations=int(r.iterations), status=r.status, cp=float(r.cp[0]),
+                         setup=float(r.build_time)))
+        print(f"  N={n:4d}: {r.status}, {r.iterations} iterations, re-solve {t:.3f} s (median "
+              f"of {len(ts)}, range {min(ts):.3f}-{max(ts):.3f}; of it set-up before IPOPT "
+              f"{r.build_time:.3f} s), C_P {float(r.cp[0]):.6f}", flush=True)
     out = dict(rows=rows, exponent=None, exponent_iterations=None, exponent_per_iteration=None)
     if len(rows) >= 2:
         nn = np.log([r["N"] for r in rows])

@@ -82,7 +82,7 @@ def part_design(cc, quick: bool) -> dict | None:
     if cc is None:
         print("[CCBlade not available: design comparison skipped]")
         return None
-    d = design.aim_design(50, cc, rounds=1 if quick else 3, thrust_fraction=0.8)
+    d = design.aim_design(50, cc, rounds=1 if quick else 5, thrust_fraction=0.8)
     design.print_aim_design(d)
     return d
 
@@ -92,7 +92,7 @@ def part_sweep(quick: bool) -> dict:
 
     sizes = (25, 50, 100) if quick else (25, 50, 100, 200, 400)
     hr(f"Design cost against N = {', '.join(map(str, sizes))} (thrust <= 0.8 x reference)")
-    return design.sweep(sizes, repeats=1 if quick else 2, thrust_fraction=0.8)
+    return design.sweep(sizes, repeats=2 if quick else 5, thrust_fraction=0.8)
 
 
 def part_schedule(cc, quick: bool) -> dict:

@@ -72,10 +72,12 @@ class TimedOptimizer(ScheduleOptimizer):
         self.ipopt = {}  # V -> [wall time, iterations, calls, time in IPOPT's NLP functions]
         self.verify_time = {}
         self.predict_time = 0.0
+        self.solves = []  # (V, args, keywords, PointSolve) of every solve of the last run
 
     def solve_point(self, V, *args, **kw):
         t0 = time.perf_counter()
         out = super().solve_point(V, *args, **kw)
+        self.solves.append((V, args, kw, out))
         rec = self.ipopt.setdefault(float(V), [0.0, 0, 0, 0.0])
         rec[0] += time.perf_counter() - t0
         rec[1] += int(out.stats.get("iter_count", 0))
@@ -160,6 +162,8 @@ def run_rotoropt(model, spec, winds, repeats: int, top: int):
         print(f"  {p.wind:6.2f}  {p.region:6s} {p.rpm:6.3f} {p.pitch_deg:7.3f} {p.power / 1e6:8.4f} "
               f"{p.thrust / 1e6:7.4f} {it:5d} {1e3 * t_i:9.1f} {1e3 * opt.verify_time[p.wind]:9.1f}")
 
+    floor(opt, winds.size)
+
     # profile one warm run
     prof = cProfile.Profile()
     prof.enable()
@@ -173,6 +177,56 @@ def run_rotoropt(model, spec, winds, repeats: int, top: int):
         start = text.find("   ncalls")
         print(text[start:].rstrip() + "\n")
     return sched, t_warm, iters
+
+
+def ipopt_fixed_cost(repeats: int = 300) -> float:
+    """Wall time (s) of one IPOPT solve of a two-variable NLP through CasADi (nlpsol on a
+    function buffer, as rotoropt calls it), with the options of a schedule's warm solves:
+    what IPOPT, MUMPS and the interface cost per solve whatever the problem's size."""
+    import casadi as ca
+
+    from rotoropt.nlp.sand import WARM_START
+
+    x, p = ca.MX.sym("x", 2), ca.MX.sym("p")
+    nlp = {"x": x, "p": p, "f": (x[0] - p) ** 2 + (x[1] - 1) ** 2, "g": x[0] + x[1]}
+    solver = ca.nlpsol("tiny", "ipopt", nlp, {
+        "print_time": False, "error_on_fail": False, "calc_lam_p": False,
+        "ipopt": {"sb": "yes", "print_level": 0, "mu_strategy": "adaptive", **WARM_START}})
+    buf, run = solver.buffer()
+    args = [np.array([0.9, 1.0]), np.array([1.0]), np.full(2, -10.0), np.full(2, 10.0),
+            np.array([-10.0]), np.array([10.0]), np.zeros(2), np.zeros(1)]
+    outs = [np.empty(solver.nnz_out(i)) for i in range(solver.n_out())]
+    for i, a in enumerate(args[:solver.n_in()]):
+        buf.set_arg(i, memoryview(a))
+    for i, a in enumerate(outs):
+        buf.set_res(i, memoryview(a))
+    run()
+    t0 = time.perf_counter()
+    for _ in range(repeats):
+        run()
+    return (time.perf_counter() - t0) / repeats
+
+
+def floor(opt: TimedOptimizer, n_winds: int) -> None:
+    """What bounds the schedule's time from below on this machine: IPOPT's fixed cost per
+    solve, and every wind speed re-solved from its own optimum (primal and dual: a perfect
+    predictor), against the continuation's solves of the last run."""
+    fixed = ipopt_fixed_cost()
+    solves = list(opt.solves)
+    t_run = sum(opt.ipopt[float(V)][0] for V in {float(v) for v, *_ in solves})
+    it_run = sum(r[1] for r in opt.ipopt.values())
+    opt.reset()
+    t0 = time.perf_counter()
+    for V, args, kw, out in solves:
+        rest = args[2:]  # x0, lam0 replaced by the solve's own optimum
+        opt.solve_point(V, out.x, out.lam, *rest, **kw)
+    t_opt = time.perf_counter() - t0
+    it_opt = sum(r[1] for r in opt.ipopt.values())
+    print(f"\n  floor: IPOPT's fixed cost per solve (a two-variable NLP, same interface and "
+          f"options) {1e3 * fixed:.2f} ms, x {len(solves)} solves = {fixed * len(solves):.3f} s")
+    print(f"         the {len(solves)} solves from their own optimum (a perfect predictor): "
+          f"{t_opt:.3f} s, {it_opt} iterations; the run's: {t_run:.3f} s, {it_run} iterations "
+          f"({n_winds} wind speeds)")
 
 
 # ------------------------------------------------------------------------------- CCBlade
