@@ -558,7 +558,7 @@ def print_aim_design(d: dict) -> None:
           f"iterations, {d['ccblade_evals']} CCBlade evaluations with gradients, "
           f"{'success' if d['slsqp_success'] else 'FAILED: ' + d['slsqp_message']}); ratio "
           f"{d['ratio']:.1f}x  [load {d['load'][0]:.1f} -> {d['load'][1]:.1f}, {d['rounds']} "
-          f"interleaved rounds, medians of {d.get('rotoropt_runs', d['rounds'])} re-solves and "
+          f"interleaved rounds, medians of {d['rotoropt_runs']} re-solves and "
           f"{d['rounds']} SLSQP runs]")
     print(f"  process CPU time: rotoropt {d['cpu_rotoropt']:.3f} s, CCBlade + SLSQP "
           f"{d['cpu_ccblade']:.3f} s, ratio {d['cpu_ccblade'] / d['cpu_rotoropt']:.1f}x (less "

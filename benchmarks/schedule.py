@@ -180,30 +180,27 @@ def run_rotoropt(model, spec, winds, repeats: int, top: int):
 
 
 def ipopt_fixed_cost(repeats: int = 300) -> float:
-    """Wall time (s) of one IPOPT solve of a two-variable NLP through CasADi (nlpsol on a
-    function buffer, as rotoropt calls it), with the options of a schedule's warm solves:
-    what IPOPT, MUMPS and the interface cost per solve whatever the problem's size."""
+    """Wall time (s) of one IPOPT solve of a two-variable NLP through CasADi, called as
+    rotoropt calls its solvers (:class:`rotoropt.nlp.parametric.ParametricFunction` on a
+    function buffer, statistics read after each call), with the options of a schedule's
+    warm solves: what IPOPT, MUMPS and the interface cost per solve whatever the size."""
     import casadi as ca
 
+    from rotoropt.nlp.parametric import ParametricFunction
     from rotoropt.nlp.sand import WARM_START
 
     x, p = ca.MX.sym("x", 2), ca.MX.sym("p")
     nlp = {"x": x, "p": p, "f": (x[0] - p) ** 2 + (x[1] - 1) ** 2, "g": x[0] + x[1]}
-    solver = ca.nlpsol("tiny", "ipopt", nlp, {
+    solver = ParametricFunction(ca.nlpsol("tiny", "ipopt", nlp, {
         "print_time": False, "error_on_fail": False, "calc_lam_p": False,
-        "ipopt": {"sb": "yes", "print_level": 0, "mu_strategy": "adaptive", **WARM_START}})
-    buf, run = solver.buffer()
-    args = [np.array([0.9, 1.0]), np.array([1.0]), np.full(2, -10.0), np.full(2, 10.0),
-            np.array([-10.0]), np.array([10.0]), np.zeros(2), np.zeros(1)]
-    outs = [np.empty(solver.nnz_out(i)) for i in range(solver.n_out())]
-    for i, a in enumerate(args[:solver.n_in()]):
-        buf.set_arg(i, memoryview(a))
-    for i, a in enumerate(outs):
-        buf.set_res(i, memoryview(a))
-    run()
+        "ipopt": {"sb": "yes", "print_level": 0, "mu_strategy": "adaptive", **WARM_START}}),
+        1, ca.DM.zeros(0, 1))
+    args = {"x0": [0.9, 1.0], "p": [1.0], "lbx": [-10.0, -10.0], "ubx": [10.0, 10.0],
+            "lbg": [-10.0], "ubg": [10.0]}
+    solver.evaluate(args)
     t0 = time.perf_counter()
     for _ in range(repeats):
-        run()
+        solver.evaluate(args)
     return (time.perf_counter() - t0) / repeats
 
 
@@ -213,7 +210,7 @@ def floor(opt: TimedOptimizer, n_winds: int) -> None:
     predictor), against the continuation's solves of the last run."""
     fixed = ipopt_fixed_cost()
     solves = list(opt.solves)
-    t_run = sum(opt.ipopt[float(V)][0] for V in {float(v) for v, *_ in solves})
+    t_run = sum(r[0] for r in opt.ipopt.values())
     it_run = sum(r[1] for r in opt.ipopt.values())
     opt.reset()
     t0 = time.perf_counter()

@@ -42,6 +42,8 @@ NUMPY = SimpleNamespace(
     fabs=np.abs, fmax=np.maximum, fmin=np.minimum, where=_np_where, sign=np.sign,
     symbolic=False,
 )
+
+
 def _float_max(a: float, b: float) -> float:
     # numpy's maximum on one pair: the first if it is NaN or not below the second
     return a if (a >= b or a != a) else b
